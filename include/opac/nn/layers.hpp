@@ -1,0 +1,44 @@
+// The two layer kinds of the networks, as forward/backward function pairs on
+// column-major batches (features x batch).
+#pragma once
+
+#include "opac/nn/gemm.hpp"
+#include "opac/nn/tensor.hpp"
+
+namespace opac {
+
+// y = W x + b (b broadcast over the batch columns).
+template <typename T, typename W, typename B, typename X, typename Y>
+void dense_forward(const W& weight, const B& bias, const X& x, Y& y) {
+  gemm(weight, Op::kNone, x, Op::kNone, typename Y::Scalar(0), y);
+  y.colwise() += bias;
+}
+
+// Given dy = dL/dy: dW += dy x^T, db += sum over the batch of dy, and, when
+// dx is not null, dx = W^T dy.
+template <typename T, typename W, typename GW, typename GB, typename X, typename DY>
+void dense_backward(const W& weight, GW& grad_weight, GB& grad_bias, const X& x, const DY& dy,
+                    MatrixT<T>* dx) {
+  gemm(dy, Op::kNone, x, Op::kTranspose, T(1), grad_weight);
+  grad_bias.noalias() += dy.rowwise().sum();
+  if (dx != nullptr) gemm(weight, Op::kTranspose, dy, Op::kNone, T(0), *dx);
+}
+
+// In place: y = max(y, 0).
+template <typename Y>
+void relu_forward(Y& y) {
+  y = y.cwiseMax(typename Y::Scalar(0));
+}
+
+// dL/dz = dL/dy where the ReLU output y is positive, else 0 (in place on g).
+// A plain loop: the compiler vectorises it, Eigen's select() here it does not.
+template <typename Y, typename G>
+void relu_backward(const Y& y, G& g) {
+  using T = typename Y::Scalar;
+  const T* yp = y.data();
+  T* gp = g.data();
+  const Eigen::Index n = y.size();
+  for (Eigen::Index i = 0; i < n; ++i) gp[i] = yp[i] > T(0) ? gp[i] : T(0);
+}
+
+}  // namespace opac

@@ -1,0 +1,107 @@
+// Multi-layer perceptron: dense layers with ReLU between them and a linear
+// output, with hand-written forward and backward passes.
+//
+// Parameters and gradients each live in one flat vector so that Adam, Polyak
+// averaging and serialisation are single loops. Layer l stores its weight
+// matrix W_l (out x in, column-major) followed by its bias b_l (out).
+//
+// Activations live in an MlpTape, separate from the parameters, so one
+// network can be run on several batches (for example a critic on (s, a) for
+// its own loss and on (s, pi(s)) for the actor's) without the passes
+// overwriting each other.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "opac/nn/tensor.hpp"
+
+namespace opac {
+
+class Random;
+class ByteWriter;
+class ByteReader;
+
+// Activations of one forward pass, kept for the backward pass. Callers write
+// the network input into input() before forward().
+template <typename T>
+class MlpTape {
+ public:
+  MatrixT<T>& input() { return input_; }
+  const MatrixT<T>& input() const { return input_; }
+  const MatrixT<T>& output() const { return outputs_.back(); }
+  MatrixT<T>& output() { return outputs_.back(); }
+  Eigen::Index batch() const { return input_.cols(); }
+
+ private:
+  template <typename>
+  friend class Mlp;
+  MatrixT<T> input_;
+  std::vector<MatrixT<T>> outputs_;    // post-activation output of each layer
+  std::vector<MatrixT<T>> gradients_;  // d loss / d pre-activation of each layer
+};
+
+template <typename T>
+class Mlp {
+ public:
+  // `sizes` = {input, hidden..., output}; at least {input, output}.
+  explicit Mlp(const std::vector<int>& sizes);
+
+  // PyTorch's nn.Linear default: weights and biases U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
+  void initialize(Random& rng);
+
+  int input_size() const { return sizes_.front(); }
+  int output_size() const { return sizes_.back(); }
+  int num_layers() const { return static_cast<int>(sizes_.size()) - 1; }
+  const std::vector<int>& sizes() const { return sizes_; }
+
+  VectorT<T>& parameters() { return params_; }
+  const VectorT<T>& parameters() const { return params_; }
+  VectorT<T>& gradients() { return grads_; }
+  const VectorT<T>& gradients() const { return grads_; }
+  void zero_gradients() { grads_.setZero(); }
+
+  // Views of layer l's weight and bias inside the flat parameter vector.
+  Eigen::Map<MatrixT<T>> weight(int layer);
+  Eigen::Map<const MatrixT<T>> weight(int layer) const;
+  Eigen::Map<VectorT<T>> bias(int layer);
+  Eigen::Map<const VectorT<T>> bias(int layer) const;
+
+  // Runs the network on tape.input(); the result is tape.output().
+  void forward(MlpTape<T>& tape) const;
+
+  // Back-propagates d_output (d loss / d output, same shape as the output)
+  // through the pass recorded in `tape`. Adds parameter gradients into
+  // gradients() when accumulate_parameter_gradients is set, and writes
+  // d loss / d input into *d_input when it is not null.
+  void backward(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input,
+                bool accumulate_parameter_gradients);
+
+  // As backward(), with the parameter gradients added into `*gradients`
+  // (num_params long) instead of gradients(), or not computed when null.
+  // Several threads may run this at once on one network with their own tapes
+  // and gradient buffers.
+  void backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input,
+                     VectorT<T>* gradients) const;
+
+  void save(ByteWriter& out) const;
+  // Throws, leaving the parameters unchanged, if the stored shape differs.
+  void load(ByteReader& in, const std::string& name);
+
+ private:
+  size_t weight_offset(int layer) const { return offsets_[layer]; }
+  size_t bias_offset(int layer) const {
+    return offsets_[layer] + static_cast<size_t>(sizes_[layer]) * sizes_[layer + 1];
+  }
+
+  std::vector<int> sizes_;
+  std::vector<size_t> offsets_;
+  VectorT<T> params_;
+  VectorT<T> grads_;
+};
+
+// theta_target <- tau * theta_source + (1 - tau) * theta_target
+template <typename T>
+void polyak_average(Mlp<T>& target, const Mlp<T>& source, T tau);
+
+}  // namespace opac

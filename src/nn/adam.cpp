@@ -1,0 +1,59 @@
+#include "opac/nn/adam.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "opac/io/byte_stream.hpp"
+
+namespace opac {
+
+template <typename T>
+Adam<T>::Adam(Eigen::Index num_params, const AdamConfig& config)
+    : config_(config), m_(VectorT<T>::Zero(num_params)), v_(VectorT<T>::Zero(num_params)) {
+  if (!(config.learning_rate > 0.0)) throw std::invalid_argument("Adam: learning_rate must be positive");
+  if (!(config.beta1 >= 0.0 && config.beta1 < 1.0)) throw std::invalid_argument("Adam: beta1 must be in [0, 1)");
+  if (!(config.beta2 >= 0.0 && config.beta2 < 1.0)) throw std::invalid_argument("Adam: beta2 must be in [0, 1)");
+  if (!(config.epsilon > 0.0)) throw std::invalid_argument("Adam: epsilon must be positive");
+}
+
+template <typename T>
+void Adam<T>::step(Eigen::Ref<VectorT<T>> params, const Eigen::Ref<const VectorT<T>>& grads) {
+  if (params.size() != m_.size() || grads.size() != m_.size()) {
+    throw std::invalid_argument("Adam::step: parameter count differs from the optimiser's");
+  }
+  ++t_;
+  const T b1 = static_cast<T>(config_.beta1);
+  const T b2 = static_cast<T>(config_.beta2);
+  const double bias1 = 1.0 - std::pow(config_.beta1, static_cast<double>(t_));
+  const double bias2 = 1.0 - std::pow(config_.beta2, static_cast<double>(t_));
+  const T step_size = static_cast<T>(config_.learning_rate / bias1);
+  const T inv_sqrt_bias2 = static_cast<T>(1.0 / std::sqrt(bias2));
+  const T eps = static_cast<T>(config_.epsilon);
+  m_ = b1 * m_ + (T(1) - b1) * grads;
+  v_ = b2 * v_ + (T(1) - b2) * grads.cwiseAbs2();
+  params.array() -= step_size * m_.array() / (v_.array().sqrt() * inv_sqrt_bias2 + eps);
+}
+
+template <typename T>
+void Adam<T>::save(ByteWriter& out) const {
+  out.put(t_);
+  out.put_array(m_.data(), static_cast<size_t>(m_.size()));
+  out.put_array(v_.data(), static_cast<size_t>(v_.size()));
+}
+
+template <typename T>
+void Adam<T>::load(ByteReader& in, const std::string& name) {
+  const auto t = in.get<int64_t>();
+  if (t < 0) throw std::runtime_error("serialised " + name + " optimiser has a negative step count");
+  VectorT<T> m(m_.size()), v(v_.size());
+  in.get_array(m.data(), static_cast<size_t>(m.size()), (name + " optimiser first moment").c_str());
+  in.get_array(v.data(), static_cast<size_t>(v.size()), (name + " optimiser second moment").c_str());
+  t_ = t;
+  m_ = std::move(m);
+  v_ = std::move(v);
+}
+
+template class Adam<float>;
+template class Adam<double>;
+
+}  // namespace opac
