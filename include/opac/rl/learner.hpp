@@ -1,0 +1,181 @@
+// The learner: OPAC (Algorithm 1 of the paper) and its two baselines, SAC and
+// TD3, as presets of one update rule (see LearnerConfig and DESIGN.md).
+//
+// update() reads top to bottom like Algorithm 1:
+//   1. target action a' and log pi'(a'|s') from the target policy (with
+//      target smoothing noise where configured),
+//   2. combined target value of the target critics by the preset's rule,
+//   3. y = r + gamma (1 - d) (combined - alpha log pi'),
+//   4. one Adam step on every critic for sum_i mean (Q_i(s,a) - y)^2,
+//   5. every policy_delay-th step: the actor step, the temperature step and
+//      Polyak averaging of every target network.
+//
+// Open point of the paper, settled here: the entropy term of the target is
+// the log-probability of the target policy's own sample u ~ pi'(.|s'), taken
+// before the smoothing noise is added to tanh(u).
+//
+// Threads: with config.threads = n the batch is cut into n column slices
+// that run every pass at once; gradients are summed before each Adam step.
+// Runs are bit-reproducible for a seed and a thread count (the summation
+// order of the gradients depends on the count). Constructing a learner sets
+// OpenBLAS (process-wide) to one thread per caller.
+//
+// Templated on the scalar so the gradient code can be checked against finite
+// differences in double; training uses BasicLearner<float> (= Learner).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "opac/nn/adam.hpp"
+#include "opac/rl/actors.hpp"
+#include "opac/rl/critic_ensemble.hpp"
+#include "opac/rl/learner_config.hpp"
+#include "opac/rl/replay_buffer.hpp"
+#include "opac/util/fork_join.hpp"
+#include "opac/util/random.hpp"
+
+namespace opac {
+
+class ByteWriter;
+class ByteReader;
+
+template <typename T>
+struct UpdateStats {
+  T critic_loss = 0;
+  T actor_loss = 0;       // last actor loss (updated every policy_delay steps)
+  T alpha = 0;            // temperature used in this step
+  T mean_target = 0;      // mean of y over the batch
+  T mean_log_prob = 0;    // mean log pi(a~|s) of the last actor step
+  bool policy_updated = false;
+};
+
+// Work space for one column slice of a batch: its share of the batch, the
+// activations of every pass over it, and its gradients.
+template <typename T>
+struct LearnerSlice {
+  Eigen::Index begin = 0;
+  Batch<T> batch;
+  MatrixT<T> smoothing_noise;  // policy and actor noise live in the samples
+  CriticWorkspace<T> critics;
+  GaussianSample<T> target_sample;  // pi'(.|s')
+  GaussianSample<T> policy_sample;  // pi(.|s) for the actor loss
+  MlpTape<T> target_tape, policy_tape;
+  MatrixT<T> target_action, policy_action, target_q, policy_q, d_action, d_output;
+  RowVectorT<T> y, combined, target_log_prob, log_prob, d_q, d_log_prob;
+  VectorT<T> actor_gradients;
+  T critic_loss = 0;
+  T actor_loss = 0;
+};
+
+template <typename T>
+class BasicLearner {
+ public:
+  // Validates the configuration (throws std::invalid_argument naming the
+  // field) and initialises every network from config.seed.
+  explicit BasicLearner(const LearnerConfig& config);
+
+  const LearnerConfig& config() const { return config_; }
+
+  // One gradient step on a batch of config.batch_size transitions.
+  UpdateStats<T> update(const Batch<T>& batch);
+
+  // Action in [-1, 1]^act_dim for one observation. Deterministic: tanh(mean)
+  // (TD3: mu). Otherwise the exploration action: a sample of pi (OPAC, SAC)
+  // or mu + N(0, exploration_noise^2), clipped (TD3).
+  void act(const T* obs, T* action, bool deterministic);
+
+  // ---- The parts of update(), public so that tests can check each one. ----
+  // y for `batch`; policy_noise and smoothing_noise are standard normal
+  // (act_dim x batch) draws for the target policy's sample and for target
+  // smoothing. Also leaves the target actions in target_actions().
+  void compute_target(const Batch<T>& batch, const MatrixT<T>& policy_noise, const MatrixT<T>& smoothing_noise,
+                      RowVectorT<T>& y);
+  // Critic loss; fills the critics' gradients().
+  T critic_loss_and_gradients(const Batch<T>& batch, const RowVectorT<T>& y);
+  // Actor loss on observations `obs` with standard normal draws `noise`
+  // (ignored by the deterministic actor); fills the actor network's
+  // gradients(). Leaves log pi of the samples in last_log_prob().
+  T actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& noise);
+  // Temperature loss -log_alpha * mean(log_prob + target_entropy) and its
+  // derivative with respect to log_alpha.
+  T temperature_loss_and_gradient(const RowVectorT<T>& log_prob, T* d_log_alpha) const;
+
+  T alpha() const;
+  T log_alpha() const { return log_alpha_(0); }
+  void set_log_alpha(T value) { log_alpha_(0) = value; }
+  int64_t num_updates() const { return updates_; }
+  const MatrixT<T>& target_actions() const { return probe_.target_action; }
+  const RowVectorT<T>& last_log_prob() const { return log_prob_; }
+
+  CriticEnsemble<T>& critics() { return critics_; }
+  const CriticEnsemble<T>& critics() const { return critics_; }
+  // The actor's network (Gaussian or deterministic) and its target, if any.
+  Mlp<T>& actor_network();
+  const Mlp<T>& actor_network() const;
+  Mlp<T>* actor_target_network();
+  // Every network in a fixed order: critics, target critics, actor, actor target.
+  std::vector<const Mlp<T>*> networks() const;
+
+  // The whole learner state (networks, optimiser moments and step counts,
+  // log-alpha, update counter, generator) as bytes, and back. load_state
+  // refuses, changing nothing, data of another preset or network size.
+  std::vector<uint8_t> save_state() const;
+  void load_state(const std::vector<uint8_t>& bytes);
+  void save(ByteWriter& out) const;
+  void load(ByteReader& in);
+
+  BasicLearner(BasicLearner&&) = default;
+  BasicLearner& operator=(BasicLearner&&) = default;
+
+ private:
+  bool gaussian() const { return config_.actor_kind == ActorKind::kGaussian; }
+  int policy_critic_count() const;
+  void fill_normal(MatrixT<T>& m, Eigen::Index rows, Eigen::Index cols);
+  // The per-slice passes of one update.
+  void slice_target(LearnerSlice<T>& s) const;
+  void slice_critic_loss(LearnerSlice<T>& s, T scale) const;
+  void slice_actor_loss(LearnerSlice<T>& s, T scale) const;
+  // Cuts batch and noise into the slices.
+  void scatter(const Batch<T>& batch);
+  void critic_step();
+  void actor_step();
+  void temperature_step();
+  void update_target_networks();
+  // A learner of this configuration holding the state read from `in`.
+  BasicLearner<T> read_staged(ByteReader& in) const;
+  // Moves `other`'s state in, keeping this learner's threads and work space.
+  void adopt_state(BasicLearner<T>&& other);
+
+  LearnerConfig config_;
+  Random rng_;
+  CriticEnsemble<T> critics_;
+  std::optional<GaussianActor<T>> gaussian_;
+  std::optional<GaussianActor<T>> gaussian_target_;
+  std::optional<DeterministicActor<T>> deterministic_;
+  std::optional<DeterministicActor<T>> deterministic_target_;
+  std::vector<Adam<T>> critic_optimizers_;
+  Adam<T> actor_optimizer_;
+  VectorT<T> log_alpha_;
+  VectorT<T> d_log_alpha_;
+  Adam<T> alpha_optimizer_;
+  int64_t updates_ = 0;
+  T last_actor_loss_ = 0;
+  T last_mean_log_prob_ = 0;
+
+  // Threads and work space, shaped on the first update and reused after.
+  std::unique_ptr<ForkJoin> team_;
+  std::vector<LearnerSlice<T>> slices_;
+  LearnerSlice<T> probe_;  // the whole batch, for the public part-functions
+  MatrixT<T> policy_noise_, smoothing_noise_, actor_noise_;
+  RowVectorT<T> log_prob_;
+  GaussianSample<T> act_sample_;
+  MlpTape<T> act_tape_;
+  MatrixT<T> act_out_;
+};
+
+using Learner = BasicLearner<float>;
+
+}  // namespace opac

@@ -1,0 +1,71 @@
+// Every hyperparameter of the learner, with the paper's defaults, and the
+// four presets. The presets differ only in the fields marked "preset".
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "opac/rl/critic_ensemble.hpp"
+
+namespace opac {
+
+enum class ActorKind {
+  kGaussian,       // tanh-squashed Gaussian (OPAC, SAC)
+  kDeterministic,  // tanh(network) with Gaussian exploration noise (TD3)
+};
+
+enum class PolicyCritics {
+  kFirst,  // actor loss uses Q_1 only (OPAC's Equation 6, TD3)
+  kMin,    // actor loss uses min_i Q_i (SAC)
+};
+
+std::string to_string(ActorKind kind);
+std::string to_string(PolicyCritics critics);
+
+struct LearnerConfig {
+  std::string preset = "opac_mean";  // name of the preset this came from
+  int obs_dim = 0;                   // task
+  int act_dim = 0;                   // task
+  std::vector<int> hidden = {256, 256};
+
+  int num_critics = 3;                                 // preset
+  TargetRule target_rule = TargetRule::kMeanOfSmallerTwo;  // preset
+  ActorKind actor_kind = ActorKind::kGaussian;         // preset
+  bool actor_target = true;                            // preset: keep and use pi'
+  double target_noise = 0.2;                           // preset: sigma of target smoothing (0 = none)
+  double target_noise_clip = 0.5;                      // preset: c
+  int policy_delay = 2;                                // preset
+  bool entropy = true;                                 // preset: entropy term and learned temperature
+  PolicyCritics policy_critics = PolicyCritics::kFirst;  // preset
+  double exploration_noise = 0.1;                      // deterministic actor only: sigma added to mu
+
+  double gamma = 0.99;
+  double tau = 0.005;
+  double critic_lr = 3e-4;
+  double actor_lr = 3e-4;
+  double alpha_lr = 3e-4;
+  double adam_beta1 = 0.9;
+  double adam_beta2 = 0.999;
+  double adam_epsilon = 1e-8;
+  int batch_size = 256;
+  double initial_log_alpha = 0.0;
+  double target_entropy = 0.0;  // -act_dim, set by the presets
+  double log_std_min = -5.0;    // log-std squashed into [min, max] by tanh
+  double log_std_max = 2.0;
+
+  uint64_t seed = 0;
+  int threads = 1;  // threads of one update (not a hyperparameter: same maths)
+
+  // Throws std::invalid_argument naming the first bad field.
+  void validate() const;
+
+  // "opac_mean", "opac_median", "sac" or "td3"; throws on any other name.
+  static LearnerConfig preset_config(const std::string& name, int obs_dim, int act_dim);
+  static std::vector<std::string> preset_names();
+
+  // "key: value" lines of every field, for run logs and config.yaml.
+  std::string to_yaml() const;
+};
+
+}  // namespace opac

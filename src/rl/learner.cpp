@@ -1,0 +1,501 @@
+#include "opac/rl/learner.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "opac/io/byte_stream.hpp"
+#include "opac/util/blas_threads.hpp"
+
+namespace opac {
+namespace {
+
+constexpr char kMagic[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '1'};
+
+AdamConfig adam_config(const LearnerConfig& c, double lr) {
+  AdamConfig a;
+  a.learning_rate = lr;
+  a.beta1 = c.adam_beta1;
+  a.beta2 = c.adam_beta2;
+  a.epsilon = c.adam_epsilon;
+  return a;
+}
+
+const LearnerConfig& validated(const LearnerConfig& c) {
+  c.validate();
+  return c;
+}
+
+Eigen::Index actor_param_count(const LearnerConfig& c) {
+  std::vector<int> sizes{c.obs_dim};
+  sizes.insert(sizes.end(), c.hidden.begin(), c.hidden.end());
+  sizes.push_back(c.actor_kind == ActorKind::kGaussian ? 2 * c.act_dim : c.act_dim);
+  Eigen::Index n = 0;
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) n += static_cast<Eigen::Index>(sizes[l]) * sizes[l + 1] + sizes[l + 1];
+  return n;
+}
+
+}  // namespace
+
+template <typename T>
+BasicLearner<T>::BasicLearner(const LearnerConfig& config)
+    : config_(validated(config)),
+      rng_(config.seed),
+      critics_(config.num_critics, config.obs_dim, config.act_dim, config.hidden),
+      actor_optimizer_(actor_param_count(config), adam_config(config, config.actor_lr)),
+      log_alpha_(VectorT<T>::Constant(1, static_cast<T>(config.initial_log_alpha))),
+      d_log_alpha_(VectorT<T>::Zero(1)),
+      alpha_optimizer_(1, adam_config(config, config.alpha_lr)) {
+  critics_.initialize(rng_);
+  for (int i = 0; i < config_.num_critics; ++i) {
+    critic_optimizers_.emplace_back(critics_.critic(i).parameters().size(), adam_config(config_, config_.critic_lr));
+  }
+  if (gaussian()) {
+    gaussian_.emplace(config_.obs_dim, config_.act_dim, config_.hidden, static_cast<T>(config_.log_std_min),
+                      static_cast<T>(config_.log_std_max));
+    gaussian_->network().initialize(rng_);
+    if (config_.actor_target) gaussian_target_ = gaussian_;
+  } else {
+    deterministic_.emplace(config_.obs_dim, config_.act_dim, config_.hidden);
+    deterministic_->network().initialize(rng_);
+    if (config_.actor_target) deterministic_target_ = deterministic_;
+  }
+  // The learner runs its own threads (config.threads), each with
+  // single-threaded products: at these sizes OpenBLAS's threads are no
+  // faster, and its threaded driver allocates on every call.
+  set_blas_threads(1);
+  team_ = std::make_unique<ForkJoin>(config_.threads);
+  for (int i = 0; i < config_.threads; ++i) {
+    LearnerSlice<T> s;
+    s.critics = critics_.make_workspace();
+    s.actor_gradients = VectorT<T>::Zero(actor_network().parameters().size());
+    slices_.push_back(std::move(s));
+  }
+  probe_.critics = critics_.make_workspace();
+  probe_.actor_gradients = VectorT<T>::Zero(actor_network().parameters().size());
+}
+
+template <typename T>
+T BasicLearner<T>::alpha() const {
+  return config_.entropy ? std::exp(log_alpha_(0)) : T(0);
+}
+
+template <typename T>
+int BasicLearner<T>::policy_critic_count() const {
+  return config_.policy_critics == PolicyCritics::kFirst ? 1 : critics_.size();
+}
+
+template <typename T>
+void BasicLearner<T>::fill_normal(MatrixT<T>& m, Eigen::Index rows, Eigen::Index cols) {
+  ensure_shape(m, rows, cols);
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i) m(i, j) = static_cast<T>(rng_.normal());
+}
+
+template <typename T>
+UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
+  const Eigen::Index n = batch.size();
+  if (n != config_.batch_size) {
+    throw std::invalid_argument("Learner::update: batch has " + std::to_string(n) + " transitions, batch_size is " +
+                                std::to_string(config_.batch_size));
+  }
+  const bool policy_step = updates_ % config_.policy_delay == 0;
+  UpdateStats<T> stats;
+  stats.alpha = alpha();
+  // Every random draw of the step, in a fixed order, before the slices run.
+  if (gaussian()) fill_normal(policy_noise_, config_.act_dim, n);
+  if (config_.target_noise > 0) fill_normal(smoothing_noise_, config_.act_dim, n);
+  if (policy_step && gaussian()) fill_normal(actor_noise_, config_.act_dim, n);
+  scatter(batch);
+  const T scale = T(1) / T(n);
+
+  // Lines 1-4: y = r + gamma (1 - d) (combine_i Q'_i(s', a') - alpha log pi'(a'|s')),
+  // then the critic loss, on every slice at once, and one Adam step.
+  auto critic_pass = [this, scale](int i) {
+    slice_target(slices_[i]);
+    slice_critic_loss(slices_[i], scale);
+  };
+  team_->run(critic_pass);
+  critic_step();
+  for (const auto& s : slices_) {
+    stats.critic_loss += s.critic_loss;
+    stats.mean_target += s.y.sum() * scale;
+  }
+
+  // Line 5, every policy_delay steps: actor, temperature, target networks.
+  if (policy_step) {
+    auto actor_pass = [this, scale](int i) { slice_actor_loss(slices_[i], scale); };
+    team_->run(actor_pass);
+    actor_step();
+    if (config_.entropy) temperature_step();
+    update_target_networks();
+    stats.policy_updated = true;
+  }
+  stats.actor_loss = last_actor_loss_;
+  stats.mean_log_prob = last_mean_log_prob_;
+  ++updates_;
+  return stats;
+}
+
+template <typename T>
+void BasicLearner<T>::scatter(const Batch<T>& batch) {
+  const Eigen::Index n = batch.size();
+  const Eigen::Index parts = static_cast<Eigen::Index>(slices_.size());
+  for (Eigen::Index k = 0; k < parts; ++k) {
+    LearnerSlice<T>& s = slices_[k];
+    const Eigen::Index begin = n * k / parts;
+    const Eigen::Index cols = n * (k + 1) / parts - begin;
+    s.begin = begin;
+    s.batch.obs = batch.obs.middleCols(begin, cols);
+    s.batch.action = batch.action.middleCols(begin, cols);
+    s.batch.reward = batch.reward.middleCols(begin, cols);
+    s.batch.next_obs = batch.next_obs.middleCols(begin, cols);
+    s.batch.done = batch.done.middleCols(begin, cols);
+    if (gaussian()) {
+      s.target_sample.noise = policy_noise_.middleCols(begin, cols);
+      if (updates_ % config_.policy_delay == 0) s.policy_sample.noise = actor_noise_.middleCols(begin, cols);
+    }
+    if (config_.target_noise > 0) s.smoothing_noise = smoothing_noise_.middleCols(begin, cols);
+  }
+}
+
+template <typename T>
+void BasicLearner<T>::slice_target(LearnerSlice<T>& s) const {
+  const Eigen::Index n = s.batch.size();
+  // a' and log pi'(a'|s') from the target policy, or from pi without one.
+  if (gaussian()) {
+    const GaussianActor<T>& policy = config_.actor_target ? *gaussian_target_ : *gaussian_;
+    s.target_sample.tape.input() = s.batch.next_obs;
+    policy.sample(s.target_sample);
+    s.target_action = s.target_sample.action;
+    s.target_log_prob = s.target_sample.log_prob;
+  } else {
+    const DeterministicActor<T>& policy = config_.actor_target ? *deterministic_target_ : *deterministic_;
+    s.target_tape.input() = s.batch.next_obs;
+    policy.forward(s.target_tape, s.target_action);
+    ensure_shape(s.target_log_prob, 1, n);
+    s.target_log_prob.setZero();
+  }
+  // Target policy smoothing: a' = clip(a' + clip(sigma eps, -c, c), -1, 1).
+  if (config_.target_noise > 0) {
+    const T sigma = static_cast<T>(config_.target_noise);
+    const T c = static_cast<T>(config_.target_noise_clip);
+    s.target_action = (s.target_action.array() + (sigma * s.smoothing_noise.array()).cwiseMax(-c).cwiseMin(c))
+                          .cwiseMax(T(-1))
+                          .cwiseMin(T(1))
+                          .matrix();
+  }
+  critics_.evaluate_targets(s.critics, s.batch.next_obs, s.target_action, s.target_q);
+  combine_target_values(config_.target_rule, s.target_q, s.combined);
+  const T gamma = static_cast<T>(config_.gamma);
+  ensure_shape(s.y, 1, n);
+  s.y = s.batch.reward.array() +
+        gamma * (T(1) - s.batch.done.array()) * (s.combined.array() - alpha() * s.target_log_prob.array());
+}
+
+template <typename T>
+void BasicLearner<T>::slice_critic_loss(LearnerSlice<T>& s, T scale) const {
+  s.critic_loss = critics_.loss_and_gradients(s.critics, s.batch.obs, s.batch.action, s.y, scale);
+}
+
+template <typename T>
+void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
+  const Eigen::Index n = s.batch.size();
+  const MatrixT<T>& obs = s.batch.obs;
+  const T alpha_value = alpha();
+  // a~ = pi(s) (reparameterised sample, or mu(s)) and the critics' Q of it.
+  if (gaussian()) {
+    s.policy_sample.tape.input() = obs;
+    gaussian_->sample(s.policy_sample);
+    s.policy_action = s.policy_sample.action;
+    s.log_prob = s.policy_sample.log_prob;
+  } else {
+    s.policy_tape.input() = obs;
+    deterministic_->forward(s.policy_tape, s.policy_action);
+    ensure_shape(s.log_prob, 1, n);
+    s.log_prob.setZero();
+  }
+  const int used = policy_critic_count();
+  critics_.evaluate_for_policy(s.critics, used, obs, s.policy_action, s.policy_q);
+
+  // loss = mean_b(alpha log pi(a~_b|s_b) - Q(s_b, a~_b)) with Q = Q_1 or
+  // min_i Q_i; dL/dQ goes to the critic that gives the minimum.
+  ensure_shape(s.d_action, config_.act_dim, n);
+  ensure_shape(s.d_q, 1, n);
+  s.d_action.setZero();
+  T q_sum = 0;
+  for (int i = 0; i < used; ++i) {
+    for (Eigen::Index b = 0; b < n; ++b) {
+      Eigen::Index best;
+      s.policy_q.col(b).minCoeff(&best);
+      s.d_q(b) = best == i ? -scale : T(0);
+      if (best == i) q_sum += s.policy_q(i, b);
+    }
+    critics_.add_action_gradient(s.critics, i, s.d_q, s.d_action);
+  }
+  s.actor_loss = scale * (alpha_value * s.log_prob.sum() - q_sum);
+
+  s.actor_gradients.setZero();
+  if (gaussian()) {
+    ensure_shape(s.d_log_prob, 1, n);
+    s.d_log_prob.setConstant(alpha_value * scale);
+    gaussian_->backward_into(s.policy_sample, s.d_action, s.d_log_prob, s.actor_gradients);
+  } else {
+    deterministic_->backward_into(s.policy_tape, s.policy_action, s.d_action, s.d_output, s.actor_gradients);
+  }
+}
+
+template <typename T>
+void BasicLearner<T>::critic_step() {
+  for (int i = 0; i < critics_.size(); ++i) {
+    VectorT<T>& g = critics_.critic(i).gradients();
+    g = slices_[0].critics.gradients[i];
+    for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].critics.gradients[i];
+    critic_optimizers_[i].step(critics_.critic(i).parameters(), g);
+  }
+}
+
+template <typename T>
+void BasicLearner<T>::actor_step() {
+  VectorT<T>& g = actor_network().gradients();
+  g = slices_[0].actor_gradients;
+  last_actor_loss_ = 0;
+  ensure_shape(log_prob_, 1, config_.batch_size);
+  for (size_t k = 0; k < slices_.size(); ++k) {
+    if (k > 0) g += slices_[k].actor_gradients;
+    last_actor_loss_ += slices_[k].actor_loss;
+    log_prob_.middleCols(slices_[k].begin, slices_[k].log_prob.cols()) = slices_[k].log_prob;
+  }
+  last_mean_log_prob_ = log_prob_.mean();
+  actor_optimizer_.step(actor_network().parameters(), g);
+}
+
+template <typename T>
+void BasicLearner<T>::temperature_step() {
+  temperature_loss_and_gradient(log_prob_, &d_log_alpha_(0));
+  alpha_optimizer_.step(log_alpha_, d_log_alpha_);
+}
+
+template <typename T>
+void BasicLearner<T>::update_target_networks() {
+  const T tau = static_cast<T>(config_.tau);
+  critics_.update_targets(tau);
+  if (Mlp<T>* target = actor_target_network()) polyak_average(*target, actor_network(), tau);
+}
+
+template <typename T>
+void BasicLearner<T>::compute_target(const Batch<T>& batch, const MatrixT<T>& policy_noise,
+                                     const MatrixT<T>& smoothing_noise, RowVectorT<T>& y) {
+  probe_.batch = batch;
+  if (gaussian()) probe_.target_sample.noise = policy_noise;
+  probe_.smoothing_noise = smoothing_noise;
+  slice_target(probe_);
+  y = probe_.y;
+}
+
+template <typename T>
+T BasicLearner<T>::critic_loss_and_gradients(const Batch<T>& batch, const RowVectorT<T>& y) {
+  probe_.batch = batch;
+  probe_.y = y;
+  slice_critic_loss(probe_, T(1) / T(batch.size()));
+  for (int i = 0; i < critics_.size(); ++i) critics_.critic(i).gradients() = probe_.critics.gradients[i];
+  return probe_.critic_loss;
+}
+
+template <typename T>
+T BasicLearner<T>::actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& noise) {
+  probe_.batch.obs = obs;
+  if (gaussian()) probe_.policy_sample.noise = noise;
+  slice_actor_loss(probe_, T(1) / T(obs.cols()));
+  actor_network().gradients() = probe_.actor_gradients;
+  log_prob_ = probe_.log_prob;
+  return probe_.actor_loss;
+}
+
+template <typename T>
+T BasicLearner<T>::temperature_loss_and_gradient(const RowVectorT<T>& log_prob, T* d_log_alpha) const {
+  const T mean_term = log_prob.mean() + static_cast<T>(config_.target_entropy);
+  if (d_log_alpha != nullptr) *d_log_alpha = -mean_term;
+  return -log_alpha_(0) * mean_term;
+}
+
+template <typename T>
+void BasicLearner<T>::act(const T* obs, T* action, bool deterministic) {
+  const int n_obs = config_.obs_dim;
+  const int n_act = config_.act_dim;
+  if (gaussian()) {
+    ensure_shape(act_sample_.tape.input(), n_obs, 1);
+    std::memcpy(act_sample_.tape.input().data(), obs, sizeof(T) * n_obs);
+    if (deterministic) {
+      gaussian_->deterministic(act_sample_.tape, act_out_);
+    } else {
+      fill_normal(act_sample_.noise, n_act, 1);
+      gaussian_->sample(act_sample_);
+      act_out_ = act_sample_.action;
+    }
+  } else {
+    ensure_shape(act_tape_.input(), n_obs, 1);
+    std::memcpy(act_tape_.input().data(), obs, sizeof(T) * n_obs);
+    deterministic_->forward(act_tape_, act_out_);
+    if (!deterministic) {
+      const T sigma = static_cast<T>(config_.exploration_noise);
+      for (int k = 0; k < n_act; ++k) {
+        act_out_(k, 0) = std::min(T(1), std::max(T(-1), act_out_(k, 0) + sigma * static_cast<T>(rng_.normal())));
+      }
+    }
+  }
+  std::memcpy(action, act_out_.data(), sizeof(T) * n_act);
+}
+
+template <typename T>
+Mlp<T>& BasicLearner<T>::actor_network() {
+  return gaussian() ? gaussian_->network() : deterministic_->network();
+}
+
+template <typename T>
+const Mlp<T>& BasicLearner<T>::actor_network() const {
+  return gaussian() ? gaussian_->network() : deterministic_->network();
+}
+
+template <typename T>
+Mlp<T>* BasicLearner<T>::actor_target_network() {
+  if (gaussian_target_) return &gaussian_target_->network();
+  if (deterministic_target_) return &deterministic_target_->network();
+  return nullptr;
+}
+
+template <typename T>
+std::vector<const Mlp<T>*> BasicLearner<T>::networks() const {
+  std::vector<const Mlp<T>*> nets;
+  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.critic(i));
+  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.target(i));
+  nets.push_back(&actor_network());
+  if (gaussian_target_) nets.push_back(&gaussian_target_->network());
+  if (deterministic_target_) nets.push_back(&deterministic_target_->network());
+  return nets;
+}
+
+template <typename T>
+void BasicLearner<T>::save(ByteWriter& out) const {
+  out.put_bytes(kMagic, sizeof(kMagic));
+  out.put<uint32_t>(sizeof(T));
+  out.put_string(config_.preset);
+  out.put<int32_t>(config_.obs_dim);
+  out.put<int32_t>(config_.act_dim);
+  out.put_array(config_.hidden.data(), config_.hidden.size());
+  out.put<int32_t>(config_.num_critics);
+  out.put<uint8_t>(static_cast<uint8_t>(config_.actor_kind));
+  out.put<uint8_t>(config_.actor_target ? 1 : 0);
+  for (const Mlp<T>* net : networks()) net->save(out);
+  for (const auto& opt : critic_optimizers_) opt.save(out);
+  actor_optimizer_.save(out);
+  out.put(log_alpha_(0));
+  alpha_optimizer_.save(out);
+  out.put(updates_);
+  out.put(last_actor_loss_);
+  out.put(last_mean_log_prob_);
+  rng_.save(out);
+}
+
+template <typename T>
+BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
+  char magic[sizeof(kMagic)];
+  in.get_bytes(magic, sizeof(magic));
+  if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) throw std::runtime_error("not a learner state (bad magic)");
+  const auto scalar = in.get<uint32_t>();
+  if (scalar != sizeof(T)) throw std::runtime_error("learner state was saved with another scalar type");
+  const std::string preset = in.get_string(256);
+  if (preset != config_.preset) {
+    throw std::runtime_error("learner state is of preset " + preset + ", this learner is " + config_.preset);
+  }
+  const auto obs_dim = in.get<int32_t>();
+  const auto act_dim = in.get<int32_t>();
+  if (obs_dim != config_.obs_dim || act_dim != config_.act_dim) {
+    throw std::runtime_error("learner state has obs_dim " + std::to_string(obs_dim) + " and act_dim " +
+                             std::to_string(act_dim) + ", this learner " + std::to_string(config_.obs_dim) + " and " +
+                             std::to_string(config_.act_dim));
+  }
+  const uint64_t layers = in.get<uint64_t>();
+  if (layers != config_.hidden.size()) {
+    throw std::runtime_error("learner state has " + std::to_string(layers) + " hidden layers, this learner " +
+                             std::to_string(config_.hidden.size()));
+  }
+  std::vector<int> hidden(layers);
+  in.get_bytes(hidden.data(), sizeof(int) * layers);
+  if (hidden != config_.hidden) throw std::runtime_error("learner state has other hidden layer sizes");
+  const auto num_critics = in.get<int32_t>();
+  const auto actor_kind = in.get<uint8_t>();
+  const auto actor_target = in.get<uint8_t>();
+  if (num_critics != config_.num_critics || actor_kind != static_cast<uint8_t>(config_.actor_kind) ||
+      (actor_target != 0) != config_.actor_target) {
+    throw std::runtime_error("learner state has another critic count or actor layout");
+  }
+
+  // Everything is read into a fresh single-threaded learner, so that a
+  // failure changes nothing here.
+  LearnerConfig staged_config = config_;
+  staged_config.threads = 1;
+  BasicLearner<T> staged(staged_config);
+  std::vector<Mlp<T>*> nets;
+  for (int i = 0; i < staged.critics_.size(); ++i) nets.push_back(&staged.critics_.critic(i));
+  for (int i = 0; i < staged.critics_.size(); ++i) nets.push_back(&staged.critics_.target(i));
+  nets.push_back(&staged.actor_network());
+  if (Mlp<T>* t = staged.actor_target_network()) nets.push_back(t);
+  for (size_t k = 0; k < nets.size(); ++k) nets[k]->load(in, "network " + std::to_string(k));
+  for (size_t i = 0; i < staged.critic_optimizers_.size(); ++i) {
+    staged.critic_optimizers_[i].load(in, "critic " + std::to_string(i));
+  }
+  staged.actor_optimizer_.load(in, "actor");
+  staged.log_alpha_(0) = in.get<T>();
+  staged.alpha_optimizer_.load(in, "temperature");
+  staged.updates_ = in.get<int64_t>();
+  staged.last_actor_loss_ = in.get<T>();
+  staged.last_mean_log_prob_ = in.get<T>();
+  staged.rng_.load(in);
+  if (staged.updates_ < 0 || !std::isfinite(staged.log_alpha_(0))) {
+    throw std::runtime_error("learner state has an invalid counter or temperature");
+  }
+  return staged;
+}
+
+template <typename T>
+void BasicLearner<T>::adopt_state(BasicLearner<T>&& other) {
+  rng_ = other.rng_;
+  critics_ = std::move(other.critics_);
+  gaussian_ = std::move(other.gaussian_);
+  gaussian_target_ = std::move(other.gaussian_target_);
+  deterministic_ = std::move(other.deterministic_);
+  deterministic_target_ = std::move(other.deterministic_target_);
+  critic_optimizers_ = std::move(other.critic_optimizers_);
+  actor_optimizer_ = std::move(other.actor_optimizer_);
+  log_alpha_ = other.log_alpha_;
+  alpha_optimizer_ = std::move(other.alpha_optimizer_);
+  updates_ = other.updates_;
+  last_actor_loss_ = other.last_actor_loss_;
+  last_mean_log_prob_ = other.last_mean_log_prob_;
+}
+
+template <typename T>
+void BasicLearner<T>::load(ByteReader& in) {
+  adopt_state(read_staged(in));
+}
+
+template <typename T>
+std::vector<uint8_t> BasicLearner<T>::save_state() const {
+  ByteWriter out;
+  save(out);
+  return out.take();
+}
+
+template <typename T>
+void BasicLearner<T>::load_state(const std::vector<uint8_t>& bytes) {
+  ByteReader in(bytes);
+  BasicLearner<T> staged = read_staged(in);
+  if (in.remaining() != 0) throw std::runtime_error("learner state has trailing bytes");
+  adopt_state(std::move(staged));
+}
+
+template class BasicLearner<float>;
+template class BasicLearner<double>;
+
+}  // namespace opac
