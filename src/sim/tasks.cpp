@@ -1,0 +1,221 @@
+#include "opac/sim/tasks.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace opac {
+namespace {
+
+double clip(double x, double lo, double hi) { return std::min(hi, std::max(lo, x)); }
+
+bool all_finite(const mjtNum* v, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(v[i])) return false;
+  return true;
+}
+
+bool state_finite(const mjModel* m, const mjData* d) { return all_finite(d->qpos, m->nq) && all_finite(d->qvel, m->nv); }
+
+// obs = qpos[skip:] + (optionally clipped) qvel, the planar robots' layout.
+size_t write_positions_and_velocities(const mjModel* m, const mjData* d, int skip, double velocity_clip,
+                                      std::vector<double>& obs) {
+  size_t k = 0;
+  for (int i = skip; i < m->nq; ++i) obs[k++] = d->qpos[i];
+  for (int i = 0; i < m->nv; ++i) obs[k++] = velocity_clip > 0 ? clip(d->qvel[i], -velocity_clip, velocity_clip) : d->qvel[i];
+  return k;
+}
+
+size_t append(const mjtNum* v, int n, double lo, double hi, std::vector<double>& obs, size_t k) {
+  for (int i = 0; i < n; ++i) obs[k++] = clip(v[i], lo, hi);
+  return k;
+}
+
+size_t append(const mjtNum* v, int n, std::vector<double>& obs, size_t k) {
+  for (int i = 0; i < n; ++i) obs[k++] = v[i];
+  return k;
+}
+
+void check_size(const MujocoTask& task, size_t written) {
+  if (written != static_cast<size_t>(task.info().obs_dim)) {
+    throw std::logic_error("task " + task.info().name + ": the model gives " + std::to_string(written) +
+                           " observation values, the task defines " + std::to_string(task.info().obs_dim));
+  }
+}
+
+void require_model(const MujocoTask& task, int nq, int nv, int nu) {
+  const mjModel* m = task.model();
+  if (m->nq != nq || m->nv != nv || m->nu != nu) {
+    throw std::runtime_error("task " + task.info().name + ": model has nq " + std::to_string(m->nq) + ", nv " +
+                             std::to_string(m->nv) + ", nu " + std::to_string(m->nu) + "; the task needs " +
+                             std::to_string(nq) + ", " + std::to_string(nv) + ", " + std::to_string(nu));
+  }
+}
+
+double sum_squares(const mjtNum* v, int n, double lo, double hi) {
+  double s = 0;
+  for (int i = 0; i < n; ++i) {
+    const double c = clip(v[i], lo, hi);
+    s += c * c;
+  }
+  return s;
+}
+
+}  // namespace
+
+// ---- Hopper ----------------------------------------------------------------
+HopperTask::HopperTask(const std::string& model_path, int episode_limit)
+    : MujocoTask("hopper", model_path, 4, 11, episode_limit) {
+  require_model(*this, 6, 6, 3);
+}
+bool HopperTask::terminal_state() const {
+  const mjModel* m = model();
+  const mjData* d = data();
+  if (!state_finite(m, d)) return true;
+  for (int i = 2; i < m->nq; ++i)
+    if (std::abs(d->qpos[i]) >= 100) return true;
+  for (int i = 0; i < m->nv; ++i)
+    if (std::abs(d->qvel[i]) >= 100) return true;
+  return !(d->qpos[1] > 0.7 && std::abs(d->qpos[2]) < 0.2);
+}
+double HopperTask::progress_coordinate() const { return data()->qpos[0]; }
+double HopperTask::reward(double x_before, double x_after) const {
+  return (x_after - x_before) / dt() + 1.0 - 1e-3 * control_cost_sum();
+}
+void HopperTask::apply_reset_noise(Random& rng) {
+  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.005, rng);
+  add_uniform_noise(mutable_data()->qvel, model()->nv, 0.005, rng);
+}
+void HopperTask::write_observation(std::vector<double>& obs) const {
+  check_size(*this, write_positions_and_velocities(model(), data(), 1, 10.0, obs));
+}
+
+// ---- Walker2d --------------------------------------------------------------
+Walker2dTask::Walker2dTask(const std::string& model_path, int episode_limit)
+    : MujocoTask("walker2d", model_path, 4, 17, episode_limit) {
+  require_model(*this, 9, 9, 6);
+}
+bool Walker2dTask::terminal_state() const {
+  const mjData* d = data();
+  const double height = d->qpos[1];
+  const double angle = d->qpos[2];
+  return !(height > 0.8 && height < 2.0 && angle > -1.0 && angle < 1.0);
+}
+double Walker2dTask::progress_coordinate() const { return data()->qpos[0]; }
+double Walker2dTask::reward(double x_before, double x_after) const {
+  return (x_after - x_before) / dt() + 1.0 - 1e-3 * control_cost_sum();
+}
+void Walker2dTask::apply_reset_noise(Random& rng) {
+  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.005, rng);
+  add_uniform_noise(mutable_data()->qvel, model()->nv, 0.005, rng);
+}
+void Walker2dTask::write_observation(std::vector<double>& obs) const {
+  check_size(*this, write_positions_and_velocities(model(), data(), 1, 10.0, obs));
+}
+
+// ---- HalfCheetah -----------------------------------------------------------
+HalfCheetahTask::HalfCheetahTask(const std::string& model_path, int episode_limit)
+    : MujocoTask("half_cheetah", model_path, 5, 17, episode_limit) {
+  require_model(*this, 9, 9, 6);
+}
+bool HalfCheetahTask::terminal_state() const { return false; }
+double HalfCheetahTask::progress_coordinate() const { return data()->qpos[0]; }
+double HalfCheetahTask::reward(double x_before, double x_after) const {
+  return (x_after - x_before) / dt() - 0.1 * control_cost_sum();
+}
+void HalfCheetahTask::apply_reset_noise(Random& rng) {
+  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.1, rng);
+  add_normal_noise(mutable_data()->qvel, model()->nv, 0.1, rng);
+}
+void HalfCheetahTask::write_observation(std::vector<double>& obs) const {
+  check_size(*this, write_positions_and_velocities(model(), data(), 1, 0.0, obs));
+}
+
+// ---- Ant -------------------------------------------------------------------
+AntTask::AntTask(const std::string& model_path, int episode_limit)
+    : MujocoTask("ant", model_path, 5, 111, episode_limit) {
+  require_model(*this, 15, 14, 8);
+  torso_ = mj_name2id(model(), mjOBJ_BODY, "torso");
+  if (torso_ < 0) throw std::runtime_error("task ant: the model has no body named torso");
+}
+bool AntTask::terminal_state() const {
+  const mjData* d = data();
+  if (!state_finite(model(), d)) return true;
+  return !(d->qpos[2] >= 0.2 && d->qpos[2] <= 1.0);
+}
+double AntTask::progress_coordinate() const { return data()->xpos[3 * torso_]; }
+double AntTask::reward(double x_before, double x_after) const {
+  const double contact = sum_squares(data()->cfrc_ext, 6 * model()->nbody, -1.0, 1.0);
+  return (x_after - x_before) / dt() - 0.5 * control_cost_sum() - 0.5e-3 * contact + 1.0;
+}
+void AntTask::apply_reset_noise(Random& rng) {
+  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.1, rng);
+  add_normal_noise(mutable_data()->qvel, model()->nv, 0.1, rng);
+}
+void AntTask::write_observation(std::vector<double>& obs) const {
+  const mjModel* m = model();
+  const mjData* d = data();
+  size_t k = write_positions_and_velocities(m, d, 2, 0.0, obs);
+  k = append(d->cfrc_ext, 6 * m->nbody, -1.0, 1.0, obs, k);
+  check_size(*this, k);
+}
+
+// ---- Humanoid --------------------------------------------------------------
+HumanoidTask::HumanoidTask(const std::string& model_path, int episode_limit)
+    : MujocoTask("humanoid", model_path, 5, 376, episode_limit) {
+  require_model(*this, 24, 23, 17);
+}
+bool HumanoidTask::terminal_state() const {
+  const double z = data()->qpos[2];
+  return z < 1.0 || z > 2.0;
+}
+double HumanoidTask::progress_coordinate() const {
+  const mjModel* m = model();
+  const mjData* d = data();
+  double mass = 0, x = 0;
+  for (int b = 0; b < m->nbody; ++b) {
+    mass += m->body_mass[b];
+    x += m->body_mass[b] * d->xipos[3 * b];
+  }
+  return x / mass;
+}
+double HumanoidTask::reward(double x_before, double x_after) const {
+  const mjModel* m = model();
+  const double impact = std::min(0.5e-6 * sum_squares(data()->cfrc_ext, 6 * m->nbody, -HUGE_VAL, HUGE_VAL), 10.0);
+  return 1.25 * (x_after - x_before) / dt() - 0.1 * control_cost_sum() - impact + 5.0;
+}
+void HumanoidTask::apply_reset_noise(Random& rng) {
+  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.01, rng);
+  add_uniform_noise(mutable_data()->qvel, model()->nv, 0.01, rng);
+}
+void HumanoidTask::write_observation(std::vector<double>& obs) const {
+  const mjModel* m = model();
+  const mjData* d = data();
+  size_t k = write_positions_and_velocities(m, d, 2, 0.0, obs);
+  k = append(d->cinert, 10 * m->nbody, obs, k);
+  k = append(d->cvel, 6 * m->nbody, obs, k);
+  k = append(d->qfrc_actuator, m->nv, obs, k);
+  k = append(d->cfrc_ext, 6 * m->nbody, obs, k);
+  check_size(*this, k);
+}
+
+// ---- InvertedPendulum ------------------------------------------------------
+InvertedPendulumTask::InvertedPendulumTask(const std::string& model_path, int episode_limit)
+    : MujocoTask("inverted_pendulum", model_path, 2, 4, episode_limit) {
+  require_model(*this, 2, 2, 1);
+}
+bool InvertedPendulumTask::terminal_state() const {
+  const mjData* d = data();
+  return !state_finite(model(), d) || std::abs(d->qpos[1]) > 0.2;
+}
+double InvertedPendulumTask::progress_coordinate() const { return 0.0; }
+double InvertedPendulumTask::reward(double, double) const { return 1.0; }
+void InvertedPendulumTask::apply_reset_noise(Random& rng) {
+  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.01, rng);
+  add_uniform_noise(mutable_data()->qvel, model()->nv, 0.01, rng);
+}
+void InvertedPendulumTask::write_observation(std::vector<double>& obs) const {
+  check_size(*this, write_positions_and_velocities(model(), data(), 0, 0.0, obs));
+}
+
+}  // namespace opac
