@@ -365,6 +365,13 @@ Mlp<T>* BasicLearner<T>::actor_target_network() {
 }
 
 template <typename T>
+Policy BasicLearner<T>::policy_snapshot() const {
+  Mlp<float> net(actor_network().sizes());
+  net.parameters() = actor_network().parameters().template cast<float>();
+  return Policy(net, config_.actor_kind, config_.act_dim);
+}
+
+template <typename T>
 std::vector<const Mlp<T>*> BasicLearner<T>::networks() const {
   std::vector<const Mlp<T>*> nets;
   for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.critic(i));

@@ -1,6 +1,8 @@
 #include "opac/rl/learner_config.hpp"
 
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 #include <stdexcept>
 
@@ -133,6 +135,146 @@ std::string LearnerConfig::to_yaml() const {
   o << "seed: " << seed << "\n";
   o << "threads: " << threads << "\n";
   return o.str();
+}
+
+}  // namespace opac
+
+namespace opac {
+namespace {
+
+[[noreturn]] void bad_value(const std::string& key, const std::string& value, const std::string& expected) {
+  throw std::invalid_argument("learner config: " + key + " = '" + value + "' is not " + expected);
+}
+
+std::string trimmed(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t\"'");
+  const auto e = s.find_last_not_of(" \t\"'");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+double parse_double(const std::string& key, const std::string& text) {
+  const std::string v = trimmed(text);
+  size_t used = 0;
+  double x = 0;
+  try {
+    x = std::stod(v, &used);
+  } catch (const std::exception&) {
+    bad_value(key, text, "a number");
+  }
+  if (used != v.size()) bad_value(key, text, "a number");
+  return x;
+}
+
+long long parse_integer(const std::string& key, const std::string& text) {
+  const std::string v = trimmed(text);
+  size_t used = 0;
+  long long x = 0;
+  try {
+    x = std::stoll(v, &used);
+  } catch (const std::exception&) {
+    bad_value(key, text, "an integer");
+  }
+  if (used != v.size()) bad_value(key, text, "an integer");
+  return x;
+}
+
+int parse_int(const std::string& key, const std::string& text) {
+  const long long x = parse_integer(key, text);
+  if (x < INT32_MIN || x > INT32_MAX) bad_value(key, text, "a 32-bit integer");
+  return static_cast<int>(x);
+}
+
+bool parse_bool(const std::string& key, const std::string& text) {
+  const std::string v = trimmed(text);
+  if (v == "true" || v == "True" || v == "1" || v == "yes") return true;
+  if (v == "false" || v == "False" || v == "0" || v == "no") return false;
+  bad_value(key, text, "true or false");
+}
+
+std::vector<int> parse_sizes(const std::string& key, const std::string& text) {
+  std::string v = trimmed(text);
+  if (!v.empty() && v.front() == '[') v.erase(0, 1);
+  if (!v.empty() && v.back() == ']') v.pop_back();
+  std::vector<int> sizes;
+  std::stringstream in(v);
+  std::string item;
+  while (std::getline(in, item, ',')) sizes.push_back(parse_int(key, item));
+  if (sizes.empty()) bad_value(key, text, "a list of layer sizes");
+  return sizes;
+}
+
+}  // namespace
+
+std::vector<std::string> LearnerConfig::field_names() {
+  return {"hidden",     "num_critics", "target_rule",  "actor_kind",    "actor_target",   "target_noise",
+          "target_noise_clip", "policy_delay", "entropy", "policy_critics", "exploration_noise", "gamma",
+          "tau",        "critic_lr",   "actor_lr",     "alpha_lr",      "adam_beta1",     "adam_beta2",
+          "adam_epsilon", "batch_size", "initial_log_alpha", "target_entropy", "log_std_min", "log_std_max",
+          "seed",       "threads"};
+}
+
+void LearnerConfig::set(const std::string& key, const std::string& value) {
+  if (key == "hidden") {
+    hidden = parse_sizes(key, value);
+  } else if (key == "num_critics") {
+    num_critics = parse_int(key, value);
+  } else if (key == "target_rule") {
+    target_rule = target_rule_from_string(trimmed(value));
+  } else if (key == "actor_kind") {
+    const std::string v = trimmed(value);
+    if (v != "gaussian" && v != "deterministic") bad_value(key, value, "gaussian or deterministic");
+    actor_kind = v == "gaussian" ? ActorKind::kGaussian : ActorKind::kDeterministic;
+  } else if (key == "actor_target") {
+    actor_target = parse_bool(key, value);
+  } else if (key == "target_noise") {
+    target_noise = parse_double(key, value);
+  } else if (key == "target_noise_clip") {
+    target_noise_clip = parse_double(key, value);
+  } else if (key == "policy_delay") {
+    policy_delay = parse_int(key, value);
+  } else if (key == "entropy") {
+    entropy = parse_bool(key, value);
+  } else if (key == "policy_critics") {
+    const std::string v = trimmed(value);
+    if (v != "first" && v != "min") bad_value(key, value, "first or min");
+    policy_critics = v == "first" ? PolicyCritics::kFirst : PolicyCritics::kMin;
+  } else if (key == "exploration_noise") {
+    exploration_noise = parse_double(key, value);
+  } else if (key == "gamma") {
+    gamma = parse_double(key, value);
+  } else if (key == "tau") {
+    tau = parse_double(key, value);
+  } else if (key == "critic_lr") {
+    critic_lr = parse_double(key, value);
+  } else if (key == "actor_lr") {
+    actor_lr = parse_double(key, value);
+  } else if (key == "alpha_lr") {
+    alpha_lr = parse_double(key, value);
+  } else if (key == "adam_beta1") {
+    adam_beta1 = parse_double(key, value);
+  } else if (key == "adam_beta2") {
+    adam_beta2 = parse_double(key, value);
+  } else if (key == "adam_epsilon") {
+    adam_epsilon = parse_double(key, value);
+  } else if (key == "batch_size") {
+    batch_size = parse_int(key, value);
+  } else if (key == "initial_log_alpha") {
+    initial_log_alpha = parse_double(key, value);
+  } else if (key == "target_entropy") {
+    target_entropy = parse_double(key, value);
+  } else if (key == "log_std_min") {
+    log_std_min = parse_double(key, value);
+  } else if (key == "log_std_max") {
+    log_std_max = parse_double(key, value);
+  } else if (key == "seed") {
+    const long long s = parse_integer(key, value);
+    if (s < 0) bad_value(key, value, "a non-negative integer");
+    seed = static_cast<uint64_t>(s);
+  } else if (key == "threads") {
+    threads = parse_int(key, value);
+  } else {
+    throw std::invalid_argument("learner config: unknown field '" + key + "'");
+  }
 }
 
 }  // namespace opac

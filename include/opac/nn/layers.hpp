@@ -15,7 +15,8 @@ void dense_forward(const W& weight, const B& bias, const X& x, Y& y) {
 }
 
 // Given dy = dL/dy: dW += dy x^T, db += sum over the batch of dy, and, when
-// dx is not null, dx = W^T dy.
+// dx is not null, dx = W^T dy. y (forward) and *dx must already have their
+// shapes (gemm() checks them).
 template <typename T, typename W, typename GW, typename GB, typename X, typename DY>
 void dense_backward(const W& weight, GW& grad_weight, GB& grad_bias, const X& x, const DY& dy,
                     MatrixT<T>* dx) {

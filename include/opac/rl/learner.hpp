@@ -33,6 +33,7 @@
 #include "opac/rl/actors.hpp"
 #include "opac/rl/critic_ensemble.hpp"
 #include "opac/rl/learner_config.hpp"
+#include "opac/rl/policy.hpp"
 #include "opac/rl/replay_buffer.hpp"
 #include "opac/util/fork_join.hpp"
 #include "opac/util/random.hpp"
@@ -116,6 +117,8 @@ class BasicLearner {
   Mlp<T>& actor_network();
   const Mlp<T>& actor_network() const;
   Mlp<T>* actor_target_network();
+  // A copy of the current actor for deterministic evaluation.
+  Policy policy_snapshot() const;
   // Every network in a fixed order: critics, target critics, actor, actor target.
   std::vector<const Mlp<T>*> networks() const;
 

@@ -66,6 +66,12 @@ struct LearnerConfig {
 
   // "key: value" lines of every field, for run logs and config.yaml.
   std::string to_yaml() const;
+
+  // Sets the field named `key` from its text form (as to_yaml writes it;
+  // hidden as "256,256" or "[256, 256]"). Throws std::invalid_argument for an
+  // unknown key or a value that does not parse, naming both.
+  void set(const std::string& key, const std::string& value);
+  static std::vector<std::string> field_names();
 };
 
 }  // namespace opac

@@ -1,0 +1,188 @@
+// The trainer loop (collect, update, evaluate, checkpoint), written against
+// the abstract Environment so that the headless trainer (in-process tasks)
+// and the ROS agent node (sim nodes over topics) run the same code.
+//
+// One training step: act (uniform random for the first random_steps steps,
+// then a sample of the policy), step the training environment, store the
+// transition (terminal and truncated kept apart), then, from random_steps
+// on, updates_per_step gradient updates on uniform batches. An episode that
+// ends starts the next with reset(episode seed). Every eval_interval steps
+// the paper's protocol: eval_episodes deterministic episodes of a snapshot of
+// the policy on the evaluation environment, with the same seeds every time.
+//
+// Thread safety: train() runs in one thread; evaluate(), save_checkpoint(),
+// load_checkpoint(), progress() and request_stop() may be called from others.
+// They take the state lock between training steps, so they see (and write)
+// a consistent state; evaluations are serialised on the evaluation
+// environment and run without holding the training state.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <fstream>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "opac/rl/learner.hpp"
+#include "opac/rl/replay_buffer.hpp"
+#include "opac/sim/environment.hpp"
+#include "opac/util/random.hpp"
+
+namespace opac {
+
+struct TrainerConfig {
+  std::string task;                   // recorded in checkpoints, checked on load
+  int64_t total_steps = 1000000;      // environment steps of a whole run
+  int64_t random_steps = 10000;       // uniform random actions before learning
+  int updates_per_step = 1;
+  int64_t eval_interval = 5000;       // 0: no periodic evaluation
+  int eval_episodes = 20;
+  int64_t checkpoint_interval = 0;    // 0: no periodic checkpoints
+  bool checkpoint_replay_buffer = false;
+  size_t replay_capacity = ReplayBuffer::kDefaultCapacity;
+  uint64_t seed = 0;                  // environment seeds, random actions, replay sampling
+  std::string output_dir;             // "": write no files
+  double progress_interval_s = 5.0;   // wall seconds between progress callbacks
+
+  // Throws std::invalid_argument naming the first bad field.
+  void validate() const;
+  std::string to_yaml() const;
+  // Sets a field from its text form; throws std::invalid_argument on an
+  // unknown key or a bad value.
+  void set(const std::string& key, const std::string& value);
+};
+
+struct EvaluationResult {
+  int64_t step = 0;  // training step of the evaluated policy
+  std::vector<double> returns;
+  std::vector<int> lengths;
+  double mean = 0, std = 0, min = 0, max = 0;
+  double wall_s = 0;  // wall time of the run when the evaluation finished
+};
+
+struct TrainerProgress {
+  int64_t step = 0;
+  int64_t target_step = 0;  // where the current train() call stops
+  int64_t total_steps = 0;
+  int64_t episodes = 0;
+  double last_episode_return = 0;
+  int last_episode_length = 0;
+  bool has_evaluation = false;
+  EvaluationResult last_evaluation;
+  int64_t updates = 0;
+  double alpha = 0;
+  double critic_loss = 0;
+  double actor_loss = 0;
+  double env_steps_per_s = 0;
+  double updates_per_s = 0;
+  double eta_s = 0;
+  double wall_s = 0;
+  bool training = false;
+};
+
+class Trainer {
+ public:
+  // `train_env` and `eval_env` must outlive the trainer and be distinct.
+  Trainer(const TrainerConfig& config, const LearnerConfig& learner_config, Environment& train_env,
+          Environment& eval_env);
+  ~Trainer();
+  Trainer(const Trainer&) = delete;
+  Trainer& operator=(const Trainer&) = delete;
+
+  // Trains for `steps` environment steps (0: up to total_steps), or until
+  // request_stop(). Returns the steps taken. Throws std::logic_error if a
+  // training run is already going on or total_steps is reached.
+  int64_t train(int64_t steps);
+  void request_stop() { stop_.store(true); }
+  bool training() const { return training_.load(); }
+
+  // The paper's evaluation of a snapshot of the current policy; `episodes`
+  // >= 1 (throws std::invalid_argument otherwise).
+  EvaluationResult evaluate(int episodes);
+
+  // Checkpoint of the whole training state (learner, counters, generator,
+  // optionally the replay buffer), written atomically. Throws on failure,
+  // leaving any previous file intact.
+  void save_checkpoint(const std::string& path, bool include_replay_buffer);
+  // Loads a checkpoint; throws std::runtime_error, changing nothing, for a
+  // missing or damaged file or one of another task, preset or network size.
+  // Without a stored replay buffer, learning resumes after refilling the
+  // buffer with random_steps steps of the loaded policy.
+  void load_checkpoint(const std::string& path);
+  // Default checkpoint path: <output_dir>/checkpoint.bin (or ./checkpoint.bin).
+  std::string default_checkpoint_path() const;
+
+  TrainerProgress progress() const;
+  // Called from the training thread every progress_interval_s and at the end
+  // of train().
+  void set_progress_callback(std::function<void(const TrainerProgress&)> callback);
+  // Called after every evaluation (periodic ones and evaluate()).
+  void set_evaluation_callback(std::function<void(const EvaluationResult&)> callback);
+
+  const TrainerConfig& config() const { return config_; }
+  const Learner& learner() const { return learner_; }
+  int64_t step() const;
+  std::vector<EvaluationResult> evaluations() const;
+
+  // Seeds of the environments' episodes: training episode k, evaluation episode i.
+  uint64_t train_episode_seed(int64_t k) const;
+  uint64_t eval_episode_seed(int i) const;
+
+ private:
+  void training_step();
+  void finish_episode(const StepResult& result);
+  void start_episode();
+  EvaluationResult run_evaluation(Policy policy, int episodes, int64_t step);
+  void record_evaluation(const EvaluationResult& result);
+  void open_logs();
+  void report_progress(bool force);
+  double wall_seconds() const;
+  std::vector<uint8_t> serialize(bool include_replay_buffer) const;
+
+  TrainerConfig config_;
+  Environment& train_env_;
+  Environment& eval_env_;
+  Learner learner_;
+  std::unique_ptr<ReplayBuffer> buffer_;
+  Random rng_;
+
+  mutable std::mutex state_mutex_;  // everything below, between training steps
+  std::mutex eval_mutex_;           // the evaluation environment
+  std::atomic<bool> stop_{false};
+  std::atomic<bool> training_{false};
+
+  int64_t step_ = 0;
+  int64_t episodes_ = 0;          // finished training episodes
+  int64_t learning_starts_ = 0;   // first step that updates
+  int64_t updates_ = 0;
+  int64_t target_step_ = 0;
+  bool episode_open_ = false;
+  std::vector<double> obs_;
+  std::vector<double> action_;
+  std::vector<float> obs_f_, action_f_, next_obs_f_;
+  double episode_return_ = 0;
+  int episode_length_ = 0;
+  double last_episode_return_ = 0;
+  int last_episode_length_ = 0;
+  UpdateStats<float> last_update_;
+  Batch<float> batch_;
+  std::vector<EvaluationResult> evaluations_;
+  double wall_offset_s_ = 0;  // wall time of earlier sessions (from checkpoints)
+  std::chrono::steady_clock::time_point session_start_;
+
+  // Rates over the last progress interval.
+  std::chrono::steady_clock::time_point last_report_;
+  int64_t last_report_step_ = 0;
+  int64_t last_report_updates_ = 0;
+  double env_rate_ = 0, update_rate_ = 0;
+
+  std::function<void(const TrainerProgress&)> progress_callback_;
+  std::function<void(const EvaluationResult&)> evaluation_callback_;
+  std::ofstream eval_log_, episode_log_;
+};
+
+}  // namespace opac
