@@ -1,0 +1,32 @@
+# Hyperparameters shared by every algorithm (the paper's defaults), loaded
+# into the opac_agent node's private namespace by the launch files. Each key
+# is a field of opac::LearnerConfig (learner/) or opac::TrainerConfig
+# (trainer/). The preset (~preset: opac_mean, opac_median, sac, td3) sets
+# the fields that make the algorithm (critics, target rule, actor kind,
+# actor target, smoothing noise, policy delay, entropy, policy critics);
+# anything set here overrides the preset.
+learner:
+  hidden: [256, 256]
+  gamma: 0.99
+  tau: 0.005
+  critic_lr: 0.0003
+  actor_lr: 0.0003
+  alpha_lr: 0.0003
+  adam_beta1: 0.9
+  adam_beta2: 0.999
+  adam_epsilon: 1.0e-8
+  batch_size: 256
+  initial_log_alpha: 0.0
+  log_std_min: -5.0
+  log_std_max: 2.0
+  exploration_noise: 0.1    # td3's data collection noise
+  threads: 2                # threads of one gradient update (same maths)
+trainer:
+  random_steps: 10000       # uniform random actions before learning
+  updates_per_step: 1
+  eval_interval: 5000       # the paper's protocol: every 5000 steps ...
+  eval_episodes: 20         # ... 20 deterministic episodes
+  checkpoint_interval: 50000
+  checkpoint_replay_buffer: false
+  replay_capacity: 1000000
+  progress_interval_s: 5.0

@@ -1,0 +1,3 @@
+# Task settings for ant: the paper's training budget.
+trainer:
+  total_steps: 3000000

@@ -1,0 +1,3 @@
+# Task settings for humanoid: the paper's training budget.
+trainer:
+  total_steps: 10000000

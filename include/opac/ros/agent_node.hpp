@@ -1,0 +1,69 @@
+// The opac_agent node: the core's Trainer driving a training sim and an
+// evaluation sim (each a mujoco_sim node in its own namespace) over topics,
+// with services to train, evaluate, save and load checkpoints, a status
+// topic and progress logging. In `play` mode it instead runs a loaded
+// policy on a (realtime) sim: every observation is answered by a command.
+#pragma once
+
+#include <ros/ros.h>
+
+#include <atomic>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "opac/Evaluate.h"
+#include "opac/LoadCheckpoint.h"
+#include "opac/Observation.h"
+#include "opac/SaveCheckpoint.h"
+#include "opac/Train.h"
+#include "opac/ros/ros_environment.hpp"
+#include "opac/rl/trainer.hpp"
+
+namespace opac {
+
+class AgentNode {
+ public:
+  // Reads the parameters (see the table at the top of agent_node.cpp),
+  // connects to the sims and advertises the services. Throws
+  // std::runtime_error / std::invalid_argument on a bad parameter or a sim
+  // that does not come up.
+  AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh);
+  ~AgentNode();
+
+ private:
+  bool on_train(opac::Train::Request& req, opac::Train::Response& res);
+  bool on_evaluate(opac::Evaluate::Request& req, opac::Evaluate::Response& res);
+  bool on_save(opac::SaveCheckpoint::Request& req, opac::SaveCheckpoint::Response& res);
+  bool on_load(opac::LoadCheckpoint::Request& req, opac::LoadCheckpoint::Response& res);
+  void on_play_observation(const opac::Observation::ConstPtr& msg);
+  void publish_status();
+  // Starts a training run of `steps` in the worker thread; returns a
+  // human-readable answer and whether it started.
+  bool start_training(uint64_t steps, std::string& message);
+
+  ros::NodeHandle nh_, pnh_, services_;
+  std::string mode_;
+  std::string task_;
+  std::string preset_;
+  std::string log_dir_;
+  std::unique_ptr<Environment> train_env_, eval_env_;
+  std::unique_ptr<Trainer> trainer_;
+
+  std::mutex worker_mutex_;
+  std::thread worker_;
+  std::atomic<bool> busy_{false};
+
+  ros::ServiceServer train_srv_, evaluate_srv_, save_srv_, load_srv_;
+  ros::Publisher status_pub_;
+  ros::WallTimer status_timer_;
+
+  // play mode
+  std::unique_ptr<Policy> policy_;
+  ros::Subscriber play_sub_;
+  ros::Publisher play_pub_;
+  std::vector<double> play_action_;
+};
+
+}  // namespace opac

@@ -1,0 +1,43 @@
+<!-- Runs a trained policy from a checkpoint on a realtime sim (namespace
+     play) that publishes /clock, /tf, joint states and markers; optionally
+     records a bag of it and shows it in rviz.
+       roslaunch opac evaluate.launch task:=walker2d checkpoint:=/path/checkpoint.bin record:=true -->
+<launch>
+  <arg name="task" default="walker2d"/>
+  <arg name="algorithm" default="opac_mean"/>
+  <arg name="checkpoint"/>
+  <arg name="seed" default="0"/>
+  <arg name="realtime_factor" default="1.0"/>
+  <arg name="record" default="false"/>
+  <arg name="bag" default="$(env HOME)/opac_$(arg task).bag"/>
+  <arg name="rviz" default="false"/>
+
+  <param name="use_sim_time" value="true"/>
+
+  <group ns="play">
+    <node name="sim" pkg="opac" type="mujoco_sim" output="screen" required="true">
+      <param name="task" value="$(arg task)"/>
+      <param name="mode" value="realtime"/>
+      <param name="realtime_factor" value="$(arg realtime_factor)"/>
+      <param name="seed" value="$(arg seed)"/>
+      <param name="publish_clock" value="true"/>
+      <param name="publish_tf" value="true"/>
+      <param name="publish_markers" value="true"/>
+    </node>
+  </group>
+
+  <node name="opac_agent" pkg="opac" type="opac_agent" output="screen" required="true">
+    <rosparam file="$(find opac)/config/algorithms.yaml" command="load"/>
+    <param name="mode" value="play"/>
+    <param name="task" value="$(arg task)"/>
+    <param name="preset" value="$(arg algorithm)"/>
+    <param name="checkpoint" value="$(arg checkpoint)"/>
+    <param name="play_namespace" value="play"/>
+  </node>
+
+  <include if="$(arg record)" file="$(find opac)/launch/record.launch">
+    <arg name="ns" value="play"/>
+    <arg name="bag" value="$(arg bag)"/>
+  </include>
+  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find opac)/config/opac.rviz"/>
+</launch>

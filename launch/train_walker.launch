@@ -1,0 +1,17 @@
+<!-- Trains a Walker2d controller with OPAC (mean of the smaller two critics),
+     training at once:  roslaunch opac train_walker.launch
+     Then, for example:  rosservice call /opac/evaluate "episodes: 20" -->
+<launch>
+  <arg name="algorithm" default="opac_mean"/>
+  <arg name="seed" default="0"/>
+  <arg name="log_dir" default=""/>
+  <arg name="rviz" default="false"/>
+  <include file="$(find opac)/launch/train.launch">
+    <arg name="task" value="walker2d"/>
+    <arg name="algorithm" value="$(arg algorithm)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="autostart" value="true"/>
+    <arg name="log_dir" value="$(arg log_dir)"/>
+    <arg name="rviz" value="$(arg rviz)"/>
+  </include>
+</launch>

@@ -1,0 +1,21 @@
+# Training progress of an opac_agent node, published on /opac/status.
+std_msgs/Header header
+string task
+string preset
+bool training                 # a /opac/train request is running
+uint64 step                   # environment steps taken in training
+uint64 total_steps            # the step the current training run ends at
+float64 percent               # 100 * step / total_steps
+uint32 episode                # training episodes finished
+float64 last_episode_return
+uint32 last_episode_length
+uint64 last_evaluation_step   # 0 if there was none yet
+float64 last_evaluation_mean
+float64 last_evaluation_std
+uint64 updates                # gradient updates done
+float64 alpha                 # entropy temperature (0 for td3)
+float64 critic_loss
+float64 actor_loss
+float64 env_steps_per_s
+float64 updates_per_s
+float64 eta_s                 # estimated seconds to total_steps

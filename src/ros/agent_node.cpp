@@ -1,0 +1,264 @@
+// opac_agent parameters (private, ~name), defaults in brackets:
+//   mode              [train]   train: the trainer over two lockstep sims;
+//                               play: run a checkpoint's policy on a sim
+//   task              [walker2d] must equal the sims' task
+//   preset            [opac_mean] opac_mean | opac_median | sac | td3
+//   seed              [0]       run seed (environments, exploration, replay)
+//   train_namespace   [train]   namespace of the training sim
+//   eval_namespace    [eval]    namespace of the evaluation sim
+//   play_namespace    [play]    namespace of the sim driven in play mode
+//   service_namespace [/opac]   where train/evaluate/save_checkpoint/
+//                               load_checkpoint and status live
+//   log_dir           [~/.ros/opac/<task>_<preset>_seed<seed>] eval.csv,
+//                               episodes.csv, config.yaml, checkpoints
+//   checkpoint        [""]      a checkpoint to load at start-up (play: required)
+//   autostart         [false]   start training to trainer/total_steps at once
+//   sim_timeout       [30.0]    seconds to wait for a sim (start-up and each step)
+//   status_rate       [1.0]     Hz of /opac/status
+//   learner/<field>             any LearnerConfig field (config/algorithms.yaml)
+//   trainer/<field>             any TrainerConfig field (config/<task>.yaml)
+#include "opac/ros/agent_node.hpp"
+
+#include <cstdlib>
+#include <stdexcept>
+
+#include "opac/Status.h"
+#include "opac/rl/progress_line.hpp"
+#include "opac/ros/config_params.hpp"
+#include "opac/sim/task_registry.hpp"
+
+namespace opac {
+namespace {
+
+std::string default_log_dir(const std::string& task, const std::string& preset, uint64_t seed) {
+  const char* ros_home = std::getenv("ROS_HOME");
+  const char* home = std::getenv("HOME");
+  const std::string base = ros_home ? std::string(ros_home) : std::string(home ? home : ".") + "/.ros";
+  return base + "/opac/" + task + "_" + preset + "_seed" + std::to_string(seed);
+}
+
+std::string expand_home(const std::string& path) {
+  const char* home = std::getenv("HOME");
+  if (!path.empty() && path[0] == '~' && home != nullptr) return std::string(home) + path.substr(1);
+  return path;
+}
+
+}  // namespace
+
+AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
+  mode_ = pnh_.param<std::string>("mode", "train");
+  task_ = pnh_.param<std::string>("task", "walker2d");
+  preset_ = pnh_.param<std::string>("preset", "opac_mean");
+  const int seed = pnh_.param("seed", 0);
+  if (seed < 0) throw std::invalid_argument("~seed must be >= 0");
+  const double timeout = pnh_.param("sim_timeout", 30.0);
+  if (!(timeout > 0)) throw std::invalid_argument("~sim_timeout must be positive");
+  log_dir_ = expand_home(pnh_.param<std::string>("log_dir", ""));
+  if (log_dir_.empty()) log_dir_ = default_log_dir(task_, preset_, static_cast<uint64_t>(seed));
+  const std::string checkpoint = expand_home(pnh_.param<std::string>("checkpoint", ""));
+  if (mode_ != "train" && mode_ != "play") throw std::invalid_argument("~mode must be train or play, not " + mode_);
+
+  services_ = ros::NodeHandle(pnh_.param<std::string>("service_namespace", "/opac"));
+  if (mode_ == "train") {
+    train_env_ = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("train_namespace", "train"), timeout);
+    eval_env_ = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("eval_namespace", "eval"), timeout);
+  } else {
+    // Play mode trains nothing: in-process copies of the task give the
+    // trainer its shapes, and the sim in play_namespace gets the commands.
+    train_env_ = make_task(task_);
+    eval_env_ = make_task(task_);
+  }
+  if (train_env_->info().name != task_ || eval_env_->info().name != task_) {
+    throw std::invalid_argument("~task is " + task_ + " but the sims run " + train_env_->info().name + " and " +
+                                eval_env_->info().name);
+  }
+
+  LearnerConfig learner = LearnerConfig::preset_config(preset_, train_env_->info().obs_dim, train_env_->info().act_dim);
+  learner.threads = 2;
+  apply_learner_params(pnh_, learner);
+  TrainerConfig trainer;
+  trainer.task = task_;
+  trainer.seed = static_cast<uint64_t>(seed);
+  trainer.output_dir = log_dir_;
+  trainer.checkpoint_interval = 50000;
+  apply_trainer_params(pnh_, trainer);
+  trainer_ = std::make_unique<Trainer>(trainer, learner, *train_env_, *eval_env_);
+  if (!checkpoint.empty()) {
+    trainer_->load_checkpoint(checkpoint);
+    ROS_INFO("opac_agent: loaded %s (step %lld)", checkpoint.c_str(), static_cast<long long>(trainer_->step()));
+  }
+
+  trainer_->set_progress_callback([](const TrainerProgress& p) { ROS_INFO("%s", format_progress(p).c_str()); });
+  trainer_->set_evaluation_callback([](const EvaluationResult& e) { ROS_INFO("%s", format_evaluation(e).c_str()); });
+
+  train_srv_ = services_.advertiseService("train", &AgentNode::on_train, this);
+  evaluate_srv_ = services_.advertiseService("evaluate", &AgentNode::on_evaluate, this);
+  save_srv_ = services_.advertiseService("save_checkpoint", &AgentNode::on_save, this);
+  load_srv_ = services_.advertiseService("load_checkpoint", &AgentNode::on_load, this);
+  status_pub_ = services_.advertise<opac::Status>("status", 10);
+  const double status_rate = pnh_.param("status_rate", 1.0);
+  if (!(status_rate > 0)) throw std::invalid_argument("~status_rate must be positive");
+  status_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / status_rate), [this](const ros::WallTimerEvent&) {
+    publish_status();
+  });
+
+  ROS_INFO("opac_agent: %s on %s, %s mode, logs in %s", preset_.c_str(), task_.c_str(), mode_.c_str(),
+           log_dir_.c_str());
+  if (mode_ == "play") {
+    if (checkpoint.empty()) throw std::invalid_argument("~mode play needs ~checkpoint");
+    policy_ = std::make_unique<Policy>(trainer_->learner().policy_snapshot());
+    ros::NodeHandle play(nh_, pnh_.param<std::string>("play_namespace", "play"));
+    play_pub_ = play.advertise<std_msgs::Float64MultiArray>("command", 1);
+    play_sub_ = play.subscribe("observation", 1, &AgentNode::on_play_observation, this,
+                               ros::TransportHints().tcpNoDelay());
+  } else if (pnh_.param("autostart", false)) {
+    std::string message;
+    if (!start_training(0, message)) throw std::runtime_error("autostart: " + message);
+    ROS_INFO("opac_agent: %s", message.c_str());
+  }
+}
+
+AgentNode::~AgentNode() {
+  if (trainer_) trainer_->request_stop();
+  std::lock_guard<std::mutex> lock(worker_mutex_);
+  if (worker_.joinable()) worker_.join();
+}
+
+bool AgentNode::start_training(uint64_t steps, std::string& message) {
+  std::lock_guard<std::mutex> lock(worker_mutex_);
+  if (busy_.load()) {
+    message = "already training (step " + std::to_string(trainer_->step()) + "); wait for it to finish";
+    return false;
+  }
+  const int64_t now = trainer_->step();
+  const int64_t total = trainer_->config().total_steps;
+  if (now >= total) {
+    message = "training is complete (step " + std::to_string(now) + " of total_steps " + std::to_string(total) +
+              "); raise ~trainer/total_steps to go on";
+    return false;
+  }
+  if (steps > static_cast<uint64_t>(total)) {
+    message = "steps " + std::to_string(steps) + " exceeds total_steps " + std::to_string(total);
+    return false;
+  }
+  if (worker_.joinable()) worker_.join();
+  const int64_t target = steps == 0 ? total : std::min<int64_t>(total, now + static_cast<int64_t>(steps));
+  busy_.store(true);
+  worker_ = std::thread([this, steps] {
+    try {
+      trainer_->train(static_cast<int64_t>(steps));
+    } catch (const std::exception& e) {
+      ROS_ERROR("opac_agent: training stopped: %s", e.what());
+    }
+    busy_.store(false);
+  });
+  message = "training from step " + std::to_string(now) + " to step " + std::to_string(target);
+  return true;
+}
+
+bool AgentNode::on_train(opac::Train::Request& req, opac::Train::Response& res) {
+  if (mode_ != "train") {
+    res.success = false;
+    res.message = "this agent runs in play mode";
+    return true;
+  }
+  res.success = start_training(req.steps, res.message);
+  return true;
+}
+
+bool AgentNode::on_evaluate(opac::Evaluate::Request& req, opac::Evaluate::Response& res) {
+  constexpr uint32_t kMaxEpisodes = 10000;
+  if (req.episodes < 1 || req.episodes > kMaxEpisodes) {
+    res.success = false;
+    res.message = "episodes must be in [1, " + std::to_string(kMaxEpisodes) + "], got " + std::to_string(req.episodes);
+    return true;
+  }
+  try {
+    const EvaluationResult e = trainer_->evaluate(static_cast<int>(req.episodes));
+    res.returns = e.returns;
+    res.lengths.assign(e.lengths.begin(), e.lengths.end());
+    res.mean = e.mean;
+    res.std = e.std;
+    res.success = true;
+    res.message = format_evaluation(e);
+  } catch (const std::exception& e) {
+    res.success = false;
+    res.message = std::string("evaluation failed: ") + e.what();
+  }
+  return true;
+}
+
+bool AgentNode::on_save(opac::SaveCheckpoint::Request& req, opac::SaveCheckpoint::Response& res) {
+  const std::string path = req.path.empty() ? trainer_->default_checkpoint_path() : expand_home(req.path);
+  try {
+    trainer_->save_checkpoint(path, req.include_replay_buffer);
+    res.success = true;
+    res.path = path;
+    res.message = "saved step " + std::to_string(trainer_->step()) + " to " + path +
+                  (req.include_replay_buffer ? " with the replay buffer" : "");
+  } catch (const std::exception& e) {
+    res.success = false;
+    res.message = e.what();
+  }
+  return true;
+}
+
+bool AgentNode::on_load(opac::LoadCheckpoint::Request& req, opac::LoadCheckpoint::Response& res) {
+  if (req.path.empty()) {
+    res.success = false;
+    res.message = "path is empty";
+    return true;
+  }
+  if (busy_.load()) {
+    res.success = false;
+    res.message = "cannot load a checkpoint while training";
+    return true;
+  }
+  try {
+    trainer_->load_checkpoint(expand_home(req.path));
+    res.success = true;
+    res.message = "loaded " + req.path + " at step " + std::to_string(trainer_->step());
+  } catch (const std::exception& e) {
+    res.success = false;
+    res.message = e.what();
+  }
+  return true;
+}
+
+void AgentNode::on_play_observation(const opac::Observation::ConstPtr& msg) {
+  if (msg->terminal || msg->truncated || msg->observation.size() != static_cast<size_t>(policy_->obs_dim())) return;
+  policy_->act(msg->observation, play_action_);
+  std_msgs::Float64MultiArray command;
+  command.data = play_action_;
+  play_pub_.publish(command);
+}
+
+void AgentNode::publish_status() {
+  const TrainerProgress p = trainer_->progress();
+  opac::Status s;
+  s.header.stamp = ros::Time::now();
+  s.task = task_;
+  s.preset = preset_;
+  s.training = busy_.load();
+  s.step = static_cast<uint64_t>(p.step);
+  s.total_steps = static_cast<uint64_t>(p.total_steps);
+  s.percent = p.total_steps > 0 ? 100.0 * static_cast<double>(p.step) / static_cast<double>(p.total_steps) : 0.0;
+  s.episode = static_cast<uint32_t>(p.episodes);
+  s.last_episode_return = p.last_episode_return;
+  s.last_episode_length = static_cast<uint32_t>(p.last_episode_length);
+  if (p.has_evaluation) {
+    s.last_evaluation_step = static_cast<uint64_t>(p.last_evaluation.step);
+    s.last_evaluation_mean = p.last_evaluation.mean;
+    s.last_evaluation_std = p.last_evaluation.std;
+  }
+  s.updates = static_cast<uint64_t>(p.updates);
+  s.alpha = p.alpha;
+  s.critic_loss = p.critic_loss;
+  s.actor_loss = p.actor_loss;
+  s.env_steps_per_s = p.env_steps_per_s;
+  s.updates_per_s = p.updates_per_s;
+  s.eta_s = p.eta_s;
+  status_pub_.publish(s);
+}
+
+}  // namespace opac

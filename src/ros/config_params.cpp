@@ -1,0 +1,51 @@
+#include "opac/ros/config_params.hpp"
+
+#include <sstream>
+#include <stdexcept>
+
+namespace opac {
+namespace {
+
+// The text form of a parameter value, as LearnerConfig::set reads it.
+std::string to_text(XmlRpc::XmlRpcValue& v, const std::string& name) {
+  std::ostringstream o;
+  o.precision(17);
+  switch (v.getType()) {
+    case XmlRpc::XmlRpcValue::TypeBoolean:
+      return static_cast<bool>(v) ? "true" : "false";
+    case XmlRpc::XmlRpcValue::TypeInt:
+      return std::to_string(static_cast<int>(v));
+    case XmlRpc::XmlRpcValue::TypeDouble:
+      o << static_cast<double>(v);
+      return o.str();
+    case XmlRpc::XmlRpcValue::TypeString:
+      return static_cast<std::string>(v);
+    case XmlRpc::XmlRpcValue::TypeArray:
+      for (int i = 0; i < v.size(); ++i) {
+        if (i) o << ",";
+        o << to_text(v[i], name);
+      }
+      return o.str();
+    default:
+      throw std::invalid_argument("parameter " + name + " has a type opac cannot read");
+  }
+}
+
+template <typename Config>
+void apply(const ros::NodeHandle& nh, const std::string& group, Config& config) {
+  XmlRpc::XmlRpcValue values;
+  if (!nh.getParam(group, values)) return;
+  const std::string where = nh.resolveName(group);
+  if (values.getType() != XmlRpc::XmlRpcValue::TypeStruct) {
+    throw std::invalid_argument("parameter " + where + " must be a dictionary of fields");
+  }
+  for (auto& [key, value] : values) config.set(key, to_text(value, where + "/" + key));
+}
+
+}  // namespace
+
+void apply_learner_params(const ros::NodeHandle& nh, LearnerConfig& config) { apply(nh, "learner", config); }
+
+void apply_trainer_params(const ros::NodeHandle& nh, TrainerConfig& config) { apply(nh, "trainer", config); }
+
+}  // namespace opac
