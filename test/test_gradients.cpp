@@ -530,7 +530,6 @@ TEST_F(GaussianActorTest, BackwardOfActionTermAloneAndLogProbTermAlone) {
 // dominates d_u over (1 - tanh(u)^2) dL/da.
 TEST_F(GaussianActorTest, BackwardMatchesFiniteDifferencesForLargeU) {
   shift_means(3.5, -4.0);
-  const GaussianSample<double> s = run();
   const NaivePolicy p = naive_gaussian(actor.network(), obs, eps, -5.0, 2.0);
   for (int b = 0; b < kN; ++b) {
     ASSERT_GT(p.u(0, b), 2.5) << b;
