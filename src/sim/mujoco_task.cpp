@@ -31,8 +31,14 @@ MujocoTask::MujocoTask(const std::string& name, const std::string& model_path, i
     const bool limited = model_->actuator_ctrllimited[i] != 0;
     info_.ctrl_low.push_back(limited ? model_->actuator_ctrlrange[2 * i] : -1.0);
     info_.ctrl_high.push_back(limited ? model_->actuator_ctrlrange[2 * i + 1] : 1.0);
+    // An unnamed actuator is called after the joint it drives.
     const char* actuator = mj_id2name(model_.get(), mjOBJ_ACTUATOR, i);
-    info_.actuator_names.push_back(actuator != nullptr ? actuator : "actuator" + std::to_string(i));
+    const char* joint = model_->actuator_trntype[i] == mjTRN_JOINT
+                            ? mj_id2name(model_.get(), mjOBJ_JOINT, model_->actuator_trnid[2 * i])
+                            : nullptr;
+    info_.actuator_names.push_back(actuator != nullptr ? actuator
+                                   : joint != nullptr  ? joint
+                                                       : "actuator" + std::to_string(i));
   }
   for (int j = 0; j < model_->njnt; ++j) {
     const char* joint = mj_id2name(model_.get(), mjOBJ_JOINT, j);
@@ -72,13 +78,17 @@ StepResult MujocoTask::step(const std::vector<double>& action) {
     d->ctrl[i] = info_.ctrl_low[i] + (a + 1.0) * 0.5 * (info_.ctrl_high[i] - info_.ctrl_low[i]);
   }
   const double x_before = progress_coordinate();
+  const int warnings_before = divergence_warnings();
   for (int k = 0; k < frame_skip_; ++k) mj_step(model_.get(), d);
   mj_rnePostConstraint(model_.get(), d);
   ++steps_;
+  // mj_step resets a simulation whose state became NaN or blew up (and
+  // warns): the episode ended in a non-finite state, which is terminal.
+  const bool diverged = divergence_warnings() != warnings_before;
 
   StepResult result;
   result.reward = reward(x_before, progress_coordinate());
-  result.terminal = terminal_state();
+  result.terminal = diverged || terminal_state();
   result.truncated = !result.terminal && steps_ >= info_.episode_limit;
   over_ = result.done();
   write_observation(obs_);
@@ -107,6 +117,11 @@ void MujocoTask::add_uniform_noise(mjtNum* values, int n, double scale, Random& 
 
 void MujocoTask::add_normal_noise(mjtNum* values, int n, double scale, Random& rng) {
   for (int i = 0; i < n; ++i) values[i] += scale * rng.normal();
+}
+
+int MujocoTask::divergence_warnings() const {
+  return data_->warning[mjWARN_BADQPOS].number + data_->warning[mjWARN_BADQVEL].number +
+         data_->warning[mjWARN_BADQACC].number;
 }
 
 double MujocoTask::control_cost_sum() const {

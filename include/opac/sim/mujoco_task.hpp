@@ -5,7 +5,8 @@
 // One control step: ctrl = low + (clip(a, -1, 1) + 1) (high - low) / 2;
 // mj_step frame_skip times; mj_rnePostConstraint so that cfrc_ext holds the
 // real contact forces. Quantities read "after" the step are read from mjData
-// as mj_step leaves it, as Gym does.
+// as mj_step leaves it, as Gym does. A step in which MuJoCo had to reset a
+// diverged (NaN or exploding) state ends the episode as terminal.
 #pragma once
 
 #include <mujoco/mujoco.h>
@@ -72,6 +73,8 @@ class MujocoTask : public Environment {
 
  private:
   void refresh_observation();
+  // MuJoCo's count of bad-position, bad-velocity and bad-acceleration resets.
+  int divergence_warnings() const;
 
   std::unique_ptr<mjModel, MjModelDeleter> model_;
   std::unique_ptr<mjData, MjDataDeleter> data_;
