@@ -10,16 +10,20 @@ add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs
-  rosgraph_msgs tf2 tf2_ros message_generation)
+  rosgraph_msgs tf2 tf2_ros tf2_msgs message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_library(OPENBLAS_LIBRARY NAMES openblas REQUIRED)
 find_package(mujoco REQUIRED)
 
+add_message_files(FILES Observation.msg Status.msg)
+add_service_files(FILES Reset.srv GetTaskInfo.srv Train.srv Evaluate.srv SaveCheckpoint.srv LoadCheckpoint.srv)
+generate_messages(DEPENDENCIES std_msgs)
+
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES opac_core
+  LIBRARIES opac_core opac_ros
   CATKIN_DEPENDS roscpp std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs
-                 rosgraph_msgs tf2 tf2_ros message_runtime
+                 rosgraph_msgs tf2 tf2_ros tf2_msgs message_runtime
 )
 
 # ---------------------------------------------------------------------------
@@ -36,6 +40,10 @@ add_library(opac_core
   src/rl/replay_buffer.cpp
   src/rl/learner_config.cpp
   src/rl/learner.cpp
+  src/rl/policy.cpp
+  src/rl/trainer.cpp
+  src/rl/progress_line.cpp
+  src/io/checkpoint_file.cpp
   src/util/blas_threads.cpp
   src/util/fork_join.cpp
   src/sim/mujoco_task.cpp
@@ -45,7 +53,39 @@ add_library(opac_core
 target_include_directories(opac_core PUBLIC include)
 target_compile_definitions(opac_core PUBLIC EIGEN_USE_BLAS)
 target_link_libraries(opac_core PUBLIC Eigen3::Eigen ${OPENBLAS_LIBRARY} mujoco::mujoco)
-target_compile_definitions(opac_core PRIVATE OPAC_DEFAULT_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
+execute_process(COMMAND git describe --always --dirty
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} OUTPUT_VARIABLE OPAC_CODE_VERSION
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT OPAC_CODE_VERSION)
+  set(OPAC_CODE_VERSION "unknown")
+endif()
+target_compile_definitions(opac_core PRIVATE
+  OPAC_DEFAULT_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models"
+  OPAC_CODE_VERSION="${OPAC_CODE_VERSION}")
+
+# ---------------------------------------------------------------------------
+# opac_ros: the nodes' plumbing (messages, topics, services, parameters) over
+# the core. No learning or physics logic lives here.
+# ---------------------------------------------------------------------------
+add_library(opac_ros
+  src/ros/scene_messages.cpp
+  src/ros/mujoco_sim_node.cpp
+  src/ros/ros_environment.cpp
+  src/ros/config_params.cpp
+  src/ros/agent_node.cpp
+)
+target_include_directories(opac_ros PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(opac_ros PUBLIC opac_core ${catkin_LIBRARIES})
+add_dependencies(opac_ros ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+
+add_executable(mujoco_sim src/ros/mujoco_sim_main.cpp)
+target_link_libraries(mujoco_sim opac_ros)
+add_executable(opac_agent src/ros/opac_agent_main.cpp)
+target_link_libraries(opac_agent opac_ros)
+
+# The headless trainer: the trainer loop over the in-process tasks, no ROS.
+add_executable(opac_train src/tools/opac_train.cpp)
+target_link_libraries(opac_train opac_core)
 
 # ---------------------------------------------------------------------------
 # Developer tool: compares one of our models with a reference MJCF file
@@ -60,13 +100,17 @@ target_link_libraries(opac_compare_models mujoco::mujoco)
 # ---------------------------------------------------------------------------
 add_executable(opac_bench_learner bench/bench_learner.cpp)
 target_link_libraries(opac_bench_learner opac_core)
+add_executable(opac_bench_env bench/bench_env.cpp)
+target_link_libraries(opac_bench_env opac_core)
+add_executable(opac_bench_ros bench/bench_ros.cpp)
+target_link_libraries(opac_bench_ros opac_ros)
 
-install(TARGETS opac_core opac_bench_learner opac_compare_models
+install(TARGETS opac_core opac_ros mujoco_sim opac_agent opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/opac/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
-install(DIRECTORY config models DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY config models launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------------------
 # Tests: gtest for the core (no master needed).
@@ -82,6 +126,8 @@ if(CATKIN_ENABLE_TESTING)
     test_learner
     test_learning
     test_learner_threads
+    test_trainer
+    test_tasks
   )
   foreach(name ${OPAC_CORE_TESTS})
     catkin_add_gtest(${name} test/${name}.cpp)
@@ -92,4 +138,9 @@ if(CATKIN_ENABLE_TESTING)
     target_link_libraries(${name} opac_core gtest_main mujoco::mujoco)
     target_compile_definitions(${name} PRIVATE OPAC_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
   endforeach()
+
+  # rostest: the nodes, each .test file starting the nodes and a gtest node.
+  find_package(rostest REQUIRED)
+  add_rostest_gtest(test_sim_node test/sim_node.test test/test_sim_node.cpp)
+  target_link_libraries(test_sim_node opac_ros)
 endif()

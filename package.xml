@@ -22,6 +22,7 @@
   <depend>rosgraph_msgs</depend>
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
+  <depend>tf2_msgs</depend>
   <depend>eigen</depend>
   <depend>mujoco</depend>
   <depend>libopenblas-dev</depend>

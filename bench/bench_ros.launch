@@ -1,0 +1,20 @@
+<!-- ./opac bench ros: a lockstep mujoco_sim in namespace bench (no tf,
+     markers or clock) and the benchmark driving it. -->
+<launch>
+  <arg name="task" default="walker2d"/>
+  <arg name="steps" default="20000"/>
+  <group ns="bench">
+    <node name="sim" pkg="opac" type="mujoco_sim" required="true">
+      <param name="task" value="$(arg task)"/>
+      <param name="mode" value="lockstep"/>
+      <param name="publish_clock" value="false"/>
+      <param name="publish_tf" value="false"/>
+      <param name="publish_markers" value="false"/>
+    </node>
+  </group>
+  <node name="bench_ros" pkg="opac" type="opac_bench_ros" output="screen" required="true">
+    <param name="task" value="$(arg task)"/>
+    <param name="steps" value="$(arg steps)"/>
+    <param name="sim_namespace" value="bench"/>
+  </node>
+</launch>

@@ -1,0 +1,411 @@
+// mujoco_sim: one MuJoCo task (opac::MujocoTask) as a ROS node.
+//
+// Parameters (private, ~name; every one optional):
+//
+//   name             default     meaning
+//   ---------------  ----------  ------------------------------------------------
+//   task             walker2d    walker2d, hopper, half_cheetah, ant, humanoid or
+//                                inverted_pendulum
+//   model_path       ""          MJCF file of the robot; "" = the task's shipped
+//                                model (models/<task>.xml)
+//   mode             lockstep    lockstep: each valid command is exactly one
+//                                control step, nothing moves without one
+//                                (training; deterministic per seed).
+//                                realtime: a wall-clock timer steps the physics
+//                                at realtime_factor, holding the last command
+//                                (zeros until the first one) (viewing)
+//   realtime_factor  1.0         realtime: simulated seconds per wall second (> 0)
+//   seed             0           seed of the first episode's reset noise (an
+//                                integer >= 0); realtime auto-resets start
+//                                episode k with seed + k - 1
+//   episode_limit    1000        control steps before an episode is truncated (> 0)
+//   publish_clock    false       publish rosgraph_msgs/Clock on /clock: the
+//                                simulated time, strictly increasing across
+//                                episodes (only one node of a graph may do this)
+//   publish_tf       true        publish one transform per body on /tf
+//   publish_markers  true        publish the geoms as a MarkerArray on `markers`
+//   visual_rate      50.0        Hz of simulated time (> 0): joint_states and tf
+//                                at most this often, and always at a reset and
+//                                at the end of an episode
+//   marker_rate      2.0         Hz of simulated time (> 0): markers at most this
+//                                often, and always at a reset
+//   frame_prefix     ""          prefix of the body frames (e.g. "eval/" for a
+//                                second sim publishing tf)
+//   world_frame      world       parent frame of every body transform; the frame
+//                                of the world body's geoms
+//   auto_reset       true        realtime: start the next episode (seed + k - 1)
+//                                as soon as one ends; false: stay at the end
+//                                until `reset` is called. Ignored in lockstep.
+//
+// An invalid parameter (wrong type, unknown task or mode, a rate, factor or
+// limit <= 0, a negative seed, an empty world_frame, a frame starting with
+// '/') or a model that cannot be loaded is logged with ROS_FATAL and the node
+// exits with status 1. Unknown private parameters are warned about.
+//
+// Topics (relative names: run sims in namespaces, e.g. train/ and eval/):
+//
+//   observation   opac/Observation, published (latched) after every reset and
+//                 every control step: header.stamp = simulated time, episode
+//                 (from 1), step (0 after a reset), observation, reward of the
+//                 step that led here, terminal, truncated, rejected_commands.
+//   joint_states  sensor_msgs/JointState of the hinge and slide joints: qpos,
+//                 qvel, effort = qfrc_actuator (free and ball joints: see tf).
+//   markers       visualization_msgs/MarkerArray (latched), namespace "geoms",
+//                 each geom frame-locked to its body frame; capsules are a
+//                 cylinder and two spheres.
+//   /tf           world_frame -> frame_prefix + body name, for every body but
+//                 the world, from MuJoCo's xpos / xquat.
+//   /clock        when publish_clock, at every reset and control step.
+//   command       (subscribed, tcpNoDelay) std_msgs/Float64MultiArray, one
+//                 value per actuator in [-1, 1] (values outside are clipped).
+//
+// Services: `reset` (opac/Reset: seed -> first observation, also published)
+// and `get_task_info` (opac/GetTaskInfo: sizes, control ranges, joint and
+// actuator names, dt, episode limit, mode; always succeeds).
+//
+// Time: stamps and /clock are the simulated time, kept cumulative over
+// episodes (each new episode starts one control step after the previous one
+// ended), so they never go back.
+//
+// Refused commands: a command of the wrong length or with a NaN or infinite
+// value, and in lockstep any command after a terminal or truncated
+// observation until `reset`, is refused with a throttled ROS_ERROR saying
+// why; the simulation does not step, rejected_commands (counted since start)
+// goes up, and the current observation is republished unchanged but for that
+// counter, so a lockstep client waiting for its reply learns of the refusal at
+// once.
+#include "opac/ros/mujoco_sim_node.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "opac/ros/scene_messages.hpp"
+#include "opac/sim/task_registry.hpp"
+
+namespace opac {
+namespace {
+
+// Realtime: at most this many control steps per timer tick (then the sim
+// falls behind the wall clock rather than spiralling), and the shortest tick.
+constexpr int kMaxRealtimeStepsPerTick = 1000;
+constexpr double kMinRealtimeTick = 0.001;
+
+const std::vector<std::string>& parameter_names() {
+  static const std::vector<std::string> names = {
+      "task",        "model_path",  "mode",         "realtime_factor", "seed",        "episode_limit",
+      "publish_clock", "publish_tf", "publish_markers", "visual_rate",  "marker_rate", "frame_prefix",
+      "world_frame", "auto_reset"};
+  return names;
+}
+
+[[noreturn]] void bad_parameter(const std::string& name, const std::string& what) {
+  throw std::invalid_argument("parameter ~" + name + " " + what);
+}
+
+template <typename T>
+T read_param(const ros::NodeHandle& nh, const std::string& name, const T& fallback, const char* type) {
+  if (!nh.hasParam(name)) return fallback;
+  T value{};
+  if (!nh.getParam(name, value)) bad_parameter(name, std::string("must be ") + type);
+  return value;
+}
+
+void warn_unknown_parameters(const ros::NodeHandle& private_nh) {
+  std::vector<std::string> all;
+  if (!ros::param::getParamNames(all)) return;
+  const std::string prefix = private_nh.getNamespace() + "/";
+  const std::vector<std::string>& known = parameter_names();
+  std::set<std::string> unknown;
+  for (const std::string& full : all) {
+    if (full.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string name = full.substr(prefix.size(), full.find('/', prefix.size()) - prefix.size());
+    if (std::find(known.begin(), known.end(), name) == known.end()) unknown.insert(name);
+  }
+  for (const std::string& name : unknown) {
+    ROS_WARN("mujoco_sim: unknown parameter ~%s is ignored", name.c_str());
+  }
+}
+
+}  // namespace
+
+const char* to_string(SimMode mode) { return mode == SimMode::kLockstep ? "lockstep" : "realtime"; }
+
+SimNodeConfig read_sim_node_config(const ros::NodeHandle& pnh) {
+  SimNodeConfig c;
+  c.task = read_param<std::string>(pnh, "task", c.task, "a string");
+  c.model_path = read_param<std::string>(pnh, "model_path", c.model_path, "a string");
+  const std::string mode = read_param<std::string>(pnh, "mode", to_string(c.mode), "a string");
+  if (mode == "lockstep") {
+    c.mode = SimMode::kLockstep;
+  } else if (mode == "realtime") {
+    c.mode = SimMode::kRealtime;
+  } else {
+    bad_parameter("mode", "is '" + mode + "'; it must be lockstep or realtime");
+  }
+  c.realtime_factor = read_param<double>(pnh, "realtime_factor", c.realtime_factor, "a number");
+  const int seed = read_param<int>(pnh, "seed", static_cast<int>(c.seed), "an integer");
+  if (seed < 0) bad_parameter("seed", "is " + std::to_string(seed) + "; it must be >= 0");
+  c.seed = static_cast<uint64_t>(seed);
+  c.episode_limit = read_param<int>(pnh, "episode_limit", c.episode_limit, "an integer");
+  c.publish_clock = read_param<bool>(pnh, "publish_clock", c.publish_clock, "true or false");
+  c.publish_tf = read_param<bool>(pnh, "publish_tf", c.publish_tf, "true or false");
+  c.publish_markers = read_param<bool>(pnh, "publish_markers", c.publish_markers, "true or false");
+  c.visual_rate = read_param<double>(pnh, "visual_rate", c.visual_rate, "a number");
+  c.marker_rate = read_param<double>(pnh, "marker_rate", c.marker_rate, "a number");
+  c.frame_prefix = read_param<std::string>(pnh, "frame_prefix", c.frame_prefix, "a string");
+  c.world_frame = read_param<std::string>(pnh, "world_frame", c.world_frame, "a string");
+  c.auto_reset = read_param<bool>(pnh, "auto_reset", c.auto_reset, "true or false");
+  validate_sim_node_config(c);
+  return c;
+}
+
+void validate_sim_node_config(const SimNodeConfig& c) {
+  const std::vector<std::string> tasks = task_names();
+  if (std::find(tasks.begin(), tasks.end(), c.task) == tasks.end()) {
+    std::string known;
+    for (const std::string& t : tasks) known += (known.empty() ? "" : ", ") + t;
+    bad_parameter("task", "is '" + c.task + "'; known tasks: " + known);
+  }
+  const auto positive = [](const std::string& name, double v) {
+    if (!(v > 0) || !std::isfinite(v)) {
+      std::ostringstream s;
+      s << "is " << v << "; it must be a finite number > 0";
+      bad_parameter(name, s.str());
+    }
+  };
+  positive("realtime_factor", c.realtime_factor);
+  positive("visual_rate", c.visual_rate);
+  positive("marker_rate", c.marker_rate);
+  if (c.episode_limit <= 0) {
+    bad_parameter("episode_limit", "is " + std::to_string(c.episode_limit) + "; it must be an integer > 0");
+  }
+  if (c.world_frame.empty()) bad_parameter("world_frame", "is empty; it must name a frame");
+  if (c.world_frame[0] == '/') bad_parameter("world_frame", "is '" + c.world_frame + "'; tf2 frames do not start with '/'");
+  if (!c.frame_prefix.empty() && c.frame_prefix[0] == '/') {
+    bad_parameter("frame_prefix", "is '" + c.frame_prefix + "'; tf2 frames do not start with '/'");
+  }
+}
+
+MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
+    : config_(read_sim_node_config(private_nh)), nh_(nh) {
+  warn_unknown_parameters(private_nh);
+  task_ = make_task(config_.task, config_.model_path, config_.episode_limit);
+  const EnvironmentInfo& info = task_->info();
+  const mjModel* m = task_->model();
+
+  visual_period_ = 1.0 / config_.visual_rate;
+  marker_period_ = 1.0 / config_.marker_rate;
+
+  obs_msg_.observation.assign(info.obs_dim, 0.0);
+  scene::init_joint_state(m, joint_msg_);
+  scene::init_body_transforms(m, config_.frame_prefix, config_.world_frame, tf_msg_.transforms);
+  marker_msg_ = scene::make_geom_markers(m, config_.frame_prefix, config_.world_frame, ros::Time());
+  held_action_.assign(info.act_dim, 0.0);
+
+  obs_pub_ = nh_.advertise<opac::Observation>("observation", 100, /*latch=*/true);
+  joint_pub_ = nh_.advertise<sensor_msgs::JointState>("joint_states", 10);
+  if (config_.publish_tf) tf_pub_ = nh_.advertise<tf2_msgs::TFMessage>("/tf", 100);
+  if (config_.publish_markers) marker_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("markers", 1, true);
+  if (config_.publish_clock) clock_pub_ = nh_.advertise<rosgraph_msgs::Clock>("/clock", 100);
+
+  start_episode(config_.seed);
+
+  command_sub_ = nh_.subscribe("command", 100, &MujocoSimNode::on_command, this, ros::TransportHints().tcpNoDelay());
+  reset_srv_ = nh_.advertiseService("reset", &MujocoSimNode::on_reset, this);
+  info_srv_ = nh_.advertiseService("get_task_info", &MujocoSimNode::on_get_task_info, this);
+
+  if (config_.mode == SimMode::kRealtime) {
+    realtime_origin_ = ros::WallTime::now();
+    realtime_steps_ = 0;
+    const double tick = std::max(kMinRealtimeTick, info.dt / config_.realtime_factor);
+    realtime_timer_ = nh_.createWallTimer(ros::WallDuration(tick), &MujocoSimNode::on_realtime_timer, this);
+  }
+
+  std::string mode = to_string(config_.mode);
+  if (config_.mode == SimMode::kRealtime) {
+    std::ostringstream s;
+    s << " x" << config_.realtime_factor << (config_.auto_reset ? ", auto-reset" : ", no auto-reset");
+    mode += s.str();
+  }
+  ROS_INFO("mujoco_sim: task %s (%s), %s, obs_dim %d, act_dim %d, dt %g s, episode limit %d, seed %llu; "
+           "topics %s/{observation,joint_states,markers,command}%s%s",
+           info.name.c_str(), config_.model_path.empty() ? "shipped model" : config_.model_path.c_str(),
+           mode.c_str(), info.obs_dim, info.act_dim, info.dt, info.episode_limit,
+           static_cast<unsigned long long>(config_.seed), nh_.getNamespace().c_str(),
+           config_.publish_tf ? ", /tf" : "", config_.publish_clock ? ", /clock" : "");
+}
+
+double MujocoSimNode::sim_time() const { return time_offset_ + task_->data()->time; }
+
+void MujocoSimNode::start_episode(uint64_t seed) {
+  // The new episode starts one control step after the last one ended.
+  if (any_episode_) time_offset_ += task_->data()->time + task_->info().dt;
+  any_episode_ = true;
+  const std::vector<double>& obs = task_->reset(seed);
+
+  const ros::Time stamp(sim_time());
+  ++obs_msg_.episode;
+  obs_msg_.header.stamp = stamp;
+  obs_msg_.step = 0;
+  obs_msg_.reward = 0.0;
+  obs_msg_.terminal = false;
+  obs_msg_.truncated = false;
+  std::copy(obs.begin(), obs.end(), obs_msg_.observation.begin());
+
+  obs_pub_.publish(obs_msg_);
+  publish_clock(stamp);
+  publish_scene(stamp, /*force=*/true, /*force_markers=*/true);
+}
+
+void MujocoSimNode::step(const std::vector<double>& action) {
+  StepResult r;
+  try {
+    r = task_->step(action);
+  } catch (const std::exception& e) {  // not expected: the command was validated
+    ROS_ERROR_THROTTLE(1.0, "mujoco_sim: refused command: %s", e.what());
+    reject();
+    return;
+  }
+  const ros::Time stamp(sim_time());
+  obs_msg_.header.stamp = stamp;
+  obs_msg_.step = static_cast<uint32_t>(task_->steps());
+  obs_msg_.reward = r.reward;
+  obs_msg_.terminal = r.terminal;
+  obs_msg_.truncated = r.truncated;
+  const std::vector<double>& obs = task_->observation();
+  std::copy(obs.begin(), obs.end(), obs_msg_.observation.begin());
+
+  obs_pub_.publish(obs_msg_);  // first: a lockstep client is waiting for it
+  publish_clock(stamp);
+  publish_scene(stamp, /*force=*/r.done(), /*force_markers=*/false);
+
+  if (r.done() && config_.mode == SimMode::kRealtime && config_.auto_reset) {
+    start_episode(config_.seed + obs_msg_.episode);
+  }
+}
+
+void MujocoSimNode::reject() {
+  ++obs_msg_.rejected_commands;
+  obs_pub_.publish(obs_msg_);
+}
+
+void MujocoSimNode::publish_clock(const ros::Time& stamp) {
+  if (!config_.publish_clock) return;
+  clock_msg_.clock = stamp;
+  clock_pub_.publish(clock_msg_);
+}
+
+void MujocoSimNode::publish_scene(const ros::Time& stamp, bool force, bool force_markers) {
+  const double t = stamp.toSec();
+  const mjModel* m = task_->model();
+  const mjData* d = task_->data();
+  if (force || t - last_visual_ >= visual_period_ * (1 - 1e-9)) {
+    last_visual_ = t;
+    if (joint_pub_.getNumSubscribers() > 0) {
+      scene::fill_joint_state(m, d, stamp, joint_msg_);
+      joint_pub_.publish(joint_msg_);
+    }
+    if (config_.publish_tf && tf_pub_.getNumSubscribers() > 0) {
+      scene::fill_body_transforms(m, d, stamp, tf_msg_.transforms);
+      tf_pub_.publish(tf_msg_);
+    }
+  }
+  if (config_.publish_markers && (force_markers || t - last_markers_ >= marker_period_ * (1 - 1e-9))) {
+    last_markers_ = t;
+    // Latched: a late subscriber gets the last array, so unforced updates
+    // (only the stamps change) are skipped while nobody listens.
+    if (force_markers || marker_pub_.getNumSubscribers() > 0) {
+      scene::stamp_markers(stamp, marker_msg_);
+      marker_pub_.publish(marker_msg_);
+    }
+  }
+}
+
+void MujocoSimNode::on_command(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+  const std::vector<double>& a = msg->data;
+  const EnvironmentInfo& info = task_->info();
+  if (a.size() != static_cast<size_t>(info.act_dim)) {
+    ROS_ERROR_THROTTLE(1.0,
+                       "mujoco_sim: refused command: it has %zu values, task %s takes %d (one per actuator, in [-1, 1]); "
+                       "%u refused so far",
+                       a.size(), info.name.c_str(), info.act_dim, obs_msg_.rejected_commands + 1);
+    reject();
+    return;
+  }
+  bool outside = false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if (!std::isfinite(a[i])) {
+      ROS_ERROR_THROTTLE(1.0, "mujoco_sim: refused command: value [%zu] (actuator %s) is %s; %u refused so far", i,
+                         info.actuator_names[i].c_str(), std::isnan(a[i]) ? "NaN" : "infinite",
+                         obs_msg_.rejected_commands + 1);
+      reject();
+      return;
+    }
+    outside = outside || a[i] < -1.0 || a[i] > 1.0;
+  }
+  if (outside) ROS_WARN_THROTTLE(10.0, "mujoco_sim: command values outside [-1, 1] are clipped");
+
+  if (config_.mode == SimMode::kRealtime) {
+    std::copy(a.begin(), a.end(), held_action_.begin());
+    return;
+  }
+  if (task_->episode_over()) {
+    ROS_ERROR_THROTTLE(1.0,
+                       "mujoco_sim: refused command: episode %u is over (%s at step %u); call the reset service "
+                       "first; %u refused so far",
+                       obs_msg_.episode, obs_msg_.terminal ? "terminal" : "truncated", obs_msg_.step,
+                       obs_msg_.rejected_commands + 1);
+    reject();
+    return;
+  }
+  step(a);
+}
+
+void MujocoSimNode::on_realtime_timer(const ros::WallTimerEvent&) {
+  const double wall = (ros::WallTime::now() - realtime_origin_).toSec();
+  const auto due = static_cast<int64_t>(wall * config_.realtime_factor / task_->info().dt);
+  int taken = 0;
+  while (realtime_steps_ < due && taken < kMaxRealtimeStepsPerTick) {
+    if (task_->episode_over()) break;  // auto_reset false: wait for `reset`
+    step(held_action_);
+    ++realtime_steps_;
+    ++taken;
+  }
+  if (realtime_steps_ < due) {
+    if (!task_->episode_over()) {
+      ROS_WARN_THROTTLE(5.0, "mujoco_sim: realtime at factor %g cannot keep up; simulated time falls behind",
+                        config_.realtime_factor);
+    }
+    realtime_steps_ = due;  // do not catch up later in a burst
+  }
+}
+
+bool MujocoSimNode::on_reset(opac::Reset::Request& req, opac::Reset::Response& res) {
+  start_episode(req.seed);
+  res.success = true;
+  res.message = "episode " + std::to_string(obs_msg_.episode) + " started with seed " + std::to_string(req.seed);
+  res.observation = obs_msg_;
+  return true;
+}
+
+bool MujocoSimNode::on_get_task_info(opac::GetTaskInfo::Request&, opac::GetTaskInfo::Response& res) {
+  const EnvironmentInfo& info = task_->info();
+  res.success = true;
+  res.message = "";
+  res.task = info.name;
+  res.obs_dim = static_cast<uint32_t>(info.obs_dim);
+  res.act_dim = static_cast<uint32_t>(info.act_dim);
+  res.ctrl_low = info.ctrl_low;
+  res.ctrl_high = info.ctrl_high;
+  res.joint_names = info.joint_names;
+  res.actuator_names = info.actuator_names;
+  res.dt = info.dt;
+  res.episode_limit = static_cast<uint32_t>(info.episode_limit);
+  res.mode = to_string(config_.mode);
+  return true;
+}
+
+}  // namespace opac
