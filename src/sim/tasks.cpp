@@ -63,9 +63,24 @@ double sum_squares(const mjtNum* v, int n, double lo, double hi) {
 
 }  // namespace
 
-// ---- Hopper ----------------------------------------------------------------
+// ---- Hopper and Walker2d ----------------------------------------------------
+PlanarWalkerTask::PlanarWalkerTask(const std::string& name, const std::string& model_path, int obs_dim,
+                                   int episode_limit)
+    : MujocoTask(name, model_path, 4, obs_dim, episode_limit) {}
+double PlanarWalkerTask::progress_coordinate() const { return data()->qpos[0]; }
+double PlanarWalkerTask::reward(double x_before, double x_after) const {
+  return (x_after - x_before) / dt() + 1.0 - 1e-3 * control_cost_sum();
+}
+void PlanarWalkerTask::apply_reset_noise(Random& rng) {
+  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.005, rng);
+  add_uniform_noise(mutable_data()->qvel, model()->nv, 0.005, rng);
+}
+void PlanarWalkerTask::write_observation(std::vector<double>& obs) const {
+  check_size(*this, write_positions_and_velocities(model(), data(), 1, 10.0, obs));
+}
+
 HopperTask::HopperTask(const std::string& model_path, int episode_limit)
-    : MujocoTask("hopper", model_path, 4, 11, episode_limit) {
+    : PlanarWalkerTask("hopper", model_path, 11, episode_limit) {
   require_model(*this, 6, 6, 3);
 }
 bool HopperTask::terminal_state() const {
@@ -78,21 +93,9 @@ bool HopperTask::terminal_state() const {
     if (std::abs(d->qvel[i]) >= 100) return true;
   return !(d->qpos[1] > 0.7 && std::abs(d->qpos[2]) < 0.2);
 }
-double HopperTask::progress_coordinate() const { return data()->qpos[0]; }
-double HopperTask::reward(double x_before, double x_after) const {
-  return (x_after - x_before) / dt() + 1.0 - 1e-3 * control_cost_sum();
-}
-void HopperTask::apply_reset_noise(Random& rng) {
-  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.005, rng);
-  add_uniform_noise(mutable_data()->qvel, model()->nv, 0.005, rng);
-}
-void HopperTask::write_observation(std::vector<double>& obs) const {
-  check_size(*this, write_positions_and_velocities(model(), data(), 1, 10.0, obs));
-}
 
-// ---- Walker2d --------------------------------------------------------------
 Walker2dTask::Walker2dTask(const std::string& model_path, int episode_limit)
-    : MujocoTask("walker2d", model_path, 4, 17, episode_limit) {
+    : PlanarWalkerTask("walker2d", model_path, 17, episode_limit) {
   require_model(*this, 9, 9, 6);
 }
 bool Walker2dTask::terminal_state() const {
@@ -100,17 +103,6 @@ bool Walker2dTask::terminal_state() const {
   const double height = d->qpos[1];
   const double angle = d->qpos[2];
   return !(height > 0.8 && height < 2.0 && angle > -1.0 && angle < 1.0);
-}
-double Walker2dTask::progress_coordinate() const { return data()->qpos[0]; }
-double Walker2dTask::reward(double x_before, double x_after) const {
-  return (x_after - x_before) / dt() + 1.0 - 1e-3 * control_cost_sum();
-}
-void Walker2dTask::apply_reset_noise(Random& rng) {
-  add_uniform_noise(mutable_data()->qpos, model()->nq, 0.005, rng);
-  add_uniform_noise(mutable_data()->qvel, model()->nv, 0.005, rng);
-}
-void Walker2dTask::write_observation(std::vector<double>& obs) const {
-  check_size(*this, write_positions_and_velocities(model(), data(), 1, 10.0, obs));
 }
 
 // ---- HalfCheetah -----------------------------------------------------------

@@ -14,34 +14,33 @@ namespace opac {
 
 constexpr int kDefaultEpisodeLimit = 1000;
 
-// Hopper: obs qpos[1:] (5) + clip(qvel, -10, 10) (6);
-// r = dx/dt + 1 - 1e-3 |ctrl|^2; terminal unless the state is finite,
-// |state[2:]| < 100, height > 0.7 and |angle| < 0.2; reset U(+-0.005).
-class HopperTask : public MujocoTask {
+// The two planar walkers share everything but their termination:
+// obs qpos[1:] + clip(qvel, -10, 10); r = dx/dt + 1 - 1e-3 |ctrl|^2 with x =
+// qpos[0]; reset qpos and qvel + U(+-0.005); frame skip 4.
+class PlanarWalkerTask : public MujocoTask {
  public:
-  explicit HopperTask(const std::string& model_path, int episode_limit = kDefaultEpisodeLimit);
-  bool terminal_state() const override;
   double progress_coordinate() const override;
   double reward(double x_before, double x_after) const override;
 
  protected:
+  PlanarWalkerTask(const std::string& name, const std::string& model_path, int obs_dim, int episode_limit);
   void apply_reset_noise(Random& rng) override;
   void write_observation(std::vector<double>& obs) const override;
 };
 
-// Walker2d: obs qpos[1:] (8) + clip(qvel, -10, 10) (9);
-// r = dx/dt + 1 - 1e-3 |ctrl|^2; terminal unless 0.8 < height < 2 and
-// -1 < angle < 1; reset U(+-0.005).
-class Walker2dTask : public MujocoTask {
+// Hopper: obs 5 + 6; terminal unless the state is finite, |state[2:]| < 100,
+// height > 0.7 and |angle| < 0.2.
+class HopperTask : public PlanarWalkerTask {
+ public:
+  explicit HopperTask(const std::string& model_path, int episode_limit = kDefaultEpisodeLimit);
+  bool terminal_state() const override;
+};
+
+// Walker2d: obs 8 + 9; terminal unless 0.8 < height < 2 and -1 < angle < 1.
+class Walker2dTask : public PlanarWalkerTask {
  public:
   explicit Walker2dTask(const std::string& model_path, int episode_limit = kDefaultEpisodeLimit);
   bool terminal_state() const override;
-  double progress_coordinate() const override;
-  double reward(double x_before, double x_after) const override;
-
- protected:
-  void apply_reset_noise(Random& rng) override;
-  void write_observation(std::vector<double>& obs) const override;
 };
 
 // HalfCheetah: obs qpos[1:] (8) + qvel (9); r = dx/dt - 0.1 |ctrl|^2;
