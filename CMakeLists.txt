@@ -139,6 +139,10 @@ if(CATKIN_ENABLE_TESTING)
     target_compile_definitions(${name} PRIVATE OPAC_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
   endforeach()
 
+  # Python: the results summariser and the multi-run driver.
+  catkin_add_nosetests(test/test_plot_results.py)
+  catkin_add_nosetests(test/test_run_experiments.py)
+
   # rostest: the nodes, each .test file starting the nodes and a gtest node.
   find_package(rostest REQUIRED)
   add_rostest_gtest(test_sim_node test/sim_node.test test/test_sim_node.cpp)

@@ -30,7 +30,11 @@
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>
 
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+
   <test_depend>rostest</test_depend>
+  <test_depend>python3-nose</test_depend>
   <test_depend>gtest</test_depend>
 
   <export>

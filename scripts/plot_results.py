@@ -1,0 +1,517 @@
+#!/usr/bin/python3
+"""Learning curves and the paper's Table 1 from a tree of opac_train runs.
+
+usage: plot_results.py [--runs results/runs] [--out results] [--td3-curves DIR]
+                       [--tasks T ...] [--presets P ...] [--finished-only]
+
+Reads <runs>/<task>/<preset>/seed<seed>/eval.csv (the files opac_train
+writes: step,mean,std,min,max,wall_s; "mean" is the mean return of one
+evaluation of one seed) and writes
+
+  <out>/<task>.png   every preset's across-seed mean evaluation curve with a
+                     shaded band of one across-seed standard deviation (as the
+                     paper's Figure 1); with --td3-curves, the TD3 paper's mean
+                     curve as a dashed line;
+  <out>/summary.md   (also printed) the paper's Table 1 layout: rows = tasks,
+                     columns = presets, cell = the maximum over evaluation
+                     points of the across-seed mean, +- the across-seed std at
+                     that point; a table of the final mean +- std with the
+                     number of seeds and the last step; per task, the paper's
+                     Table 1 values and the TD3 paper curve at our last step.
+
+Statistics follow the paper's definition (reference/anchors.md): for every
+evaluation point the mean over the seeds, then the maximum over the run; the
+std is the population std (numpy's default, ddof=0) across the seeds at that
+point. Only evaluation points present in every seed of a cell count: seeds of
+different lengths are truncated to their common steps, and the summary says
+so. A step logged twice (a run resumed from a checkpoint older than its last
+evaluations re-evaluates those steps) counts once, with its last value.
+
+The summarising functions (read_eval_csv, summarize, td3_value_at,
+summary_markdown) need only numpy and are importable without matplotlib.
+"""
+import argparse
+import csv
+import math
+import os
+import re
+import sys
+
+import numpy as np
+
+# The six tasks in the paper's Table 1 order, and their Gym names.
+PAPER_NAMES = {
+    "ant": "Ant",
+    "half_cheetah": "HalfCheetah",
+    "hopper": "Hopper",
+    "humanoid": "Humanoid",
+    "inverted_pendulum": "InvertedPendulum",
+    "walker2d": "Walker2d",
+}
+TASK_ORDER = list(PAPER_NAMES)
+PRESET_ORDER = ["opac_mean", "opac_median", "sac", "td3"]
+PRESET_LABELS = {
+    "opac_mean": "OPAC mean of smaller 2",
+    "opac_median": "OPAC median of 3",
+    "sac": "SAC",
+    "td3": "TD3",
+}
+PRESET_COLORS = {"opac_mean": "tab:red", "opac_median": "tab:purple", "sac": "tab:blue", "td3": "tab:green"}
+
+# The OPAC paper's Table 1 ("maximum average return over 5 trials"), (mean, std);
+# std None where the paper gives none. Budgets: the paper's run lengths.
+PAPER_TABLE1 = {
+    "ant": {"sac": (5384.97, 874.90), "td3": (5547.66, 176.95),
+            "opac_mean": (7008.67, 120.36), "opac_median": (5123.39, 1465.11)},
+    "half_cheetah": {"sac": (14469.51, 215.49), "td3": (11752.63, 292.57),
+                     "opac_mean": (15185.85, 83.23), "opac_median": (15731.22, 73.33)},
+    "hopper": {"sac": (3200.85, 373.81), "td3": (2716.47, 16.74),
+               "opac_mean": (3375.73, 18.58), "opac_median": (3278.37, 572.98)},
+    "humanoid": {"sac": (8676.14, 60.60), "td3": (153.37, 6.45),
+                 "opac_mean": (6925.78, 41.42), "opac_median": (9072.19, 95.62)},
+    "inverted_pendulum": {"sac": (1000.0, None), "td3": (1000.0, None),
+                          "opac_mean": (1000.0, None), "opac_median": (1000.0, None)},
+    "walker2d": {"sac": (5969.10, 49.72), "td3": (5482.32, 58.08),
+                 "opac_mean": (5752.21, 38.10), "opac_median": (5228.85, 1518.96)},
+}
+PAPER_BUDGET = {"ant": 3000000, "half_cheetah": 3000000, "hopper": 1000000, "humanoid": 10000000,
+                "inverted_pendulum": 1000000, "walker2d": 3000000}
+
+# The TD3 paper's published curves: one evaluation every 5000 steps from step 0.
+TD3_EVAL_INTERVAL = 5000
+
+MISSING = "—"
+SEED_DIR = re.compile(r"^seed(\d+)$")
+
+
+# ---------------------------------------------------------------------------
+# Reading
+# ---------------------------------------------------------------------------
+def read_eval_csv(path):
+    """Reads one run's eval.csv. Returns (steps, means, info): steps ascending
+    ints, means floats, one value per step (the last one logged for a step);
+    info = {"duplicates": steps logged more than once, "bad_rows": rows that
+    could not be parsed (e.g. a line cut short by a crash)}."""
+    by_step = {}
+    duplicates = 0
+    bad_rows = 0
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if header is None:
+            return [], [], {"duplicates": 0, "bad_rows": 0}
+        header = [h.strip() for h in header]
+        if "step" not in header or "mean" not in header:
+            raise ValueError("%s: no step and mean columns in header %r" % (path, header))
+        i_step, i_mean = header.index("step"), header.index("mean")
+        for row in reader:
+            if not row or all(not c.strip() for c in row):
+                continue
+            try:
+                step = int(float(row[i_step]))
+                value = float(row[i_mean])
+            except (IndexError, ValueError):
+                bad_rows += 1
+                continue
+            if len(row) < len(header) or not math.isfinite(value):
+                bad_rows += 1
+                continue
+            if step in by_step:
+                duplicates += 1
+            by_step[step] = value
+    steps = sorted(by_step)
+    return steps, [by_step[s] for s in steps], {"duplicates": duplicates, "bad_rows": bad_rows}
+
+
+def find_runs(root):
+    """{task: {preset: {seed: run_dir}}} for every <root>/<task>/<preset>/seed<N>
+    folder (with or without an eval.csv)."""
+    runs = {}
+    if not os.path.isdir(root):
+        return runs
+    for task in sorted(os.listdir(root)):
+        task_dir = os.path.join(root, task)
+        if not os.path.isdir(task_dir):
+            continue
+        for preset in sorted(os.listdir(task_dir)):
+            preset_dir = os.path.join(task_dir, preset)
+            if not os.path.isdir(preset_dir):
+                continue
+            for name in os.listdir(preset_dir):
+                m = SEED_DIR.match(name)
+                if m and os.path.isdir(os.path.join(preset_dir, name)):
+                    runs.setdefault(task, {}).setdefault(preset, {})[int(m.group(1))] = os.path.join(preset_dir, name)
+    return runs
+
+
+def load_cell(seed_dirs, finished_only=False):
+    """Reads the seeds of one (task, preset) cell. Returns (curves, notes):
+    curves = {seed: (steps, means)}, notes = list of strings."""
+    curves, notes = {}, []
+    for seed in sorted(seed_dirs):
+        run_dir = seed_dirs[seed]
+        done = os.path.exists(os.path.join(run_dir, "DONE"))
+        if finished_only and not done:
+            notes.append("seed %d left out: not finished (no DONE)" % seed)
+            continue
+        path = os.path.join(run_dir, "eval.csv")
+        if not os.path.exists(path):
+            steps, means, info = [], [], {"duplicates": 0, "bad_rows": 0}
+        else:
+            steps, means, info = read_eval_csv(path)
+        if not steps:
+            notes.append("seed %d has no evaluations yet" % seed)
+        elif not done:
+            notes.append("seed %d not finished (no DONE), last evaluation at step %d" % (seed, steps[-1]))
+        if info["duplicates"]:
+            notes.append("seed %d: %d step(s) logged twice (resumed run), the last value kept" % (seed, info["duplicates"]))
+        if info["bad_rows"]:
+            notes.append("seed %d: %d unreadable row(s) skipped" % (seed, info["bad_rows"]))
+        curves[seed] = (steps, means)
+    return curves, notes
+
+
+def load_td3_curves(directory, task):
+    """The TD3 paper's curves of one task: (steps, returns[seed, point]) from
+    <directory>/TD3_<Task>-v1_<seed>.npy, or None if there are none."""
+    name = PAPER_NAMES.get(task, task)
+    pattern = re.compile(r"^TD3_%s-v1_(\d+)\.npy$" % re.escape(name))
+    files = sorted((int(m.group(1)), f) for f in os.listdir(directory) for m in [pattern.match(f)] if m)
+    if not files:
+        return None
+    arrays = [np.asarray(np.load(os.path.join(directory, f)), dtype=np.float64).ravel() for _, f in files]
+    n = min(len(a) for a in arrays)
+    returns = np.stack([a[:n] for a in arrays])
+    steps = np.arange(n, dtype=np.int64) * TD3_EVAL_INTERVAL
+    return steps, returns
+
+
+# ---------------------------------------------------------------------------
+# Summarising (pure)
+# ---------------------------------------------------------------------------
+def summarize(curves):
+    """Summary of one cell. `curves` = {seed: (steps, means)}, one evaluation
+    curve per seed. Only the steps present in every seed count.
+
+    Returns a dict:
+      seeds, n_seeds          the seeds (sorted) and their number
+      steps, mean, std        the common steps and, at each, the across-seed
+                              mean and population std (numpy arrays)
+      best_step, best_mean, best_std     the maximum of the mean curve (first
+                              one if tied) and the std there (the paper's Table 1)
+      final_step, final_mean, final_std  the last common step
+      seed_last_steps         {seed: last step of that seed}
+      truncated               True if some seed has points outside the common steps
+      dropped                 {seed: number of its points left out}
+    best_* and final_* are None when there are no seeds or no common step."""
+    seeds = sorted(curves)
+    result = {
+        "seeds": seeds, "n_seeds": len(seeds),
+        "steps": np.zeros(0, dtype=np.int64), "mean": np.zeros(0), "std": np.zeros(0),
+        "best_step": None, "best_mean": None, "best_std": None,
+        "final_step": None, "final_mean": None, "final_std": None,
+        "seed_last_steps": {}, "truncated": False, "dropped": {},
+    }
+    if not seeds:
+        return result
+    tables = {}
+    for seed in seeds:
+        steps, means = curves[seed]
+        if len(steps) != len(means):
+            raise ValueError("seed %s: %d steps but %d values" % (seed, len(steps), len(means)))
+        tables[seed] = dict(zip((int(s) for s in steps), (float(v) for v in means)))
+        result["seed_last_steps"][seed] = max(tables[seed]) if tables[seed] else None
+    common = set(tables[seeds[0]])
+    for seed in seeds[1:]:
+        common &= set(tables[seed])
+    common = sorted(common)
+    result["dropped"] = {seed: len(tables[seed]) - len(common) for seed in seeds}
+    result["truncated"] = any(result["dropped"].values())
+    if not common:
+        return result
+    values = np.array([[tables[seed][s] for s in common] for seed in seeds], dtype=np.float64)
+    mean = values.mean(axis=0)
+    std = values.std(axis=0)  # population std, ddof=0, as the paper and numpy
+    best = int(np.argmax(mean))
+    result.update({
+        "steps": np.array(common, dtype=np.int64), "mean": mean, "std": std,
+        "best_step": common[best], "best_mean": float(mean[best]), "best_std": float(std[best]),
+        "final_step": common[-1], "final_mean": float(mean[-1]), "final_std": float(std[-1]),
+    })
+    return result
+
+
+def td3_value_at(steps, returns, step):
+    """The TD3 paper curve at `step`: the last curve point at or before it.
+
+    `steps` (n,) and `returns` (seeds, n) as load_td3_curves gives them.
+    Returns a dict: requested_step; step (the curve point used); exact (step
+    == requested_step); beyond_end (requested_step after the curve's last
+    point, which is then used); mean, std (population, across seeds) there;
+    n_seeds; max_mean, max_mean_step (the maximum of the mean curve over the
+    points up to `step`, the Table 1 statistic for a run of that length).
+    None if `step` is before the curve's first point."""
+    steps = np.asarray(steps)
+    returns = np.atleast_2d(np.asarray(returns, dtype=np.float64))
+    idx = int(np.searchsorted(steps, step, side="right")) - 1
+    if idx < 0:
+        return None
+    mean = returns.mean(axis=0)
+    std = returns.std(axis=0)
+    best = int(np.argmax(mean[: idx + 1]))
+    return {
+        "requested_step": int(step), "step": int(steps[idx]), "exact": int(steps[idx]) == int(step),
+        "beyond_end": int(step) > int(steps[-1]),
+        "mean": float(mean[idx]), "std": float(std[idx]), "n_seeds": int(returns.shape[0]),
+        "max_mean": float(mean[best]), "max_mean_step": int(steps[best]),
+    }
+
+
+def ordered(names, order):
+    """`names` with the ones in `order` first, in that order, then the rest sorted."""
+    names = list(dict.fromkeys(names))
+    return [n for n in order if n in names] + sorted(n for n in names if n not in order)
+
+
+def fmt_pm(mean, std, digits=2):
+    if mean is None:
+        return MISSING
+    if std is None:
+        return "%.*f" % (digits, mean)
+    return "%.*f +- %.*f" % (digits, mean, digits, std)
+
+
+def task_title(task):
+    return PAPER_NAMES.get(task, task)
+
+
+def preset_title(preset):
+    label = PRESET_LABELS.get(preset)
+    return "%s (`%s`)" % (label, preset) if label else "`%s`" % preset
+
+
+def summary_markdown(summaries, tasks, presets, td3=None, notes=None, source=""):
+    """The Markdown report. summaries = {(task, preset): summarize(...)},
+    absent for a cell without runs; td3 = {task: (steps, returns)} or None
+    (no TD3 curves given); notes = {(task, preset): [str]}."""
+    notes = notes or {}
+    lines = ["# Results", ""]
+    if source:
+        lines += ["Runs: `%s`." % source, ""]
+    lines += [
+        "Cell: the maximum over evaluation points of the mean over seeds, +- the std over seeds "
+        "(population std) at that point, as the paper's Table 1; (at S) is the step of the maximum. "
+        "Only evaluation points present in every seed of a cell count. %s = no runs or no common "
+        "evaluation point." % MISSING,
+        "",
+        "## Maximum average return (the paper's Table 1)",
+        "",
+    ]
+    header = "| task | " + " | ".join(preset_title(p) for p in presets) + " |"
+    rule = "|---" * (len(presets) + 1) + "|"
+    lines += [header, rule]
+    for task in tasks:
+        cells = []
+        for preset in presets:
+            s = summaries.get((task, preset))
+            if s is None or s["best_mean"] is None:
+                cells.append(MISSING)
+            else:
+                cells.append("%s (at %d)" % (fmt_pm(s["best_mean"], s["best_std"]), s["best_step"]))
+        lines.append("| %s | %s |" % (task_title(task), " | ".join(cells)))
+    lines += ["", "## Final average return", "",
+              "Cell: mean +- std over seeds at the last evaluation step common to all seeds; "
+              "n = seeds, step = that last step.", "", header, rule]
+    for task in tasks:
+        cells = []
+        for preset in presets:
+            s = summaries.get((task, preset))
+            if s is None or s["final_mean"] is None:
+                cells.append(MISSING if s is None else "%s (n=%d)" % (MISSING, s["n_seeds"]))
+            else:
+                cells.append("%s (n=%d, step %d)" % (fmt_pm(s["final_mean"], s["final_std"]), s["n_seeds"],
+                                                     s["final_step"]))
+        lines.append("| %s | %s |" % (task_title(task), " | ".join(cells)))
+
+    lines += ["", "## Against the published numbers", "",
+              "Paper Table 1: the OPAC paper, maximum average return over 5 seeds after the paper's "
+              "budget (below). TD3 paper curve: the TD3 paper's published curves (Gym -v1 tasks, "
+              "10 seeds, evaluated every %d steps up to 1M), mean +- std over its seeds at its last "
+              "evaluation at or before our last step (the step used is given), and the maximum of its "
+              "mean curve up to there (the Table 1 statistic for a run as long as ours)."
+              % TD3_EVAL_INTERVAL, ""]
+    for task in tasks:
+        budget = PAPER_BUDGET.get(task)
+        lines += ["### %s" % task_title(task), ""]
+        if budget:
+            lines += ["Paper budget: %s steps." % format(budget, ","), ""]
+        cols = ["preset", "ours: max of mean", "ours: final", "seeds", "last step", "paper Table 1"]
+        if td3 is not None:
+            cols += ["TD3 paper curve at our last step", "TD3 paper curve: max of mean up to there"]
+        lines += ["| " + " | ".join(cols) + " |", "|---" * len(cols) + "|"]
+        curve = td3.get(task) if td3 is not None else None
+        for preset in presets:
+            s = summaries.get((task, preset))
+            paper = PAPER_TABLE1.get(task, {}).get(preset)
+            row = [preset_title(preset)]
+            if s is None or s["final_mean"] is None:
+                row += [MISSING, MISSING, str(s["n_seeds"]) if s else "0", MISSING]
+            else:
+                row += ["%s (at %d)" % (fmt_pm(s["best_mean"], s["best_std"]), s["best_step"]),
+                        fmt_pm(s["final_mean"], s["final_std"]), str(s["n_seeds"]), str(s["final_step"])]
+            row.append(fmt_pm(*paper) if paper else MISSING)
+            if td3 is not None:
+                if curve is None:
+                    row += ["no TD3 curve for this task", MISSING]
+                elif s is None or s["final_step"] is None:
+                    row += [MISSING, MISSING]
+                else:
+                    v = td3_value_at(curve[0], curve[1], s["final_step"])
+                    if v is None:
+                        row += [MISSING, MISSING]
+                    else:
+                        where = "step %d" % v["step"]
+                        if v["beyond_end"]:
+                            where += ", the curve's last point (it ends before step %d)" % v["requested_step"]
+                        elif not v["exact"]:
+                            where += ", last curve point <= %d" % v["requested_step"]
+                        row += ["%s at %s" % (fmt_pm(v["mean"], v["std"]), where),
+                                "%.2f (at %d)" % (v["max_mean"], v["max_mean_step"])]
+            lines.append("| " + " | ".join(row) + " |")
+        lines.append("")
+
+    note_lines = []
+    for task in tasks:
+        for preset in presets:
+            s = summaries.get((task, preset))
+            cell = "%s/%s" % (task, preset)
+            if s is None:
+                note_lines.append("- %s: no runs" % cell)
+                continue
+            if s["truncated"]:
+                ends = ", ".join("seed %d: %s" % (seed, "no evaluations" if last is None else "step %d" % last)
+                                 for seed, last in sorted(s["seed_last_steps"].items()))
+                if s["final_step"] is None:
+                    note_lines.append("- %s: the seeds have no evaluation step in common (%s)" % (cell, ends))
+                else:
+                    note_lines.append("- %s: seeds of different lengths (%s): truncated to the %d evaluation "
+                                      "steps common to all seeds, up to step %d"
+                                      % (cell, ends, len(s["steps"]), s["final_step"]))
+            for n in notes.get((task, preset), []):
+                note_lines.append("- %s: %s" % (cell, n))
+    lines += ["## Notes", ""] + (note_lines or ["- none"])
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------
+# Plotting
+# ---------------------------------------------------------------------------
+def plot_task(task, summaries, presets, path, td3_curve=None):
+    """One task's figure: each preset's mean curve over seeds with a band of
+    one std, and the TD3 paper's mean curve dashed. summaries = {preset:
+    summarize(...)}. Writes a PNG to `path`."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    last = 0
+    cycle = iter(plt.rcParams["axes.prop_cycle"].by_key()["color"])
+    for preset in presets:
+        s = summaries.get(preset)
+        if s is None or not len(s["steps"]):
+            continue
+        color = PRESET_COLORS.get(preset) or next(cycle)
+        x = s["steps"]
+        label = "%s (%d seed%s)" % (PRESET_LABELS.get(preset, preset), s["n_seeds"], "" if s["n_seeds"] == 1 else "s")
+        ax.plot(x, s["mean"], color=color, linewidth=1.6, label=label, marker="o" if len(x) < 20 else None,
+                markersize=3)
+        ax.fill_between(x, s["mean"] - s["std"], s["mean"] + s["std"], color=color, alpha=0.2, linewidth=0)
+        last = max(last, int(x[-1]))
+    if td3_curve is not None:
+        steps, returns = td3_curve
+        mean = returns.mean(axis=0)
+        if last > 0:
+            # only the part over our steps (up to the first point at or past
+            # our last step), so that the y range fits what is shown
+            n = min(len(steps), int(np.searchsorted(steps, last, side="left")) + 1)
+            steps, mean = steps[:n], mean[:n]
+        else:
+            last = int(steps[-1])
+        ax.plot(steps, mean, linestyle="--", color="black", linewidth=1.2,
+                label="TD3 paper (Gym -v1, %d seeds)" % returns.shape[0])
+    if last > 0:
+        ax.set_xlim(0, last)
+    ax.set_title(task_title(task))
+    ax.set_xlabel("time steps")
+    ax.set_ylabel("average return")
+    ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------
+# Command line
+# ---------------------------------------------------------------------------
+def parse_args(argv):
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--runs", default=os.path.join("results", "runs"),
+                   help="results tree <runs>/<task>/<preset>/seed<seed>/eval.csv (default results/runs)")
+    p.add_argument("--out", default="results", help="folder for <task>.png and summary.md (default results)")
+    p.add_argument("--td3-curves", metavar="DIR",
+                   help="folder of the TD3 paper's curves, TD3_<Task>-v1_<seed>.npy")
+    p.add_argument("--tasks", nargs="+", help="tasks to report (default: every task found)")
+    p.add_argument("--presets", nargs="+", help="presets to report (default: every preset found)")
+    p.add_argument("--finished-only", action="store_true", help="leave out seeds without a DONE file")
+    p.add_argument("--no-plots", action="store_true", help="write summary.md only")
+    return p.parse_args(argv)
+
+
+def main(argv=None):
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    runs = find_runs(args.runs)
+    if not runs and not args.tasks:
+        print("plot_results: no runs under %s (expected <task>/<preset>/seed<N>/eval.csv)" % args.runs,
+              file=sys.stderr)
+        return 1
+    tasks = args.tasks or ordered(runs, TASK_ORDER)
+    presets = args.presets or ordered({p for t in runs.values() for p in t}, PRESET_ORDER)
+    summaries, notes = {}, {}
+    for task in tasks:
+        for preset in presets:
+            seed_dirs = runs.get(task, {}).get(preset)
+            if not seed_dirs:
+                continue
+            curves, cell_notes = load_cell(seed_dirs, args.finished_only)
+            summaries[(task, preset)] = summarize(curves)
+            notes[(task, preset)] = cell_notes
+    td3 = None
+    if args.td3_curves:
+        if not os.path.isdir(args.td3_curves):
+            print("plot_results: --td3-curves %s is not a folder" % args.td3_curves, file=sys.stderr)
+            return 1
+        td3 = {task: load_td3_curves(args.td3_curves, task) for task in tasks}
+    os.makedirs(args.out, exist_ok=True)
+    text = summary_markdown(summaries, tasks, presets, td3, notes, source=args.runs)
+    with open(os.path.join(args.out, "summary.md"), "w") as f:
+        f.write(text)
+    print(text, end="")
+    if not args.no_plots:
+        for task in tasks:
+            cells = {p: summaries[(task, p)] for p in presets if (task, p) in summaries}
+            if not any(len(s["steps"]) for s in cells.values()):
+                print("plot_results: %s: no evaluation points, no plot" % task, file=sys.stderr)
+                continue
+            path = os.path.join(args.out, "%s.png" % task)
+            plot_task(task, cells, presets, path, td3.get(task) if td3 else None)
+            print("plot_results: wrote %s" % path, file=sys.stderr)
+    print("plot_results: wrote %s" % os.path.join(args.out, "summary.md"), file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

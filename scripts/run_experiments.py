@@ -1,0 +1,452 @@
+#!/usr/bin/python3
+"""Runs opac_train over tasks x presets x seeds, a few at a time.
+
+usage: run_experiments.py [--tasks T ...] [--presets P ...] [--seeds S ...]
+                          [--steps N] [--jobs J] [--threads K] [--out DIR]
+                          [--trainer PATH] [--dry-run] [-- OPAC_TRAIN_OPTIONS ...]
+
+Each run lives in <out>/<task>/<preset>/seed<seed>/ (opac_train's --output:
+config.yaml, eval.csv, episodes.csv, checkpoint.bin, DONE) and gets its
+stdout and stderr appended to log.txt there. Everything after "--" goes to
+every opac_train call unchanged (e.g. -- --eval-episodes 10 --random-steps
+5000); the options the driver sets itself (--task, --preset, --seed, --steps,
+--output, --resume, --threads) are refused there.
+
+What happens to each run (see decide()):
+  DONE with the requested steps (or more)    skipped
+  DONE with fewer steps                      extended: resumed from its
+                                             checkpoint with the larger --steps
+  no DONE, a checkpoint                      resumed from <run>/checkpoint.bin
+                                             (eval.csv and episodes.csv rows
+                                             after the checkpoint's step are
+                                             dropped first, as they will be
+                                             redone)
+  no DONE, no checkpoint                     started afresh (logs of an attempt
+                                             that died before its first
+                                             checkpoint are moved to *.old)
+  DONE with fewer steps and no checkpoint,   error: left alone, counted as
+  or an unreadable checkpoint                failed
+
+--steps defaults to the paper's budget of each task (Hopper and
+InvertedPendulum 1M, Ant, HalfCheetah and Walker2d 3M, Humanoid 10M).
+Prints a line per started, finished, failed or skipped run and a summary;
+exits 1 if any run failed (2 for bad arguments, 128 + the signal number when
+interrupted by Ctrl-C, SIGTERM or SIGHUP, which stop the running runs first).
+"""
+import argparse
+import collections
+import os
+import signal
+import struct
+import subprocess
+import sys
+import time
+import zlib
+
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_TRAINER = os.path.join(REPO_ROOT, ".ws", "devel", "lib", "opac", "opac_train")
+DEFAULT_TASKS = ["walker2d", "hopper", "half_cheetah", "ant", "humanoid", "inverted_pendulum"]
+DEFAULT_PRESETS = ["opac_mean", "opac_median", "sac", "td3"]
+DEFAULT_SEEDS = [0, 200, 872, 2359, 6574]
+PAPER_STEPS = {"hopper": 1000000, "inverted_pendulum": 1000000, "ant": 3000000, "half_cheetah": 3000000,
+               "walker2d": 3000000, "humanoid": 10000000}
+# Options of opac_train that the driver sets and the pass-through must not.
+DRIVER_OPTIONS = {"--task", "--preset", "--seed", "--steps", "--output", "--resume", "--threads"}
+
+CHECKPOINT_MAGIC = b"OPACCKPT"
+CHECKPOINT_VERSION = 1
+
+RunSpec = collections.namedtuple("RunSpec", "task preset seed steps dir")
+# done_steps: the step in DONE (None: no DONE or an unreadable one);
+# checkpoint_step: the step in checkpoint.bin (None: none or unreadable, see
+# checkpoint_error); has_logs: eval.csv or episodes.csv exists.
+RunState = collections.namedtuple("RunState", "exists done_steps done_error checkpoint_step checkpoint_error has_logs")
+Planned = collections.namedtuple("Planned", "spec action reason state")
+
+START, RESUME, EXTEND, SKIP, ERROR = "start", "resume", "extend", "skip", "error"
+
+
+# ---------------------------------------------------------------------------
+# Reading a run folder (no side effects)
+# ---------------------------------------------------------------------------
+def run_dir(out, task, preset, seed):
+    return os.path.join(out, task, preset, "seed%d" % seed)
+
+
+def checkpoint_step(path):
+    """The training step stored in an opac checkpoint (the format of
+    src/io/checkpoint_file.cpp and Trainer::serialize). Raises ValueError for
+    a file that is not a whole, intact checkpoint."""
+    with open(path, "rb") as f:
+        data = f.read()
+    header = len(CHECKPOINT_MAGIC) + 4 + 8
+    if len(data) < header + 4 or data[:len(CHECKPOINT_MAGIC)] != CHECKPOINT_MAGIC:
+        raise ValueError("not an opac checkpoint")
+    version, size = struct.unpack_from("<IQ", data, len(CHECKPOINT_MAGIC))
+    if version != CHECKPOINT_VERSION:
+        raise ValueError("checkpoint format version %d, this script reads %d" % (version, CHECKPOINT_VERSION))
+    if size != len(data) - header - 4:
+        raise ValueError("truncated or with trailing bytes")
+    if zlib.crc32(data[:-4]) & 0xFFFFFFFF != struct.unpack_from("<I", data, len(data) - 4)[0]:
+        raise ValueError("checksum mismatch")
+    pos = header
+    # section name, task, preset, learner yaml (strings), learner state (byte array), then int64 step
+    for _ in range(5):
+        (n,) = struct.unpack_from("<Q", data, pos)
+        pos += 8 + n
+        if pos > len(data) - 4:
+            raise ValueError("truncated payload")
+    (step,) = struct.unpack_from("<q", data, pos)
+    if step < 0:
+        raise ValueError("negative step")
+    return step
+
+
+def inspect_run(directory):
+    """The state of one run folder, read from its DONE and checkpoint.bin."""
+    exists = os.path.isdir(directory)
+    done_steps = done_error = ckpt_step = ckpt_error = None
+    has_logs = False
+    if exists:
+        done_path = os.path.join(directory, "DONE")
+        if os.path.exists(done_path):
+            try:
+                with open(done_path) as f:
+                    done_steps = int(f.read().strip())
+            except (OSError, ValueError):
+                done_error = "unreadable DONE file"
+        ckpt = os.path.join(directory, "checkpoint.bin")
+        if os.path.exists(ckpt):
+            try:
+                ckpt_step = checkpoint_step(ckpt)
+            except (OSError, ValueError, struct.error) as e:
+                ckpt_error = "checkpoint.bin unreadable (%s)" % e
+        has_logs = any(os.path.exists(os.path.join(directory, n)) for n in ("eval.csv", "episodes.csv"))
+    return RunState(exists, done_steps, done_error, ckpt_step, ckpt_error, has_logs)
+
+
+# ---------------------------------------------------------------------------
+# Planning (pure)
+# ---------------------------------------------------------------------------
+def decide(state, steps):
+    """What to do with a run in `state` asked to reach `steps` total steps:
+    (action, reason), action one of start, resume, extend, skip, error."""
+    if state.done_steps is not None:
+        if state.done_steps == steps:
+            return SKIP, "done (%d steps)" % steps
+        if state.done_steps > steps:
+            return SKIP, "done with %d steps, more than the %d asked for" % (state.done_steps, steps)
+        if state.checkpoint_step is None:
+            why = state.checkpoint_error or "no checkpoint.bin"
+            return ERROR, "done with %d of %d steps but cannot be extended: %s" % (state.done_steps, steps, why)
+        return EXTEND, "done with %d steps, extending from its checkpoint (step %d) to %d" % (
+            state.done_steps, state.checkpoint_step, steps)
+    done_note = " (%s)" % state.done_error if state.done_error else ""
+    if state.checkpoint_step is not None:
+        return RESUME, "interrupted%s, resuming from its checkpoint at step %d to %d" % (
+            done_note, state.checkpoint_step, steps)
+    if state.checkpoint_error:
+        return ERROR, "interrupted%s and its %s" % (done_note, state.checkpoint_error)
+    if state.exists and state.has_logs:
+        return START, "interrupted before its first checkpoint%s, starting afresh (%d steps)" % (done_note, steps)
+    return START, "new run (%d steps)" % steps
+
+
+def plan(specs_and_states):
+    """[(RunSpec, RunState)] -> [Planned], in the same order."""
+    return [Planned(spec, *decide(state, spec.steps), state=state) for spec, state in specs_and_states]
+
+
+def run_specs(out, tasks, presets, seeds, steps=None):
+    """Every run of tasks x presets x seeds, in that order; `steps` None: the
+    paper's budget of each task."""
+    specs = []
+    for task in tasks:
+        total = steps if steps is not None else PAPER_STEPS.get(task)
+        if total is None:
+            raise ValueError("no paper budget known for task %r; give --steps" % task)
+        for preset in presets:
+            for seed in seeds:
+                specs.append(RunSpec(task, preset, seed, total, run_dir(out, task, preset, seed)))
+    return specs
+
+
+def plan_runs(out, tasks, presets, seeds, steps=None):
+    """Reads the run folders under `out` (changing nothing) and plans every run."""
+    return plan([(spec, inspect_run(spec.dir)) for spec in run_specs(out, tasks, presets, seeds, steps)])
+
+
+def build_command(trainer, planned, threads, extra):
+    """The opac_train command line of a planned run (start, resume or extend)."""
+    spec = planned.spec
+    cmd = [trainer, "--task", spec.task, "--preset", spec.preset, "--seed", str(spec.seed),
+           "--steps", str(spec.steps), "--output", spec.dir, "--threads", str(threads)]
+    if planned.action in (RESUME, EXTEND):
+        cmd += ["--resume", os.path.join(spec.dir, "checkpoint.bin")]
+    return cmd + list(extra)
+
+
+def check_extra(extra):
+    """Raises ValueError if the pass-through options set one the driver owns."""
+    for a in extra:
+        if a.split("=", 1)[0] in DRIVER_OPTIONS:
+            raise ValueError("%s is set by run_experiments.py (use its own option), not after --" % a)
+
+
+# ---------------------------------------------------------------------------
+# Preparing a run folder (side effects)
+# ---------------------------------------------------------------------------
+def trim_csv(path, max_step):
+    """Drops the rows of a step-first CSV (eval.csv, episodes.csv) whose step
+    is after max_step, and any unreadable row; rewrites the file atomically.
+    Returns the number of rows dropped."""
+    if not os.path.exists(path):
+        return 0
+    with open(path) as f:
+        lines = f.read().splitlines()
+    if not lines:
+        return 0
+    kept, dropped = [lines[0]], 0
+    for line in lines[1:]:
+        if not line.strip():
+            continue
+        try:
+            ok = int(float(line.split(",", 1)[0])) <= max_step
+        except ValueError:
+            ok = False
+        if ok:
+            kept.append(line)
+        else:
+            dropped += 1
+    if dropped:
+        tmp = path + ".tmp"
+        with open(tmp, "w") as f:
+            f.write("\n".join(kept) + "\n")
+        os.replace(tmp, path)
+    return dropped
+
+
+def prepare(planned):
+    """Gets a run folder ready for its action; returns a note or ''."""
+    d = planned.spec.dir
+    os.makedirs(d, exist_ok=True)
+    notes = []
+    if planned.action == START and planned.state.has_logs:
+        for name in ("eval.csv", "episodes.csv"):
+            path = os.path.join(d, name)
+            if os.path.exists(path):
+                os.replace(path, path + ".old")
+                notes.append("%s moved to %s.old" % (name, name))
+    if planned.action in (RESUME, EXTEND):
+        step = planned.state.checkpoint_step
+        for name in ("eval.csv", "episodes.csv"):
+            n = trim_csv(os.path.join(d, name), step)
+            if n:
+                notes.append("%d row(s) after step %d dropped from %s" % (n, step, name))
+    done = os.path.join(d, "DONE")
+    if planned.action != SKIP and os.path.exists(done):
+        os.remove(done)
+    return "; ".join(notes)
+
+
+# ---------------------------------------------------------------------------
+# Running
+# ---------------------------------------------------------------------------
+def run_name(spec):
+    return "%s/%s/seed%d" % (spec.task, spec.preset, spec.seed)
+
+
+def last_line(path):
+    try:
+        with open(path, "rb") as f:
+            f.seek(max(0, os.path.getsize(path) - 4096))
+            tail = f.read().decode("utf-8", "replace").replace("\r", "\n").splitlines()
+    except OSError:
+        return ""
+    tail = [t.strip() for t in tail if t.strip()]
+    errors = [t for t in tail if "error" in t.lower()]
+    return (errors or tail or [""])[-1]
+
+
+def fmt_seconds(s):
+    s = int(round(s))
+    if s < 60:
+        return "%ds" % s
+    if s < 3600:
+        return "%dm%02ds" % (s // 60, s % 60)
+    return "%dh%02dm" % (s // 3600, s % 3600 // 60)
+
+
+def execute(planned_runs, trainer, jobs, threads, extra, out=sys.stdout, poll_s=0.5):
+    """Runs the planned runs, at most `jobs` at once. Returns a Counter of
+    outcomes (skipped, finished, failed) and the list of failed runs."""
+    total = len(planned_runs)
+    width = len(str(total))
+    counts = collections.Counter()
+    failed = []
+
+    def say(i, what, text):
+        print("[%*d/%d] %-8s %s" % (width, i + 1, total, what, text), file=out, flush=True)
+
+    queue = []
+    for i, p in enumerate(planned_runs):
+        if p.action == SKIP:
+            counts["skipped"] += 1
+            say(i, "skip", "%s: %s" % (run_name(p.spec), p.reason))
+        elif p.action == ERROR:
+            counts["failed"] += 1
+            failed.append((p, p.reason))
+            say(i, "FAILED", "%s: %s" % (run_name(p.spec), p.reason))
+        else:
+            queue.append((i, p))
+
+    running = {}  # Popen -> (index, planned, log file, start time)
+    try:
+        while queue or running:
+            while queue and len(running) < jobs:
+                i, p = queue.pop(0)
+                note = prepare(p)
+                cmd = build_command(trainer, p, threads, extra)
+                log_path = os.path.join(p.spec.dir, "log.txt")
+                log = open(log_path, "a")
+                log.write("=== %s %s: %s\n=== %s\n" % (time.strftime("%Y-%m-%d %H:%M:%S"), p.action, p.reason,
+                                                     " ".join(cmd)))
+                log.flush()
+                try:
+                    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+                except OSError as e:
+                    log.write("=== cannot start: %s\n" % e)
+                    log.close()
+                    counts["failed"] += 1
+                    failed.append((p, "cannot start %s: %s" % (trainer, e)))
+                    say(i, "FAILED", "%s: cannot start %s: %s" % (run_name(p.spec), trainer, e))
+                    continue
+                running[proc] = (i, p, log, time.time())
+                say(i, p.action, "%s: %s%s (log %s)" % (run_name(p.spec), p.reason, "; " + note if note else "",
+                                                       log_path))
+            time.sleep(poll_s)
+            for proc in [q for q in running if q.poll() is not None]:
+                i, p, log, t0 = running.pop(proc)
+                log.write("=== exit status %d after %s\n" % (proc.returncode, fmt_seconds(time.time() - t0)))
+                log.close()
+                state = inspect_run(p.spec.dir)
+                if proc.returncode == 0 and state.done_steps is not None and state.done_steps >= p.spec.steps:
+                    counts["finished"] += 1
+                    say(i, "finished", "%s in %s (step %d)" % (run_name(p.spec), fmt_seconds(time.time() - t0),
+                                                               state.done_steps))
+                else:
+                    why = "exit status %d" % proc.returncode if proc.returncode != 0 else "no DONE with %d steps" % (
+                        p.spec.steps)
+                    detail = last_line(os.path.join(p.spec.dir, "log.txt"))
+                    counts["failed"] += 1
+                    failed.append((p, why))
+                    say(i, "FAILED", "%s: %s after %s: %s" % (run_name(p.spec), why, fmt_seconds(time.time() - t0),
+                                                             detail))
+    except KeyboardInterrupt:
+        for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(signum, signal.SIG_IGN)  # no second interruption of the clean-up
+        for proc, (i, p, log, t0) in running.items():
+            proc.terminate()
+        for proc, (i, p, log, t0) in running.items():
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            log.write("=== interrupted\n")
+            log.close()
+            say(i, "stopped", "%s (resumes from its last checkpoint next time)" % run_name(p.spec))
+        raise
+    return counts, failed
+
+
+class Interrupted(KeyboardInterrupt):
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_interrupted(signum, frame):
+    raise Interrupted(signum)
+
+
+def parse_args(argv):
+    if "--" in argv:
+        k = argv.index("--")
+        argv, extra = argv[:k], argv[k + 1:]
+    else:
+        extra = []
+    p = argparse.ArgumentParser(
+        description=__doc__.split("\n")[0],
+        usage="%(prog)s [options] [-- OPAC_TRAIN_OPTIONS ...]",
+        epilog="Options after -- go to every opac_train call, e.g. -- --eval-episodes 10 --random-steps 5000.")
+    p.add_argument("--tasks", nargs="+", default=DEFAULT_TASKS, metavar="TASK")
+    p.add_argument("--presets", nargs="+", default=DEFAULT_PRESETS, metavar="PRESET")
+    p.add_argument("--seeds", nargs="+", type=int, default=DEFAULT_SEEDS, metavar="SEED")
+    p.add_argument("--steps", type=int, help="total steps of every run (default: the paper's budget of each task)")
+    p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at once (default: the CPU count)")
+    p.add_argument("--threads", type=int, help="--threads of each run (default 1 when --jobs > 1, else 2)")
+    p.add_argument("--out", default=os.path.join("results", "runs"), help="results tree (default results/runs)")
+    p.add_argument("--trainer", default=DEFAULT_TRAINER, help="opac_train binary (default %(default)s)")
+    p.add_argument("--dry-run", action="store_true", help="print the plan only")
+    args = p.parse_args(argv)
+    if args.jobs < 1:
+        p.error("--jobs must be at least 1")
+    if args.steps is not None and args.steps < 1:
+        p.error("--steps must be positive")
+    if args.threads is None:
+        args.threads = 1 if args.jobs > 1 else 2
+    if args.threads < 1:
+        p.error("--threads must be at least 1")
+    try:
+        check_extra(extra)
+    except ValueError as e:
+        p.error(str(e))
+    args.extra = extra
+    return args
+
+
+def main(argv=None, out=sys.stdout):
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        planned = plan_runs(args.out, args.tasks, args.presets, args.seeds, args.steps)
+    except ValueError as e:
+        print("run_experiments: %s" % e, file=sys.stderr)
+        return 2
+    actions = collections.Counter(p.action for p in planned)
+    print("run_experiments: %d runs (%s) under %s, %d at once, %d thread(s) each%s" % (
+        len(planned), ", ".join("%d %s" % (n, a) for a, n in sorted(actions.items())), args.out, args.jobs,
+        args.threads, "; passing on: " + " ".join(args.extra) if args.extra else ""), file=out, flush=True)
+    if args.dry_run:
+        for p in planned:
+            print("  %-7s %s: %s" % (p.action, run_name(p.spec), p.reason), file=out)
+        return 0
+    if any(p.action in (START, RESUME, EXTEND) for p in planned) and not os.access(args.trainer, os.X_OK):
+        print("run_experiments: trainer %s is not an executable (build it, or give --trainer)" % args.trainer,
+              file=sys.stderr)
+        return 2
+    t0 = time.time()
+    # SIGTERM (and SIGHUP) stop the runs as Ctrl-C does, rather than leaving them running unattended.
+    previous = {}
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        previous[signum] = signal.signal(signum, _raise_interrupted)
+    try:
+        counts, failed = execute(planned, args.trainer, args.jobs, args.threads, args.extra, out=out)
+    except KeyboardInterrupt as e:
+        signum = e.signum if isinstance(e, Interrupted) else signal.SIGINT
+        print("run_experiments: interrupted (%s) after %s; run again to resume" % (
+            signal.Signals(signum).name, fmt_seconds(time.time() - t0)), file=out, flush=True)
+        return 128 + signum
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    print("run_experiments: %d runs in %s: %d finished, %d skipped, %d failed" % (
+        len(planned), fmt_seconds(time.time() - t0), counts["finished"], counts["skipped"], counts["failed"]),
+        file=out, flush=True)
+    for p, why in failed:
+        print("  failed: %s: %s (%s)" % (run_name(p.spec), why, os.path.join(p.spec.dir, "log.txt")), file=out)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,255 @@
+#!/usr/bin/python3
+"""Tests of scripts/plot_results.py: the summariser on hand-made eval.csv
+files whose answers are known, the TD3 curve look-up, the Markdown report,
+and that the PNG is written. Plain unittest (catkin_add_nosetests runs it)."""
+import contextlib
+import io
+import os
+import shutil
+import sys
+import tempfile
+import unittest
+
+sys.dont_write_bytecode = True  # leave no __pycache__ in scripts/
+SCRIPTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts")
+sys.path.insert(0, SCRIPTS)
+
+import numpy as np  # noqa: E402
+
+import plot_results as pr  # noqa: E402
+
+REFERENCE_CURVES = "/work/shared/reference/td3-paper-curves"
+
+
+def write_eval(root, task, preset, seed, rows, done=True):
+    """rows: [(step, mean)]; writes eval.csv as opac_train does (and DONE)."""
+    d = os.path.join(root, task, preset, "seed%d" % seed)
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, "eval.csv"), "w") as f:
+        f.write("step,mean,std,min,max,wall_s\n")
+        for step, mean in rows:
+            f.write("%d,%r,0,%r,%r,1.5\n" % (step, float(mean), float(mean), float(mean)))
+    if done:
+        with open(os.path.join(d, "DONE"), "w") as f:
+            f.write("%d\n" % (rows[-1][0] if rows else 0))
+    return d
+
+
+class TempDirTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="test_plot_results_")
+        self.runs = os.path.join(self.tmp, "runs")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def cell(self, task="hopper", preset="sac"):
+        runs = pr.find_runs(self.runs)
+        curves, notes = pr.load_cell(runs[task][preset])
+        return pr.summarize(curves), notes
+
+
+class SummarizeTest(TempDirTest):
+    def test_two_seeds_max_and_final(self):
+        write_eval(self.runs, "hopper", "sac", 0, [(1, 1), (2, 3), (3, 2)])
+        write_eval(self.runs, "hopper", "sac", 1, [(1, 3), (2, 5), (3, 0)])
+        s, _ = self.cell()
+        self.assertEqual(s["n_seeds"], 2)
+        self.assertEqual(s["seeds"], [0, 1])
+        self.assertEqual(list(s["steps"]), [1, 2, 3])
+        np.testing.assert_allclose(s["mean"], [2, 4, 1])
+        np.testing.assert_allclose(s["std"], [1, 1, 1])  # population std of (1,3), (3,5), (2,0)
+        self.assertEqual(s["best_step"], 2)
+        self.assertAlmostEqual(s["best_mean"], 4.0)
+        self.assertAlmostEqual(s["best_std"], 1.0)
+        self.assertEqual(s["final_step"], 3)
+        self.assertAlmostEqual(s["final_mean"], 1.0)
+        self.assertAlmostEqual(s["final_std"], 1.0)
+        self.assertFalse(s["truncated"])
+
+    def test_population_std_at_the_maximum(self):
+        # seeds 0, 2, 4 at the best step: mean 2, population std sqrt(8/3), not the sample std 2
+        s = pr.summarize({0: ([5, 10], [0, 0]), 1: ([5, 10], [2, 1]), 2: ([5, 10], [4, 0])})
+        self.assertEqual(s["best_step"], 5)
+        self.assertAlmostEqual(s["best_mean"], 2.0)
+        self.assertAlmostEqual(s["best_std"], np.sqrt(8.0 / 3.0))
+
+    def test_ties_take_the_first_maximum(self):
+        s = pr.summarize({0: ([1, 2, 3], [1000, 1000, 1000])})
+        self.assertEqual(s["best_step"], 1)
+        self.assertEqual(s["best_std"], 0.0)
+
+    def test_unequal_lengths_are_truncated_to_common_steps(self):
+        write_eval(self.runs, "hopper", "sac", 0, [(1, 1), (2, 3), (3, 2)])
+        write_eval(self.runs, "hopper", "sac", 1, [(1, 3), (2, 5)], done=False)
+        s, notes = self.cell()
+        self.assertTrue(s["truncated"])
+        self.assertEqual(list(s["steps"]), [1, 2])
+        self.assertEqual(s["final_step"], 2)
+        self.assertAlmostEqual(s["final_mean"], 4.0)
+        self.assertAlmostEqual(s["final_std"], 1.0)
+        self.assertEqual(s["seed_last_steps"], {0: 3, 1: 2})
+        self.assertEqual(s["dropped"], {0: 1, 1: 0})
+        self.assertTrue(any("seed 1 not finished" in n for n in notes))
+        text = pr.summary_markdown({("hopper", "sac"): s}, ["hopper"], ["sac"])
+        self.assertIn("truncated to the 2 evaluation steps common to all seeds, up to step 2", text)
+
+    def test_only_steps_in_every_seed_count(self):
+        # seed 1 lacks step 2, where seed 0 alone would give the maximum
+        s = pr.summarize({0: ([1, 2, 3], [1, 100, 2]), 1: ([1, 3], [1, 4])})
+        self.assertEqual(list(s["steps"]), [1, 3])
+        self.assertEqual(s["best_step"], 3)
+        self.assertAlmostEqual(s["best_mean"], 3.0)
+        self.assertTrue(s["truncated"])
+
+    def test_no_common_step_and_no_seed(self):
+        s = pr.summarize({0: ([1], [5]), 1: ([2], [6])})
+        self.assertIsNone(s["best_mean"])
+        self.assertIsNone(s["final_step"])
+        self.assertEqual(len(s["steps"]), 0)
+        empty = pr.summarize({})
+        self.assertEqual(empty["n_seeds"], 0)
+        self.assertIsNone(empty["best_mean"])
+
+    def test_duplicate_steps_keep_the_last_value(self):
+        d = write_eval(self.runs, "hopper", "sac", 0, [(1, 1), (2, 3), (2, 7), (3, 2)])
+        steps, means, info = pr.read_eval_csv(os.path.join(d, "eval.csv"))
+        self.assertEqual(steps, [1, 2, 3])
+        self.assertEqual(means, [1.0, 7.0, 2.0])
+        self.assertEqual(info["duplicates"], 1)
+
+    def test_cut_short_last_row_is_skipped(self):
+        d = write_eval(self.runs, "hopper", "sac", 0, [(1, 1), (2, 3)])
+        with open(os.path.join(d, "eval.csv"), "a") as f:
+            f.write("3,4")  # a crash in the middle of a line
+        steps, means, info = pr.read_eval_csv(os.path.join(d, "eval.csv"))
+        self.assertEqual(steps, [1, 2])
+        self.assertEqual(info["bad_rows"], 1)
+
+    def test_find_runs(self):
+        write_eval(self.runs, "hopper", "sac", 0, [(1, 1)])
+        write_eval(self.runs, "hopper", "sac", 200, [(1, 1)])
+        write_eval(self.runs, "walker2d", "td3", 872, [(1, 1)])
+        os.makedirs(os.path.join(self.runs, "hopper", "sac", "not_a_seed"))
+        runs = pr.find_runs(self.runs)
+        self.assertEqual(sorted(runs), ["hopper", "walker2d"])
+        self.assertEqual(sorted(runs["hopper"]["sac"]), [0, 200])
+        self.assertEqual(list(runs["walker2d"]["td3"]), [872])
+
+
+class MarkdownTest(TempDirTest):
+    def test_tables_and_missing_cell(self):
+        write_eval(self.runs, "hopper", "sac", 0, [(1, 1), (2, 3), (3, 2)])
+        write_eval(self.runs, "hopper", "sac", 1, [(1, 3), (2, 5), (3, 0)])
+        write_eval(self.runs, "walker2d", "td3", 0, [(1, 10), (2, 20)])
+        out = os.path.join(self.tmp, "out")
+        with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()):
+            rc = pr.main(["--runs", self.runs, "--out", out, "--no-plots"])
+        self.assertEqual(rc, 0)
+        with open(os.path.join(out, "summary.md")) as f:
+            text = f.read()
+        self.assertEqual(printed.getvalue(), text)
+        lines = text.splitlines()
+        table1 = lines[lines.index("## Maximum average return (the paper's Table 1)") + 2:]
+        self.assertEqual(table1[0], "| task | SAC (`sac`) | TD3 (`td3`) |")
+        self.assertEqual(table1[2], "| Hopper | 4.00 +- 1.00 (at 2) | %s |" % pr.MISSING)
+        self.assertEqual(table1[3], "| Walker2d | %s | 20.00 +- 0.00 (at 2) |" % pr.MISSING)
+        final = lines[lines.index("## Final average return") + 4:]
+        self.assertEqual(final[2], "| Hopper | 1.00 +- 1.00 (n=2, step 3) | %s |" % pr.MISSING)
+        # the paper's Table 1 value of each preset, per task
+        self.assertIn("| SAC (`sac`) | 4.00 +- 1.00 (at 2) | 1.00 +- 1.00 | 2 | 3 | 3200.85 +- 373.81 |", text)
+        self.assertIn("| TD3 (`td3`) | %s | %s | 0 | %s | 2716.47 +- 16.74 |" % ((pr.MISSING,) * 3), text)
+        self.assertIn("- hopper/td3: no runs", text)
+
+    def test_inverted_pendulum_paper_value_has_no_std(self):
+        self.assertEqual(pr.fmt_pm(*pr.PAPER_TABLE1["inverted_pendulum"]["sac"]), "1000.00")
+
+
+class Td3CurveTest(TempDirTest):
+    def write_curves(self, task_name, per_seed):
+        d = os.path.join(self.tmp, "td3")
+        os.makedirs(d, exist_ok=True)
+        for seed, values in enumerate(per_seed):
+            np.save(os.path.join(d, "TD3_%s-v1_%d.npy" % (task_name, seed)), np.array(values, dtype=np.float64))
+        return d
+
+    def test_value_at_a_step(self):
+        d = self.write_curves("Hopper", [[0, 10, 30, 20], [0, 30, 50, 0]])  # steps 0, 5000, 10000, 15000
+        steps, returns = pr.load_td3_curves(d, "hopper")
+        self.assertEqual(list(steps), [0, 5000, 10000, 15000])
+        self.assertEqual(returns.shape, (2, 4))
+        v = pr.td3_value_at(steps, returns, 10000)
+        self.assertEqual(v["step"], 10000)
+        self.assertTrue(v["exact"])
+        self.assertAlmostEqual(v["mean"], 40.0)
+        self.assertAlmostEqual(v["std"], 10.0)
+        self.assertEqual(v["n_seeds"], 2)
+        # between evaluations: the last point at or before the step
+        v = pr.td3_value_at(steps, returns, 12000)
+        self.assertEqual(v["step"], 10000)
+        self.assertFalse(v["exact"])
+        self.assertFalse(v["beyond_end"])
+        self.assertAlmostEqual(v["mean"], 40.0)
+        # the maximum of the mean curve only up to the step
+        v = pr.td3_value_at(steps, returns, 7000)
+        self.assertEqual((v["step"], v["mean"], v["max_mean"], v["max_mean_step"]), (5000, 20.0, 20.0, 5000))
+        # past the curve's end: its last point, flagged
+        v = pr.td3_value_at(steps, returns, 3000000)
+        self.assertEqual(v["step"], 15000)
+        self.assertTrue(v["beyond_end"])
+        self.assertAlmostEqual(v["mean"], 10.0)
+        self.assertAlmostEqual(v["max_mean"], 40.0)
+        self.assertIsNone(pr.td3_value_at(steps, returns, -1))
+        self.assertIsNone(pr.load_td3_curves(d, "walker2d"))
+
+    def test_report_states_the_step_used(self):
+        d = self.write_curves("Hopper", [[0, 10, 30, 20], [0, 30, 50, 0]])
+        write_eval(self.runs, "hopper", "sac", 0, [(6000, 1), (12000, 3)])
+        s, _ = self.cell()
+        text = pr.summary_markdown({("hopper", "sac"): s}, ["hopper"], ["sac"], td3={"hopper": pr.load_td3_curves(d, "hopper")})
+        self.assertIn("40.00 +- 10.00 at step 10000, last curve point <= 12000 | 40.00 (at 10000) |", text)
+
+    @unittest.skipUnless(os.path.isdir(REFERENCE_CURVES), "no reference TD3 curves")
+    def test_reference_curves_match_the_anchors(self):
+        # reference/anchors.md: Hopper mean 659 at 100k, 3391 at 1M, max of the mean curve 3564
+        steps, returns = pr.load_td3_curves(REFERENCE_CURVES, "hopper")
+        self.assertEqual(returns.shape, (10, 201))
+        self.assertEqual(int(steps[-1]), 1000000)
+        self.assertEqual(round(pr.td3_value_at(steps, returns, 100000)["mean"]), 659)
+        v = pr.td3_value_at(steps, returns, 1000000)
+        self.assertEqual(round(v["mean"]), 3391)
+        self.assertEqual(round(v["max_mean"]), 3564)
+        self.assertIsNone(pr.load_td3_curves(REFERENCE_CURVES, "humanoid"))
+
+
+class PlotTest(TempDirTest):
+    def test_png_is_written(self):
+        import matplotlib
+        matplotlib.use("Agg")
+        write_eval(self.runs, "hopper", "sac", 0, [(1000, 1), (2000, 3), (3000, 2)])
+        write_eval(self.runs, "hopper", "sac", 1, [(1000, 3), (2000, 5), (3000, 0)])
+        write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 2), (2000, 6)])
+        write_eval(self.runs, "walker2d", "sac", 0, [], done=False)  # no evaluations: no plot
+        td3 = os.path.join(self.tmp, "td3")
+        os.makedirs(td3)
+        for seed in range(2):
+            np.save(os.path.join(td3, "TD3_Hopper-v1_%d.npy" % seed), np.arange(201, dtype=np.float64) + seed)
+        out = os.path.join(self.tmp, "plots")
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            rc = pr.main(["--runs", self.runs, "--out", out, "--td3-curves", td3])
+        self.assertEqual(rc, 0)
+        png = os.path.join(out, "hopper.png")
+        self.assertTrue(os.path.exists(png))
+        with open(png, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        self.assertGreater(os.path.getsize(png), 5000)
+        self.assertFalse(os.path.exists(os.path.join(out, "walker2d.png")))
+        self.assertTrue(os.path.exists(os.path.join(out, "summary.md")))
+
+    def test_no_runs_is_an_error(self):
+        with contextlib.redirect_stderr(io.StringIO()):
+            self.assertEqual(pr.main(["--runs", self.runs, "--out", os.path.join(self.tmp, "o")]), 1)
+
+
+if __name__ == "__main__":
+    unittest.main()
