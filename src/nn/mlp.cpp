@@ -84,7 +84,7 @@ void Mlp<T>::backward(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* 
 
 template <typename T>
 void Mlp<T>::backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input,
-                           VectorT<T>* gradients) const {
+                           VectorT<T>* gradients, bool accumulate) const {
   const Eigen::Index batch = tape.input_.cols();
   if (static_cast<int>(tape.outputs_.size()) != num_layers() || d_output.rows() != output_size() ||
       d_output.cols() != batch) {
@@ -107,7 +107,7 @@ void Mlp<T>::backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
     if (gradients != nullptr) {
       Eigen::Map<MatrixT<T>> gw(gradients->data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
       Eigen::Map<VectorT<T>> gb(gradients->data() + bias_offset(l), sizes_[l + 1]);
-      dense_backward<T>(weight(l), gw, gb, x, dy, dx);
+      dense_backward<T>(weight(l), gw, gb, x, dy, dx, accumulate);
     } else if (dx != nullptr) {
       gemm(weight(l), Op::kTranspose, dy, Op::kNone, T(0), *dx);
     }

@@ -78,7 +78,8 @@ void GaussianActor<T>::backward(GaussianSample<T>& s, const MatrixT<T>& d_action
 
 template <typename T>
 void GaussianActor<T>::backward_into(GaussianSample<T>& s, const MatrixT<T>& d_action,
-                                     const RowVectorT<T>& d_log_prob, VectorT<T>& gradients) const {
+                                     const RowVectorT<T>& d_log_prob, VectorT<T>& gradients,
+                                     bool accumulate) const {
   const Eigen::Index batch = s.action.cols();
   ensure_shape(s.d_output, 2 * act_dim_, batch);
   const MatrixT<T>& out = s.tape.output();
@@ -97,7 +98,7 @@ void GaussianActor<T>::backward_into(GaussianSample<T>& s, const MatrixT<T>& d_a
       s.d_output(act_dim_ + k, b) = d_log_std * half_range * (T(1) - t * t);
     }
   }
-  net_.backward_into(s.tape, s.d_output, nullptr, &gradients);
+  net_.backward_into(s.tape, s.d_output, nullptr, &gradients, accumulate);
 }
 
 template <typename T>
@@ -119,10 +120,10 @@ void DeterministicActor<T>::backward(MlpTape<T>& tape, const MatrixT<T>& action,
 
 template <typename T>
 void DeterministicActor<T>::backward_into(MlpTape<T>& tape, const MatrixT<T>& action, const MatrixT<T>& d_action,
-                                          MatrixT<T>& d_output, VectorT<T>& gradients) const {
+                                          MatrixT<T>& d_output, VectorT<T>& gradients, bool accumulate) const {
   ensure_shape(d_output, act_dim_, action.cols());
   d_output = d_action.cwiseProduct((T(1) - action.array().square()).matrix());
-  net_.backward_into(tape, d_output, nullptr, &gradients);
+  net_.backward_into(tape, d_output, nullptr, &gradients, accumulate);
 }
 
 template float softplus<float>(float);

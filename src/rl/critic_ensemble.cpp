@@ -114,8 +114,7 @@ T CriticEnsemble<T>::loss_and_gradients(CriticWorkspace<T>& ws, const MatrixT<T>
     ws.d_q = ws.loss_tapes[i].output() - y;
     loss += scale * ws.d_q.squaredNorm();
     ws.d_q *= T(2) * scale;
-    ws.gradients[i].setZero();
-    critics_[i].backward_into(ws.loss_tapes[i], ws.d_q, nullptr, &ws.gradients[i]);
+    critics_[i].backward_into(ws.loss_tapes[i], ws.d_q, nullptr, &ws.gradients[i], /*accumulate=*/false);
   }
   return loss;
 }

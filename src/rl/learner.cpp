@@ -235,13 +235,13 @@ void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
   }
   s.actor_loss = scale * (alpha_value * s.log_prob.sum() - q_sum);
 
-  s.actor_gradients.setZero();
   if (gaussian()) {
     ensure_shape(s.d_log_prob, 1, n);
     s.d_log_prob.setConstant(alpha_value * scale);
-    gaussian_->backward_into(s.policy_sample, s.d_action, s.d_log_prob, s.actor_gradients);
+    gaussian_->backward_into(s.policy_sample, s.d_action, s.d_log_prob, s.actor_gradients, /*accumulate=*/false);
   } else {
-    deterministic_->backward_into(s.policy_tape, s.policy_action, s.d_action, s.d_output, s.actor_gradients);
+    deterministic_->backward_into(s.policy_tape, s.policy_action, s.d_action, s.d_output, s.actor_gradients,
+                                  /*accumulate=*/false);
   }
 }
 

@@ -14,14 +14,19 @@ void dense_forward(const W& weight, const B& bias, const X& x, Y& y) {
   y.colwise() += bias;
 }
 
-// Given dy = dL/dy: dW += dy x^T, db += sum over the batch of dy, and, when
-// dx is not null, dx = W^T dy. y (forward) and *dx must already have their
-// shapes (gemm() checks them).
+// Given dy = dL/dy: dW += dy x^T, db += sum over the batch of dy (with
+// accumulate false: dW = ..., db = ...), and, when dx is not null,
+// dx = W^T dy. y (forward) and *dx must already have their shapes (gemm()
+// checks them).
 template <typename T, typename W, typename GW, typename GB, typename X, typename DY>
 void dense_backward(const W& weight, GW& grad_weight, GB& grad_bias, const X& x, const DY& dy,
-                    MatrixT<T>* dx) {
-  gemm(dy, Op::kNone, x, Op::kTranspose, T(1), grad_weight);
-  grad_bias.noalias() += dy.rowwise().sum();
+                    MatrixT<T>* dx, bool accumulate = true) {
+  gemm(dy, Op::kNone, x, Op::kTranspose, accumulate ? T(1) : T(0), grad_weight);
+  if (accumulate) {
+    grad_bias.noalias() += dy.rowwise().sum();
+  } else {
+    grad_bias.noalias() = dy.rowwise().sum();
+  }
   if (dx != nullptr) gemm(weight, Op::kTranspose, dy, Op::kNone, T(0), *dx);
 }
 

@@ -78,11 +78,11 @@ class Mlp {
                 bool accumulate_parameter_gradients);
 
   // As backward(), with the parameter gradients added into `*gradients`
-  // (num_params long) instead of gradients(), or not computed when null.
-  // Several threads may run this at once on one network with their own tapes
-  // and gradient buffers.
+  // (num_params long; written over it when accumulate is false) instead of
+  // gradients(), or not computed when null. Several threads may run this at
+  // once on one network with their own tapes and gradient buffers.
   void backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input,
-                     VectorT<T>* gradients) const;
+                     VectorT<T>* gradients, bool accumulate = true) const;
 
   void save(ByteWriter& out) const;
   // Throws, leaving the parameters unchanged, if the stored shape differs.

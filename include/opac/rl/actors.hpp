@@ -48,9 +48,10 @@ class GaussianActor {
   // Accumulates parameter gradients of a loss L given dL/d action
   // (act x batch) and dL/d log_prob (1 x batch) for the sample `s`.
   void backward(GaussianSample<T>& s, const MatrixT<T>& d_action, const RowVectorT<T>& d_log_prob);
-  // The same, adding into `gradients` (network().parameters().size() long).
+  // The same, adding into `gradients` (network().parameters().size() long),
+  // or writing over it when accumulate is false.
   void backward_into(GaussianSample<T>& s, const MatrixT<T>& d_action, const RowVectorT<T>& d_log_prob,
-                     VectorT<T>& gradients) const;
+                     VectorT<T>& gradients, bool accumulate = true) const;
 
  private:
   int act_dim_;
@@ -74,9 +75,10 @@ class DeterministicActor {
   // Accumulates parameter gradients given dL/d action for the pass in `tape`
   // whose result was `action`; d_output is scratch.
   void backward(MlpTape<T>& tape, const MatrixT<T>& action, const MatrixT<T>& d_action, MatrixT<T>& d_output);
-  // The same, adding into `gradients` (network().parameters().size() long).
+  // The same, adding into `gradients` (network().parameters().size() long),
+  // or writing over it when accumulate is false.
   void backward_into(MlpTape<T>& tape, const MatrixT<T>& action, const MatrixT<T>& d_action, MatrixT<T>& d_output,
-                     VectorT<T>& gradients) const;
+                     VectorT<T>& gradients, bool accumulate = true) const;
 
  private:
   int act_dim_;
