@@ -33,7 +33,10 @@
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
+  <exec_depend>rosbag</exec_depend>
+
   <test_depend>rostest</test_depend>
+  <test_depend>rosbag</test_depend>
   <test_depend>python3-nose</test_depend>
   <test_depend>gtest</test_depend>
 
