@@ -20,7 +20,7 @@ learner:
   log_std_min: -5.0
   log_std_max: 2.0
   exploration_noise: 0.1    # td3's data collection noise
-  threads: 2                # threads of one gradient update (same maths)
+  threads: 2                # threads of one gradient update (same rule; another count sums in another order)
 trainer:
   random_steps: 10000       # uniform random actions before learning
   updates_per_step: 1

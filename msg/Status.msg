@@ -4,7 +4,7 @@ string task
 string preset
 bool training                 # a /opac/train request is running
 uint64 step                   # environment steps taken in training
-uint64 total_steps            # the step the current training run ends at
+uint64 total_steps            # the configured total_steps of the run (trainer/total_steps)
 float64 percent               # 100 * step / total_steps
 uint32 episode                # training episodes finished
 float64 last_episode_return

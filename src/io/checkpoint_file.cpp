@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -61,7 +62,10 @@ void write_checkpoint_file(const std::string& path, const std::vector<uint8_t>& 
   out.put<uint32_t>(crc32(out.bytes().data(), out.bytes().size()));
   const std::vector<uint8_t>& bytes = out.bytes();
 
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  // A name of its own for every write, so that concurrent saves to one path
+  // (service threads, periodic checkpoints) never share a temporary file.
+  static std::atomic<uint64_t> counter{0};
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter.fetch_add(1));
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) throw std::runtime_error(system_error("cannot create checkpoint", tmp));
   try {

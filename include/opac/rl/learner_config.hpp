@@ -55,7 +55,9 @@ struct LearnerConfig {
   double log_std_max = 2.0;
 
   uint64_t seed = 0;
-  int threads = 1;  // threads of one update (not a hyperparameter: same maths)
+  int threads = 1;  // threads of one update: the same update rule, but the
+                    // gradients are summed in another order, so a run with
+                    // another thread count follows another trajectory
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
