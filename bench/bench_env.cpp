@@ -4,10 +4,13 @@
 // episode starts, measured in the same run and divided by the frame skip.
 // The difference is what our task code (action checks and scaling,
 // observation, reward, termination, mj_rnePostConstraint, reset noise) costs.
+// The two alternate over nine rounds and the medians are printed (overhead:
+// the median of the per-round ratios), since a VM's speed drifts.
 //
 // usage: opac_bench_env [--seconds S] [--task NAME]
 // prints one line per task:
 //   bench env task=<name> steps_per_s=<x> raw_steps_per_s=<y> overhead_pct=<z>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -91,6 +94,11 @@ double raw_rate(const opac::MujocoTask& task, const Recording& rec) {
   return rate;
 }
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -107,18 +115,23 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
+  constexpr int kRounds = 9;  // alternate ours and raw, take the medians: the VM's speed drifts
   for (const auto& name : tasks) {
     auto task = opac::make_task(name);
-    // A short calibration run sizes the measured run to about `seconds`.
+    // A short calibration run sizes each round to about seconds / kRounds.
     Recording probe;
     probe.actions = random_actions(500, task->info().act_dim, 2);
     const double guess = task_rate(*task, probe);
-    Recording rec;
-    rec.actions = random_actions(static_cast<int>(guess * seconds) + 1, task->info().act_dim, 1);
-    const double ours = task_rate(*task, rec);
-    const double raw = raw_rate(*task, rec);
-    std::printf("bench env task=%s steps_per_s=%.0f raw_steps_per_s=%.0f overhead_pct=%.1f\n", name.c_str(), ours, raw,
-                100.0 * (raw / ours - 1.0));
+    std::vector<double> ours, raw, ratio;
+    for (int r = 0; r < kRounds; ++r) {
+      Recording rec;
+      rec.actions = random_actions(static_cast<int>(guess * seconds / kRounds) + 1, task->info().act_dim, 1 + r);
+      ours.push_back(task_rate(*task, rec));
+      raw.push_back(raw_rate(*task, rec));
+      ratio.push_back(raw.back() / ours.back());
+    }
+    std::printf("bench env task=%s steps_per_s=%.0f raw_steps_per_s=%.0f overhead_pct=%.1f\n", name.c_str(),
+                median(ours), median(raw), 100.0 * (median(ratio) - 1.0));
     std::fflush(stdout);
   }
   return 0;
