@@ -138,17 +138,6 @@ double naive_actor_loss(const BasicLearner<double>& learner, const Mat& obs, con
 
 }  // namespace
 
-TEST(GradientChecker, RejectsWrongGradients) {
-  Random rng(3);
-  const Vec g = random_normal(rng, 20, 1);
-  EXPECT_TRUE(gradients_match(g, g));
-  EXPECT_FALSE(gradients_match(Vec(1.001 * g), g));
-  Vec one_off = g;
-  one_off(7) += 1e-4 * std::abs(g(7)) + 1e-4;
-  EXPECT_FALSE(gradients_match(one_off, g));
-  EXPECT_FALSE(gradients_match(Vec(-g), g));
-}
-
 // ---------------------------------------------------------------------------
 // (a) Critic loss sum_i mean_b (Q_i - y)^2
 // ---------------------------------------------------------------------------

@@ -29,8 +29,8 @@ double weighted_sum(const Mat& weights, const Mat& values) { return weights.cwis
 
 }  // namespace
 
-// The checker itself must reject a wrong gradient, or every test below
-// would be a tautology.
+// The checker (test/gradient_check.hpp, shared with test_gradients.cpp) must
+// reject a wrong gradient, or every gradient test would be a tautology.
 TEST(GradientChecker, RejectsWrongGradients) {
   Random rng(3);
   const Vec g = random_normal(rng, 20, 1);
