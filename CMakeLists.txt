@@ -43,6 +43,7 @@ add_library(opac_core
   src/rl/policy.cpp
   src/rl/trainer.cpp
   src/rl/progress_line.cpp
+  src/rl/value_diagnostics.cpp
   src/io/checkpoint_file.cpp
   src/util/blas_threads.cpp
   src/util/fork_join.cpp
@@ -130,6 +131,7 @@ if(CATKIN_ENABLE_TESTING)
     test_learning
     test_learner_threads
     test_trainer
+    test_value_diagnostics
     test_tasks
   )
   foreach(name ${OPAC_CORE_TESTS})

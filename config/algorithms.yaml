@@ -26,6 +26,8 @@ trainer:
   updates_per_step: 1
   eval_interval: 5000       # the paper's protocol: every 5000 steps ...
   eval_episodes: 20         # ... 20 deterministic episodes
+  value_episodes: 5         # value-bias rollouts at each evaluation (values.csv; 0 = none)
+  value_horizon: 300        # truncated rollouts: only states this many steps before the cut
   checkpoint_interval: 50000
   checkpoint_replay_buffer: false
   replay_capacity: 1000000

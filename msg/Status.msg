@@ -12,6 +12,14 @@ uint32 last_episode_length
 uint64 last_evaluation_step   # 0 if there was none yet
 float64 last_evaluation_mean
 float64 last_evaluation_std
+# Value-bias diagnostics of the last periodic evaluation (values.csv's row):
+# the critics' estimate at states of value_episodes rollouts of the policy
+# they evaluate, against the discounted (soft) return collected from there.
+uint64 last_value_step        # 0 if there was none yet
+float64 last_value_estimate
+float64 last_value_return
+float64 last_value_bias       # estimate - return
+float64 last_value_critic_std # mean spread across the critics
 uint64 updates                # gradient updates done
 float64 alpha                 # entropy temperature (0 for td3)
 float64 critic_loss

@@ -28,14 +28,18 @@ std::string format_evaluation(const EvaluationResult& e) {
 
 std::string format_progress(const TrainerProgress& p) {
   const double percent = p.total_steps > 0 ? 100.0 * static_cast<double>(p.step) / static_cast<double>(p.total_steps) : 0;
-  char buf[320];
+  char buf[400];
   int n = std::snprintf(buf, sizeof(buf), "step %lld/%lld (%.1f%%) | %.0f steps/s | %.0f updates/s | ETA %s | last episode %.1f",
                         static_cast<long long>(p.step), static_cast<long long>(p.total_steps), percent,
                         p.env_steps_per_s, p.updates_per_s, p.training ? format_duration(p.eta_s).c_str() : "-",
                         p.last_episode_return);
   if (p.has_evaluation && n > 0 && static_cast<size_t>(n) < sizeof(buf)) {
-    std::snprintf(buf + n, sizeof(buf) - n, " | last eval %.1f +- %.1f @ %lld", p.last_evaluation.mean,
-                  p.last_evaluation.std, static_cast<long long>(p.last_evaluation.step));
+    n += std::snprintf(buf + n, sizeof(buf) - n, " | last eval %.1f +- %.1f @ %lld", p.last_evaluation.mean,
+                       p.last_evaluation.std, static_cast<long long>(p.last_evaluation.step));
+  }
+  if (p.has_value && n > 0 && static_cast<size_t>(n) < sizeof(buf)) {
+    std::snprintf(buf + n, sizeof(buf) - n, " | value bias %+.1f (Q %.1f, return %.1f)", p.last_value.bias,
+                  p.last_value.estimate, p.last_value.ret);
   }
   return buf;
 }

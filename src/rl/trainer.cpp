@@ -105,6 +105,8 @@ void TrainerConfig::validate() const {
   require(updates_per_step >= 1, "updates_per_step", "must be at least 1");
   require(eval_interval >= 0, "eval_interval", "must be >= 0 (0 = never)");
   require(eval_episodes >= 1, "eval_episodes", "must be at least 1, got " + std::to_string(eval_episodes));
+  require(value_episodes >= 0, "value_episodes", "must be >= 0 (0 = no value diagnostics)");
+  require(value_horizon >= 1, "value_horizon", "must be at least 1");
   require(checkpoint_interval >= 0, "checkpoint_interval", "must be >= 0 (0 = never)");
   require(replay_capacity > 0, "replay_capacity", "must be positive");
   require(std::isfinite(progress_interval_s) && progress_interval_s > 0, "progress_interval_s", "must be positive");
@@ -118,6 +120,8 @@ std::string TrainerConfig::to_yaml() const {
   o << "updates_per_step: " << updates_per_step << "\n";
   o << "eval_interval: " << eval_interval << "\n";
   o << "eval_episodes: " << eval_episodes << "\n";
+  o << "value_episodes: " << value_episodes << "\n";
+  o << "value_horizon: " << value_horizon << "\n";
   o << "checkpoint_interval: " << checkpoint_interval << "\n";
   o << "checkpoint_replay_buffer: " << (checkpoint_replay_buffer ? "true" : "false") << "\n";
   o << "replay_capacity: " << replay_capacity << "\n";
@@ -154,6 +158,10 @@ void TrainerConfig::set(const std::string& key, const std::string& value) {
     eval_interval = integer(0);
   } else if (key == "eval_episodes") {
     eval_episodes = static_cast<int>(integer(1, INT_MAX));
+  } else if (key == "value_episodes") {
+    value_episodes = static_cast<int>(integer(0, INT_MAX));
+  } else if (key == "value_horizon") {
+    value_horizon = static_cast<int>(integer(1, INT_MAX));
   } else if (key == "checkpoint_interval") {
     checkpoint_interval = integer(0);
   } else if (key == "checkpoint_replay_buffer") {
@@ -215,6 +223,7 @@ Trainer::~Trainer() = default;
 
 uint64_t Trainer::train_episode_seed(int64_t k) const { return mix(config_.seed, 0x7472616eULL + 2 * static_cast<uint64_t>(k)); }
 uint64_t Trainer::eval_episode_seed(int i) const { return mix(config_.seed ^ 0x6576616cULL, static_cast<uint64_t>(i)); }
+uint64_t Trainer::value_episode_seed(int i) const { return mix(config_.seed ^ 0x76616c75ULL, static_cast<uint64_t>(i)); }
 
 double Trainer::wall_seconds() const {
   return wall_offset_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - session_start_).count();
@@ -274,11 +283,14 @@ int64_t Trainer::train(int64_t steps) {
     }
     if (config_.eval_interval > 0 && now % config_.eval_interval == 0) {
       std::unique_ptr<Policy> policy;
+      std::unique_ptr<ValueProbe> probe;
       {
         std::lock_guard<std::mutex> lock(state_mutex_);
         policy = std::make_unique<Policy>(learner_.policy_snapshot());
+        if (config_.value_episodes > 0) probe = std::make_unique<ValueProbe>(learner_);
       }
       record_evaluation(run_evaluation(*policy, config_.eval_episodes, now));
+      if (probe) record_values(measure_values_at(std::move(probe), now));
     }
     if (config_.checkpoint_interval > 0 && now % config_.checkpoint_interval == 0) {
       save_checkpoint(default_checkpoint_path(), config_.checkpoint_replay_buffer);
@@ -401,6 +413,42 @@ void Trainer::record_evaluation(const EvaluationResult& result) {
   if (callback) callback(result);
 }
 
+ValueRow Trainer::measure_values() {
+  std::unique_ptr<ValueProbe> probe;
+  int64_t at;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    probe = std::make_unique<ValueProbe>(learner_);
+    at = step_;
+  }
+  return measure_values_at(std::move(probe), at);
+}
+
+ValueRow Trainer::measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t step) {
+  std::vector<uint64_t> seeds;
+  for (int i = 0; i < config_.value_episodes; ++i) seeds.push_back(value_episode_seed(i));
+  // The policy's noise comes from a generator of its own, seeded by the step,
+  // so the diagnostics never change the training run.
+  Random rng(mix(config_.seed ^ 0x76616c75ULL, static_cast<uint64_t>(step) + 0x100000000ULL));
+  std::lock_guard<std::mutex> lock(eval_mutex_);
+  return probe->measure(step, eval_env_, seeds, rng, config_.value_horizon);
+}
+
+std::vector<ValueRow> Trainer::value_rows() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return value_rows_;
+}
+
+void Trainer::record_values(const ValueRow& row) {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  value_rows_.push_back(row);
+  if (values_log_.is_open()) {
+    values_log_ << row.step << ',' << row.estimate << ',' << row.ret << ',' << row.bias << ',' << row.critic_std << ','
+                << row.alpha << ',' << row.entropy << '\n';
+    values_log_.flush();
+  }
+}
+
 void Trainer::open_logs() {
   if (config_.output_dir.empty() || eval_log_.is_open()) return;
   std::filesystem::create_directories(config_.output_dir);
@@ -422,6 +470,9 @@ void Trainer::open_logs() {
   };
   open_csv(eval_log_, config_.output_dir + "/eval.csv", "step,mean,std,min,max,wall_s");
   open_csv(episode_log_, config_.output_dir + "/episodes.csv", "step,episode,return,length,terminal,wall_s");
+  if (config_.value_episodes > 0) {
+    open_csv(values_log_, config_.output_dir + "/values.csv", "step,estimate,return,bias,critic_std,alpha,entropy");
+  }
 }
 
 TrainerProgress Trainer::progress() const {
@@ -435,6 +486,8 @@ TrainerProgress Trainer::progress() const {
   p.last_episode_length = last_episode_length_;
   p.has_evaluation = !evaluations_.empty();
   if (p.has_evaluation) p.last_evaluation = evaluations_.back();
+  p.has_value = !value_rows_.empty();
+  if (p.has_value) p.last_value = value_rows_.back();
   p.updates = updates_;
   p.alpha = last_update_.alpha;
   p.critic_loss = last_update_.critic_loss;
@@ -565,6 +618,7 @@ void Trainer::load_checkpoint(const std::string& path) {
     session_start_ = std::chrono::steady_clock::now();
     rng_ = rng;
     evaluations_ = std::move(evaluations);
+    value_rows_.clear();
     episode_open_ = false;
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot load checkpoint '" + path + "': " + e.what());

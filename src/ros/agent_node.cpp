@@ -251,6 +251,13 @@ void AgentNode::publish_status() {
     s.last_evaluation_mean = p.last_evaluation.mean;
     s.last_evaluation_std = p.last_evaluation.std;
   }
+  if (p.has_value) {
+    s.last_value_step = static_cast<uint64_t>(p.last_value.step);
+    s.last_value_estimate = p.last_value.estimate;
+    s.last_value_return = p.last_value.ret;
+    s.last_value_bias = p.last_value.bias;
+    s.last_value_critic_std = p.last_value.critic_std;
+  }
   s.updates = static_cast<uint64_t>(p.updates);
   s.alpha = p.alpha;
   s.critic_loss = p.critic_loss;

@@ -3,6 +3,7 @@
 //
 // usage: opac_train --task NAME [--preset opac_mean] [--seed 0] [--steps N]
 //          [--random-steps 10000] [--eval-interval 5000] [--eval-episodes 20]
+//          [--value-episodes 5] [--value-horizon 300]
 //          [--threads 2] [--output DIR] [--checkpoint-interval N]
 //          [--checkpoint-buffer] [--resume CHECKPOINT] [--model PATH]
 //          [--set learner_field=value ...] [--progress-interval S]
@@ -37,6 +38,7 @@ struct Options {
   std::cerr << "opac_train: " << error << "\n"
             << "usage: opac_train --task NAME [--preset opac_mean|opac_median|sac|td3] [--seed S] [--steps N]\n"
                "         [--random-steps N] [--eval-interval N] [--eval-episodes N] [--threads N]\n"
+               "         [--value-episodes N] [--value-horizon N]\n"
                "         [--output DIR] [--checkpoint-interval N] [--checkpoint-buffer] [--resume FILE]\n"
                "         [--model FILE] [--set learner_field=value ...] [--progress-interval S]\n";
   std::exit(2);
@@ -60,6 +62,8 @@ Options parse(int argc, char** argv) {
     else if (a == "--random-steps") o.trainer.set("random_steps", value(i));
     else if (a == "--eval-interval") o.trainer.set("eval_interval", value(i));
     else if (a == "--eval-episodes") o.trainer.set("eval_episodes", value(i));
+    else if (a == "--value-episodes") o.trainer.set("value_episodes", value(i));
+    else if (a == "--value-horizon") o.trainer.set("value_horizon", value(i));
     else if (a == "--output") o.trainer.set("output_dir", value(i));
     else if (a == "--checkpoint-interval") o.trainer.set("checkpoint_interval", value(i));
     else if (a == "--checkpoint-buffer") o.trainer.checkpoint_replay_buffer = true;

@@ -29,6 +29,7 @@
 
 #include "opac/rl/learner.hpp"
 #include "opac/rl/replay_buffer.hpp"
+#include "opac/rl/value_diagnostics.hpp"
 #include "opac/sim/environment.hpp"
 #include "opac/util/random.hpp"
 
@@ -41,6 +42,8 @@ struct TrainerConfig {
   int updates_per_step = 1;
   int64_t eval_interval = 5000;       // 0: no periodic evaluation
   int eval_episodes = 20;
+  int value_episodes = 5;             // value-bias rollouts per periodic evaluation (0: none)
+  int value_horizon = 300;            // truncated episodes: states this far before the cut
   int64_t checkpoint_interval = 0;    // 0: no periodic checkpoints
   bool checkpoint_replay_buffer = false;
   size_t replay_capacity = ReplayBuffer::kDefaultCapacity;
@@ -73,6 +76,8 @@ struct TrainerProgress {
   int last_episode_length = 0;
   bool has_evaluation = false;
   EvaluationResult last_evaluation;
+  bool has_value = false;
+  ValueRow last_value;  // the value-bias row of the last periodic evaluation
   int64_t updates = 0;
   double alpha = 0;
   double critic_loss = 0;
@@ -128,9 +133,18 @@ class Trainer {
   int64_t step() const;
   std::vector<EvaluationResult> evaluations() const;
 
-  // Seeds of the environments' episodes: training episode k, evaluation episode i.
+  // Seeds of the environments' episodes: training episode k, evaluation
+  // episode i, value-bias rollout i.
   uint64_t train_episode_seed(int64_t k) const;
   uint64_t eval_episode_seed(int i) const;
+  uint64_t value_episode_seed(int i) const;
+
+  // The value-bias diagnostics of the current policy and critics (see
+  // value_diagnostics.hpp) on the evaluation environment, with
+  // value_episodes rollouts. Touches no training state.
+  ValueRow measure_values();
+  // The rows of this session's periodic evaluations.
+  std::vector<ValueRow> value_rows() const;
 
  private:
   void training_step();
@@ -138,6 +152,8 @@ class Trainer {
   void start_episode();
   EvaluationResult run_evaluation(Policy policy, int episodes, int64_t step);
   void record_evaluation(const EvaluationResult& result);
+  ValueRow measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t step);
+  void record_values(const ValueRow& row);
   void open_logs();
   void report_progress(bool force);
   double wall_seconds() const;
@@ -171,6 +187,7 @@ class Trainer {
   UpdateStats<float> last_update_;
   Batch<float> batch_;
   std::vector<EvaluationResult> evaluations_;
+  std::vector<ValueRow> value_rows_;
   double wall_offset_s_ = 0;  // wall time of earlier sessions (from checkpoints)
   std::chrono::steady_clock::time_point session_start_;
 
@@ -182,7 +199,7 @@ class Trainer {
 
   std::function<void(const TrainerProgress&)> progress_callback_;
   std::function<void(const EvaluationResult&)> evaluation_callback_;
-  std::ofstream eval_log_, episode_log_;
+  std::ofstream eval_log_, episode_log_, values_log_;
 };
 
 }  // namespace opac
