@@ -6,7 +6,12 @@ usage: plot_results.py [--runs results/runs] [--out results] [--td3-curves DIR]
 
 Reads <runs>/<task>/<preset>/seed<seed>/eval.csv (the files opac_train
 writes: step,mean,std,min,max,wall_s; "mean" is the mean return of one
-evaluation of one seed) and writes
+evaluation of one seed) and, where there is one, values.csv next to it
+(step,estimate,return,bias,critic_std,alpha,entropy, a row per evaluation:
+the critics' mean estimate at states of value-rollout episodes, the mean
+discounted return collected from them, bias = estimate - return, the spread
+across the critics, the entropy temperature and the policy's entropy; nan
+where no state qualified) and writes
 
   <out>/<task>.png   every preset's across-seed mean evaluation curve with a
                      shaded band of one across-seed standard deviation (as the
@@ -17,7 +22,15 @@ evaluation of one seed) and writes
                      points of the across-seed mean, +- the across-seed std at
                      that point; a table of the final mean +- std with the
                      number of seeds and the last step; per task, the paper's
-                     Table 1 values and the TD3 paper curve at our last step.
+                     Table 1 values and the TD3 paper curve at our last step;
+                     per task with values.csv rows, the value bias table:
+                     bias, estimate and return at the last step common to the
+                     seeds and the mean bias over the last 10 evaluations,
+                     mean +- std over seeds;
+  <out>/<task>_bias.png  (tasks with values.csv rows) every preset's
+                     across-seed mean bias (estimate - return) with a band of
+                     one std, and below it the mean estimate (solid) and
+                     return (dashed).
 
 Statistics follow the paper's definition (reference/anchors.md): for every
 evaluation point the mean over the seeds, then the maximum over the run; the
@@ -26,12 +39,16 @@ point. Only evaluation points present in every seed of a cell count: seeds of
 different lengths are truncated to their common steps, and the summary says
 so. A step logged twice (a run resumed from a checkpoint older than its last
 evaluations re-evaluates those steps) counts once, with its last value.
+The value statistics are the same over the evaluations where bias, estimate
+and return are all numbers (a seed's nan rows are left out).
 
-The summarising functions (read_eval_csv, summarize, td3_value_at,
-summary_markdown) need only numpy and are importable without matplotlib.
+The summarising functions (read_eval_csv, read_values_csv, summarize,
+summarize_values, td3_value_at, summary_markdown) need only numpy and are
+importable without matplotlib.
 """
 import argparse
 import csv
+import io
 import math
 import os
 import re
@@ -83,6 +100,11 @@ TD3_EVAL_INTERVAL = 5000
 MISSING = "—"
 SEED_DIR = re.compile(r"^seed(\d+)$")
 
+# values.csv's columns (opac_train's header) and the number of last
+# evaluations whose bias the value-bias table averages.
+VALUE_COLUMNS = ("step", "estimate", "return", "bias", "critic_std", "alpha", "entropy")
+BIAS_WINDOW = 10
+
 
 # ---------------------------------------------------------------------------
 # Reading
@@ -90,6 +112,30 @@ SEED_DIR = re.compile(r"^seed(\d+)$")
 def no_rows_info():
     """read_eval_csv's info for a file without rows."""
     return {"duplicates": 0, "bad_rows": 0, "wall_s": {}}
+
+
+def read_csv_log(path, required):
+    """The rows of one of opac_train's CSV logs (eval.csv, values.csv).
+    Returns (header, rows, cut): header = the column names (stripped), None
+    for an empty file; rows = [(line number, cells)] of the lines after the
+    header that are not blank; cut = the file's last line is one of those
+    rows and has no newline (opac_train ends every row with one: that row was
+    being written when the run stopped). Raises ValueError, naming the file,
+    if the header lacks one of the `required` columns."""
+    with open(path, newline="") as f:
+        text = f.read()
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None:
+        return None, [], False
+    header = [h.strip() for h in header]
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise ValueError("%s: no %s column%s in header %r" % (path, " and ".join(missing),
+                                                               "s" if len(missing) > 1 else "", header))
+    rows = [(reader.line_num, row) for row in reader if row and any(c.strip() for c in row)]
+    cut = bool(rows) and not text.endswith(("\n", "\r")) and bool(text.splitlines()[-1].strip())
+    return header, rows, cut
 
 
 def read_eval_csv(path):
@@ -103,43 +149,68 @@ def read_eval_csv(path):
     wall_by_step = {}
     duplicates = 0
     bad_rows = 0
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        header = next(reader, None)
-        if header is None:
-            return [], [], no_rows_info()
-        header = [h.strip() for h in header]
-        if "step" not in header or "mean" not in header:
-            raise ValueError("%s: no step and mean columns in header %r" % (path, header))
-        i_step, i_mean = header.index("step"), header.index("mean")
-        i_wall = header.index("wall_s") if "wall_s" in header else None
-        for row in reader:
-            if not row or all(not c.strip() for c in row):
-                continue
+    header, rows, _ = read_csv_log(path, ("step", "mean"))
+    if header is None:
+        return [], [], no_rows_info()
+    i_step, i_mean = header.index("step"), header.index("mean")
+    i_wall = header.index("wall_s") if "wall_s" in header else None
+    for _, row in rows:
+        try:
+            step = int(float(row[i_step]))
+            value = float(row[i_mean])
+        except (IndexError, ValueError):
+            bad_rows += 1
+            continue
+        if len(row) < len(header) or not math.isfinite(value):
+            bad_rows += 1
+            continue
+        if step in by_step:
+            duplicates += 1
+        by_step[step] = value
+        if i_wall is not None:
             try:
-                step = int(float(row[i_step]))
-                value = float(row[i_mean])
-            except (IndexError, ValueError):
-                bad_rows += 1
-                continue
-            if len(row) < len(header) or not math.isfinite(value):
-                bad_rows += 1
-                continue
-            if step in by_step:
-                duplicates += 1
-            by_step[step] = value
-            if i_wall is not None:
-                try:
-                    wall = float(row[i_wall])
-                except ValueError:
-                    wall = float("nan")
-                if math.isfinite(wall):
-                    wall_by_step[step] = wall
-                else:
-                    wall_by_step.pop(step, None)
+                wall = float(row[i_wall])
+            except ValueError:
+                wall = float("nan")
+            if math.isfinite(wall):
+                wall_by_step[step] = wall
+            else:
+                wall_by_step.pop(step, None)
     steps = sorted(by_step)
     return steps, [by_step[s] for s in steps], {"duplicates": duplicates, "bad_rows": bad_rows,
                                                  "wall_s": wall_by_step}
+
+
+def read_values_csv(path):
+    """Reads one run's values.csv. Returns (steps, columns): steps an
+    ascending int array, one entry per step (the last row logged for a step
+    counts, as in read_eval_csv); columns = {name: float array aligned with
+    steps} for every column but step (estimate, return, bias, critic_std,
+    alpha, entropy), nan where the file says nan. A missing, empty or
+    header-only file gives no steps and empty columns. The last line is
+    dropped when it has no newline (a run stopped while writing it; its last
+    number may be cut short). Raises ValueError, with the path and line
+    number, for any other row that is not a whole row of numbers with a whole
+    step, and for a header without values.csv's columns."""
+    header, rows, cut = (None, [], False) if not os.path.exists(path) else read_csv_log(path, VALUE_COLUMNS)
+    names = [c for c in (header or VALUE_COLUMNS) if c != "step"]
+    if cut:
+        rows = rows[:-1]
+    by_step = {}
+    for line, row in rows:
+        try:
+            if len(row) != len(header):
+                raise ValueError("%d fields, the header has %d" % (len(row), len(header)))
+            cells = dict(zip(header, row))
+            step = float(cells["step"])
+            if not step.is_integer():
+                raise ValueError("step %r is not a whole number" % cells["step"])
+            by_step[int(step)] = [float(cells[n]) for n in names]
+        except ValueError as e:
+            raise ValueError("%s:%d: malformed row %r: %s" % (path, line, ",".join(row), e))
+    steps = sorted(by_step)
+    table = np.array([by_step[s] for s in steps], dtype=np.float64).reshape(len(steps), len(names))
+    return np.array(steps, dtype=np.int64), {n: table[:, i] for i, n in enumerate(names)}
 
 
 def find_runs(root):
@@ -163,18 +234,27 @@ def find_runs(root):
     return runs
 
 
+def cell_seeds(seed_dirs, finished_only, notes):
+    """[(seed, run_dir, done)] of the seeds of a cell to read, in seed order,
+    done = the run has a DONE file; with finished_only, the unfinished seeds
+    are left out and a line saying so appended to `notes`."""
+    chosen = []
+    for seed in sorted(seed_dirs):
+        done = os.path.exists(os.path.join(seed_dirs[seed], "DONE"))
+        if finished_only and not done:
+            notes.append("seed %d left out: not finished (no DONE)" % seed)
+            continue
+        chosen.append((seed, seed_dirs[seed], done))
+    return chosen
+
+
 def load_cell(seed_dirs, finished_only=False):
     """Reads the seeds of one (task, preset) cell. Returns (curves, walls,
     notes): curves = {seed: (steps, means)}, walls = {seed: wall seconds of the
     run at its last evaluation} (seeds without a wall time left out), notes =
     list of strings."""
     curves, walls, notes = {}, {}, []
-    for seed in sorted(seed_dirs):
-        run_dir = seed_dirs[seed]
-        done = os.path.exists(os.path.join(run_dir, "DONE"))
-        if finished_only and not done:
-            notes.append("seed %d left out: not finished (no DONE)" % seed)
-            continue
+    for seed, run_dir, done in cell_seeds(seed_dirs, finished_only, notes):
         path = os.path.join(run_dir, "eval.csv")
         if not os.path.exists(path):
             steps, means, info = [], [], no_rows_info()
@@ -192,6 +272,29 @@ def load_cell(seed_dirs, finished_only=False):
         if steps and steps[-1] in info["wall_s"]:
             walls[seed] = info["wall_s"][steps[-1]]
     return curves, walls, notes
+
+
+def load_values_cell(seed_dirs, finished_only=False):
+    """Reads the values.csv of the seeds of one (task, preset) cell (the
+    seeds load_cell reads). Returns (values, notes): values = {seed: (steps,
+    columns)} (read_values_csv) for the seeds with a row whose bias,
+    estimate and return are numbers, only those rows; notes = list of
+    strings about the seeds left out or with rows left out."""
+    values, notes = {}, []
+    for seed, run_dir, _ in cell_seeds(seed_dirs, finished_only, []):
+        steps, columns = read_values_csv(os.path.join(run_dir, "values.csv"))
+        ok = np.ones(len(steps), dtype=bool)
+        for name in ("estimate", "return", "bias"):
+            ok &= np.isfinite(columns[name])
+        if not len(steps):
+            notes.append("seed %d has no values.csv rows, left out" % seed)
+        elif not ok.any():
+            notes.append("seed %d: no values.csv row with a number for the bias, left out" % seed)
+        else:
+            if not ok.all():
+                notes.append("seed %d: %d values.csv row(s) with nan left out" % (seed, int((~ok).sum())))
+            values[seed] = (steps[ok], {n: c[ok] for n, c in columns.items()})
+    return values, notes
 
 
 def load_td3_curves(directory, task):
@@ -224,6 +327,8 @@ def summarize(curves):
                               one if tied) and the std there (the paper's Table 1)
       final_step, final_mean, final_std  the last common step
       seed_last_steps         {seed: last step of that seed}
+      values                  the values at the common steps, [seed, step] in
+                              the order of seeds (numpy array)
       truncated               True if some seed has points outside the common steps
       dropped                 {seed: number of its points left out}
     best_* and final_* are None when there are no seeds or no common step."""
@@ -231,7 +336,7 @@ def summarize(curves):
     result = {
         "seeds": seeds, "n_seeds": len(seeds),
         "steps": np.zeros(0, dtype=np.int64), "mean": np.zeros(0), "std": np.zeros(0),
-        "best_step": None, "best_mean": None, "best_std": None,
+        "values": np.zeros((len(seeds), 0)), "best_step": None, "best_mean": None, "best_std": None,
         "final_step": None, "final_mean": None, "final_std": None,
         "seed_last_steps": {}, "truncated": False, "dropped": {},
     }
@@ -257,10 +362,41 @@ def summarize(curves):
     std = values.std(axis=0)  # population std, ddof=0, as the paper and numpy
     best = int(np.argmax(mean))
     result.update({
-        "steps": np.array(common, dtype=np.int64), "mean": mean, "std": std,
+        "steps": np.array(common, dtype=np.int64), "mean": mean, "std": std, "values": values,
         "best_step": common[best], "best_mean": float(mean[best]), "best_std": float(std[best]),
         "final_step": common[-1], "final_mean": float(mean[-1]), "final_std": float(std[-1]),
     })
+    return result
+
+
+def summarize_values(values, window=BIAS_WINDOW):
+    """Value-bias summary of one cell. `values` = {seed: (steps, columns)}
+    (load_values_cell's). Only the steps present in every seed count, as in
+    summarize.
+
+    Returns a dict:
+      seeds, n_seeds, steps   as summarize's (steps: the common steps)
+      bias, estimate, return  summarize() of each column (mean, std over seeds
+                              at each common step; final_mean, final_std at
+                              the last one)
+      final_step              the last common step (None: no common step)
+      recent_n                the number of last common evaluations averaged
+                              (window, or fewer when there are fewer)
+      recent_mean, recent_std each seed's mean bias over those evaluations,
+                              mean and population std over seeds (None
+                              without a common step)
+      truncated, seed_last_steps  as summarize's"""
+    result = {name: summarize({seed: (steps, columns[name]) for seed, (steps, columns) in values.items()})
+              for name in ("bias", "estimate", "return")}
+    bias = result["bias"]
+    result.update({"seeds": bias["seeds"], "n_seeds": bias["n_seeds"], "steps": bias["steps"],
+                   "final_step": bias["final_step"], "truncated": bias["truncated"],
+                   "seed_last_steps": bias["seed_last_steps"], "recent_n": 0, "recent_mean": None,
+                   "recent_std": None})
+    if bias["final_step"] is not None:
+        per_seed = bias["values"][:, -window:].mean(axis=1)
+        result.update({"recent_n": int(min(window, len(bias["steps"]))), "recent_mean": float(per_seed.mean()),
+                       "recent_std": float(per_seed.std())})
     return result
 
 
@@ -331,11 +467,15 @@ def preset_title(preset):
     return "%s (`%s`)" % (label, preset) if label else "`%s`" % preset
 
 
-def summary_markdown(summaries, tasks, presets, td3=None, notes=None, source="", walls=None):
+def summary_markdown(summaries, tasks, presets, td3=None, notes=None, source="", walls=None, values=None,
+                     bias_figures=False):
     """The Markdown report. summaries = {(task, preset): summarize(...)},
     absent for a cell without runs; td3 = {task: (steps, returns)} or None
     (no TD3 curves given); notes = {(task, preset): [str]}; walls =
-    {(task, preset): {seed: wall seconds}} (load_cell's walls) or None."""
+    {(task, preset): {seed: wall seconds}} (load_cell's walls) or None;
+    values = {(task, preset): (summarize_values(...), [note])} for the cells
+    with values.csv rows (none: no value-bias section); bias_figures: name
+    the <task>_bias.png figures there."""
     notes = notes or {}
     lines = ["# Results", ""]
     if source:
@@ -439,45 +579,128 @@ def summary_markdown(summaries, tasks, presets, td3=None, notes=None, source="",
                 note_lines.append("- %s: no runs" % cell)
                 continue
             if s["truncated"]:
-                ends = ", ".join("seed %d: %s" % (seed, "no evaluations" if last is None else "step %d" % last)
-                                 for seed, last in sorted(s["seed_last_steps"].items()))
-                if s["final_step"] is None:
-                    note_lines.append("- %s: the seeds have no evaluation step in common (%s)" % (cell, ends))
-                else:
-                    note_lines.append("- %s: seeds of different lengths (%s): truncated to the %d evaluation "
-                                      "steps common to all seeds, up to step %d"
-                                      % (cell, ends, len(s["steps"]), s["final_step"]))
+                note_lines.append("- %s: %s" % (cell, truncation_note(s)))
             for n in notes.get((task, preset), []):
                 note_lines.append("- %s: %s" % (cell, n))
+    if values:
+        lines += value_bias_markdown(values, tasks, presets, bias_figures)
     lines += ["## Notes", ""] + (note_lines or ["- none"])
     return "\n".join(lines) + "\n"
+
+
+def truncation_note(s):
+    """What summarize's (or summarize_values') truncation of a cell did, for
+    a cell whose seeds differ in their steps."""
+    ends = ", ".join("seed %d: %s" % (seed, "no evaluations" if last is None else "step %d" % last)
+                     for seed, last in sorted(s["seed_last_steps"].items()))
+    if s["final_step"] is None:
+        return "the seeds have no evaluation step in common (%s)" % ends
+    return ("seeds of different lengths (%s): truncated to the %d evaluation steps common to all seeds, "
+            "up to step %d" % (ends, len(s["steps"]), s["final_step"]))
+
+
+def value_bias_markdown(values, tasks, presets, bias_figures=False):
+    """The "Value bias" section's lines: per task with values, a table of
+    its presets' summarize_values(). values = {(task, preset):
+    (summarize_values(...), [note])}; bias_figures: the <task>_bias.png
+    figures are written (and named)."""
+    lines = ["## Value bias", "",
+             "From each run's values.csv: at every evaluation, the critics' mean estimate at states of "
+             "value-rollout episodes (the preset's target rule over the critics) and the mean discounted "
+             "(soft) return collected from those states; bias = estimate - return (> 0: overestimation). "
+             "Cell: mean +- std over seeds (population std) at the last evaluation step common to all "
+             "seeds (step); last %d: each seed's mean bias over the last %d common evaluations, mean +- std "
+             "over seeds. Evaluations where a seed's bias is nan (no state qualified) are left out of that "
+             "seed." % (BIAS_WINDOW, BIAS_WINDOW), ""]
+    for task in tasks:
+        cells = [(p, values[(task, p)]) for p in presets if (task, p) in values]
+        if not cells:
+            continue
+        lines += ["### %s" % task_title(task), ""]
+        if bias_figures and any(v["final_step"] is not None for _, (v, _) in cells):
+            lines += ["Figure: `%s_bias.png` (the bias over training, and below it the estimate, solid, "
+                      "and the return, dashed)." % task, ""]
+        cols = ["preset", "seeds", "step", "bias", "estimate", "return", "bias, last %d" % BIAS_WINDOW]
+        lines += ["| " + " | ".join(cols) + " |", "|---" * len(cols) + "|"]
+        cell_notes = []
+        for preset, (v, notes) in cells:
+            row = [preset_title(preset), str(v["n_seeds"])]
+            if v["final_step"] is None:
+                row += [MISSING] * 5
+            else:
+                recent = fmt_pm(v["recent_mean"], v["recent_std"])
+                if v["recent_n"] < BIAS_WINDOW:
+                    recent += " (last %d)" % v["recent_n"]
+                row += [str(v["final_step"])] + [fmt_pm(v[n]["final_mean"], v[n]["final_std"])
+                                                 for n in ("bias", "estimate", "return")] + [recent]
+            lines.append("| " + " | ".join(row) + " |")
+            if v["truncated"]:
+                cell_notes.append("- %s: %s" % (preset, truncation_note(v)))
+            cell_notes += ["- %s: %s" % (preset, n) for n in notes]
+        lines += [""] + (cell_notes + [""] if cell_notes else [])
+    return lines
 
 
 # ---------------------------------------------------------------------------
 # Plotting
 # ---------------------------------------------------------------------------
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def drawn_cells(plt, cells, presets):
+    """[(preset, summary, colour)] of the presets of `cells` ({preset:
+    summarize() or summarize_values()}) with a common step, in the order of
+    `presets`; colours from PRESET_COLORS, the others from matplotlib's
+    cycle."""
+    cycle = iter(plt.rcParams["axes.prop_cycle"].by_key()["color"])
+    colors = {p: PRESET_COLORS.get(p) or next(cycle) for p in presets}
+    return [(p, cells[p], colors[p]) for p in presets if p in cells and len(cells[p]["steps"])]
+
+
+def save_figure(plt, fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_band(ax, s, color, label, linestyle="-"):
+    """Draws summarize()'s across-seed mean curve `s` with a band of one
+    std (none for one seed). Returns the last step drawn."""
+    x = s["steps"]
+    ax.plot(x, s["mean"], color=color, linewidth=1.6, label=label, linestyle=linestyle,
+            marker="o" if len(x) < 20 else None, markersize=3)
+    if s["n_seeds"] > 1:
+        ax.fill_between(x, s["mean"] - s["std"], s["mean"] + s["std"], color=color, alpha=0.2, linewidth=0)
+    return int(x[-1])
+
+
+def curve_label(preset, n_seeds):
+    return "%s (%d seed%s)" % (PRESET_LABELS.get(preset, preset), n_seeds, "" if n_seeds == 1 else "s")
+
+
+def finish_axes(ax, ylabel, last):
+    if last > 0:
+        ax.set_xlim(0, last)
+    ax.set_ylabel(ylabel)
+    ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+
+
 def plot_task(task, summaries, presets, path, td3_curve=None):
     """One task's figure: each preset's mean curve over seeds with a band of
     one std, and the TD3 paper's mean curve dashed. summaries = {preset:
     summarize(...)}. Writes a PNG to `path`."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.6))
     last = 0
-    cycle = iter(plt.rcParams["axes.prop_cycle"].by_key()["color"])
-    for preset in presets:
-        s = summaries.get(preset)
-        if s is None or not len(s["steps"]):
-            continue
-        color = PRESET_COLORS.get(preset) or next(cycle)
-        x = s["steps"]
-        label = "%s (%d seed%s)" % (PRESET_LABELS.get(preset, preset), s["n_seeds"], "" if s["n_seeds"] == 1 else "s")
-        ax.plot(x, s["mean"], color=color, linewidth=1.6, label=label, marker="o" if len(x) < 20 else None,
-                markersize=3)
-        ax.fill_between(x, s["mean"] - s["std"], s["mean"] + s["std"], color=color, alpha=0.2, linewidth=0)
-        last = max(last, int(x[-1]))
+    for preset, s, color in drawn_cells(plt, summaries, presets):
+        last = max(last, plot_band(ax, s, color, curve_label(preset, s["n_seeds"])))
     if td3_curve is not None:
         steps, returns = td3_curve
         mean = returns.mean(axis=0)
@@ -490,17 +713,34 @@ def plot_task(task, summaries, presets, path, td3_curve=None):
             last = int(steps[-1])
         ax.plot(steps, mean, linestyle="--", color="black", linewidth=1.2,
                 label="TD3 paper (Gym -v1, %d seeds)" % returns.shape[0])
-    if last > 0:
-        ax.set_xlim(0, last)
     ax.set_title(task_title(task))
     ax.set_xlabel("time steps")
-    ax.set_ylabel("average return")
-    ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    finish_axes(ax, "average return", last)
+    save_figure(plt, fig, path)
+
+
+def plot_bias(task, values, presets, path):
+    """One task's value-bias figure: above, each preset's mean bias
+    (estimate - return) over seeds with a band of one std and a zero line;
+    below, each preset's mean estimate (solid) and mean return (dashed).
+    values = {preset: summarize_values(...)}. Writes a PNG to `path`."""
+    plt = pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 7.0), sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 2]})
+    last = 0
+    for preset, v, color in drawn_cells(plt, values, presets):
+        last = max(last, plot_band(top, v["bias"], color, curve_label(preset, v["n_seeds"])))
+        bottom.plot(v["steps"], v["estimate"]["mean"], color=color, linewidth=1.4)
+        bottom.plot(v["steps"], v["return"]["mean"], color=color, linewidth=1.4, linestyle="--")
+    top.axhline(0.0, color="black", linewidth=0.8)
+    top.set_title("%s: value bias (critic estimate - discounted return)" % task_title(task))
+    finish_axes(top, "bias", last)
+    # the colours are the presets' of the panel above: the key gives the line styles
+    bottom.plot([], [], color="gray", linewidth=1.4, label="critic estimate (mean over seeds)")
+    bottom.plot([], [], color="gray", linewidth=1.4, linestyle="--", label="discounted return (mean over seeds)")
+    bottom.set_xlabel("time steps")
+    finish_axes(bottom, "estimate, return", last)
+    save_figure(plt, fig, path)
 
 
 # ---------------------------------------------------------------------------
@@ -511,7 +751,8 @@ def parse_args(argv):
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--runs", default=os.path.join("results", "runs"),
                    help="results tree <runs>/<task>/<preset>/seed<seed>/eval.csv (default results/runs)")
-    p.add_argument("--out", default="results", help="folder for <task>.png and summary.md (default results)")
+    p.add_argument("--out", default="results",
+                   help="folder for <task>.png, <task>_bias.png and summary.md (default results)")
     p.add_argument("--td3-curves", metavar="DIR",
                    help="folder of the TD3 paper's curves, TD3_<Task>-v1_<seed>.npy")
     p.add_argument("--tasks", nargs="+", help="tasks to report (default: every task found)")
@@ -530,7 +771,7 @@ def main(argv=None):
         return 1
     tasks = args.tasks or ordered(runs, TASK_ORDER)
     presets = args.presets or ordered({p for t in runs.values() for p in t}, PRESET_ORDER)
-    summaries, notes, walls = {}, {}, {}
+    summaries, notes, walls, values = {}, {}, {}, {}
     for task in tasks:
         for preset in presets:
             seed_dirs = runs.get(task, {}).get(preset)
@@ -539,6 +780,9 @@ def main(argv=None):
             curves, walls[(task, preset)], cell_notes = load_cell(seed_dirs, args.finished_only)
             summaries[(task, preset)] = summarize(curves)
             notes[(task, preset)] = cell_notes
+            cell_values, value_notes = load_values_cell(seed_dirs, args.finished_only)
+            if cell_values:
+                values[(task, preset)] = (summarize_values(cell_values), value_notes)
     td3 = None
     if args.td3_curves:
         if not os.path.isdir(args.td3_curves):
@@ -546,7 +790,8 @@ def main(argv=None):
             return 1
         td3 = {task: load_td3_curves(args.td3_curves, task) for task in tasks}
     os.makedirs(args.out, exist_ok=True)
-    text = summary_markdown(summaries, tasks, presets, td3, notes, source=args.runs, walls=walls)
+    text = summary_markdown(summaries, tasks, presets, td3, notes, source=args.runs, walls=walls, values=values,
+                            bias_figures=not args.no_plots)
     with open(os.path.join(args.out, "summary.md"), "w") as f:
         f.write(text)
     print(text, end="")
@@ -558,6 +803,13 @@ def main(argv=None):
                 continue
             path = os.path.join(args.out, "%s.png" % task)
             plot_task(task, cells, presets, path, td3.get(task) if td3 else None)
+            print("plot_results: wrote %s" % path, file=sys.stderr)
+        for task in tasks:
+            cells = {p: values[(task, p)][0] for p in presets if (task, p) in values}
+            if not any(len(v["steps"]) for v in cells.values()):
+                continue
+            path = os.path.join(args.out, "%s_bias.png" % task)
+            plot_bias(task, cells, presets, path)
             print("plot_results: wrote %s" % path, file=sys.stderr)
     print("plot_results: wrote %s" % os.path.join(args.out, "summary.md"), file=sys.stderr)
     return 0

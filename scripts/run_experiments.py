@@ -6,21 +6,22 @@ usage: run_experiments.py [--tasks T ...] [--presets P ...] [--seeds S ...]
                           [--trainer PATH] [--dry-run] [-- OPAC_TRAIN_OPTIONS ...]
 
 Each run lives in <out>/<task>/<preset>/seed<seed>/ (opac_train's --output:
-config.yaml, eval.csv, episodes.csv, checkpoint.bin, DONE) and gets its
-stdout and stderr appended to log.txt there. Everything after "--" goes to
-every opac_train call unchanged (e.g. -- --eval-episodes 10 --random-steps
-5000); the options the driver sets itself (--task, --preset, --seed, --steps,
---output, --resume, --threads) are refused there.
+config.yaml, eval.csv, episodes.csv, values.csv, checkpoint.bin, DONE) and
+gets its stdout and stderr appended to log.txt there. Everything after "--"
+goes to every opac_train call unchanged (e.g. -- --eval-episodes 10
+--random-steps 5000); the options the driver sets itself (--task, --preset,
+--seed, --steps, --output, --resume, --threads) are refused there.
 
 What happens to each run (see decide()):
   DONE with the requested steps (or more)    skipped
   DONE with fewer steps                      extended: resumed from its
                                              checkpoint with the larger --steps
   no DONE, a checkpoint                      resumed from <run>/checkpoint.bin
-                                             (eval.csv and episodes.csv rows
-                                             after the checkpoint's step are
-                                             dropped first, as they will be
-                                             redone)
+                                             (eval.csv, episodes.csv and
+                                             values.csv rows after the
+                                             checkpoint's step, and a last
+                                             row cut short, are dropped
+                                             first, as they will be redone)
   no DONE, no checkpoint                     started afresh (logs of an attempt
                                              that died before its first
                                              checkpoint are moved to *.old)
@@ -53,13 +54,16 @@ PAPER_STEPS = {"hopper": 1000000, "inverted_pendulum": 1000000, "ant": 3000000, 
 # Options of opac_train that the driver sets and the pass-through must not.
 DRIVER_OPTIONS = {"--task", "--preset", "--seed", "--steps", "--output", "--resume", "--threads"}
 
+# The CSV logs opac_train appends to, each with the step as its first column.
+LOG_FILES = ("eval.csv", "episodes.csv", "values.csv")
+
 CHECKPOINT_MAGIC = b"OPACCKPT"
 CHECKPOINT_VERSION = 1
 
 RunSpec = collections.namedtuple("RunSpec", "task preset seed steps dir")
 # done_steps: the step in DONE (None: no DONE or an unreadable one);
 # checkpoint_step: the step in checkpoint.bin (None: none or unreadable, see
-# checkpoint_error); has_logs: eval.csv or episodes.csv exists.
+# checkpoint_error); has_logs: one of LOG_FILES exists.
 RunState = collections.namedtuple("RunState", "exists done_steps done_error checkpoint_step checkpoint_error has_logs")
 Planned = collections.namedtuple("Planned", "spec action reason state")
 
@@ -121,7 +125,7 @@ def inspect_run(directory):
                 ckpt_step = checkpoint_step(ckpt)
             except (OSError, ValueError, struct.error) as e:
                 ckpt_error = "checkpoint.bin unreadable (%s)" % e
-        has_logs = any(os.path.exists(os.path.join(directory, n)) for n in ("eval.csv", "episodes.csv"))
+        has_logs = any(os.path.exists(os.path.join(directory, n)) for n in LOG_FILES)
     return RunState(exists, done_steps, done_error, ckpt_step, ckpt_error, has_logs)
 
 
@@ -197,16 +201,22 @@ def check_extra(extra):
 # Preparing a run folder (side effects)
 # ---------------------------------------------------------------------------
 def trim_csv(path, max_step):
-    """Drops the rows of a step-first CSV (eval.csv, episodes.csv) whose step
-    is after max_step, and any unreadable row; rewrites the file atomically.
-    Returns the number of rows dropped."""
+    """Drops the rows of a step-first CSV (eval.csv, episodes.csv,
+    values.csv) whose step is after max_step, and any unreadable row, and a
+    last line without its newline (cut short when the run stopped; opac_train
+    appends to the file, so it would run into the next row); rewrites the
+    file atomically. Returns the number of rows dropped."""
     if not os.path.exists(path):
         return 0
     with open(path) as f:
-        lines = f.read().splitlines()
+        text = f.read()
+    lines = text.splitlines()
     if not lines:
         return 0
     kept, dropped = [lines[0]], 0
+    if len(lines) > 1 and not text.endswith(("\n", "\r")) and lines[-1].strip():
+        lines.pop()
+        dropped += 1
     for line in lines[1:]:
         if not line.strip():
             continue
@@ -232,14 +242,14 @@ def prepare(planned):
     os.makedirs(d, exist_ok=True)
     notes = []
     if planned.action == START and planned.state.has_logs:
-        for name in ("eval.csv", "episodes.csv"):
+        for name in LOG_FILES:
             path = os.path.join(d, name)
             if os.path.exists(path):
                 os.replace(path, path + ".old")
                 notes.append("%s moved to %s.old" % (name, name))
     if planned.action in (RESUME, EXTEND):
         step = planned.state.checkpoint_step
-        for name in ("eval.csv", "episodes.csv"):
+        for name in LOG_FILES:
             n = trim_csv(os.path.join(d, name), step)
             if n:
                 notes.append("%d row(s) after step %d dropped from %s" % (n, step, name))

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Tests of scripts/plot_results.py: the summariser on hand-made eval.csv
-files whose answers are known, the TD3 curve look-up, the Markdown report,
-and that the PNG is written. Plain unittest (catkin_add_nosetests runs it)."""
+and values.csv files whose answers are known, the TD3 curve look-up, the
+Markdown report, and that the PNGs are written. Plain unittest (catkin_add_nosetests runs it)."""
 import contextlib
 import io
 import os
@@ -34,6 +34,20 @@ def write_eval(root, task, preset, seed, rows, done=True, wall_per_step=0.5):
         with open(os.path.join(d, "DONE"), "w") as f:
             f.write("%d\n" % (rows[-1][0] if rows else 0))
     return d
+
+
+def write_values(root, task, preset, seed, rows, tail=""):
+    """rows: [(step, estimate, return)]; writes values.csv as opac_train does
+    (10 significant digits, bias = estimate - return, nan printed as nan),
+    then `tail` verbatim."""
+    d = os.path.join(root, task, preset, "seed%d" % seed)
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, "values.csv"), "w") as f:
+        f.write("step,estimate,return,bias,critic_std,alpha,entropy\n")
+        for step, estimate, ret in rows:
+            f.write("%d,%s\n" % (step, ",".join("%.10g" % v for v in (estimate, ret, estimate - ret, 1.5, 0.2, -3.0))))
+        f.write(tail)
+    return os.path.join(d, "values.csv")
 
 
 class TempDirTest(unittest.TestCase):
@@ -136,6 +150,153 @@ class SummarizeTest(TempDirTest):
         self.assertEqual(sorted(runs), ["hopper", "walker2d"])
         self.assertEqual(sorted(runs["hopper"]["sac"]), [0, 200])
         self.assertEqual(list(runs["walker2d"]["td3"]), [872])
+
+
+class ReadValuesTest(TempDirTest):
+    def write(self, text):
+        path = os.path.join(self.tmp, "values.csv")
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def test_columns_and_nan_rows(self):
+        path = self.write("step,estimate,return,bias,critic_std,alpha,entropy\n"
+                          "1000,12.5,10,2.5,0.25,0.2,-3\n"
+                          "2000,nan,nan,nan,nan,0.1,nan\n"
+                          "3000,-nan,4,-nan,0.5,0,nan\n"
+                          "4000,7.25,8,-0.75,0.125,0,nan\n")
+        steps, cols = pr.read_values_csv(path)
+        self.assertEqual(steps.tolist(), [1000, 2000, 3000, 4000])
+        self.assertEqual(sorted(cols), sorted(pr.VALUE_COLUMNS[1:]))
+        np.testing.assert_array_equal(cols["estimate"], [12.5, np.nan, np.nan, 7.25])
+        np.testing.assert_array_equal(cols["return"], [10, np.nan, 4, 8])
+        np.testing.assert_array_equal(cols["bias"], [2.5, np.nan, np.nan, -0.75])
+        np.testing.assert_array_equal(cols["alpha"], [0.2, 0.1, 0, 0])
+        np.testing.assert_array_equal(cols["entropy"], [-3, np.nan, np.nan, np.nan])
+
+    def test_truncated_last_line_is_dropped(self):
+        rows = [(1000, 5, 4), (2000, 6, 4)]
+        path = write_values(self.runs, "hopper", "sac", 0, rows, tail="3000,7.1,")
+        steps, cols = pr.read_values_csv(path)
+        self.assertEqual(steps.tolist(), [1000, 2000])
+        np.testing.assert_allclose(cols["bias"], [1, 2])
+        # cut after a whole number of fields: the last one may be cut short, dropped too
+        path = write_values(self.runs, "hopper", "sac", 0, rows, tail="3000,7.1,4,3.1,1.5,0.2,-3.0")
+        self.assertEqual(pr.read_values_csv(path)[0].tolist(), [1000, 2000])
+
+    def test_malformed_row_is_an_error_with_path_and_line(self):
+        header = "step,estimate,return,bias,critic_std,alpha,entropy\n"
+        good = "1000,5,4,1,1.5,0.2,-3\n"
+        for bad in ("2000,5,x,1,1.5,0.2,-3\n", "2000,5,4\n", "2000,5,4,1,1.5,0.2,-3,9\n",
+                    "2000.5,5,4,1,1.5,0.2,-3\n", "nan,5,4,1,1.5,0.2,-3\n"):
+            path = self.write(header + good + bad + good.replace("1000", "3000"))
+            with self.assertRaises(ValueError) as caught:
+                pr.read_values_csv(path)
+            self.assertIn("%s:3:" % path, str(caught.exception), bad)
+        # a short last row with its newline was not cut by a crash: an error too
+        path = self.write(header + good + "2000,5,4\n")
+        with self.assertRaises(ValueError):
+            pr.read_values_csv(path)
+        with self.assertRaises(ValueError):
+            pr.read_values_csv(self.write("step,mean,std\n1,2,3\n"))  # not a values.csv
+
+    def test_missing_empty_and_header_only_files_have_no_rows(self):
+        for path in (os.path.join(self.tmp, "absent.csv"), self.write(""),
+                     self.write("step,estimate,return,bias,critic_std,alpha,entropy\n")):
+            steps, cols = pr.read_values_csv(path)
+            self.assertEqual(len(steps), 0, path)
+            self.assertEqual(sorted(cols), sorted(pr.VALUE_COLUMNS[1:]))
+            self.assertTrue(all(len(c) == 0 for c in cols.values()))
+
+    def test_duplicate_steps_keep_the_last_row(self):
+        path = write_values(self.runs, "hopper", "sac", 0, [(1000, 5, 4), (2000, 6, 4), (2000, 9, 4), (3000, 1, 1)])
+        steps, cols = pr.read_values_csv(path)
+        self.assertEqual(steps.tolist(), [1000, 2000, 3000])
+        np.testing.assert_allclose(cols["estimate"], [5, 9, 1])
+
+
+class ValueBiasTest(TempDirTest):
+    def values(self, task="hopper", preset="sac"):
+        cell, notes = pr.load_values_cell(pr.find_runs(self.runs)[task][preset])
+        return pr.summarize_values(cell), notes
+
+    def test_bias_at_the_last_shared_step(self):
+        # seed 0 bias 10 and seed 1 bias 20 at step 2000, the last step both have
+        write_values(self.runs, "hopper", "sac", 0, [(1000, 4, 2), (2000, 110, 100), (3000, 0, 50)])
+        write_values(self.runs, "hopper", "sac", 1, [(1000, 6, 2), (2000, 140, 120)])
+        v, _ = self.values()
+        self.assertEqual(v["n_seeds"], 2)
+        self.assertEqual(v["final_step"], 2000)
+        self.assertEqual(list(v["steps"]), [1000, 2000])
+        self.assertTrue(v["truncated"])
+        self.assertAlmostEqual(v["bias"]["final_mean"], 15.0)
+        self.assertAlmostEqual(v["bias"]["final_std"], 5.0)
+        self.assertAlmostEqual(v["estimate"]["final_mean"], 125.0)
+        self.assertAlmostEqual(v["estimate"]["final_std"], 15.0)
+        self.assertAlmostEqual(v["return"]["final_mean"], 110.0)
+        self.assertAlmostEqual(v["return"]["final_std"], 10.0)
+        np.testing.assert_allclose(v["bias"]["mean"], [3, 15])
+        # fewer than 10 common evaluations: all of them; seed means 6 and 12
+        self.assertEqual(v["recent_n"], 2)
+        self.assertAlmostEqual(v["recent_mean"], 9.0)
+        self.assertAlmostEqual(v["recent_std"], 3.0)
+
+    def test_mean_bias_over_the_last_10_evaluations(self):
+        # 12 evaluations; bias k for seed 0 and 3k for seed 1 at the k-th (k = 0..11):
+        # the last 10 are k = 2..11, mean 6.5 and 19.5
+        write_values(self.runs, "hopper", "sac", 0, [(1000 * (k + 1), k, 0) for k in range(12)])
+        write_values(self.runs, "hopper", "sac", 1, [(1000 * (k + 1), 100 + 3 * k, 100) for k in range(12)])
+        v, _ = self.values()
+        self.assertEqual(v["recent_n"], 10)
+        self.assertAlmostEqual(v["recent_mean"], 13.0)
+        self.assertAlmostEqual(v["recent_std"], 6.5)
+        self.assertEqual(v["final_step"], 12000)
+        self.assertAlmostEqual(v["bias"]["final_mean"], 22.0)  # 11 and 33
+
+    def test_nan_rows_and_seeds_without_values_are_left_out(self):
+        write_values(self.runs, "hopper", "sac", 0, [(1000, 4, 2), (2000, 8, 2)])
+        write_values(self.runs, "hopper", "sac", 1, [(1000, 6, 2), (2000, float("nan"), float("nan"))])
+        write_eval(self.runs, "hopper", "sac", 2, [(1000, 1), (2000, 1)])  # an older run: no values.csv
+        v, notes = self.values()
+        self.assertEqual(v["seeds"], [0, 1])
+        self.assertEqual(v["final_step"], 1000)
+        self.assertAlmostEqual(v["bias"]["final_mean"], 3.0)
+        self.assertAlmostEqual(v["bias"]["final_std"], 1.0)
+        self.assertIn("seed 1: 1 values.csv row(s) with nan left out", notes)
+        self.assertIn("seed 2 has no values.csv rows, left out", notes)
+
+    def run_main(self, *extra):
+        out = os.path.join(self.tmp, "out")
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            self.assertEqual(pr.main(["--runs", self.runs, "--out", out] + list(extra)), 0)
+        with open(os.path.join(out, "summary.md")) as f:
+            return out, f.read()
+
+    def test_summary_table(self):
+        # as test_bias_at_the_last_shared_step: biases 2, 10 and 4, 20
+        for seed, (first, last) in enumerate([(4, (110, 100)), (6, (140, 120))]):
+            write_eval(self.runs, "hopper", "sac", seed, [(1000, 1), (2000, 2)])
+            write_values(self.runs, "hopper", "sac", seed, [(1000, first, 2), (2000,) + last])
+        write_eval(self.runs, "hopper", "td3", 0, [(1000, 1)])  # no values: not in the table
+        write_eval(self.runs, "walker2d", "sac", 0, [(1000, 1)])  # no values: no subsection
+        _, text = self.run_main("--no-plots")
+        lines = text.splitlines()
+        section = lines[lines.index("## Value bias"):lines.index("## Notes")]
+        self.assertEqual(section.count("### Hopper"), 1)
+        self.assertNotIn("### Walker2d", section)
+        self.assertIn("| preset | seeds | step | bias | estimate | return | bias, last 10 |", section)
+        self.assertIn("| SAC (`sac`) | 2 | 2000 | 15.00 +- 5.00 | 125.00 +- 15.00 | 110.00 +- 10.00 | "
+                      "9.00 +- 3.00 (last 2) |", section)
+        self.assertFalse(any(line.startswith("| TD3") for line in section))
+        self.assertFalse(any("_bias.png" in line for line in section))  # --no-plots: no figure to name
+        _, text = self.run_main()
+        self.assertIn("Figure: `hopper_bias.png`", text)
+        self.assertNotIn("walker2d_bias.png", text)
+
+    def test_no_values_no_section(self):
+        write_eval(self.runs, "hopper", "sac", 0, [(1000, 1)])
+        _, text = self.run_main("--no-plots")
+        self.assertNotIn("Value bias", text)
 
 
 class MarkdownTest(TempDirTest):
@@ -267,6 +428,29 @@ class PlotTest(TempDirTest):
         self.assertGreater(os.path.getsize(png), 5000)
         self.assertFalse(os.path.exists(os.path.join(out, "walker2d.png")))
         self.assertTrue(os.path.exists(os.path.join(out, "summary.md")))
+
+    def test_bias_png_only_for_tasks_with_values(self):
+        for seed in range(2):
+            write_eval(self.runs, "hopper", "sac", seed, [(1000, 1), (2000, 3)])
+            write_values(self.runs, "hopper", "sac", seed, [(1000, 5 + seed, 4), (2000, 8, 6 - seed)])
+        write_eval(self.runs, "hopper", "td3", 0, [(1000, 1), (2000, 3)])
+        write_values(self.runs, "hopper", "td3", 0, [(1000, 5, 4), (2000, 8, 6)])  # one seed: a line, no band
+        write_eval(self.runs, "walker2d", "sac", 0, [(1000, 1), (2000, 3)])  # eval.csv only
+        write_eval(self.runs, "ant", "sac", 0, [(1000, 1)])
+        write_values(self.runs, "ant", "sac", 0, [], tail="1000,5,4,")  # only a cut row
+        out = os.path.join(self.tmp, "plots")
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
+            self.assertEqual(pr.main(["--runs", self.runs, "--out", out]), 0)
+        png = os.path.join(out, "hopper_bias.png")
+        self.assertTrue(os.path.exists(png))
+        with open(png, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        self.assertGreater(os.path.getsize(png), 5000)
+        self.assertIn("wrote %s" % png, err.getvalue())
+        self.assertTrue(os.path.exists(os.path.join(out, "walker2d.png")))
+        self.assertFalse(os.path.exists(os.path.join(out, "walker2d_bias.png")))
+        self.assertTrue(os.path.exists(os.path.join(out, "ant.png")))
+        self.assertFalse(os.path.exists(os.path.join(out, "ant_bias.png")))
 
     def test_no_runs_is_an_error(self):
         with contextlib.redirect_stderr(io.StringIO()):

@@ -186,6 +186,43 @@ class PrepareTest(TempDirTest):
         with open(os.path.join(d, "eval.csv")) as f:
             self.assertEqual(f.read().splitlines()[-1], "1000,1,0,1,1,1")
 
+    def test_trim_csv_drops_a_cut_last_line(self):
+        path = os.path.join(self.tmp, "values.csv")
+        with open(path, "w") as f:
+            f.write("step,estimate\n1000,1\n2000,2.5")  # the run stopped while writing step 2000's row
+        self.assertEqual(rx.trim_csv(path, 5000), 1)
+        with open(path) as f:
+            self.assertEqual(f.read(), "step,estimate\n1000,1\n")
+        with open(path, "w") as f:
+            f.write("step,estimate")  # a header alone is left alone
+        self.assertEqual(rx.trim_csv(path, 5000), 0)
+
+    def test_resume_drops_values_rows_after_the_checkpoint(self):
+        d = self.run_path()
+        make_run(d, checkpoint=1000, logs=True)
+        with open(os.path.join(d, "values.csv"), "w") as f:
+            f.write("step,estimate,return,bias,critic_std,alpha,entropy\n"
+                    "1000,5,4,1,0.5,0.2,-3\n2000,nan,nan,nan,nan,0.1,nan\n3000,6,4,2,0.5,0.1,-3\n")
+        (planned,) = rx.plan_runs(self.out, ["hopper"], ["sac"], [0], 3000)
+        note = rx.prepare(planned)
+        self.assertIn("2 row(s) after step 1000 dropped from values.csv", note)
+        self.assertNotIn("eval.csv", note)  # its one row is at the checkpoint's step
+        with open(os.path.join(d, "values.csv")) as f:
+            self.assertEqual(f.read().splitlines(), ["step,estimate,return,bias,critic_std,alpha,entropy",
+                                                     "1000,5,4,1,0.5,0.2,-3"])
+
+    def test_restart_moves_old_values(self):
+        d = self.run_path()
+        os.makedirs(d)
+        with open(os.path.join(d, "values.csv"), "w") as f:
+            f.write("step,estimate,return,bias,critic_std,alpha,entropy\n1000,5,4,1,0.5,0.2,-3\n")
+        (planned,) = rx.plan_runs(self.out, ["hopper"], ["sac"], [0], 3000)
+        self.assertEqual(planned.action, rx.START)
+        self.assertIn("before its first checkpoint", planned.reason)
+        self.assertIn("values.csv moved to values.csv.old", rx.prepare(planned))
+        self.assertFalse(os.path.exists(os.path.join(d, "values.csv")))
+        self.assertTrue(os.path.exists(os.path.join(d, "values.csv.old")))
+
     def test_restart_moves_old_logs_and_extend_removes_done(self):
         make_run(self.run_path(seed=0), logs=True)
         make_run(self.run_path(seed=1), done=1000, checkpoint=1000)
