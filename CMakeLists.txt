@@ -45,6 +45,8 @@ add_library(opac_core
   src/rl/progress_line.cpp
   src/rl/value_diagnostics.cpp
   src/io/checkpoint_file.cpp
+  src/io/checkpoint_sandbox.cpp
+  src/util/printable.cpp
   src/util/blas_threads.cpp
   src/util/fork_join.cpp
   src/sim/mujoco_task.cpp
@@ -132,6 +134,8 @@ if(CATKIN_ENABLE_TESTING)
     test_learner_threads
     test_trainer
     test_value_diagnostics
+    test_checkpoint_sandbox
+    test_trainer_interruptions
     test_tasks
   )
   foreach(name ${OPAC_CORE_TESTS})

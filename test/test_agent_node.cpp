@@ -197,7 +197,7 @@ void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
 struct Shared {
   std::unique_ptr<AgentClient> agent, fresh, hopper;
   std::string log_root;        // agent_node.test's log folders
-  std::string dir;             // this test's temporary folder
+  std::string dir;             // the agents' shared checkpoint folder (~checkpoint_dir)
   std::string checkpoint;      // /opac at step 2000, written by SaveCheckpoint
   std::vector<double> untrained;    // evaluate(5) of /opac at step 0
   std::vector<double> reference;    // evaluate(5) of /opac at step 2000
@@ -212,15 +212,14 @@ class AgentNodeTest : public ::testing::Test {
     g = new Shared;
     ros::NodeHandle pnh("~");
     pnh.param<std::string>("log_root", g->log_root, "");
-    char tmpl[] = "/tmp/opac_test_agent_node_XXXXXX";
-    if (mkdtemp(tmpl) != nullptr) g->dir = tmpl;
+    pnh.param<std::string>("checkpoint_dir", g->dir, "");
     g->agent = std::make_unique<AgentClient>("/opac");
     g->fresh = std::make_unique<AgentClient>("/opac2");
     g->hopper = std::make_unique<AgentClient>("/opac_hopper");
   }
 
   void SetUp() override {
-    ASSERT_FALSE(g->dir.empty()) << "cannot make a temporary folder";
+    ASSERT_FALSE(g->dir.empty()) << "agent_node.test gives the test ~checkpoint_dir";
     ASSERT_FALSE(g->log_root.empty()) << "agent_node.test gives the test ~log_root";
     for (AgentClient* a : {g->agent.get(), g->fresh.get(), g->hopper.get()}) {
       ASSERT_TRUE(a->connect()) << "the agent in " << a->ns() << " did not come up";
@@ -381,12 +380,45 @@ TEST_F(AgentNodeTest, SaveCheckpointWritesTheFile) {
 TEST_F(AgentNodeTest, SaveToAnUnwritablePathFailsAndTheNodeStaysUp) {
   const opac::SaveCheckpoint::Response r = g->agent->save("/nonexistent/x.bin");
   EXPECT_FALSE(r.success);
-  EXPECT_FALSE(r.message.empty());
+  EXPECT_TRUE(contains(r.message, "outside the checkpoint folder")) << r.message;
   EXPECT_FALSE(fs::exists("/nonexistent/x.bin"));
   // The node still answers, with the same policy.
   const opac::Evaluate::Response e = g->agent->evaluate(5);
   ASSERT_NO_FATAL_FAILURE(check_evaluation(e, 5));
   EXPECT_TRUE(bitwise_equal(e.returns, g->reference)) << describe(e.returns) << " vs " << describe(g->reference);
+}
+
+TEST_F(AgentNodeTest, ServicesServeOnlyTheCheckpointFolder) {
+  // A user's file outside the folder: neither overwritten nor read.
+  const std::string outside = g->log_root + "/user_file.txt";
+  { std::ofstream(outside) << "precious"; }
+  for (const std::string& path : {outside, std::string("../user_file.txt"), std::string("sub/../../user_file.txt")}) {
+    const opac::SaveCheckpoint::Response s = g->agent->save(path);
+    EXPECT_FALSE(s.success) << path;
+    EXPECT_TRUE(contains(s.message, "outside the checkpoint folder")) << s.message;
+    const opac::LoadCheckpoint::Response l = g->agent->load(path);
+    EXPECT_FALSE(l.success) << path;
+    EXPECT_TRUE(contains(l.message, "outside the checkpoint folder")) << l.message;
+  }
+  EXPECT_FALSE(g->agent->load("/etc/passwd").success);
+  // A symlink inside that leads out.
+  const std::string link = g->dir + "/link_out.bin";
+  fs::remove(link);
+  fs::create_symlink(outside, link);
+  EXPECT_FALSE(g->agent->save("link_out.bin").success);
+  EXPECT_FALSE(g->agent->load("link_out.bin").success);
+  std::ifstream in(outside);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), "precious");
+  // A file inside that is not a checkpoint is not overwritten.
+  { std::ofstream(g->dir + "/notes.txt") << "notes"; }
+  const opac::SaveCheckpoint::Response n = g->agent->save("notes.txt");
+  EXPECT_FALSE(n.success);
+  EXPECT_TRUE(contains(n.message, "not an opac checkpoint")) << n.message;
+  // A relative path resolves inside the folder.
+  const opac::SaveCheckpoint::Response r = g->agent->save("relative/step.bin");
+  ASSERT_TRUE(r.success) << r.message;
+  EXPECT_EQ(r.path, fs::canonical(g->dir).string() + "/relative/step.bin");
+  EXPECT_TRUE(fs::exists(g->dir + "/relative/step.bin"));
 }
 
 TEST_F(AgentNodeTest, LoadRefusesMissingEmptyGarbageAndTruncatedFiles) {

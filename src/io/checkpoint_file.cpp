@@ -116,4 +116,11 @@ std::vector<uint8_t> read_checkpoint_file(const std::string& path) {
   return std::vector<uint8_t>(bytes.begin() + header, bytes.end() - sizeof(uint32_t));
 }
 
+bool has_checkpoint_magic(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[sizeof(kMagic)] = {};
+  in.read(magic, sizeof(magic));
+  return in.gcount() == static_cast<std::streamsize>(sizeof(magic)) && std::memcmp(magic, kMagic, sizeof(kMagic)) == 0;
+}
+
 }  // namespace opac

@@ -96,6 +96,20 @@ EvaluationResult get_evaluation(ByteReader& in) {
   return e;
 }
 
+// Runs `f`, again while the environment interrupts it (at most
+// kInterruptionRetries times; the last interruption propagates).
+constexpr int kInterruptionRetries = 5;
+template <typename F>
+auto retry_interrupted(F&& f) {
+  for (int attempt = 1;; ++attempt) {
+    try {
+      return f();
+    } catch (const EnvironmentInterrupted&) {
+      if (attempt > kInterruptionRetries) throw;
+    }
+  }
+}
+
 }  // namespace
 
 // ---- TrainerConfig ---------------------------------------------------------
@@ -321,7 +335,17 @@ void Trainer::training_step() {
   }
   for (int k = 0; k < act_dim; ++k) action_[k] = action_f_[k];
 
-  const StepResult result = train_env_.step(action_);
+  StepResult result;
+  try {
+    result = train_env_.step(action_);
+  } catch (const EnvironmentInterrupted&) {
+    // The environment went away mid-step: no transition crosses the gap.
+    // The episode is dropped (not counted as finished) and the next step
+    // starts a new one.
+    episode_open_ = false;
+    ++interruptions_;
+    return;
+  }
   const std::vector<double>& next = train_env_.observation();
   for (int i = 0; i < obs_dim; ++i) next_obs_f_[i] = static_cast<float>(next[i]);
   buffer_->add(obs_f_.data(), action_f_.data(), static_cast<float>(result.reward), next_obs_f_.data(), result.terminal,
@@ -379,17 +403,22 @@ EvaluationResult Trainer::run_evaluation(Policy policy, int episodes, int64_t st
   std::vector<int> lengths;
   std::vector<double> action;
   for (int i = 0; i < episodes; ++i) {
-    std::vector<double> obs = eval_env_.reset(eval_episode_seed(i));
-    double total = 0;
-    int length = 0;
-    for (;;) {
-      policy.act(obs, action);
-      const StepResult r = eval_env_.step(action);
-      total += r.reward;
-      ++length;
-      if (r.done()) break;
-      obs = eval_env_.observation();
-    }
+    // An episode the environment interrupted is run again from its seed, so
+    // the protocol's episodes are always whole.
+    const auto [total, length] = retry_interrupted([&] {
+      std::vector<double> obs = eval_env_.reset(eval_episode_seed(i));
+      double sum = 0;
+      int steps = 0;
+      for (;;) {
+        policy.act(obs, action);
+        const StepResult r = eval_env_.step(action);
+        sum += r.reward;
+        ++steps;
+        if (r.done()) break;
+        obs = eval_env_.observation();
+      }
+      return std::make_pair(sum, steps);
+    });
     returns.push_back(total);
     lengths.push_back(length);
   }
@@ -429,9 +458,12 @@ ValueRow Trainer::measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t s
   for (int i = 0; i < config_.value_episodes; ++i) seeds.push_back(value_episode_seed(i));
   // The policy's noise comes from a generator of its own, seeded by the step,
   // so the diagnostics never change the training run.
-  Random rng(mix(config_.seed ^ 0x76616c75ULL, static_cast<uint64_t>(step) + 0x100000000ULL));
+  const Random start(mix(config_.seed ^ 0x76616c75ULL, static_cast<uint64_t>(step) + 0x100000000ULL));
   std::lock_guard<std::mutex> lock(eval_mutex_);
-  return probe->measure(step, eval_env_, seeds, rng, config_.value_horizon);
+  return retry_interrupted([&] {
+    Random rng = start;
+    return probe->measure(step, eval_env_, seeds, rng, config_.value_horizon);
+  });
 }
 
 std::vector<ValueRow> Trainer::value_rows() const {
@@ -489,6 +521,7 @@ TrainerProgress Trainer::progress() const {
   p.has_value = !value_rows_.empty();
   if (p.has_value) p.last_value = value_rows_.back();
   p.updates = updates_;
+  p.interruptions = interruptions_;
   p.alpha = last_update_.alpha;
   p.critic_loss = last_update_.critic_loss;
   p.actor_loss = last_update_.actor_loss;

@@ -11,6 +11,10 @@
 //                               load_checkpoint and status live
 //   log_dir           [~/.ros/opac/<task>_<preset>_seed<seed>] eval.csv,
 //                               episodes.csv, config.yaml, checkpoints
+//   checkpoint_dir    [log_dir] the only folder /opac/save_checkpoint and
+//                               /opac/load_checkpoint serve: relative paths
+//                               resolve inside it, paths outside, .. escapes
+//                               and symlinks leading out are refused
 //   checkpoint        [""]      a checkpoint to load at start-up (play: required)
 //   autostart         [false]   start training to trainer/total_steps at once
 //   sim_timeout       [30.0]    seconds to wait for a sim (start-up and each step)
@@ -23,8 +27,10 @@
 #include <stdexcept>
 
 #include "opac/Status.h"
+#include "opac/io/checkpoint_sandbox.hpp"
 #include "opac/rl/progress_line.hpp"
 #include "opac/ros/config_params.hpp"
+#include "opac/util/printable.hpp"
 #include "opac/sim/task_registry.hpp"
 
 namespace opac {
@@ -56,12 +62,19 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   log_dir_ = expand_home(pnh_.param<std::string>("log_dir", ""));
   if (log_dir_.empty()) log_dir_ = default_log_dir(task_, preset_, static_cast<uint64_t>(seed));
   const std::string checkpoint = expand_home(pnh_.param<std::string>("checkpoint", ""));
+  std::string checkpoint_dir = expand_home(pnh_.param<std::string>("checkpoint_dir", ""));
+  if (checkpoint_dir.empty()) checkpoint_dir = log_dir_;
+  sandbox_ = std::make_unique<CheckpointSandbox>(checkpoint_dir);
   if (mode_ != "train" && mode_ != "play") throw std::invalid_argument("~mode must be train or play, not " + mode_);
 
   services_ = ros::NodeHandle(pnh_.param<std::string>("service_namespace", "/opac"));
   if (mode_ == "train") {
-    train_env_ = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("train_namespace", "train"), timeout);
-    eval_env_ = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("eval_namespace", "eval"), timeout);
+    auto train = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("train_namespace", "train"), timeout);
+    auto eval = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("eval_namespace", "eval"), timeout);
+    train_sim_ = train.get();
+    eval_sim_ = eval.get();
+    train_env_ = std::move(train);
+    eval_env_ = std::move(eval);
   } else {
     // Play mode trains nothing: in-process copies of the task give the
     // trainer its shapes, and the sim in play_namespace gets the commands.
@@ -189,12 +202,13 @@ bool AgentNode::on_evaluate(opac::Evaluate::Request& req, opac::Evaluate::Respon
 }
 
 bool AgentNode::on_save(opac::SaveCheckpoint::Request& req, opac::SaveCheckpoint::Response& res) {
-  const std::string path = req.path.empty() ? trainer_->default_checkpoint_path() : expand_home(req.path);
   try {
+    const std::string path =
+        req.path.empty() ? trainer_->default_checkpoint_path() : sandbox_->resolve_for_save(expand_home(req.path));
     trainer_->save_checkpoint(path, req.include_replay_buffer);
     res.success = true;
     res.path = path;
-    res.message = "saved step " + std::to_string(trainer_->step()) + " to " + path +
+    res.message = "saved step " + std::to_string(trainer_->step()) + " to " + printable(path) +
                   (req.include_replay_buffer ? " with the replay buffer" : "");
   } catch (const std::exception& e) {
     res.success = false;
@@ -215,9 +229,10 @@ bool AgentNode::on_load(opac::LoadCheckpoint::Request& req, opac::LoadCheckpoint
     return true;
   }
   try {
-    trainer_->load_checkpoint(expand_home(req.path));
+    const std::string path = sandbox_->resolve_for_load(expand_home(req.path));
+    trainer_->load_checkpoint(path);
     res.success = true;
-    res.message = "loaded " + req.path + " at step " + std::to_string(trainer_->step());
+    res.message = "loaded " + printable(path) + " at step " + std::to_string(trainer_->step());
   } catch (const std::exception& e) {
     res.success = false;
     res.message = e.what();
@@ -259,6 +274,11 @@ void AgentNode::publish_status() {
     s.last_value_critic_std = p.last_value.critic_std;
   }
   s.updates = static_cast<uint64_t>(p.updates);
+  if (train_sim_ != nullptr && eval_sim_ != nullptr) {
+    s.rejected_observations = train_sim_->rejected().total() + eval_sim_->rejected().total();
+    s.train_sim_interruptions = static_cast<uint64_t>(p.interruptions);
+    s.eval_sim_interruptions = eval_sim_->interruptions();
+  }
   s.alpha = p.alpha;
   s.critic_loss = p.critic_loss;
   s.actor_loss = p.actor_loss;

@@ -405,6 +405,7 @@ bool MujocoSimNode::on_get_task_info(opac::GetTaskInfo::Request&, opac::GetTaskI
   res.dt = info.dt;
   res.episode_limit = static_cast<uint32_t>(info.episode_limit);
   res.mode = to_string(config_.mode);
+  res.node = ros::this_node::getName();
   return true;
 }
 

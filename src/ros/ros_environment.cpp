@@ -1,18 +1,38 @@
 #include "opac/ros/ros_environment.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "opac/GetTaskInfo.h"
 #include "opac/Reset.h"
+#include "opac/util/printable.hpp"
 
 namespace opac {
+namespace {
+
+bool all_finite(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+}  // namespace
 
 RosEnvironment::RosEnvironment(const ros::NodeHandle& parent, const std::string& sim_namespace, double timeout_s)
     : namespace_(sim_namespace), timeout_s_(timeout_s), nh_(parent, sim_namespace) {
   nh_.setCallbackQueue(&queue_);
   reset_client_ = nh_.serviceClient<opac::Reset>("reset", true);
   info_client_ = nh_.serviceClient<opac::GetTaskInfo>("get_task_info");
+  read_task_info(timeout_s);
+  obs_.assign(info_.obs_dim, 0.0);
+  command_.data.assign(info_.act_dim, 0.0);
+
+  command_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("command", 1);
+  observation_sub_ = nh_.subscribe("observation", 8, &RosEnvironment::on_observation, this,
+                                   ros::TransportHints().tcpNoDelay());
+  wait_for_connections(timeout_s);
+}
+
+void RosEnvironment::read_task_info(double timeout_s) {
   if (!ros::service::waitForService(nh_.resolveName("get_task_info"), ros::Duration(timeout_s)) ||
       !ros::service::waitForService(nh_.resolveName("reset"), ros::Duration(timeout_s))) {
     throw std::runtime_error("no mujoco_sim answers in namespace '" + nh_.getNamespace() + "' within " +
@@ -24,8 +44,18 @@ RosEnvironment::RosEnvironment(const ros::NodeHandle& parent, const std::string&
   }
   const auto& r = srv.response;
   if (r.mode != "lockstep") {
-    throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' runs in " + r.mode +
+    throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' runs in " + printable(r.mode) +
                              " mode; training and evaluation need lockstep");
+  }
+  if (r.node.empty()) throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' does not name its node");
+  sim_node_ = r.node;
+  if (!info_.name.empty()) {
+    if (r.task != info_.name || static_cast<int>(r.obs_dim) != info_.obs_dim ||
+        static_cast<int>(r.act_dim) != info_.act_dim) {
+      throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' came back with task " + printable(r.task) +
+                               ", it ran " + info_.name + " before");
+    }
+    return;
   }
   info_.name = r.task;
   info_.obs_dim = static_cast<int>(r.obs_dim);
@@ -36,18 +66,15 @@ RosEnvironment::RosEnvironment(const ros::NodeHandle& parent, const std::string&
   info_.actuator_names = r.actuator_names;
   info_.dt = r.dt;
   info_.episode_limit = static_cast<int>(r.episode_limit);
-  obs_.assign(info_.obs_dim, 0.0);
-  command_.data.assign(info_.act_dim, 0.0);
+}
 
-  command_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("command", 1);
-  observation_sub_ = nh_.subscribe("observation", 8, &RosEnvironment::on_observation, this,
-                                   ros::TransportHints().tcpNoDelay());
-  wait_for_connections(timeout_s);
+bool RosEnvironment::connected() const {
+  return command_pub_.getNumSubscribers() > 0 && observation_sub_.getNumPublishers() > 0;
 }
 
 void RosEnvironment::wait_for_connections(double timeout_s) {
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
-  while (command_pub_.getNumSubscribers() == 0 || observation_sub_.getNumPublishers() == 0) {
+  while (!connected()) {
     if (ros::WallTime::now() > deadline || !ros::ok()) {
       throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' did not connect to command/observation");
     }
@@ -55,23 +82,76 @@ void RosEnvironment::wait_for_connections(double timeout_s) {
   }
 }
 
-void RosEnvironment::on_observation(const opac::Observation::ConstPtr& msg) { inbox_.push_back(msg); }
+RejectedObservations RosEnvironment::rejected() const {
+  RejectedObservations r;
+  r.wrong_publisher = wrong_publisher_.load();
+  r.bad_size = bad_size_.load();
+  r.non_finite = non_finite_.load();
+  r.out_of_sequence = out_of_sequence_.load();
+  return r;
+}
+
+void RosEnvironment::refuse(std::atomic<uint64_t>& counter, const std::string& why, const std::string& publisher) {
+  counter.fetch_add(1);
+  ROS_WARN_THROTTLE(5.0, "opac_agent: refused an observation on %s/observation from %s: %s (%llu refused so far)",
+                    nh_.getNamespace().c_str(), printable(publisher).c_str(), why.c_str(),
+                    static_cast<unsigned long long>(rejected().total()));
+}
+
+void RosEnvironment::on_observation(const ros::MessageEvent<opac::Observation const>& event) {
+  const opac::Observation::ConstPtr& msg = event.getConstMessage();
+  const std::string& publisher = event.getPublisherName();
+  if (publisher != sim_node_) return refuse(wrong_publisher_, "not published by the sim node " + sim_node_, publisher);
+  if (msg->observation.size() != static_cast<size_t>(info_.obs_dim)) {
+    return refuse(bad_size_,
+                  std::to_string(msg->observation.size()) + " values, the task has " + std::to_string(info_.obs_dim),
+                  publisher);
+  }
+  if (!all_finite(msg->observation) || !std::isfinite(msg->reward) || (msg->terminal && msg->truncated)) {
+    return refuse(non_finite_, "NaN or Inf values, or both terminal and truncated", publisher);
+  }
+  inbox_.push_back(msg);
+}
+
+void RosEnvironment::lost(const std::string& why) {
+  interrupted_ = true;
+  started_ = false;
+  over_ = true;
+  inbox_.clear();
+  interruptions_.fetch_add(1);
+  const std::string message = "the sim in '" + nh_.getNamespace() + "' went away during step " +
+                              std::to_string(steps_ + 1) + " of its episode " + std::to_string(episode_) + " (" +
+                              why + "); the step is dropped and the next episode waits up to " +
+                              std::to_string(static_cast<int>(timeout_s_)) + " s for the sim to come back";
+  ROS_WARN("opac_agent: %s", message.c_str());
+  throw EnvironmentInterrupted(message);
+}
 
 const std::vector<double>& RosEnvironment::reset(uint64_t seed) {
+  if (interrupted_ || !connected()) {
+    ROS_WARN("opac_agent: waiting up to %.0f s for the sim in '%s'", timeout_s_, nh_.getNamespace().c_str());
+    read_task_info(timeout_s_);
+    reset_client_ = nh_.serviceClient<opac::Reset>("reset", true);
+    wait_for_connections(timeout_s_);
+    if (interrupted_) ROS_INFO("opac_agent: the sim in '%s' is back; starting a new episode", nh_.getNamespace().c_str());
+    interrupted_ = false;
+  }
   opac::Reset srv;
   srv.request.seed = seed;
   if (!reset_client_.call(srv)) {
     // A persistent connection may have dropped: retry once on a new one.
+    ros::service::waitForService(nh_.resolveName("reset"), ros::Duration(timeout_s_));
     reset_client_ = nh_.serviceClient<opac::Reset>("reset", true);
     if (!reset_client_.call(srv)) throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' did not reset");
   }
   if (!srv.response.success) {
-    throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' refused reset: " + srv.response.message);
+    throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' refused reset: " +
+                             printable(srv.response.message));
   }
   const auto& o = srv.response.observation;
-  if (o.observation.size() != static_cast<size_t>(info_.obs_dim)) {
-    throw std::runtime_error("the sim's observation has " + std::to_string(o.observation.size()) + " values, expected " +
-                             std::to_string(info_.obs_dim));
+  if (o.observation.size() != static_cast<size_t>(info_.obs_dim) || !all_finite(o.observation)) {
+    throw std::runtime_error("the sim's first observation has " + std::to_string(o.observation.size()) +
+                             " values (expected " + std::to_string(info_.obs_dim) + " finite ones)");
   }
   obs_ = o.observation;
   episode_ = o.episode;
@@ -93,6 +173,7 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
   }
   if (!started_) throw std::logic_error("step before reset");
   if (over_) throw std::logic_error("the episode is over; call reset first");
+  if (!connected()) lost("it is no longer connected");
   command_.data = action;
   command_pub_.publish(command_);
 
@@ -101,8 +182,10 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
     while (!inbox_.empty()) {
       const opac::Observation::ConstPtr msg = inbox_.front();
       inbox_.pop_front();
-      if (msg->episode != episode_) continue;
-      if (msg->step == static_cast<uint32_t>(steps_ + 1)) {
+      if (msg->episode < episode_) continue;  // late news of an earlier episode
+      const bool next = msg->episode == episode_ && msg->step == static_cast<uint32_t>(steps_ + 1);
+      const bool echo = msg->episode == episode_ && msg->step == static_cast<uint32_t>(steps_);
+      if (next) {
         obs_ = msg->observation;
         rejected_ = msg->rejected_commands;
         ++steps_;
@@ -113,17 +196,26 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
         over_ = result.done();
         return result;
       }
-      if (msg->step == static_cast<uint32_t>(steps_) && msg->rejected_commands > rejected_) {
-        rejected_ = msg->rejected_commands;
-        throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' refused the command");
+      if (echo) {
+        // The current step again: the sim's answer to a command it refused.
+        if (msg->rejected_commands > rejected_) {
+          rejected_ = msg->rejected_commands;
+          throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' refused the command");
+        }
+        continue;
       }
+      refuse(out_of_sequence_,
+             "episode " + std::to_string(msg->episode) + " step " + std::to_string(msg->step) + ", expected episode " +
+                 std::to_string(episode_) + " step " + std::to_string(steps_ + 1),
+             sim_node_);
     }
     const ros::WallDuration left = deadline - ros::WallTime::now();
     if (left <= ros::WallDuration(0) || !ros::ok()) {
       throw std::runtime_error("no observation from the sim in '" + nh_.getNamespace() + "' within " +
                                std::to_string(timeout_s_) + " s");
     }
-    queue_.callAvailable(left);
+    queue_.callAvailable(std::min(left, ros::WallDuration(kLossPollS)));
+    if (inbox_.empty() && !connected()) lost("its node stopped publishing");
   }
 }
 

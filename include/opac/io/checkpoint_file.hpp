@@ -30,4 +30,8 @@ void write_checkpoint_file(const std::string& path, const std::vector<uint8_t>& 
 // or foreign file, saying which.
 std::vector<uint8_t> read_checkpoint_file(const std::string& path);
 
+// Whether the file at `path` starts with the checkpoint magic (says nothing
+// about the rest of it); false for a missing or unreadable file.
+bool has_checkpoint_magic(const std::string& path);
+
 }  // namespace opac

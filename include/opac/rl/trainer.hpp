@@ -79,6 +79,7 @@ struct TrainerProgress {
   bool has_value = false;
   ValueRow last_value;  // the value-bias row of the last periodic evaluation
   int64_t updates = 0;
+  int64_t interruptions = 0;  // training steps the environment interrupted (episodes dropped)
   double alpha = 0;
   double critic_loss = 0;
   double actor_loss = 0;
@@ -175,6 +176,7 @@ class Trainer {
   int64_t episodes_ = 0;          // finished training episodes
   int64_t learning_starts_ = 0;   // first step that updates
   int64_t updates_ = 0;
+  int64_t interruptions_ = 0;
   int64_t target_step_ = 0;
   bool episode_open_ = false;
   std::vector<double> obs_;

@@ -18,6 +18,7 @@
 #include "opac/Observation.h"
 #include "opac/SaveCheckpoint.h"
 #include "opac/Train.h"
+#include "opac/io/checkpoint_sandbox.hpp"
 #include "opac/ros/ros_environment.hpp"
 #include "opac/rl/trainer.hpp"
 
@@ -49,7 +50,10 @@ class AgentNode {
   std::string preset_;
   std::string log_dir_;
   std::unique_ptr<Environment> train_env_, eval_env_;
+  RosEnvironment* train_sim_ = nullptr;  // the same objects in train mode (null in play mode)
+  RosEnvironment* eval_sim_ = nullptr;
   std::unique_ptr<Trainer> trainer_;
+  std::unique_ptr<CheckpointSandbox> sandbox_;  // where service callers may save and load
 
   std::mutex worker_mutex_;
   std::thread worker_;

@@ -3,12 +3,25 @@
 // `command` and waits for the observation of the next step. Its own
 // callback queue is served by the thread that calls step(), so a trainer
 // thread and an evaluation thread can each drive their own sim.
+//
+// Every observation is checked before it is used: it must come from the sim
+// node itself (GetTaskInfo's `node`), have obs_dim finite values and a finite
+// reward, and be the next step of the current episode. Anything else is
+// refused, counted (rejected()) and logged, and never reaches the trainer.
+//
+// A sim that goes away mid-episode (its node died; roslaunch may respawn
+// it) is noticed within about kLossPollS of the step that waits on it: step()
+// throws EnvironmentInterrupted, and the next reset() waits up to the
+// timeout for the sim to come back, checks it runs the same task, and goes
+// on from a fresh episode.
 #pragma once
 
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
 #include <std_msgs/Float64MultiArray.h>
 
+#include <atomic>
+#include <cstdint>
 #include <deque>
 #include <string>
 #include <vector>
@@ -18,8 +31,19 @@
 
 namespace opac {
 
+// Observations refused, by reason (counted since the environment started).
+struct RejectedObservations {
+  uint64_t wrong_publisher = 0;  // not from the sim node
+  uint64_t bad_size = 0;         // not obs_dim values
+  uint64_t non_finite = 0;       // NaN or Inf in the observation or reward, or both end flags
+  uint64_t out_of_sequence = 0;  // another episode or not the next step
+  uint64_t total() const { return wrong_publisher + bad_size + non_finite + out_of_sequence; }
+};
+
 class RosEnvironment : public Environment {
  public:
+  static constexpr double kLossPollS = 0.02;
+
   // Waits up to timeout_s for the sim in `sim_namespace` (its services and
   // topics) and reads its task info; throws std::runtime_error if it does not
   // come up or does not run in lockstep mode.
@@ -34,10 +58,20 @@ class RosEnvironment : public Environment {
   int steps() const override { return steps_; }
 
   const std::string& sim_namespace() const { return namespace_; }
+  // Safe to read from any thread.
+  RejectedObservations rejected() const;
+  uint64_t interruptions() const { return interruptions_.load(); }
 
  private:
-  void on_observation(const opac::Observation::ConstPtr& msg);
+  void on_observation(const ros::MessageEvent<opac::Observation const>& event);
+  void refuse(std::atomic<uint64_t>& counter, const std::string& why, const std::string& publisher);
+  // Reads the sim's task info; the first call fills info_, later ones
+  // (after a restart) check that the sim still runs the same task.
+  void read_task_info(double timeout_s);
   void wait_for_connections(double timeout_s);
+  bool connected() const;
+  // The sim went away: forget the episode and say so.
+  [[noreturn]] void lost(const std::string& why);
 
   std::string namespace_;
   double timeout_s_;
@@ -48,6 +82,7 @@ class RosEnvironment : public Environment {
   ros::ServiceClient reset_client_;
   ros::ServiceClient info_client_;
   EnvironmentInfo info_;
+  std::string sim_node_;  // the only publisher of observations accepted
   std::vector<double> obs_;
   std_msgs::Float64MultiArray command_;
   std::deque<opac::Observation::ConstPtr> inbox_;
@@ -56,6 +91,9 @@ class RosEnvironment : public Environment {
   int steps_ = 0;
   bool started_ = false;
   bool over_ = false;
+  bool interrupted_ = false;  // lost mid-episode; the next reset waits for the sim
+  std::atomic<uint64_t> interruptions_{0};
+  std::atomic<uint64_t> wrong_publisher_{0}, bad_size_{0}, non_finite_{0}, out_of_sequence_{0};
 };
 
 }  // namespace opac

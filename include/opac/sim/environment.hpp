@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -31,6 +32,14 @@ struct StepResult {
   bool done() const { return terminal || truncated; }
 };
 
+// Thrown by step() when the environment went away in the middle of an
+// episode (a sim node that died or restarted): the step did not happen, the
+// episode is lost, and the next reset() starts afresh once it is back.
+class EnvironmentInterrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 class Environment {
  public:
   virtual ~Environment() = default;
@@ -43,7 +52,8 @@ class Environment {
 
   // One control step with `action` (act_dim values in [-1, 1]). Throws
   // std::invalid_argument, without stepping, on a wrong length, NaN or Inf,
-  // and std::logic_error after the episode ended (until reset).
+  // std::logic_error after the episode ended (until reset), and
+  // EnvironmentInterrupted when the environment went away mid-episode.
   virtual StepResult step(const std::vector<double>& action) = 0;
 
   // The current observation (after reset or the last step).
