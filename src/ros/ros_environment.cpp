@@ -1,6 +1,7 @@
 #include "opac/ros/ros_environment.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -27,9 +28,20 @@ RosEnvironment::RosEnvironment(const ros::NodeHandle& parent, const std::string&
   command_.data.assign(info_.act_dim, 0.0);
 
   command_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("command", 1);
-  observation_sub_ = nh_.subscribe("observation", 8, &RosEnvironment::on_observation, this,
-                                   ros::TransportHints().tcpNoDelay());
+  subscribe();
+  spinner_ = std::make_unique<ros::AsyncSpinner>(1, &queue_);
+  spinner_->start();
   wait_for_connections(timeout_s);
+}
+
+void RosEnvironment::subscribe() {
+  observation_sub_ = nh_.subscribe("observation", kObservationQueue, &RosEnvironment::on_observation, this,
+                                   ros::TransportHints().tcpNoDelay());
+}
+
+RosEnvironment::~RosEnvironment() {
+  if (spinner_) spinner_->stop();
+  observation_sub_.shutdown();
 }
 
 void RosEnvironment::read_task_info(double timeout_s) {
@@ -48,7 +60,10 @@ void RosEnvironment::read_task_info(double timeout_s) {
                              " mode; training and evaluation need lockstep");
   }
   if (r.node.empty()) throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' does not name its node");
-  sim_node_ = r.node;
+  {
+    std::lock_guard<std::mutex> lock(inbox_mutex_);
+    sim_node_ = r.node;
+  }
   if (!info_.name.empty()) {
     if (r.task != info_.name || static_cast<int>(r.obs_dim) != info_.obs_dim ||
         static_cast<int>(r.act_dim) != info_.act_dim) {
@@ -78,7 +93,7 @@ void RosEnvironment::wait_for_connections(double timeout_s) {
     if (ros::WallTime::now() > deadline || !ros::ok()) {
       throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' did not connect to command/observation");
     }
-    queue_.callAvailable(ros::WallDuration(0.01));
+    ros::WallDuration(0.01).sleep();
   }
 }
 
@@ -101,7 +116,12 @@ void RosEnvironment::refuse(std::atomic<uint64_t>& counter, const std::string& w
 void RosEnvironment::on_observation(const ros::MessageEvent<opac::Observation const>& event) {
   const opac::Observation::ConstPtr& msg = event.getConstMessage();
   const std::string& publisher = event.getPublisherName();
-  if (publisher != sim_node_) return refuse(wrong_publisher_, "not published by the sim node " + sim_node_, publisher);
+  std::string sim_node;
+  {
+    std::lock_guard<std::mutex> lock(inbox_mutex_);
+    sim_node = sim_node_;
+  }
+  if (publisher != sim_node) return refuse(wrong_publisher_, "not published by the sim node " + sim_node, publisher);
   if (msg->observation.size() != static_cast<size_t>(info_.obs_dim)) {
     return refuse(bad_size_,
                   std::to_string(msg->observation.size()) + " values, the task has " + std::to_string(info_.obs_dim),
@@ -110,14 +130,34 @@ void RosEnvironment::on_observation(const ros::MessageEvent<opac::Observation co
   if (!all_finite(msg->observation) || !std::isfinite(msg->reward) || (msg->terminal && msg->truncated)) {
     return refuse(non_finite_, "NaN or Inf values, or both terminal and truncated", publisher);
   }
-  inbox_.push_back(msg);
+  {
+    std::lock_guard<std::mutex> lock(inbox_mutex_);
+    inbox_.push_back(msg);
+  }
+  inbox_ready_.notify_one();
+}
+
+opac::Observation::ConstPtr RosEnvironment::next_observation(ros::WallDuration wait) {
+  std::unique_lock<std::mutex> lock(inbox_mutex_);
+  if (inbox_.empty()) {
+    inbox_ready_.wait_for(lock, std::chrono::nanoseconds(wait.toNSec()), [this] { return !inbox_.empty(); });
+  }
+  if (inbox_.empty()) return nullptr;
+  opac::Observation::ConstPtr msg = inbox_.front();
+  inbox_.pop_front();
+  return msg;
+}
+
+void RosEnvironment::clear_inbox() {
+  std::lock_guard<std::mutex> lock(inbox_mutex_);
+  inbox_.clear();
 }
 
 void RosEnvironment::lost(const std::string& why) {
   interrupted_ = true;
   started_ = false;
   over_ = true;
-  inbox_.clear();
+  clear_inbox();
   interruptions_.fetch_add(1);
   const std::string message = "the sim in '" + nh_.getNamespace() + "' went away during step " +
                               std::to_string(steps_ + 1) + " of its episode " + std::to_string(episode_) + " (" +
@@ -159,7 +199,7 @@ const std::vector<double>& RosEnvironment::reset(uint64_t seed) {
   steps_ = 0;
   started_ = true;
   over_ = false;
-  inbox_.clear();
+  clear_inbox();
   return obs_;
 }
 
@@ -178,44 +218,52 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
   command_pub_.publish(command_);
 
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s_);
+  ros::WallTime ask_again = ros::WallTime::now() + ros::WallDuration(kResubscribeS);
   for (;;) {
-    while (!inbox_.empty()) {
-      const opac::Observation::ConstPtr msg = inbox_.front();
-      inbox_.pop_front();
-      if (msg->episode < episode_) continue;  // late news of an earlier episode
-      const bool next = msg->episode == episode_ && msg->step == static_cast<uint32_t>(steps_ + 1);
-      const bool echo = msg->episode == episode_ && msg->step == static_cast<uint32_t>(steps_);
-      if (next) {
-        obs_ = msg->observation;
-        rejected_ = msg->rejected_commands;
-        ++steps_;
-        StepResult result;
-        result.reward = msg->reward;
-        result.terminal = msg->terminal;
-        result.truncated = msg->truncated;
-        over_ = result.done();
-        return result;
-      }
-      if (echo) {
-        // The current step again: the sim's answer to a command it refused.
-        if (msg->rejected_commands > rejected_) {
-          rejected_ = msg->rejected_commands;
-          throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' refused the command");
-        }
-        continue;
-      }
-      refuse(out_of_sequence_,
-             "episode " + std::to_string(msg->episode) + " step " + std::to_string(msg->step) + ", expected episode " +
-                 std::to_string(episode_) + " step " + std::to_string(steps_ + 1),
-             sim_node_);
+    if (ros::WallTime::now() > ask_again) {
+      resubscriptions_.fetch_add(1);
+      ROS_WARN_THROTTLE(5.0, "opac_agent: no answer from the sim in '%s' for %.1f s; subscribing to its observation "
+                        "anew for its last one", nh_.getNamespace().c_str(), kResubscribeS);
+      subscribe();
+      wait_for_connections(timeout_s_);
+      ask_again = ros::WallTime::now() + ros::WallDuration(kResubscribeS);
     }
     const ros::WallDuration left = deadline - ros::WallTime::now();
     if (left <= ros::WallDuration(0) || !ros::ok()) {
       throw std::runtime_error("no observation from the sim in '" + nh_.getNamespace() + "' within " +
                                std::to_string(timeout_s_) + " s");
     }
-    queue_.callAvailable(std::min(left, ros::WallDuration(kLossPollS)));
-    if (inbox_.empty() && !connected()) lost("its node stopped publishing");
+    const opac::Observation::ConstPtr msg = next_observation(std::min(left, ros::WallDuration(kLossPollS)));
+    if (!msg) {
+      if (!connected()) lost("its node stopped publishing");
+      continue;
+    }
+    if (msg->episode < episode_) continue;  // late news of an earlier episode
+    const bool next = msg->episode == episode_ && msg->step == static_cast<uint32_t>(steps_ + 1);
+    const bool echo = msg->episode == episode_ && msg->step == static_cast<uint32_t>(steps_);
+    if (next) {
+      obs_ = msg->observation;
+      rejected_ = msg->rejected_commands;
+      ++steps_;
+      StepResult result;
+      result.reward = msg->reward;
+      result.terminal = msg->terminal;
+      result.truncated = msg->truncated;
+      over_ = result.done();
+      return result;
+    }
+    if (echo) {
+      // The current step again: the sim's answer to a command it refused.
+      if (msg->rejected_commands > rejected_) {
+        rejected_ = msg->rejected_commands;
+        throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' refused the command");
+      }
+      continue;
+    }
+    refuse(out_of_sequence_,
+           "episode " + std::to_string(msg->episode) + " step " + std::to_string(msg->step) + ", expected episode " +
+               std::to_string(episode_) + " step " + std::to_string(steps_ + 1),
+           "the sim node");
   }
 }
 

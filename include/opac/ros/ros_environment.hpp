@@ -1,8 +1,10 @@
 // An Environment whose episodes run on a mujoco_sim node in lockstep over
 // topics: reset() calls the sim's `reset` service, step() publishes one
-// `command` and waits for the observation of the next step. Its own
-// callback queue is served by the thread that calls step(), so a trainer
-// thread and an evaluation thread can each drive their own sim.
+// `command` and waits for the observation of the next step. Its
+// observations arrive on a callback queue of its own, drained at once by a
+// thread of its own (so that a flood from elsewhere on the topic cannot
+// push the sim's messages out of the queue), and a trainer thread and an
+// evaluation thread can each drive their own sim.
 //
 // Every observation is checked before it is used: it must come from the sim
 // node itself (GetTaskInfo's `node`), have obs_dim finite values and a finite
@@ -21,7 +23,10 @@
 #include <std_msgs/Float64MultiArray.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <deque>
 #include <string>
 #include <vector>
@@ -43,11 +48,17 @@ struct RejectedObservations {
 class RosEnvironment : public Environment {
  public:
   static constexpr double kLossPollS = 0.02;
+  static constexpr uint32_t kObservationQueue = 1000;  // messages waiting to be checked
+  // A step not answered this long is asked again: the subscription is made
+  // anew and the sim's latched last observation comes once more (a flood on
+  // the topic may have pushed it out of the queue).
+  static constexpr double kResubscribeS = 0.5;
 
   // Waits up to timeout_s for the sim in `sim_namespace` (its services and
   // topics) and reads its task info; throws std::runtime_error if it does not
   // come up or does not run in lockstep mode.
   RosEnvironment(const ros::NodeHandle& parent, const std::string& sim_namespace, double timeout_s);
+  ~RosEnvironment() override;
 
   const EnvironmentInfo& info() const override { return info_; }
   const std::vector<double>& reset(uint64_t seed) override;
@@ -61,10 +72,15 @@ class RosEnvironment : public Environment {
   // Safe to read from any thread.
   RejectedObservations rejected() const;
   uint64_t interruptions() const { return interruptions_.load(); }
+  uint64_t resubscriptions() const { return resubscriptions_.load(); }
 
  private:
   void on_observation(const ros::MessageEvent<opac::Observation const>& event);
   void refuse(std::atomic<uint64_t>& counter, const std::string& why, const std::string& publisher);
+  // The next checked observation, or null after `wait`.
+  opac::Observation::ConstPtr next_observation(ros::WallDuration wait);
+  void clear_inbox();
+  void subscribe();
   // Reads the sim's task info; the first call fills info_, later ones
   // (after a restart) check that the sim still runs the same task.
   void read_task_info(double timeout_s);
@@ -85,6 +101,9 @@ class RosEnvironment : public Environment {
   std::string sim_node_;  // the only publisher of observations accepted
   std::vector<double> obs_;
   std_msgs::Float64MultiArray command_;
+  std::unique_ptr<ros::AsyncSpinner> spinner_;  // serves queue_
+  std::mutex inbox_mutex_;                       // inbox_ and sim_node_
+  std::condition_variable inbox_ready_;
   std::deque<opac::Observation::ConstPtr> inbox_;
   uint32_t episode_ = 0;
   uint32_t rejected_ = 0;
@@ -93,6 +112,7 @@ class RosEnvironment : public Environment {
   bool over_ = false;
   bool interrupted_ = false;  // lost mid-episode; the next reset waits for the sim
   std::atomic<uint64_t> interruptions_{0};
+  std::atomic<uint64_t> resubscriptions_{0};
   std::atomic<uint64_t> wrong_publisher_{0}, bad_size_{0}, non_finite_{0}, out_of_sequence_{0};
 };
 
