@@ -27,11 +27,18 @@ RosEnvironment::RosEnvironment(const ros::NodeHandle& parent, const std::string&
   obs_.assign(info_.obs_dim, 0.0);
   command_.data.assign(info_.act_dim, 0.0);
 
-  command_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("command", 1);
+  command_pub_ = nh_.advertise<std_msgs::Float64MultiArray>(
+      "command", 1, ros::SubscriberStatusCallback(),
+      [this](const ros::SingleSubscriberPublisher& link) { on_command_disconnect(link); });
   subscribe();
   spinner_ = std::make_unique<ros::AsyncSpinner>(1, &queue_);
   spinner_->start();
   wait_for_connections(timeout_s);
+}
+
+void RosEnvironment::on_command_disconnect(const ros::SingleSubscriberPublisher& link) {
+  std::lock_guard<std::mutex> lock(inbox_mutex_);
+  if (link.getSubscriberName() == sim_node_) sim_gone_ = true;
 }
 
 void RosEnvironment::subscribe() {
@@ -168,7 +175,8 @@ void RosEnvironment::lost(const std::string& why) {
 }
 
 const std::vector<double>& RosEnvironment::reset(uint64_t seed) {
-  if (interrupted_ || !connected()) {
+  if (interrupted_ || sim_gone_ || !connected()) {
+    sim_gone_ = false;
     ROS_WARN("opac_agent: waiting up to %.0f s for the sim in '%s'", timeout_s_, nh_.getNamespace().c_str());
     read_task_info(timeout_s_);
     reset_client_ = nh_.serviceClient<opac::Reset>("reset", true);
@@ -213,7 +221,7 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
   }
   if (!started_) throw std::logic_error("step before reset");
   if (over_) throw std::logic_error("the episode is over; call reset first");
-  if (!connected()) lost("it is no longer connected");
+  if (sim_gone_ || !connected()) lost("its node is gone");
   command_.data = action;
   command_pub_.publish(command_);
 
@@ -235,7 +243,7 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
     }
     const opac::Observation::ConstPtr msg = next_observation(std::min(left, ros::WallDuration(kLossPollS)));
     if (!msg) {
-      if (!connected()) lost("its node stopped publishing");
+      if (sim_gone_ || !connected()) lost("its node is gone");
       continue;
     }
     if (msg->episode < episode_) continue;  // late news of an earlier episode

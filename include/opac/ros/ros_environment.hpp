@@ -81,6 +81,8 @@ class RosEnvironment : public Environment {
   opac::Observation::ConstPtr next_observation(ros::WallDuration wait);
   void clear_inbox();
   void subscribe();
+  // The sim's command subscriber left: its node died (or restarted).
+  void on_command_disconnect(const ros::SingleSubscriberPublisher& link);
   // Reads the sim's task info; the first call fills info_, later ones
   // (after a restart) check that the sim still runs the same task.
   void read_task_info(double timeout_s);
@@ -111,6 +113,7 @@ class RosEnvironment : public Environment {
   bool started_ = false;
   bool over_ = false;
   bool interrupted_ = false;  // lost mid-episode; the next reset waits for the sim
+  std::atomic<bool> sim_gone_{false};  // set from the queue's thread
   std::atomic<uint64_t> interruptions_{0};
   std::atomic<uint64_t> resubscriptions_{0};
   std::atomic<uint64_t> wrong_publisher_{0}, bad_size_{0}, non_finite_{0}, out_of_sequence_{0};

@@ -1,0 +1,168 @@
+// rostest (test/agent_sim_restart.test): the sims die (SIGKILL) and roslaunch
+// starts them again (respawn), during training and during an evaluation.
+//
+//   TrainingSimRestart   the agent notices within a bounded time, says so on
+//                        /rosout, drops the step, resets the new sim and
+//                        trains to the end
+//   EvaluationSimRestart an evaluation that loses its sim reruns the lost
+//                        episode and answers what it answers without the kill
+#include <gtest/gtest.h>
+#include <opac/Observation.h>
+#include <ros/ros.h>
+#include <rosgraph_msgs/Log.h>
+#include <signal.h>
+#include <xmlrpcpp/XmlRpc.h>
+
+#include <atomic>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "agent_client.hpp"
+#include "ros_test_support.hpp"
+
+namespace {
+
+using opac_test::AgentClient;
+using opac_test::bitwise_equal;
+using opac_test::describe;
+using opac_test::wait_for;
+
+constexpr double kNoticeTimeout = 10.0;  // wall seconds for the agent to notice a dead sim
+constexpr double kTrainTimeout = 150.0;
+constexpr uint64_t kTotalSteps = 6000;   // as agent_sim_restart.test sets it
+
+// The process id of a node, from its own XML-RPC server (getPid); 0 if it
+// is not registered or does not answer.
+int pid_of(const std::string& node) {
+  XmlRpc::XmlRpcValue args, result, payload;
+  args[0] = ros::this_node::getName();
+  args[1] = node;
+  if (!ros::master::execute("lookupNode", args, result, payload, false)) return 0;
+  const std::string uri = payload;
+  // http://host:port/
+  const size_t host_at = uri.find("//") + 2, port_at = uri.find(':', host_at), end = uri.find('/', port_at);
+  if (host_at < 2 || port_at == std::string::npos) return 0;
+  XmlRpc::XmlRpcClient client(uri.substr(host_at, port_at - host_at).c_str(),
+                              std::stoi(uri.substr(port_at + 1, end - port_at - 1)), "/");
+  XmlRpc::XmlRpcValue pid_args, pid_result;
+  pid_args[0] = ros::this_node::getName();
+  if (!client.execute("getPid", pid_args, pid_result) || pid_result.getType() != XmlRpc::XmlRpcValue::TypeArray ||
+      pid_result.size() < 3 || static_cast<int>(pid_result[0]) != 1) {
+    return 0;
+  }
+  return static_cast<int>(pid_result[2]);
+}
+
+// Kills `node` with SIGKILL and waits for roslaunch to start another.
+void kill_and_await_respawn(const std::string& node) {
+  const int pid = pid_of(node);
+  ASSERT_GT(pid, 0) << "cannot find the process of " << node;
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  EXPECT_TRUE(wait_for(
+      [&] {
+        const int now = pid_of(node);
+        return now > 0 && now != pid;
+      },
+      30.0))
+      << node << " was not started again";
+}
+
+// Lines the agent logs (its publications on /rosout).
+class AgentLog {
+ public:
+  AgentLog() {
+    sub_ = ros::NodeHandle().subscribe<rosgraph_msgs::Log>("/rosout", 1000, [this](const rosgraph_msgs::Log::ConstPtr& m) {
+      if (m->name != "/opac_agent") return;
+      std::lock_guard<std::mutex> lock(mutex_);
+      text_ += m->msg + "\n";
+    });
+  }
+  bool contains(const std::string& part) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return text_.find(part) != std::string::npos;
+  }
+  std::string text() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return text_;
+  }
+
+ private:
+  ros::Subscriber sub_;
+  std::mutex mutex_;
+  std::string text_;
+};
+
+class SimRestart : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    agent_ = new AgentClient("/opac");
+    log_ = new AgentLog;
+  }
+  void SetUp() override { ASSERT_TRUE(agent_->connect()) << "the agent did not come up"; }
+  static AgentClient* agent_;
+  static AgentLog* log_;
+};
+AgentClient* SimRestart::agent_ = nullptr;
+AgentLog* SimRestart::log_ = nullptr;
+
+TEST_F(SimRestart, TrainingSimRestart) {
+  ASSERT_TRUE(agent_->train(0).success);
+  ASSERT_TRUE(agent_->wait_status([](const opac::Status& s) { return s.training && s.step >= 1500; }, kTrainTimeout))
+      << describe(agent_->status());
+  EXPECT_EQ(agent_->status().train_sim_interruptions, 0u);
+
+  const ros::WallTime killed = ros::WallTime::now();
+  kill_and_await_respawn("/train/sim");
+  EXPECT_TRUE(agent_->wait_status([](const opac::Status& s) { return s.train_sim_interruptions == 1; }, kNoticeTimeout))
+      << describe(agent_->status());
+  const uint64_t at = agent_->status().step;
+  EXPECT_LT((ros::WallTime::now() - killed).toSec(), kNoticeTimeout);
+  EXPECT_TRUE(wait_for([] { return log_->contains("went away"); }, kNoticeTimeout)) << log_->text();
+
+  // Training goes on with the new sim, to the end.
+  const auto finished = [](const opac::Status& s) { return !s.training && s.step == kTotalSteps; };
+  EXPECT_TRUE(agent_->wait_status(finished, kTrainTimeout)) << describe(agent_->status());
+  EXPECT_GE(kTotalSteps, at + 1000) << "the restart came too late to show training going on";
+  EXPECT_EQ(agent_->status().train_sim_interruptions, 1u);
+  EXPECT_TRUE(log_->contains("is back")) << log_->text();
+}
+
+TEST_F(SimRestart, EvaluationSimRestart) {
+  ASSERT_EQ(agent_->fresh_status().step, kTotalSteps) << "needs TrainingSimRestart";
+  const opac::Evaluate::Response reference = agent_->evaluate(5);
+  ASSERT_TRUE(reference.success) << reference.message;
+  const uint64_t before = agent_->fresh_status().eval_sim_interruptions;
+
+  // Kill the evaluation sim a few steps into the evaluation.
+  std::atomic<bool> deep_enough{false};
+  ros::Subscriber watch = ros::NodeHandle().subscribe<opac::Observation>(
+      "/eval/observation", 100, [&](const opac::Observation::ConstPtr& m) { deep_enough = deep_enough || m->step >= 5; });
+  ASSERT_TRUE(wait_for([&] { return watch.getNumPublishers() > 0; }, 30.0)) << "cannot watch /eval/observation";
+  opac::Evaluate::Response during;
+  std::atomic<bool> answered{false};
+  std::thread call([&] {
+    during = agent_->evaluate(5);
+    answered = true;
+  });
+  ASSERT_TRUE(wait_for([&] { return deep_enough.load() || answered.load(); }, 60.0));
+  EXPECT_FALSE(answered.load()) << "the evaluation ended before the kill";
+  kill_and_await_respawn("/eval/sim");
+  EXPECT_TRUE(wait_for([&] { return answered.load(); }, 60.0));
+  call.join();
+
+  ASSERT_TRUE(during.success) << during.message;
+  EXPECT_TRUE(bitwise_equal(during.returns, reference.returns))
+      << describe(during.returns) << " vs " << describe(reference.returns);
+  EXPECT_EQ(during.lengths, reference.lengths);
+  EXPECT_GT(agent_->fresh_status().eval_sim_interruptions, before);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  testing::InitGoogleTest(&argc, argv);
+  ros::init(argc, argv, "test_agent_sim_restart");
+  ros::NodeHandle nh;
+  return RUN_ALL_TESTS();
+}
