@@ -13,6 +13,9 @@ find_package(catkin REQUIRED COMPONENTS
   rosgraph_msgs tf2 tf2_ros tf2_msgs message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_library(OPENBLAS_LIBRARY NAMES openblas REQUIRED)
+# libxsmm (Debian's libxsmm-dev, static only): the bf16 products.
+find_library(XSMM_LIBRARY NAMES xsmm REQUIRED)
+find_path(XSMM_INCLUDE_DIR libxsmm.h REQUIRED)
 find_package(mujoco REQUIRED)
 
 add_message_files(FILES Observation.msg Status.msg)
@@ -35,6 +38,9 @@ add_library(opac_core
   src/util/random.cpp
   src/nn/mlp.cpp
   src/nn/adam.cpp
+  src/nn/precision.cpp
+  src/nn/gemm_bf16_xsmm.cpp
+  src/nn/gemm_bf16_avx512.cpp
   src/rl/actors.cpp
   src/rl/critic_ensemble.cpp
   src/rl/replay_buffer.cpp
@@ -53,7 +59,13 @@ add_library(opac_core
 )
 target_include_directories(opac_core PUBLIC include)
 target_compile_definitions(opac_core PUBLIC EIGEN_USE_BLAS)
-target_link_libraries(opac_core PUBLIC Eigen3::Eigen ${OPENBLAS_LIBRARY} mujoco::mujoco)
+target_link_libraries(opac_core PUBLIC Eigen3::Eigen ${OPENBLAS_LIBRARY} mujoco::mujoco
+                      PRIVATE ${XSMM_LIBRARY} ${CMAKE_DL_LIBS} rt pthread)
+target_include_directories(opac_core PRIVATE ${XSMM_INCLUDE_DIR})
+# The bf16 kernels of our own use AVX-512 BF16; they only run after the CPU
+# check (bf16::require_support), which lives in a file built without it.
+set_source_files_properties(src/nn/gemm_bf16_avx512.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512bf16;-Wno-maybe-uninitialized")
 target_compile_definitions(opac_core PRIVATE
   OPAC_DEFAULT_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
 # The code version is taken at every build, not at configure time, so that a
@@ -130,6 +142,7 @@ if(CATKIN_ENABLE_TESTING)
     test_learner
     test_learning
     test_learner_threads
+    test_bf16
     test_trainer
     test_value_diagnostics
     test_tasks

@@ -1,10 +1,20 @@
 // Benchmark (not a test): gradient updates per second of every preset at
 // Walker2d sizes (obs 17, act 6, batch 256, 256-256 networks), on synthetic
-// batches drawn from a filled replay buffer, and the achieved GFLOP/s.
+// batches drawn from a filled replay buffer, and the achieved GFLOP/s, in
+// each precision.
 //
-// usage: opac_bench_learner [--seconds S] [--threads N] [--preset NAME]
-// prints one line per preset:
-//   bench learner preset=<name> threads=<n> updates_per_s=<x> gflops=<y>
+// The precisions are measured alternately in one process (rounds of
+// --round seconds, fp32 then bf16, until each has had --seconds), so that a
+// change of the machine's load (other jobs) reaches both alike; the ratio of
+// the two is the figure to quote.
+//
+// usage: opac_bench_learner [--seconds S] [--round S] [--threads N] [--preset NAME]
+//                           [--precision fp32|bf16|both]
+// prints per preset one line per precision and, with both, their ratio:
+//   bench learner preset=<name> threads=<n> precision=<fp32|bf16> updates_per_s=<x> gflops=<y>
+//   bench learner ratio preset=<name> threads=<n> bf16_over_fp32=<r>
+// On a CPU without bf16 instructions the bf16 lines are replaced by one
+// saying why.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -12,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "opac/nn/gemm_bf16.hpp"
 #include "opac/rl/learner.hpp"
 #include "opac/util/blas_threads.hpp"
 
@@ -54,23 +65,52 @@ double update_flops(const opac::LearnerConfig& c) {
 
 }  // namespace
 
+// One learner under measurement: its updates and their time so far.
+struct Contender {
+  opac::Precision precision;
+  opac::Learner learner;
+  int updates = 0;
+  double seconds = 0;
+};
+
 int main(int argc, char** argv) {
   double seconds = 3.0;
+  double round = 0.25;
   int threads = 1;
+  std::string precision = "both";
   std::vector<std::string> presets = opac::LearnerConfig::preset_names();
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--seconds" && i + 1 < argc) {
       seconds = std::atof(argv[++i]);
+    } else if (arg == "--round" && i + 1 < argc) {
+      round = std::atof(argv[++i]);
     } else if (arg == "--threads" && i + 1 < argc) {
       threads = std::atoi(argv[++i]);
     } else if (arg == "--preset" && i + 1 < argc) {
       presets = {argv[++i]};
+    } else if (arg == "--precision" && i + 1 < argc) {
+      precision = argv[++i];
+      if (precision != "fp32" && precision != "bf16" && precision != "both") {
+        std::fprintf(stderr, "--precision takes fp32, bf16 or both, not '%s'\n", precision.c_str());
+        return 2;
+      }
     } else {
-      std::fprintf(stderr, "usage: %s [--seconds S] [--threads N] [--preset NAME]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--seconds S] [--round S] [--threads N] [--preset NAME] [--precision fp32|bf16|both]\n",
+                   argv[0]);
       return 2;
     }
   }
+  std::vector<opac::Precision> precisions;
+  if (precision != "bf16") precisions.push_back(opac::Precision::kFp32);
+  if (precision != "fp32") {
+    if (opac::bf16::support().ok) {
+      precisions.push_back(opac::Precision::kBf16);
+    } else {
+      std::printf("bench learner precision=bf16 skipped: %s\n", opac::bf16::support().reason.c_str());
+    }
+  }
+  if (precisions.empty()) return 1;
   // The learner's own threads split the batch; each runs single-threaded products.
   opac::set_blas_threads(1);
   const int obs = 17, act = 6, batch = 256;
@@ -86,29 +126,46 @@ int main(int argc, char** argv) {
     }
   }
   opac::Batch<float> b;
+  using clock = std::chrono::steady_clock;
   for (const auto& name : presets) {
     opac::LearnerConfig config = opac::LearnerConfig::preset_config(name, obs, act);
     config.batch_size = batch;
     config.threads = threads;
-    opac::Learner learner(config);
-    for (int i = 0; i < 20; ++i) {  // warm-up: shapes the work space
-      buffer.sample(batch, b);
-      learner.update(b);
-    }
-    using clock = std::chrono::steady_clock;
-    const auto start = clock::now();
-    int n = 0;
-    double elapsed = 0;
-    do {
-      for (int k = 0; k < 10; ++k, ++n) {
+    std::vector<Contender> contenders;
+    for (opac::Precision p : precisions) {
+      config.precision = p;
+      contenders.push_back(Contender{p, opac::Learner(config)});
+      for (int i = 0; i < 20; ++i) {  // warm-up: shapes the work space
         buffer.sample(batch, b);
-        learner.update(b);
+        contenders.back().learner.update(b);
       }
-      elapsed = std::chrono::duration<double>(clock::now() - start).count();
-    } while (elapsed < seconds);
-    const double rate = n / elapsed;
-    std::printf("bench learner preset=%s threads=%d updates_per_s=%.1f gflops=%.1f\n", name.c_str(), threads, rate,
-                rate * update_flops(config) * 1e-9);
+    }
+    bool more = true;
+    while (more) {
+      more = false;
+      for (Contender& c : contenders) {
+        const auto start = clock::now();
+        double elapsed = 0;
+        do {
+          for (int k = 0; k < 10; ++k, ++c.updates) {
+            buffer.sample(batch, b);
+            c.learner.update(b);
+          }
+          elapsed = std::chrono::duration<double>(clock::now() - start).count();
+        } while (elapsed < round);
+        c.seconds += elapsed;
+        more = more || c.seconds < seconds;
+      }
+    }
+    for (const Contender& c : contenders) {
+      const double rate = c.updates / c.seconds;
+      std::printf("bench learner preset=%s threads=%d precision=%s updates_per_s=%.1f gflops=%.1f\n", name.c_str(),
+                  threads, opac::to_string(c.precision).c_str(), rate, rate * update_flops(config) * 1e-9);
+    }
+    if (contenders.size() == 2) {
+      const double ratio = (contenders[1].updates / contenders[1].seconds) / (contenders[0].updates / contenders[0].seconds);
+      std::printf("bench learner ratio preset=%s threads=%d bf16_over_fp32=%.2f\n", name.c_str(), threads, ratio);
+    }
     std::fflush(stdout);
   }
   return 0;

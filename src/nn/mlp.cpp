@@ -1,9 +1,11 @@
 #include "opac/nn/mlp.hpp"
 
 #include <cmath>
+#include <type_traits>
 #include <stdexcept>
 
 #include "opac/io/byte_stream.hpp"
+#include "opac/nn/gemm_bf16.hpp"
 #include "opac/nn/layers.hpp"
 #include "opac/util/random.hpp"
 
@@ -43,6 +45,7 @@ void Mlp<T>::initialize(Random& rng) {
 
 template <typename T>
 Eigen::Map<MatrixT<T>> Mlp<T>::weight(int layer) {
+  low_precision_stale_ = true;
   return Eigen::Map<MatrixT<T>>(params_.data() + weight_offset(layer), sizes_[layer + 1], sizes_[layer]);
 }
 template <typename T>
@@ -51,6 +54,7 @@ Eigen::Map<const MatrixT<T>> Mlp<T>::weight(int layer) const {
 }
 template <typename T>
 Eigen::Map<VectorT<T>> Mlp<T>::bias(int layer) {
+  low_precision_stale_ = true;
   return Eigen::Map<VectorT<T>>(params_.data() + bias_offset(layer), sizes_[layer + 1]);
 }
 template <typename T>
@@ -67,6 +71,10 @@ void Mlp<T>::forward(MlpTape<T>& tape) const {
   const Eigen::Index batch = tape.input_.cols();
   tape.outputs_.resize(num_layers());
   tape.gradients_.resize(num_layers());
+  if (precision_ == Precision::kBf16) {
+    forward_bf16(tape);
+    return;
+  }
   for (int l = 0; l < num_layers(); ++l) {
     MatrixT<T>& y = tape.outputs_[l];
     ensure_shape(y, sizes_[l + 1], batch);
@@ -93,6 +101,10 @@ void Mlp<T>::backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
   if (gradients != nullptr && gradients->size() != params_.size()) {
     throw std::invalid_argument("Mlp::backward: gradient buffer has the wrong size");
   }
+  if (precision_ == Precision::kBf16) {
+    backward_bf16(tape, d_output, d_input, gradients, accumulate);
+    return;
+  }
   for (int l = num_layers() - 1; l >= 0; --l) {
     const MatrixT<T>& dy = l == num_layers() - 1 ? d_output : tape.gradients_[l];
     const MatrixT<T>& x = l == 0 ? tape.input_ : tape.outputs_[l - 1];
@@ -115,6 +127,142 @@ void Mlp<T>::backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
   }
 }
 
+namespace {
+
+// Grows a bf16 buffer to at least n elements (never shrinks, so passes over
+// a steady shape do not allocate).
+void reserve_bits(std::vector<uint16_t>& v, size_t n) {
+  if (v.size() < n) v.resize(n);
+}
+
+}  // namespace
+
+template <typename T>
+void Mlp<T>::set_precision(Precision precision, bool forward_only) {
+  if (precision == Precision::kBf16 && !std::is_same<T, float>::value) {
+    throw std::invalid_argument("Mlp: precision bf16 needs a float network");
+  }
+  if (precision == Precision::kBf16) bf16::require_support();
+  precision_ = precision;
+  forward_only_ = forward_only;
+  bf16_weight_.clear();
+  bf16_weight_t_.clear();
+  if (precision_ == Precision::kBf16) {
+    for (int l = 0; l < num_layers(); ++l) {
+      const int in = sizes_[l], out = sizes_[l + 1];
+      bf16_weight_.emplace_back(static_cast<size_t>(out) * bf16::padded(in));
+      if (!forward_only_) bf16_weight_t_.emplace_back(static_cast<size_t>(in) * bf16::padded(out));
+    }
+  }
+  low_precision_stale_ = true;
+  sync_low_precision();
+}
+
+template <typename T>
+void Mlp<T>::sync_low_precision() {
+  if (precision_ != Precision::kBf16 || !low_precision_stale_) return;
+  if constexpr (std::is_same<T, float>::value) {
+    for (int l = 0; l < num_layers(); ++l) {
+      const int in = sizes_[l], out = sizes_[l + 1];
+      const float* w = params_.data() + weight_offset(l);
+      bf16::pack_a(w, out, /*transpose=*/false, out, in, bf16_weight_[l].data());
+      if (!forward_only_) bf16::pack_a(w, out, /*transpose=*/true, in, out, bf16_weight_t_[l].data());
+    }
+  }
+  low_precision_stale_ = false;
+}
+
+template <typename T>
+void Mlp<T>::check_low_precision(const char* where) const {
+  if (low_precision_stale_) {
+    throw std::logic_error(std::string(where) +
+                           ": the bf16 weight copies are stale (the parameters changed since the last "
+                           "sync_low_precision())");
+  }
+}
+
+// y_l = W_l x_l + b_l: x_l (the input, or the previous layer's ReLU output)
+// is rounded to bf16 as the product's B operand, W_l's bf16 copy is its A
+// operand, the sum is float; bias, ReLU and the rounding of y_l for the next
+// layer are one pass.
+template <typename T>
+void Mlp<T>::forward_bf16(MlpTape<T>& tape) const {
+  if constexpr (std::is_same<T, float>::value) {
+    check_low_precision("Mlp::forward");
+    const int batch = static_cast<int>(tape.input_.cols());
+    const int layers = num_layers();
+    tape.bf16_input_.resize(layers);
+    for (int l = 0; l < layers; ++l) {
+      reserve_bits(tape.bf16_input_[l], static_cast<size_t>(bf16::padded(sizes_[l])) * batch);
+    }
+    bf16::pack_b(tape.input_.data(), sizes_[0], /*transpose=*/false, sizes_[0], batch, tape.bf16_input_[0].data());
+    for (int l = 0; l < layers; ++l) {
+      const int in = sizes_[l], out = sizes_[l + 1];
+      MatrixT<T>& y = tape.outputs_[l];
+      ensure_shape(y, out, batch);
+      bf16::gemm(out, batch, bf16::padded(in), bf16_weight_[l].data(), tape.bf16_input_[l].data(), 0.0f, y.data(),
+                 out);
+      const bool last = l + 1 == layers;
+      bf16::bias_activation(y.data(), params_.data() + bias_offset(l), out, batch, /*relu=*/!last,
+                            last ? nullptr : tape.bf16_input_[l + 1].data());
+    }
+  }
+}
+
+// Layer by layer from the top: one pass masks the output gradient by the
+// ReLU, sums the bias gradient and rounds it into the two operands; then
+// dW (+)= dy x^T and dx = W^T dy, both with bf16 inputs and float sums.
+template <typename T>
+void Mlp<T>::backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input,
+                           VectorT<T>* gradients, bool accumulate) const {
+  if constexpr (std::is_same<T, float>::value) {
+    check_low_precision("Mlp::backward");
+    if (forward_only_) throw std::logic_error("Mlp::backward: this bf16 network was set up for forward passes only");
+    const int batch = static_cast<int>(tape.input_.cols());
+    const int layers = num_layers();
+    const int batch_p = bf16::padded(batch);
+    tape.bf16_input_t_.resize(layers);
+    tape.bf16_grad_b_.resize(layers);
+    tape.bf16_grad_a_.resize(layers);
+    for (int l = layers - 1; l >= 0; --l) {
+      const int in = sizes_[l], out = sizes_[l + 1];
+      const MatrixT<T>& dy = l == layers - 1 ? d_output : tape.gradients_[l];
+      const MatrixT<T>& x = l == 0 ? tape.input_ : tape.outputs_[l - 1];
+      MatrixT<T>* dx = nullptr;
+      if (l > 0) {
+        dx = &tape.gradients_[l - 1];
+        ensure_shape(*dx, in, batch);
+      } else if (d_input != nullptr) {
+        dx = d_input;
+        ensure_shape(*dx, in, batch);
+      }
+      uint16_t* grad_b = nullptr;
+      uint16_t* grad_a = nullptr;
+      float* grad_bias = nullptr;
+      if (dx != nullptr) {
+        reserve_bits(tape.bf16_grad_b_[l], static_cast<size_t>(bf16::padded(out)) * batch);
+        grad_b = tape.bf16_grad_b_[l].data();
+      }
+      if (gradients != nullptr) {
+        reserve_bits(tape.bf16_grad_a_[l], static_cast<size_t>(out) * batch_p);
+        grad_a = tape.bf16_grad_a_[l].data();
+        grad_bias = gradients->data() + bias_offset(l);
+      }
+      const float* mask = l == layers - 1 ? nullptr : tape.outputs_[l].data();
+      bf16::gradient_prologue(dy.data(), mask, out, batch, grad_bias, accumulate, grad_b, grad_a);
+      if (gradients != nullptr) {
+        reserve_bits(tape.bf16_input_t_[l], static_cast<size_t>(batch_p) * in);
+        bf16::pack_b(x.data(), in, /*transpose=*/true, batch, in, tape.bf16_input_t_[l].data());
+        bf16::gemm(out, in, batch_p, grad_a, tape.bf16_input_t_[l].data(), accumulate ? 1.0f : 0.0f,
+                   gradients->data() + weight_offset(l), out);
+      }
+      if (dx != nullptr) {
+        bf16::gemm(in, batch, bf16::padded(out), bf16_weight_t_[l].data(), grad_b, 0.0f, dx->data(), in);
+      }
+    }
+  }
+}
+
 template <typename T>
 void Mlp<T>::save(ByteWriter& out) const {
   out.put_array(sizes_.data(), sizes_.size());
@@ -129,6 +277,7 @@ void Mlp<T>::load(ByteReader& in, const std::string& name) {
   VectorT<T> params(params_.size());
   in.get_array(params.data(), static_cast<size_t>(params.size()), (name + " parameters").c_str());
   params_ = params;
+  low_precision_stale_ = true;
 }
 
 template <typename T>

@@ -3,14 +3,19 @@
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
+#include <type_traits>
 
 #include "opac/io/byte_stream.hpp"
+#include "opac/nn/gemm_bf16.hpp"
 #include "opac/util/blas_threads.hpp"
 
 namespace opac {
 namespace {
 
-constexpr char kMagic[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '1'};
+// Format 2 records the precision after the scalar size; format 1 (before
+// precision existed) is read as fp32.
+constexpr char kMagic[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '2'};
+constexpr char kMagicV1[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '1'};
 
 AdamConfig adam_config(const LearnerConfig& c, double lr) {
   AdamConfig a;
@@ -21,8 +26,15 @@ AdamConfig adam_config(const LearnerConfig& c, double lr) {
   return a;
 }
 
+template <typename T>
 const LearnerConfig& validated(const LearnerConfig& c) {
   c.validate();
+  if (c.precision == Precision::kBf16) {
+    if (!std::is_same<T, float>::value) {
+      throw std::invalid_argument("learner config: precision bf16 needs the float learner");
+    }
+    bf16::require_support();
+  }
   return c;
 }
 
@@ -39,7 +51,7 @@ Eigen::Index actor_param_count(const LearnerConfig& c) {
 
 template <typename T>
 BasicLearner<T>::BasicLearner(const LearnerConfig& config)
-    : config_(validated(config)),
+    : config_(validated<T>(config)),
       rng_(config.seed),
       critics_(config.num_critics, config.obs_dim, config.act_dim, config.hidden),
       actor_optimizer_(actor_param_count(config), adam_config(config, config.actor_lr)),
@@ -60,6 +72,7 @@ BasicLearner<T>::BasicLearner(const LearnerConfig& config)
     deterministic_->network().initialize(rng_);
     if (config_.actor_target) deterministic_target_ = deterministic_;
   }
+  set_network_precision();
   // The learner runs its own threads (config.threads), each with
   // single-threaded products: at these sizes OpenBLAS's threads are no
   // faster, and its threaded driver allocates on every call.
@@ -100,6 +113,7 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
                                 std::to_string(config_.batch_size));
   }
   const bool policy_step = updates_ % config_.policy_delay == 0;
+  sync_low_precision();
   UpdateStats<T> stats;
   stats.alpha = alpha();
   // Every random draw of the step, in a fixed order, before the slices run.
@@ -252,6 +266,7 @@ void BasicLearner<T>::critic_step() {
     g = slices_[0].critics.gradients[i];
     for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].critics.gradients[i];
     critic_optimizers_[i].step(critics_.critic(i).parameters(), g);
+    critics_.critic(i).sync_low_precision();
   }
 }
 
@@ -268,6 +283,7 @@ void BasicLearner<T>::actor_step() {
   }
   last_mean_log_prob_ = log_prob_.mean();
   actor_optimizer_.step(actor_network().parameters(), g);
+  actor_network().sync_low_precision();
 }
 
 template <typename T>
@@ -281,11 +297,35 @@ void BasicLearner<T>::update_target_networks() {
   const T tau = static_cast<T>(config_.tau);
   critics_.update_targets(tau);
   if (Mlp<T>* target = actor_target_network()) polyak_average(*target, actor_network(), tau);
+  for (int i = 0; i < critics_.size(); ++i) critics_.target(i).sync_low_precision();
+  if (Mlp<T>* target = actor_target_network()) target->sync_low_precision();
+}
+
+template <typename T>
+void BasicLearner<T>::sync_low_precision() {
+  for (int i = 0; i < critics_.size(); ++i) {
+    critics_.critic(i).sync_low_precision();
+    critics_.target(i).sync_low_precision();
+  }
+  actor_network().sync_low_precision();
+  if (Mlp<T>* target = actor_target_network()) target->sync_low_precision();
+}
+
+template <typename T>
+void BasicLearner<T>::set_network_precision() {
+  const Precision p = config_.precision;
+  for (int i = 0; i < critics_.size(); ++i) {
+    critics_.critic(i).set_precision(p);
+    critics_.target(i).set_precision(p, /*forward_only=*/true);
+  }
+  actor_network().set_precision(p);
+  if (Mlp<T>* target = actor_target_network()) target->set_precision(p, /*forward_only=*/true);
 }
 
 template <typename T>
 void BasicLearner<T>::compute_target(const Batch<T>& batch, const MatrixT<T>& policy_noise,
                                      const MatrixT<T>& smoothing_noise, RowVectorT<T>& y) {
+  sync_low_precision();
   probe_.batch = batch;
   if (gaussian()) probe_.target_sample.noise = policy_noise;
   probe_.smoothing_noise = smoothing_noise;
@@ -295,6 +335,7 @@ void BasicLearner<T>::compute_target(const Batch<T>& batch, const MatrixT<T>& po
 
 template <typename T>
 T BasicLearner<T>::critic_loss_and_gradients(const Batch<T>& batch, const RowVectorT<T>& y) {
+  sync_low_precision();
   probe_.batch = batch;
   probe_.y = y;
   slice_critic_loss(probe_, T(1) / T(batch.size()));
@@ -304,6 +345,7 @@ T BasicLearner<T>::critic_loss_and_gradients(const Batch<T>& batch, const RowVec
 
 template <typename T>
 T BasicLearner<T>::actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& noise) {
+  sync_low_precision();
   probe_.batch.obs = obs;
   if (gaussian()) probe_.policy_sample.noise = noise;
   slice_actor_loss(probe_, T(1) / T(obs.cols()));
@@ -323,6 +365,7 @@ template <typename T>
 void BasicLearner<T>::act(const T* obs, T* action, bool deterministic) {
   const int n_obs = config_.obs_dim;
   const int n_act = config_.act_dim;
+  sync_low_precision();
   if (gaussian()) {
     ensure_shape(act_sample_.tape.input(), n_obs, 1);
     std::memcpy(act_sample_.tape.input().data(), obs, sizeof(T) * n_obs);
@@ -386,6 +429,7 @@ template <typename T>
 void BasicLearner<T>::save(ByteWriter& out) const {
   out.put_bytes(kMagic, sizeof(kMagic));
   out.put<uint32_t>(sizeof(T));
+  out.put<uint8_t>(static_cast<uint8_t>(config_.precision));
   out.put_string(config_.preset);
   out.put<int32_t>(config_.obs_dim);
   out.put<int32_t>(config_.act_dim);
@@ -408,9 +452,20 @@ template <typename T>
 BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
   char magic[sizeof(kMagic)];
   in.get_bytes(magic, sizeof(magic));
-  if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) throw std::runtime_error("not a learner state (bad magic)");
+  const bool v2 = std::memcmp(magic, kMagic, sizeof(kMagic)) == 0;
+  if (!v2 && std::memcmp(magic, kMagicV1, sizeof(kMagicV1)) != 0) {
+    throw std::runtime_error("not a learner state (bad magic)");
+  }
   const auto scalar = in.get<uint32_t>();
   if (scalar != sizeof(T)) throw std::runtime_error("learner state was saved with another scalar type");
+  Precision saved_precision = Precision::kFp32;
+  if (v2) {
+    const auto p = in.get<uint8_t>();
+    if (p > static_cast<uint8_t>(Precision::kBf16)) {
+      throw std::runtime_error("learner state has an unknown precision code " + std::to_string(p));
+    }
+    saved_precision = static_cast<Precision>(p);
+  }
   const std::string preset = in.get_string(256);
   if (preset != config_.preset) {
     throw std::runtime_error("learner state is of preset " + preset + ", this learner is " + config_.preset);
@@ -462,6 +517,14 @@ BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
   if (staged.updates_ < 0 || !std::isfinite(staged.log_alpha_(0))) {
     throw std::runtime_error("learner state has an invalid counter or temperature");
   }
+  staged.load_note_.clear();
+  if (saved_precision != config_.precision) {
+    staged.load_note_ = "the learner state was trained in " + to_string(saved_precision) + " and continues in " +
+                        to_string(config_.precision) +
+                        " (its float weights, Adam moments and counters load as they are; only the rounding of "
+                        "the products changes)";
+  }
+  staged.sync_low_precision();
   return staged;
 }
 
@@ -480,6 +543,7 @@ void BasicLearner<T>::adopt_state(BasicLearner<T>&& other) {
   updates_ = other.updates_;
   last_actor_loss_ = other.last_actor_loss_;
   last_mean_log_prob_ = other.last_mean_log_prob_;
+  load_note_ = std::move(other.load_note_);
 }
 
 template <typename T>

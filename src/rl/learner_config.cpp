@@ -132,6 +132,7 @@ std::string LearnerConfig::to_yaml() const {
   o << "target_entropy: " << target_entropy << "\n";
   o << "log_std_min: " << log_std_min << "\n";
   o << "log_std_max: " << log_std_max << "\n";
+  o << "precision: " << to_string(precision) << "\n";
   o << "seed: " << seed << "\n";
   o << "threads: " << threads << "\n";
   return o.str();
@@ -210,7 +211,7 @@ std::vector<std::string> LearnerConfig::field_names() {
           "target_noise_clip", "policy_delay", "entropy", "policy_critics", "exploration_noise", "gamma",
           "tau",        "critic_lr",   "actor_lr",     "alpha_lr",      "adam_beta1",     "adam_beta2",
           "adam_epsilon", "batch_size", "initial_log_alpha", "target_entropy", "log_std_min", "log_std_max",
-          "seed",       "threads"};
+          "precision",  "seed",        "threads"};
 }
 
 void LearnerConfig::set(const std::string& key, const std::string& value) {
@@ -266,6 +267,10 @@ void LearnerConfig::set(const std::string& key, const std::string& value) {
     log_std_min = parse_double(key, value);
   } else if (key == "log_std_max") {
     log_std_max = parse_double(key, value);
+  } else if (key == "precision") {
+    const std::string v = trimmed(value);
+    if (v != "fp32" && v != "bf16") bad_value(key, value, "fp32 or bf16");
+    precision = precision_from_string(v);
   } else if (key == "seed") {
     const long long s = parse_integer(key, value);
     if (s < 0) bad_value(key, value, "a non-negative integer");

@@ -555,7 +555,7 @@ void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffe
   write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes);
 }
 
-void Trainer::load_checkpoint(const std::string& path) {
+std::string Trainer::load_checkpoint(const std::string& path) {
   if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
   const std::vector<uint8_t> bytes = read_checkpoint_file(path);
   std::lock_guard<std::mutex> lock(state_mutex_);
@@ -623,6 +623,7 @@ void Trainer::load_checkpoint(const std::string& path) {
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot load checkpoint '" + path + "': " + e.what());
   }
+  return learner_.load_note().empty() ? std::string() : "checkpoint '" + path + "': " + learner_.load_note();
 }
 
 }  // namespace opac

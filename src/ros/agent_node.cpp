@@ -84,8 +84,9 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   apply_trainer_params(pnh_, trainer);
   trainer_ = std::make_unique<Trainer>(trainer, learner, *train_env_, *eval_env_);
   if (!checkpoint.empty()) {
-    trainer_->load_checkpoint(checkpoint);
+    const std::string note = trainer_->load_checkpoint(checkpoint);
     ROS_INFO("opac_agent: loaded %s (step %lld)", checkpoint.c_str(), static_cast<long long>(trainer_->step()));
+    if (!note.empty()) ROS_WARN("opac_agent: %s", note.c_str());
   }
 
   trainer_->set_progress_callback([](const TrainerProgress& p) { ROS_INFO("%s", format_progress(p).c_str()); });
@@ -215,9 +216,13 @@ bool AgentNode::on_load(opac::LoadCheckpoint::Request& req, opac::LoadCheckpoint
     return true;
   }
   try {
-    trainer_->load_checkpoint(expand_home(req.path));
+    const std::string note = trainer_->load_checkpoint(expand_home(req.path));
     res.success = true;
     res.message = "loaded " + req.path + " at step " + std::to_string(trainer_->step());
+    if (!note.empty()) {
+      res.message += "; " + note;
+      ROS_WARN("opac_agent: %s", note.c_str());
+    }
   } catch (const std::exception& e) {
     res.success = false;
     res.message = e.what();

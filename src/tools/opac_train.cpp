@@ -95,8 +95,9 @@ int main(int argc, char** argv) {
     o.trainer.task = o.task;
     opac::Trainer trainer(o.trainer, learner, *train_env, *eval_env);
     if (!o.resume.empty()) {
-      trainer.load_checkpoint(o.resume);
+      const std::string note = trainer.load_checkpoint(o.resume);
       std::cerr << "opac_train: resumed from " << o.resume << " at step " << trainer.step() << "\n";
+      if (!note.empty()) std::cerr << "opac_train: note: " << note << "\n";
     }
     opac::ProgressLine line(std::cerr, isatty(fileno(stderr)) != 0);
     trainer.set_progress_callback([&](const opac::TrainerProgress& p) { line.show(p); });

@@ -9,11 +9,20 @@
 // network can be run on several batches (for example a critic on (s, a) for
 // its own loss and on (s, pi(s)) for the actor's) without the passes
 // overwriting each other.
+//
+// Precision (float networks only): fp32 runs every product in OpenBLAS's
+// sgemm; bf16 runs them with bfloat16 inputs and float accumulation
+// (gemm_bf16.hpp) on bf16 copies of the weights, which the owner refreshes
+// with sync_low_precision() after changing the parameters (an optimiser
+// step, Polyak averaging, a load). Any non-const access to the parameters
+// marks the copies stale, and a bf16 pass on stale copies throws.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
+#include "opac/nn/precision.hpp"
 #include "opac/nn/tensor.hpp"
 
 namespace opac {
@@ -39,6 +48,11 @@ class MlpTape {
   MatrixT<T> input_;
   std::vector<MatrixT<T>> outputs_;    // post-activation output of each layer
   std::vector<MatrixT<T>> gradients_;  // d loss / d pre-activation of each layer
+  // bf16 operands of each layer (bf16 precision only): its input as a B
+  // operand (forward) and transposed (weight gradient), and its output
+  // gradient as a B operand (input gradient) and an A operand (weight
+  // gradient). They only grow, so steady-state passes do not allocate.
+  std::vector<std::vector<uint16_t>> bf16_input_, bf16_input_t_, bf16_grad_b_, bf16_grad_a_;
 };
 
 template <typename T>
@@ -55,7 +69,10 @@ class Mlp {
   int num_layers() const { return static_cast<int>(sizes_.size()) - 1; }
   const std::vector<int>& sizes() const { return sizes_; }
 
-  VectorT<T>& parameters() { return params_; }
+  VectorT<T>& parameters() {
+    low_precision_stale_ = true;
+    return params_;
+  }
   const VectorT<T>& parameters() const { return params_; }
   VectorT<T>& gradients() { return grads_; }
   const VectorT<T>& gradients() const { return grads_; }
@@ -84,6 +101,15 @@ class Mlp {
   void backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input,
                      VectorT<T>* gradients, bool accumulate = true) const;
 
+  // fp32 (the default) or bf16 (float networks only; throws
+  // std::invalid_argument otherwise). forward_only skips the transposed
+  // weight copy that backward passes need (for target networks).
+  void set_precision(Precision precision, bool forward_only = false);
+  Precision precision() const { return precision_; }
+  // Refreshes the bf16 weight copies if the parameters may have changed.
+  void sync_low_precision();
+  bool low_precision_stale() const { return precision_ == Precision::kBf16 && low_precision_stale_; }
+
   void save(ByteWriter& out) const;
   // Throws, leaving the parameters unchanged, if the stored shape differs.
   void load(ByteReader& in, const std::string& name);
@@ -94,10 +120,21 @@ class Mlp {
     return offsets_[layer] + static_cast<size_t>(sizes_[layer]) * sizes_[layer + 1];
   }
 
+  void forward_bf16(MlpTape<T>& tape) const;
+  void backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
+                     bool accumulate) const;
+  void check_low_precision(const char* where) const;
+
   std::vector<int> sizes_;
   std::vector<size_t> offsets_;
   VectorT<T> params_;
   VectorT<T> grads_;
+  Precision precision_ = Precision::kFp32;
+  bool forward_only_ = false;
+  bool low_precision_stale_ = true;
+  // bf16 copies of each layer's W (A operand of the forward product) and W^T
+  // (A operand of the input gradient's product).
+  std::vector<std::vector<uint16_t>> bf16_weight_, bf16_weight_t_;
 };
 
 // theta_target <- tau * theta_source + (1 - tau) * theta_target

@@ -20,6 +20,14 @@
 // order of the gradients depends on the count). Constructing a learner sets
 // OpenBLAS (process-wide) to one thread per caller.
 //
+// Precision (config.precision): fp32 runs every product in OpenBLAS; bf16
+// runs the products of every network pass with bf16 inputs and float
+// accumulation (float learner only, on a CPU with AVX512-BF16, refused at
+// construction otherwise). The learner refreshes the networks' bf16 weight
+// copies after each optimiser step, Polyak update and load. The state
+// records its precision; loading a state of the other precision is allowed,
+// and load_note() then says so.
+//
 // Templated on the scalar so the gradient code can be checked against finite
 // differences in double; training uses BasicLearner<float> (= Learner).
 #pragma once
@@ -27,6 +35,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "opac/nn/adam.hpp"
@@ -129,6 +138,9 @@ class BasicLearner {
   void load_state(const std::vector<uint8_t>& bytes);
   void save(ByteWriter& out) const;
   void load(ByteReader& in);
+  // After a load: empty, or a sentence for people when the state was saved
+  // in another precision than this learner runs (the load still happened).
+  const std::string& load_note() const { return load_note_; }
 
   BasicLearner(BasicLearner&&) = default;
   BasicLearner& operator=(BasicLearner&&) = default;
@@ -147,6 +159,10 @@ class BasicLearner {
   void actor_step();
   void temperature_step();
   void update_target_networks();
+  // Refreshes the bf16 weight copies of every network whose parameters may
+  // have changed (nothing to do in fp32).
+  void sync_low_precision();
+  void set_network_precision();
   // A learner of this configuration holding the state read from `in`.
   BasicLearner<T> read_staged(ByteReader& in) const;
   // Moves `other`'s state in, keeping this learner's threads and work space.
@@ -167,6 +183,7 @@ class BasicLearner {
   int64_t updates_ = 0;
   T last_actor_loss_ = 0;
   T last_mean_log_prob_ = 0;
+  std::string load_note_;
 
   // Threads and work space, shaped on the first update and reused after.
   std::unique_ptr<ForkJoin> team_;

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "opac/nn/precision.hpp"
 #include "opac/rl/critic_ensemble.hpp"
 
 namespace opac {
@@ -53,6 +54,12 @@ struct LearnerConfig {
   double target_entropy = 0.0;  // -act_dim, set by the presets
   double log_std_min = -5.0;    // log-std squashed into [min, max] by tanh
   double log_std_max = 2.0;
+
+  // Products of every forward and backward pass: fp32, or bf16 inputs with
+  // float accumulation (weights, gradients, Adam, biases, losses and the
+  // replay buffer stay float). bf16 needs a CPU with AVX512-BF16; the
+  // learner refuses it at construction otherwise.
+  Precision precision = Precision::kFp32;
 
   uint64_t seed = 0;
   int threads = 1;  // threads of one update: the same update rule, but the

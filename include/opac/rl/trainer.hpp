@@ -116,8 +116,10 @@ class Trainer {
   // Loads a checkpoint; throws std::runtime_error, changing nothing, for a
   // missing or damaged file or one of another task, preset or network size.
   // Without a stored replay buffer, learning resumes after refilling the
-  // buffer with random_steps steps of the loaded policy.
-  void load_checkpoint(const std::string& path);
+  // buffer with random_steps steps of the loaded policy. Returns a note for
+  // people, or "": a checkpoint of the other precision (fp32 / bf16) loads,
+  // and the note says so.
+  std::string load_checkpoint(const std::string& path);
   // Default checkpoint path: <output_dir>/checkpoint.bin (or ./checkpoint.bin).
   std::string default_checkpoint_path() const;
 

@@ -1,0 +1,498 @@
+// precision bf16: every product with bfloat16 inputs and float accumulation.
+//
+// Tolerances. bf16 keeps 8 significant bits (7 stored + 1 implicit), so
+// rounding to nearest even moves a value by at most u = 2^-8 of itself. A
+// product of two rounded inputs is off by at most (2u + u^2) of |a b|, and a
+// float sum of k terms adds at most k eps (eps = 2^-24) of sum |a b| in
+// either path. Element (i, j) of a product with reduction length k therefore
+// differs from the float product by at most
+//     (2u + u^2 + 2 k eps) (|A| |B|)_ij,
+// and from the exact product of the rounded inputs (computed in double) by
+// at most k eps (|A~| |B~|)_ij. The per-pass tests below assert these
+// bounds for every element. The whole-update test compares gradients in
+// norm (see there).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "opac/io/byte_stream.hpp"
+#include "opac/nn/gemm_bf16.hpp"
+#include "opac/nn/mlp.hpp"
+#include "opac/rl/learner.hpp"
+#include "opac/util/random.hpp"
+
+namespace opac {
+namespace {
+
+constexpr double kU = 1.0 / 256;                 // 2^-8
+constexpr double kEps = 1.0 / (1 << 24);         // 2^-24
+double product_bound(int k) { return 2 * kU + kU * kU + 2 * k * kEps; }
+
+#define REQUIRE_BF16()                                                  \
+  do {                                                                  \
+    if (!bf16::support().ok) GTEST_SKIP() << bf16::support().reason;    \
+  } while (0)
+
+Matrix random_matrix(Random& rng, int rows, int cols, double scale = 1.0) {
+  Matrix m(rows, cols);
+  for (int j = 0; j < cols; ++j)
+    for (int i = 0; i < rows; ++i) m(i, j) = static_cast<float>(scale * rng.normal());
+  return m;
+}
+
+Eigen::MatrixXd rounded(const Matrix& m) {
+  Eigen::MatrixXd r(m.rows(), m.cols());
+  for (Eigen::Index i = 0; i < m.size(); ++i) r.data()[i] = bf16::to_float(bf16::from_float(m.data()[i]));
+  return r;
+}
+
+// Every element of `got` within bound(i, j) of `want`.
+::testing::AssertionResult within(const Matrix& got, const Eigen::MatrixXd& want, const Eigen::MatrixXd& bound) {
+  if (got.rows() != want.rows() || got.cols() != want.cols()) return ::testing::AssertionFailure() << "shapes differ";
+  double worst = 0;
+  for (Eigen::Index j = 0; j < got.cols(); ++j) {
+    for (Eigen::Index i = 0; i < got.rows(); ++i) {
+      const double err = std::abs(got(i, j) - want(i, j));
+      if (!(err <= bound(i, j))) {
+        return ::testing::AssertionFailure() << "element (" << i << ", " << j << "): got " << got(i, j) << ", want "
+                                             << want(i, j) << ", error " << err << " > bound " << bound(i, j);
+      }
+      if (bound(i, j) > 0) worst = std::max(worst, err / bound(i, j));
+    }
+  }
+  return ::testing::AssertionSuccess() << "worst error " << worst << " of the bound";
+}
+
+struct Shape {
+  int in, out, batch;
+};
+// Odd reduction lengths (23, 17, 33), single-row products (out = 1, the
+// critic's head), the actor's 12-row head, a single column.
+const std::vector<Shape> kShapes = {{23, 256, 128}, {256, 256, 33}, {256, 1, 128}, {256, 12, 17},
+                                    {17, 256, 1},   {5, 3, 2},      {256, 256, 128}, {1, 7, 9}};
+
+// One dense layer (no ReLU: the output is the product plus the bias), as
+// an fp32 and a bf16 network with the same parameters.
+struct LayerPair {
+  Mlp<float> fp32, bf16;
+  explicit LayerPair(const Shape& s, Random& rng) : fp32({s.in, s.out}), bf16({s.in, s.out}) {
+    fp32.initialize(rng);
+    bf16.parameters() = fp32.parameters();
+    bf16.set_precision(Precision::kBf16);
+  }
+};
+
+TEST(Bf16Pass, Forward) {
+  REQUIRE_BF16();
+  Random rng(1);
+  for (const Shape& s : kShapes) {
+    SCOPED_TRACE("in " + std::to_string(s.in) + " out " + std::to_string(s.out) + " batch " + std::to_string(s.batch));
+    LayerPair net(s, rng);
+    const Matrix x = random_matrix(rng, s.in, s.batch);
+    MlpTape<float> a, b;
+    a.input() = x;
+    b.input() = x;
+    net.fp32.forward(a);
+    net.bf16.forward(b);
+    const Eigen::MatrixXd w = net.fp32.weight(0).cast<double>();
+    const Eigen::VectorXd bias = net.fp32.bias(0).cast<double>();
+    const Eigen::MatrixXd abs_product = w.cwiseAbs() * x.cast<double>().cwiseAbs();
+    // Against the float product.
+    EXPECT_TRUE(within(b.output(), a.output().cast<double>(), product_bound(s.in) * abs_product));
+    // Against the exact product of the rounded inputs.
+    const Eigen::MatrixXd wr = rounded(net.fp32.weight(0)), xr = rounded(x);
+    Eigen::MatrixXd exact = wr * xr;
+    exact.colwise() += bias;
+    // (The bias adds one more float rounding, of the sum including it.)
+    Eigen::MatrixXd exact_bound = wr.cwiseAbs() * xr.cwiseAbs();
+    exact_bound.colwise() += bias.cwiseAbs();
+    EXPECT_TRUE(within(b.output(), exact, (s.in + 1) * kEps * exact_bound));
+  }
+}
+
+TEST(Bf16Pass, BackwardData) {
+  REQUIRE_BF16();
+  Random rng(2);
+  for (const Shape& s : kShapes) {
+    SCOPED_TRACE("in " + std::to_string(s.in) + " out " + std::to_string(s.out) + " batch " + std::to_string(s.batch));
+    LayerPair net(s, rng);
+    const Matrix x = random_matrix(rng, s.in, s.batch);
+    const Matrix dy = random_matrix(rng, s.out, s.batch);
+    MlpTape<float> a, b;
+    a.input() = x;
+    b.input() = x;
+    net.fp32.forward(a);
+    net.bf16.forward(b);
+    Matrix dx_a, dx_b;
+    net.fp32.backward_into(a, dy, &dx_a, nullptr);
+    net.bf16.backward_into(b, dy, &dx_b, nullptr);
+    const Eigen::MatrixXd w = net.fp32.weight(0).cast<double>();
+    EXPECT_TRUE(within(dx_b, dx_a.cast<double>(),
+                       product_bound(s.out) * (w.cwiseAbs().transpose() * dy.cast<double>().cwiseAbs())));
+    const Eigen::MatrixXd wr = rounded(net.fp32.weight(0)), dyr = rounded(dy);
+    EXPECT_TRUE(within(dx_b, wr.transpose() * dyr, (s.out + 1) * kEps * (wr.cwiseAbs().transpose() * dyr.cwiseAbs())));
+  }
+}
+
+TEST(Bf16Pass, BackwardWeights) {
+  REQUIRE_BF16();
+  Random rng(3);
+  for (const Shape& s : kShapes) {
+    for (bool accumulate : {false, true}) {
+      SCOPED_TRACE("in " + std::to_string(s.in) + " out " + std::to_string(s.out) + " batch " +
+                   std::to_string(s.batch) + (accumulate ? " accumulating" : ""));
+      LayerPair net(s, rng);
+      const Matrix x = random_matrix(rng, s.in, s.batch);
+      const Matrix dy = random_matrix(rng, s.out, s.batch);
+      MlpTape<float> a, b;
+      a.input() = x;
+      b.input() = x;
+      net.fp32.forward(a);
+      net.bf16.forward(b);
+      const Eigen::Index np = net.fp32.parameters().size();
+      const Vector start = accumulate ? Vector(random_matrix(rng, static_cast<int>(np), 1)) : Vector::Zero(np);
+      Vector ga = start, gb = start;
+      net.fp32.backward_into(a, dy, nullptr, &ga, accumulate);
+      net.bf16.backward_into(b, dy, nullptr, &gb, accumulate);
+      const Eigen::Index nw = static_cast<Eigen::Index>(s.in) * s.out;
+      const Matrix dw_a = Eigen::Map<const Matrix>(ga.data(), s.out, s.in);
+      const Matrix dw_b = Eigen::Map<const Matrix>(gb.data(), s.out, s.in);
+      const Eigen::MatrixXd start_w = Eigen::Map<const Matrix>(start.data(), s.out, s.in).cast<double>();
+      // The reduction runs over the batch; the accumulated start adds one
+      // float rounding (eps) of itself in each path.
+      const Eigen::MatrixXd abs_product = dy.cast<double>().cwiseAbs() * x.cast<double>().cwiseAbs().transpose();
+      EXPECT_TRUE(within(dw_b, dw_a.cast<double>(),
+                         (product_bound(s.batch + 1) * (abs_product + start_w.cwiseAbs())).eval()));
+      // Bias gradients: float sums of the unrounded gradient, in another order.
+      const Eigen::VectorXd abs_sum = dy.cast<double>().cwiseAbs().rowwise().sum();
+      for (int o = 0; o < s.out; ++o) {
+        EXPECT_NEAR(gb(nw + o), ga(nw + o), 2 * (s.batch + 1) * kEps * (abs_sum(o) + std::abs(start(nw + o))))
+            << "bias " << o;
+      }
+    }
+  }
+}
+
+// ReLU layers: the mask of the backward pass is the forward pass's, and a
+// unit the rounding switches off cannot pass a gradient, so the whole
+// network is compared in norm: each of the P products on a path adds a
+// relative error of about u (rounding errors of independent signs add in
+// quadrature), so || bf16 - fp32 || / || fp32 || stays below 4 u sqrt(P),
+// a safety factor of about 4 over that estimate.
+double norm_ratio(const Vector& got, const Vector& want) { return (got - want).norm() / want.norm(); }
+
+// The whole update at Walker2d sizes: the critics' and the actor's summed
+// gradients of one update from the same initialisation and batch, the
+// critic loss and the target. Longest paths: a critic's weight gradient
+// passes the target actor (3 products), the target critic (3), the critic
+// forward (3) and back (3): P = 12, tolerance 4 u sqrt(12) = 0.054; the
+// losses and targets are means over the batch, whose errors average out,
+// and are held to the same figure.
+class Bf16Update : public ::testing::TestWithParam<std::string> {};
+
+LearnerConfig walker_config(const std::string& preset, Precision precision, int threads = 1) {
+  LearnerConfig c = LearnerConfig::preset_config(preset, 17, 6);
+  c.seed = 3;
+  c.threads = threads;
+  c.precision = precision;
+  return c;
+}
+
+ReplayBuffer make_buffer(int obs, int act, int count, uint64_t seed) {
+  ReplayBuffer buf(obs, act, static_cast<size_t>(count), seed);
+  Random r(seed + 100);
+  std::vector<float> s(obs), a(act), s2(obs);
+  for (int i = 0; i < count; ++i) {
+    for (auto& x : s) x = static_cast<float>(r.normal());
+    for (auto& x : a) x = static_cast<float>(r.uniform(-1, 1));
+    for (auto& x : s2) x = static_cast<float>(r.normal());
+    buf.add(s.data(), a.data(), static_cast<float>(r.normal()), s2.data(), r.uniform() < 0.05, false);
+  }
+  return buf;
+}
+
+TEST_P(Bf16Update, GradientsAgreeWithFp32) {
+  REQUIRE_BF16();
+  const double tol = 4 * kU * std::sqrt(12.0);
+  Learner f(walker_config(GetParam(), Precision::kFp32)), b(walker_config(GetParam(), Precision::kBf16));
+  ReplayBuffer buf = make_buffer(17, 6, 2000, 5);
+  Batch<float> batch;
+  buf.sample(256, batch);
+  const UpdateStats<float> sf = f.update(batch);
+  const UpdateStats<float> sb = b.update(batch);
+  ASSERT_TRUE(sb.policy_updated);
+  EXPECT_NEAR(sb.critic_loss, sf.critic_loss, tol * std::abs(sf.critic_loss));
+  EXPECT_NEAR(sb.mean_target, sf.mean_target, tol * (std::abs(sf.mean_target) + 1e-3));
+  EXPECT_NEAR(sb.actor_loss, sf.actor_loss, tol * std::abs(sf.actor_loss));
+  for (int i = 0; i < f.critics().size(); ++i) {
+    const double r = norm_ratio(b.critics().critic(i).gradients(), f.critics().critic(i).gradients());
+    std::printf("[%s] critic %d gradient: norm ratio %.4f (tolerance %.4f)\n", GetParam().c_str(), i, r, tol);
+    EXPECT_LT(r, tol) << "critic " << i;
+  }
+  const double r = norm_ratio(b.actor_network().gradients(), f.actor_network().gradients());
+  std::printf("[%s] actor gradient: norm ratio %.4f (tolerance %.4f)\n", GetParam().c_str(), r, tol);
+  EXPECT_LT(r, tol);
+  // And bf16 is not secretly fp32: the gradients differ.
+  EXPECT_GT(norm_ratio(b.critics().critic(0).gradients(), f.critics().critic(0).gradients()), 0.0);
+}
+
+// ---------------------------------------------------------------------------
+// Determinism, state, and the refusal.
+// ---------------------------------------------------------------------------
+
+LearnerConfig small_config(const std::string& preset, int threads, uint64_t seed = 7) {
+  LearnerConfig c = LearnerConfig::preset_config(preset, 5, 3);
+  c.hidden = {32, 32};
+  c.batch_size = 33;  // odd, and not a multiple of the thread count
+  c.threads = threads;
+  c.seed = seed;
+  c.precision = Precision::kBf16;
+  return c;
+}
+
+void train(Learner& learner, ReplayBuffer& buf, int updates) {
+  Batch<float> batch;
+  for (int k = 0; k < updates; ++k) {
+    buf.sample(learner.config().batch_size, batch);
+    learner.update(batch);
+  }
+}
+
+TEST_P(Bf16Update, SameSeedAndThreadsGiveBitIdenticalRuns) {
+  REQUIRE_BF16();
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    Learner a(small_config(GetParam(), threads)), b(small_config(GetParam(), threads));
+    ReplayBuffer ba = make_buffer(5, 3, 500, 9), bb = make_buffer(5, 3, 500, 9);
+    train(a, ba, 30);
+    train(b, bb, 30);
+    EXPECT_EQ(a.save_state(), b.save_state());
+    // ... and differ from a run in fp32 from the same start.
+    LearnerConfig fp32 = small_config(GetParam(), threads);
+    fp32.precision = Precision::kFp32;
+    Learner c(fp32);
+    ReplayBuffer bc = make_buffer(5, 3, 500, 9);
+    train(c, bc, 30);
+    EXPECT_NE(c.critics().critic(0).parameters(), a.critics().critic(0).parameters());
+  }
+}
+
+TEST_P(Bf16Update, SaveLoadContinuesBitForBit) {
+  REQUIRE_BF16();
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    Learner a(small_config(GetParam(), threads));
+    ReplayBuffer buf = make_buffer(5, 3, 500, 8);
+    train(a, buf, 20);
+    const std::vector<uint8_t> state = a.save_state();
+    Learner b(small_config(GetParam(), threads, 12345));
+    b.load_state(state);
+    EXPECT_EQ(b.load_note(), "");
+    EXPECT_EQ(b.save_state(), state);
+    Batch<float> batch;
+    for (int k = 0; k < 10; ++k) {
+      buf.sample(33, batch);
+      const UpdateStats<float> sa = a.update(batch);
+      const UpdateStats<float> sb = b.update(batch);
+      EXPECT_EQ(sa.critic_loss, sb.critic_loss) << k;
+      EXPECT_EQ(sa.actor_loss, sb.actor_loss) << k;
+    }
+    EXPECT_EQ(a.save_state(), b.save_state());
+    float obs[5] = {0.1f, -0.2f, 0.3f, 0.4f, -0.5f}, xa[3], xb[3];
+    for (bool deterministic : {true, false}) {
+      a.act(obs, xa, deterministic);
+      b.act(obs, xb, deterministic);
+      EXPECT_EQ(std::memcmp(xa, xb, sizeof(xa)), 0);
+    }
+  }
+}
+
+// A state records its precision; the other precision loads it, says so in
+// load_note(), and then trains as a learner of its own precision would.
+TEST_P(Bf16Update, OtherPrecisionLoadsAndSaysSo) {
+  REQUIRE_BF16();
+  LearnerConfig bf = small_config(GetParam(), 1);
+  LearnerConfig fp = bf;
+  fp.precision = Precision::kFp32;
+  Learner trained_bf(bf), trained_fp(fp);
+  ReplayBuffer buf = make_buffer(5, 3, 500, 4);
+  train(trained_bf, buf, 10);
+  train(trained_fp, buf, 10);
+
+  Learner fp_from_bf(fp);
+  fp_from_bf.load_state(trained_bf.save_state());
+  EXPECT_NE(fp_from_bf.load_note().find("trained in bf16 and continues in fp32"), std::string::npos)
+      << fp_from_bf.load_note();
+  Learner bf_from_fp(bf);
+  bf_from_fp.load_state(trained_fp.save_state());
+  EXPECT_NE(bf_from_fp.load_note().find("trained in fp32 and continues in bf16"), std::string::npos)
+      << bf_from_fp.load_note();
+  // The float state came across unchanged ...
+  for (size_t k = 0; k < trained_bf.networks().size(); ++k) {
+    EXPECT_EQ(fp_from_bf.networks()[k]->parameters(), trained_bf.networks()[k]->parameters());
+  }
+  EXPECT_EQ(fp_from_bf.num_updates(), 10);
+  // ... and the loaded learners train in their own precision: the fp32 one
+  // continues exactly as a fp32 learner holding that state.
+  Learner reference(fp);
+  {
+    // The same state in a fp32 learner, through an fp32 state: swap the
+    // precision byte (right after the magic and the scalar size).
+    std::vector<uint8_t> s = trained_bf.save_state();
+    s[8 + 4] = static_cast<uint8_t>(Precision::kFp32);
+    reference.load_state(s);
+    EXPECT_EQ(reference.load_note(), "");
+  }
+  ReplayBuffer b1 = make_buffer(5, 3, 500, 6), b2 = make_buffer(5, 3, 500, 6);
+  train(fp_from_bf, b1, 5);
+  train(reference, b2, 5);
+  EXPECT_EQ(fp_from_bf.critics().critic(0).parameters(), reference.critics().critic(0).parameters());
+  // A state of the same precision says nothing.
+  Learner again(bf);
+  again.load_state(trained_bf.save_state());
+  EXPECT_EQ(again.load_note(), "");
+}
+
+INSTANTIATE_TEST_SUITE_P(Presets, Bf16Update, ::testing::ValuesIn(LearnerConfig::preset_names()),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+
+TEST(Bf16Support, DecisionNamesWhatIsMissing) {
+  bf16::CpuFeatures all;
+  all.avx512f = all.avx512bw = all.avx512vl = all.avx512_bf16 = all.os_saves_zmm = true;
+  const int cpx = 1022;  // libxsmm's LIBXSMM_X86_AVX512_CPX
+  EXPECT_TRUE(bf16::decide_support(all, cpx, "cpx").ok);
+  EXPECT_EQ(bf16::decide_support(all, cpx, "cpx").reason, "");
+
+  bf16::CpuFeatures no_bf16 = all;
+  no_bf16.avx512_bf16 = false;
+  const bf16::Support s1 = bf16::decide_support(no_bf16, cpx, "cpx");
+  EXPECT_FALSE(s1.ok);
+  EXPECT_NE(s1.reason.find("lacks avx512_bf16"), std::string::npos) << s1.reason;
+  EXPECT_NE(s1.reason.find("use precision fp32"), std::string::npos) << s1.reason;
+
+  bf16::CpuFeatures avx2_only;
+  const bf16::Support s2 = bf16::decide_support(avx2_only, 1006, "hsw");
+  EXPECT_FALSE(s2.ok);
+  EXPECT_NE(s2.reason.find("avx512f, avx512bw, avx512vl, avx512_bf16"), std::string::npos) << s2.reason;
+
+  bf16::CpuFeatures no_os = all;
+  no_os.os_saves_zmm = false;
+  EXPECT_FALSE(bf16::decide_support(no_os, cpx, "cpx").ok);
+
+  // The CPU has it, but the library would emulate it (targets Skylake).
+  const bf16::Support s3 = bf16::decide_support(all, 1020, "skx");
+  EXPECT_FALSE(s3.ok);
+  EXPECT_NE(s3.reason.find("emulate"), std::string::npos) << s3.reason;
+  EXPECT_NE(s3.reason.find("'skx'"), std::string::npos) << s3.reason;
+}
+
+// This machine: the live decision agrees with /proc/cpuinfo.
+TEST(Bf16Support, LiveDecisionMatchesCpuinfo) {
+  std::FILE* f = std::fopen("/proc/cpuinfo", "r");
+  if (f == nullptr) GTEST_SKIP() << "no /proc/cpuinfo";
+  std::string text;
+  char chunk[4096];
+  size_t n;
+  while ((n = std::fread(chunk, 1, sizeof(chunk), f)) > 0) text.append(chunk, n);
+  std::fclose(f);
+  const bool listed = text.find(" avx512_bf16") != std::string::npos;
+  EXPECT_EQ(bf16::cpu_features().avx512_bf16, listed);
+  if (!listed) {
+    EXPECT_FALSE(bf16::support().ok);
+    LearnerConfig c = small_config("opac_mean", 1);
+    try {
+      Learner learner(c);
+      ADD_FAILURE() << "a bf16 learner was built on a CPU without avx512_bf16";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("avx512_bf16"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Bf16Config, FieldParsesPrintsAndRefusesOtherValues) {
+  LearnerConfig c = LearnerConfig::preset_config("opac_mean", 17, 6);
+  EXPECT_EQ(c.precision, Precision::kFp32);
+  EXPECT_NE(c.to_yaml().find("precision: fp32\n"), std::string::npos);
+  c.set("precision", "bf16");
+  EXPECT_EQ(c.precision, Precision::kBf16);
+  EXPECT_NE(c.to_yaml().find("precision: bf16\n"), std::string::npos);
+  for (const std::string bad : {"bf17", "fp16", "", "BF16", "float"}) {
+    try {
+      c.set("precision", bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("precision"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("fp32 or bf16"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(c.precision, Precision::kBf16);
+}
+
+TEST(Bf16Config, DoubleLearnerRefusesBf16) {
+  LearnerConfig c = small_config("sac", 1);
+  try {
+    BasicLearner<double> learner(c);
+    ADD_FAILURE() << "a double learner accepted bf16";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("precision bf16 needs the float learner"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Bf16Mlp, StaleWeightCopiesAreRefusedNotUsed) {
+  REQUIRE_BF16();
+  Random rng(4);
+  Mlp<float> net({4, 8, 2});
+  net.initialize(rng);
+  net.set_precision(Precision::kBf16);
+  MlpTape<float> tape;
+  tape.input() = random_matrix(rng, 4, 3);
+  net.forward(tape);
+  const Matrix before = tape.output();
+  net.parameters() *= 2.0f;  // non-const access: the bf16 copies may be stale
+  EXPECT_TRUE(net.low_precision_stale());
+  EXPECT_THROW(net.forward(tape), std::logic_error);
+  net.sync_low_precision();
+  net.forward(tape);
+  EXPECT_FALSE(tape.output().isApprox(before));
+  // Forward-only networks refuse backward passes.
+  Mlp<float> target({4, 8, 2});
+  target.set_precision(Precision::kBf16, /*forward_only=*/true);
+  target.forward(tape);
+  Matrix d = Matrix::Ones(2, 3), dx;
+  EXPECT_THROW(target.backward_into(tape, d, &dx, nullptr), std::logic_error);
+  // Double networks have no bf16.
+  Mlp<double> wide({4, 2});
+  EXPECT_THROW(wide.set_precision(Precision::kBf16), std::invalid_argument);
+}
+
+// NaN and infinities survive the rounding (a diverging run must show it).
+TEST(Bf16Rounding, NearestEvenAndSpecialValues) {
+  EXPECT_EQ(bf16::from_float(1.0f), 0x3f80);
+  // 1 + 2^-8 lies halfway between 1 and 1 + 2^-7: to even (1).
+  EXPECT_EQ(bf16::to_float(bf16::from_float(1.0f + 1.0f / 256)), 1.0f);
+  // 1 + 3 * 2^-8 lies halfway between 1 + 2^-7 and 1 + 2^-6: to even (1 + 2^-6).
+  EXPECT_EQ(bf16::to_float(bf16::from_float(1.0f + 3.0f / 256)), 1.0f + 1.0f / 64);
+  EXPECT_TRUE(std::isnan(bf16::to_float(bf16::from_float(std::nanf("")))));
+  EXPECT_TRUE(std::isinf(bf16::to_float(bf16::from_float(INFINITY))));
+  REQUIRE_BF16();
+  // Through a network: NaN in, NaN out.
+  Mlp<float> net({3, 4});
+  net.set_precision(Precision::kBf16);
+  MlpTape<float> tape;
+  tape.input() = Matrix::Zero(3, 2);
+  tape.input()(1, 0) = std::nanf("");
+  net.forward(tape);
+  EXPECT_TRUE(tape.output().col(0).array().isNaN().all());
+  EXPECT_FALSE(tape.output().col(1).array().isNaN().any());
+}
+
+}  // namespace
+}  // namespace opac
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
