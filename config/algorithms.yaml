@@ -21,6 +21,7 @@ learner:
   log_std_max: 2.0
   exploration_noise: 0.1    # td3's data collection noise
   threads: 2                # threads of one gradient update (same rule; another count sums in another order)
+  precision: fp32           # fp32, or bf16: every network product with bf16 inputs and float sums (needs AVX512-BF16)
 trainer:
   random_steps: 10000       # uniform random actions before learning
   updates_per_step: 1

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "opac/io/byte_stream.hpp"
+#include "opac/nn/gemm_bf16.hpp"
 #include "opac/rl/learner.hpp"
 #include "opac/util/blas_threads.hpp"
 
@@ -820,6 +821,21 @@ TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpWalkerSizesTwoThreads) {
   config.seed = 5;
   config.threads = 2;
   expect_no_allocation_after_warm_up(config, 17, 6);
+}
+
+// precision bf16 at Walker2d sizes, with one and two learner threads: the
+// bf16 operands, weight copies and libxsmm's kernels are set up in the
+// first updates, and nothing allocates after them.
+TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpWalkerSizesBf16) {
+  if (!bf16::support().ok) GTEST_SKIP() << bf16::support().reason;
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    LearnerConfig config = LearnerConfig::preset_config(GetParam(), 17, 6);
+    config.seed = 5;
+    config.threads = threads;
+    config.precision = Precision::kBf16;
+    expect_no_allocation_after_warm_up(config, 17, 6);
+  }
 }
 
 // Bit-exact determinism also where OpenBLAS runs its own threads (learner

@@ -14,8 +14,10 @@
 #include <algorithm>
 #include <cstdio>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "opac/nn/gemm_bf16.hpp"
 #include "opac/rl/learner.hpp"
 
 namespace opac {
@@ -56,10 +58,16 @@ Result evaluate(Learner& learner, const std::vector<std::vector<float>>& observa
   return res;
 }
 
-class BanditLearning : public ::testing::TestWithParam<std::string> {};
+// Every preset in each precision (bf16: the products with bf16 inputs and
+// float accumulation; skipped, saying why, on a CPU without AVX512-BF16).
+class BanditLearning : public ::testing::TestWithParam<std::tuple<std::string, Precision>> {};
 
 TEST_P(BanditLearning, DeterministicActionReachesTheOptimum) {
-  LearnerConfig config = LearnerConfig::preset_config(GetParam(), kObs, kAct);
+  const std::string preset = std::get<0>(GetParam());
+  const Precision precision = std::get<1>(GetParam());
+  if (precision == Precision::kBf16 && !bf16::support().ok) GTEST_SKIP() << bf16::support().reason;
+  LearnerConfig config = LearnerConfig::preset_config(preset, kObs, kAct);
+  config.precision = precision;
   config.hidden = {64, 64};
   config.batch_size = 64;
   config.seed = 2024;
@@ -111,8 +119,8 @@ TEST_P(BanditLearning, DeterministicActionReachesTheOptimum) {
   }
   const Result after = evaluate(learner, probes);
 
-  std::printf("[%s] worst |a - a*| before %.3f, after %.3f (alpha %.4g, critic loss %.3g, %lld updates)\n",
-              GetParam().c_str(), before.worst_error, after.worst_error, learner.alpha(), stats.critic_loss,
+  std::printf("[%s %s] worst |a - a*| before %.3f, after %.3f (alpha %.4g, critic loss %.3g, %lld updates)\n",
+              preset.c_str(), to_string(precision).c_str(), before.worst_error, after.worst_error, learner.alpha(), stats.critic_loss,
               static_cast<long long>(learner.num_updates()));
   for (size_t i = 0; i < probes.size(); ++i) {
     SCOPED_TRACE("s = (" + std::to_string(probes[i][0]) + ", " + std::to_string(probes[i][1]) + ")");
@@ -124,8 +132,12 @@ TEST_P(BanditLearning, DeterministicActionReachesTheOptimum) {
   EXPECT_GT(before.worst_error, kTolerance);
 }
 
-INSTANTIATE_TEST_SUITE_P(Presets, BanditLearning, ::testing::ValuesIn(LearnerConfig::preset_names()),
-                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+INSTANTIATE_TEST_SUITE_P(Presets, BanditLearning,
+                         ::testing::Combine(::testing::ValuesIn(LearnerConfig::preset_names()),
+                                            ::testing::Values(Precision::kFp32, Precision::kBf16)),
+                         [](const ::testing::TestParamInfo<std::tuple<std::string, Precision>>& info) {
+                           return std::get<0>(info.param) + "_" + to_string(std::get<1>(info.param));
+                         });
 
 }  // namespace
 }  // namespace opac
