@@ -41,6 +41,33 @@ inline void store_bf16(Bits* dst, __m512 v, __mmask16 m) {
   _mm256_mask_storeu_epi16(dst, m, (__m256i)_mm512_cvtneps_pbh(v));
 }
 
+// Transposes a 16 x 16 block of 32-bit values: row[t] holds row t; col[q]
+// receives column q (lane t of col[q] = lane q of row[t]).
+void transpose16(const __m512i row[16], __m512i col[16]) {
+  __m512i t[16], u[16];
+  for (int i = 0; i < 16; i += 2) {
+    t[i] = _mm512_unpacklo_epi32(row[i], row[i + 1]);
+    t[i + 1] = _mm512_unpackhi_epi32(row[i], row[i + 1]);
+  }
+  // u[4g + c], in its 128-bit lane L: column 4L + c of rows 4g .. 4g + 3.
+  for (int g = 0; g < 16; g += 4) {
+    u[g] = _mm512_unpacklo_epi64(t[g], t[g + 2]);
+    u[g + 1] = _mm512_unpackhi_epi64(t[g], t[g + 2]);
+    u[g + 2] = _mm512_unpacklo_epi64(t[g + 1], t[g + 3]);
+    u[g + 3] = _mm512_unpackhi_epi64(t[g + 1], t[g + 3]);
+  }
+  for (int c = 0; c < 4; ++c) {
+    const __m512i v0 = _mm512_shuffle_i32x4(u[c], u[4 + c], 0x88);   // cols c, 8 + c: rows 0-3, 4-7
+    const __m512i v1 = _mm512_shuffle_i32x4(u[c], u[4 + c], 0xdd);   // cols 4 + c, 12 + c
+    const __m512i v2 = _mm512_shuffle_i32x4(u[8 + c], u[12 + c], 0x88);  // rows 8-11, 12-15
+    const __m512i v3 = _mm512_shuffle_i32x4(u[8 + c], u[12 + c], 0xdd);
+    col[c] = _mm512_shuffle_i32x4(v0, v2, 0x88);
+    col[8 + c] = _mm512_shuffle_i32x4(v0, v2, 0xdd);
+    col[4 + c] = _mm512_shuffle_i32x4(v1, v3, 0x88);
+    col[12 + c] = _mm512_shuffle_i32x4(v1, v3, 0xdd);
+  }
+}
+
 }  // namespace
 
 void pack_a(const float* src, int ld, bool transpose, int m, int k, Bits* a) {
@@ -61,14 +88,29 @@ void pack_a(const float* src, int ld, bool transpose, int m, int k, Bits* a) {
     }
     return;
   }
-  // A(i, l) = src(l, i): column i of src holds row i of A, contiguous in l.
-  for (int i = 0; i < m; ++i) {
-    const float* col = src + static_cast<size_t>(i) * ld;
-    for (int p = 0; p < pairs_k; ++p) {
-      const uint32_t lo = round_bits(col[2 * p]);
-      const uint32_t hi = 2 * p + 1 < k ? round_bits(col[2 * p + 1]) : 0u;
-      out[static_cast<size_t>(p) * m + i] = lo | (hi << 16);
+  // A(i, l) = src(l, i): column i of src holds row i of A, its pairs
+  // contiguous. Blocks of 16 rows i x 16 pairs p are rounded (32 floats of a
+  // column give 16 pairs) and transposed in registers; the edges go one by one.
+  const int full_p = (k / 32) * 16, full_i = (m / 16) * 16;
+  for (int p0 = 0; p0 < full_p; p0 += 16) {
+    for (int i0 = 0; i0 < full_i; i0 += 16) {
+      __m512i row[16], col[16];
+      for (int t = 0; t < 16; ++t) {
+        const float* c = src + static_cast<size_t>(i0 + t) * ld + 2 * p0;
+        row[t] = (__m512i)_mm512_cvtne2ps_pbh(_mm512_loadu_ps(c + 16), _mm512_loadu_ps(c));
+      }
+      transpose16(row, col);
+      for (int q = 0; q < 16; ++q) _mm512_storeu_si512(out + static_cast<size_t>(p0 + q) * m + i0, col[q]);
     }
+  }
+  auto one = [&](int p, int i) {
+    const float* c = src + static_cast<size_t>(i) * ld;
+    const uint32_t lo = round_bits(c[2 * p]);
+    const uint32_t hi = 2 * p + 1 < k ? round_bits(c[2 * p + 1]) : 0u;
+    out[static_cast<size_t>(p) * m + i] = lo | (hi << 16);
+  };
+  for (int p = 0; p < pairs_k; ++p) {
+    for (int i = p < full_p ? full_i : 0; i < m; ++i) one(p, i);
   }
 }
 
@@ -90,8 +132,30 @@ void pack_b(const float* src, int ld, bool transpose, int k, int n, Bits* b) {
   // 2p + 1 of src, and land as pairs in B's columns (stride kp / 2 pairs).
   uint32_t* out = reinterpret_cast<uint32_t*>(b);
   const int stride = kp / 2;
+  // Blocks of 16 pairs p x 16 columns j: rounded into pairs (a vector over
+  // j per pair), transposed in registers, stored along p.
+  const int full_p = (k / 32) * 16, full_j = (n / 16) * 16;
+  for (int p0 = 0; p0 < full_p; p0 += 16) {
+    for (int j0 = 0; j0 < full_j; j0 += 16) {
+      __m512i row[16], col[16];
+      for (int t = 0; t < 16; ++t) {
+        const float* c0 = src + static_cast<size_t>(2 * (p0 + t)) * ld + j0;
+        row[t] = pairs(_mm512_loadu_ps(c0), _mm512_loadu_ps(c0 + ld));
+      }
+      transpose16(row, col);
+      for (int q = 0; q < 16; ++q) _mm512_storeu_si512(out + static_cast<size_t>(j0 + q) * stride + p0, col[q]);
+    }
+  }
+  // The edges: columns past the blocks for the blocks' pairs, then every
+  // column for the remaining pairs.
   const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
-  for (int p = 0; p < kp / 2; ++p) {
+  for (int p = 0; p < full_p; ++p) {
+    const float* c0 = src + static_cast<size_t>(2 * p) * ld;
+    for (int j = full_j; j < n; ++j) {
+      out[static_cast<size_t>(j) * stride + p] = round_bits(c0[j]) | (round_bits(c0[ld + j]) << 16);
+    }
+  }
+  for (int p = full_p; p < kp / 2; ++p) {
     const float* c0 = src + static_cast<size_t>(2 * p) * ld;
     const float* c1 = 2 * p + 1 < k ? c0 + ld : nullptr;
     for (int j = 0; j < n; j += 16) {

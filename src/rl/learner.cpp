@@ -260,14 +260,32 @@ void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
 }
 
 template <typename T>
+template <typename F>
+void BasicLearner<T>::for_each_network(int count, F& f) {
+  // In bf16 the products are fast enough that these serial steps (sums,
+  // Adam, Polyak, the weights' rounding) weigh; the networks are
+  // independent, so the team shares them, with the same result.
+  if (config_.precision == Precision::kBf16 && team_->size() > 1) {
+    const int members = team_->size();
+    auto share = [&f, count, members](int member) {
+      for (int i = member; i < count; i += members) f(i);
+    };
+    team_->run(share);
+  } else {
+    for (int i = 0; i < count; ++i) f(i);
+  }
+}
+
+template <typename T>
 void BasicLearner<T>::critic_step() {
-  for (int i = 0; i < critics_.size(); ++i) {
+  auto step = [this](int i) {
     VectorT<T>& g = critics_.critic(i).gradients();
     g = slices_[0].critics.gradients[i];
     for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].critics.gradients[i];
     critic_optimizers_[i].step(critics_.critic(i).parameters(), g);
     critics_.critic(i).sync_low_precision();
-  }
+  };
+  for_each_network(critics_.size(), step);
 }
 
 template <typename T>
@@ -295,10 +313,13 @@ void BasicLearner<T>::temperature_step() {
 template <typename T>
 void BasicLearner<T>::update_target_networks() {
   const T tau = static_cast<T>(config_.tau);
-  critics_.update_targets(tau);
-  if (Mlp<T>* target = actor_target_network()) polyak_average(*target, actor_network(), tau);
-  for (int i = 0; i < critics_.size(); ++i) critics_.target(i).sync_low_precision();
-  if (Mlp<T>* target = actor_target_network()) target->sync_low_precision();
+  Mlp<T>* actor_target = actor_target_network();
+  auto average = [this, tau, actor_target](int i) {
+    Mlp<T>& target = i < critics_.size() ? critics_.target(i) : *actor_target;
+    polyak_average(target, i < critics_.size() ? critics_.critic(i) : actor_network(), tau);
+    target.sync_low_precision();
+  };
+  for_each_network(critics_.size() + (actor_target ? 1 : 0), average);
 }
 
 template <typename T>

@@ -163,6 +163,9 @@ class BasicLearner {
   // have changed (nothing to do in fp32).
   void sync_low_precision();
   void set_network_precision();
+  // f(i) for every i in [0, count): on the team in bf16, in order in fp32.
+  template <typename F>
+  void for_each_network(int count, F& f);
   // A learner of this configuration holding the state read from `in`.
   BasicLearner<T> read_staged(ByteReader& in) const;
   // Moves `other`'s state in, keeping this learner's threads and work space.
