@@ -42,6 +42,7 @@ add_library(opac_core
   src/rl/learner.cpp
   src/rl/policy.cpp
   src/rl/trainer.cpp
+  src/rl/run_state.cpp
   src/rl/progress_line.cpp
   src/rl/value_diagnostics.cpp
   src/io/checkpoint_file.cpp
@@ -132,6 +133,7 @@ if(CATKIN_ENABLE_TESTING)
     test_learner_threads
     test_trainer
     test_value_diagnostics
+    test_run_state
     test_tasks
   )
   foreach(name ${OPAC_CORE_TESTS})
