@@ -11,7 +11,8 @@
 //   Evaluate       the evaluation protocol and that it leaves training alone
 //   Checkpoint*    save / load round trips with and without the replay
 //                  buffer, exact continuation, atomic writes, bad loads
-//   WhileTraining  refusals from inside the progress callback, request_stop
+//   WhileTraining  refusals from inside the progress callback, request_stop,
+//                  a stopped and resumed run equals an unstopped one
 //   Environments   the trainer refuses one object for both roles and an
 //                  evaluation environment of another task
 #include <gtest/gtest.h>
@@ -965,6 +966,35 @@ TEST(WhileTraining, RequestStopEndsTrainEarly) {
   t.set_progress_callback(nullptr);
   EXPECT_EQ(t.train(50), 50);
   EXPECT_EQ(t.step(), taken + 50);
+}
+
+// A pause is request_stop() and a later train() for the rest: the run ends
+// bit-identical to one that was never stopped.
+TEST(WhileTraining, StoppedAndResumedRunEqualsAnUnstoppedOne) {
+  TrainerConfig config = small_config(5);
+  config.total_steps = 400;
+  Rig straight(config, small_learner());
+  EXPECT_EQ(straight->train(0), 400);
+
+  config.progress_interval_s = 1e-9;
+  Rig paused(config, small_learner());
+  Trainer& t = *paused;
+  t.set_progress_callback([&](const TrainerProgress& p) {
+    if (p.training && p.step >= 137) t.request_stop();
+  });
+  const int64_t taken = t.train(0);
+  ASSERT_GE(taken, 137);
+  ASSERT_LT(taken, 400);
+  t.set_progress_callback(nullptr);
+  EXPECT_EQ(t.train(0), 400 - taken);
+
+  EXPECT_EQ(t.learner().save_state(), straight->learner().save_state());
+  const auto a = straight->evaluations(), b = t.evaluations();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) expect_same_evaluation(a[i], b[i]);
+  EXPECT_EQ(t.progress().episodes, straight->progress().episodes);
+  EXPECT_EQ(t.progress().updates, straight->progress().updates);
+  EXPECT_EQ(t.progress().last_episode_return, straight->progress().last_episode_return);
 }
 
 // ---------------------------------------------------------------------------
