@@ -3,6 +3,7 @@ std_msgs/Header header
 string task
 string preset
 bool training                 # a /opac/train request is running
+string state                  # idle, training, paused (by /opac/pause), finished (step = total_steps) or diverged
 uint64 step                   # environment steps taken in training
 uint64 total_steps            # the configured total_steps of the run (trainer/total_steps)
 float64 percent               # 100 * step / total_steps

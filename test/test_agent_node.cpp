@@ -146,7 +146,7 @@ class AgentClient {
 
 std::string describe(const opac::Status& s) {
   std::ostringstream o;
-  o << "status: task " << s.task << ", preset " << s.preset << ", training " << int(s.training) << ", step " << s.step
+  o << "status: task " << s.task << ", preset " << s.preset << ", " << s.state << ", step " << s.step
     << "/" << s.total_steps << ", updates " << s.updates << ", last evaluation @" << s.last_evaluation_step;
   return o.str();
 }
@@ -237,6 +237,7 @@ TEST_F(AgentNodeTest, StatusNamesTaskAndPreset) {
   EXPECT_EQ(s.task, "inverted_pendulum");
   EXPECT_EQ(s.preset, "opac_mean");
   EXPECT_FALSE(s.training);
+  EXPECT_EQ(s.state, "idle");
   EXPECT_EQ(s.step, 0u);
   EXPECT_EQ(s.total_steps, kTotalSteps);
   EXPECT_EQ(s.percent, 0.0);
@@ -282,8 +283,9 @@ TEST_F(AgentNodeTest, TrainRunsAndRefusesRequestsWhileTraining) {
   const opac::LoadCheckpoint::Response load = g->agent->load(g->dir + "/missing.bin");
   EXPECT_FALSE(load.success);
   EXPECT_TRUE(contains(load.message, "training")) << load.message;
+  EXPECT_TRUE(contains(load.message, "call /opac/pause first")) << load.message;
 
-  EXPECT_TRUE(g->agent->wait_status([](const opac::Status& s) { return s.training; }))
+  EXPECT_TRUE(g->agent->wait_status([](const opac::Status& s) { return s.training && s.state == "training"; }))
       << describe(g->agent->status());
   // Evaluations run beside training, on the evaluation sim.
   const opac::Evaluate::Response during = g->agent->evaluate(1);
@@ -293,6 +295,7 @@ TEST_F(AgentNodeTest, TrainRunsAndRefusesRequestsWhileTraining) {
                                     kTrainTimeout))
       << describe(g->agent->status());
   const opac::Status s = g->agent->status();
+  EXPECT_EQ(s.state, "idle");
   EXPECT_EQ(s.total_steps, kTotalSteps);
   EXPECT_NEAR(s.percent, 100.0 * 2000 / kTotalSteps, 1e-9);
   EXPECT_GT(s.episode, 0u);
@@ -481,6 +484,7 @@ TEST_F(AgentNodeTest, TrainToTheEndThenLoadTheCheckpointBack) {
                                     kTrainTimeout))
       << describe(g->agent->status());
   EXPECT_EQ(g->agent->status().last_evaluation_step, kTotalSteps);
+  EXPECT_EQ(g->agent->status().state, "finished");
   const opac::Train::Response done = g->agent->train(0);
   EXPECT_FALSE(done.success);
   EXPECT_TRUE(contains(done.message, "complete")) << done.message;
@@ -491,6 +495,7 @@ TEST_F(AgentNodeTest, TrainToTheEndThenLoadTheCheckpointBack) {
   EXPECT_TRUE(g->agent->wait_status([](const opac::Status& s) { return s.step == 2000 && !s.training; }))
       << describe(g->agent->status());
   EXPECT_EQ(g->agent->status().last_evaluation_step, 2000u);
+  EXPECT_EQ(g->agent->status().state, "idle");
 
   const opac::Evaluate::Response a = g->agent->evaluate(5);
   ASSERT_NO_FATAL_FAILURE(check_evaluation(a, 5));

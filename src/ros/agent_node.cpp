@@ -7,7 +7,7 @@
 //   train_namespace   [train]   namespace of the training sim
 //   eval_namespace    [eval]    namespace of the evaluation sim
 //   play_namespace    [play]    namespace of the sim driven in play mode
-//   service_namespace [/opac]   where train/evaluate/save_checkpoint/
+//   service_namespace [/opac]   where train/pause/evaluate/save_checkpoint/
 //                               load_checkpoint and status live
 //   log_dir           [~/.ros/opac/<task>_<preset>_seed<seed>] eval.csv,
 //                               episodes.csv, config.yaml, checkpoints
@@ -19,11 +19,13 @@
 //   trainer/<field>             any TrainerConfig field (config/<task>.yaml)
 #include "opac/ros/agent_node.hpp"
 
+#include <chrono>
 #include <cstdlib>
 #include <stdexcept>
 
 #include "opac/Status.h"
 #include "opac/rl/progress_line.hpp"
+#include "opac/rl/run_state.hpp"
 #include "opac/ros/config_params.hpp"
 #include "opac/sim/task_registry.hpp"
 
@@ -92,6 +94,7 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   trainer_->set_evaluation_callback([](const EvaluationResult& e) { ROS_INFO("%s", format_evaluation(e).c_str()); });
 
   train_srv_ = services_.advertiseService("train", &AgentNode::on_train, this);
+  pause_srv_ = services_.advertiseService("pause", &AgentNode::on_pause, this);
   evaluate_srv_ = services_.advertiseService("evaluate", &AgentNode::on_evaluate, this);
   save_srv_ = services_.advertiseService("save_checkpoint", &AgentNode::on_save, this);
   load_srv_ = services_.advertiseService("load_checkpoint", &AgentNode::on_load, this);
@@ -119,15 +122,25 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
 }
 
 AgentNode::~AgentNode() {
-  if (trainer_) trainer_->request_stop();
-  std::lock_guard<std::mutex> lock(worker_mutex_);
+  std::unique_lock<std::mutex> lock(worker_mutex_);
+  stop_worker(lock);
+}
+
+void AgentNode::stop_worker(std::unique_lock<std::mutex>& lock) {
+  // train() clears a stop requested before it began, so the request is
+  // repeated until the worker is done.
+  while (busy_.load()) {
+    trainer_->request_stop();
+    worker_done_.wait_for(lock, std::chrono::milliseconds(50), [this] { return !busy_.load(); });
+  }
   if (worker_.joinable()) worker_.join();
 }
 
 bool AgentNode::start_training(uint64_t steps, std::string& message) {
   std::lock_guard<std::mutex> lock(worker_mutex_);
   if (busy_.load()) {
-    message = "already training (step " + std::to_string(trainer_->step()) + "); wait for it to finish";
+    message = "already training (step " + std::to_string(trainer_->step()) + "); wait for it to finish or call " +
+              services_.resolveName("pause");
     return false;
   }
   const int64_t now = trainer_->step();
@@ -144,13 +157,16 @@ bool AgentNode::start_training(uint64_t steps, std::string& message) {
   if (worker_.joinable()) worker_.join();
   const int64_t target = steps == 0 ? total : std::min<int64_t>(total, now + static_cast<int64_t>(steps));
   busy_.store(true);
+  paused_.store(false);
   worker_ = std::thread([this, steps] {
     try {
       trainer_->train(static_cast<int64_t>(steps));
     } catch (const std::exception& e) {
       ROS_ERROR("opac_agent: training stopped: %s", e.what());
     }
+    std::lock_guard<std::mutex> lock(worker_mutex_);
     busy_.store(false);
+    worker_done_.notify_all();
   });
   message = "training from step " + std::to_string(now) + " to step " + std::to_string(target);
   return true;
@@ -163,6 +179,29 @@ bool AgentNode::on_train(opac::Train::Request& req, opac::Train::Response& res) 
     return true;
   }
   res.success = start_training(req.steps, res.message);
+  return true;
+}
+
+bool AgentNode::on_pause(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  res.success = false;
+  if (mode_ != "train") {
+    res.message = "this agent runs in play mode";
+    return true;
+  }
+  std::unique_lock<std::mutex> lock(worker_mutex_);
+  if (!busy_.load()) {
+    const TrainerProgress p = trainer_->progress();
+    res.message = std::string("nothing to pause: the run is ") + to_string(run_state(p, false, paused_.load())) +
+                  " at step " + std::to_string(p.step) + " of " + std::to_string(p.total_steps);
+    return true;
+  }
+  stop_worker(lock);
+  paused_.store(true);
+  const TrainerProgress p = trainer_->progress();
+  res.success = true;
+  res.message = "paused at step " + std::to_string(p.step) + " of " + std::to_string(p.total_steps) + "; " +
+                services_.resolveName("train") + " continues from there";
+  ROS_INFO("opac_agent: %s", res.message.c_str());
   return true;
 }
 
@@ -209,13 +248,16 @@ bool AgentNode::on_load(opac::LoadCheckpoint::Request& req, opac::LoadCheckpoint
     res.message = "path is empty";
     return true;
   }
+  std::lock_guard<std::mutex> lock(worker_mutex_);
   if (busy_.load()) {
     res.success = false;
-    res.message = "cannot load a checkpoint while training";
+    res.message = "cannot load a checkpoint while training (step " + std::to_string(trainer_->step()) + "); call " +
+                  services_.resolveName("pause") + " first";
     return true;
   }
   try {
     trainer_->load_checkpoint(expand_home(req.path));
+    paused_.store(false);
     res.success = true;
     res.message = "loaded " + req.path + " at step " + std::to_string(trainer_->step());
   } catch (const std::exception& e) {
@@ -240,6 +282,7 @@ void AgentNode::publish_status() {
   s.task = task_;
   s.preset = preset_;
   s.training = busy_.load();
+  s.state = to_string(run_state(p, s.training, paused_.load()));
   s.step = static_cast<uint64_t>(p.step);
   s.total_steps = static_cast<uint64_t>(p.total_steps);
   s.percent = p.total_steps > 0 ? 100.0 * static_cast<double>(p.step) / static_cast<double>(p.total_steps) : 0.0;

@@ -1,13 +1,15 @@
 // The opac_agent node: the core's Trainer driving a training sim and an
 // evaluation sim (each a mujoco_sim node in its own namespace) over topics,
-// with services to train, evaluate, save and load checkpoints, a status
+// with services to train, pause, evaluate, save and load checkpoints, a status
 // topic and progress logging. In `play` mode it instead runs a loaded
 // policy on a (realtime) sim: every observation is answered by a command.
 #pragma once
 
 #include <ros/ros.h>
+#include <std_srvs/Trigger.h>
 
 #include <atomic>
+#include <condition_variable>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -34,6 +36,7 @@ class AgentNode {
 
  private:
   bool on_train(opac::Train::Request& req, opac::Train::Response& res);
+  bool on_pause(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool on_evaluate(opac::Evaluate::Request& req, opac::Evaluate::Response& res);
   bool on_save(opac::SaveCheckpoint::Request& req, opac::SaveCheckpoint::Response& res);
   bool on_load(opac::LoadCheckpoint::Request& req, opac::LoadCheckpoint::Response& res);
@@ -42,6 +45,9 @@ class AgentNode {
   // Starts a training run of `steps` in the worker thread; returns a
   // human-readable answer and whether it started.
   bool start_training(uint64_t steps, std::string& message);
+  // Stops the training run after its current step and waits for the worker
+  // to end; `lock` holds worker_mutex_.
+  void stop_worker(std::unique_lock<std::mutex>& lock);
 
   ros::NodeHandle nh_, pnh_, services_;
   std::string mode_;
@@ -52,10 +58,12 @@ class AgentNode {
   std::unique_ptr<Trainer> trainer_;
 
   std::mutex worker_mutex_;
+  std::condition_variable worker_done_;  // busy_ went false
   std::thread worker_;
   std::atomic<bool> busy_{false};
+  std::atomic<bool> paused_{false};  // the last run was stopped by /opac/pause
 
-  ros::ServiceServer train_srv_, evaluate_srv_, save_srv_, load_srv_;
+  ros::ServiceServer train_srv_, pause_srv_, evaluate_srv_, save_srv_, load_srv_;
   ros::Publisher status_pub_;
   ros::WallTimer status_timer_;
 
