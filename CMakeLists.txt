@@ -48,6 +48,7 @@ add_library(opac_core
   src/io/checkpoint_file.cpp
   src/util/blas_threads.cpp
   src/util/fork_join.cpp
+  src/util/line_buffered_stdio.cpp
   src/sim/mujoco_task.cpp
   src/sim/tasks.cpp
   src/sim/task_registry.cpp

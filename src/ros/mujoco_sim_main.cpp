@@ -6,8 +6,10 @@
 #include <exception>
 
 #include "opac/ros/mujoco_sim_node.hpp"
+#include "opac/util/line_buffered_stdio.hpp"
 
 int main(int argc, char** argv) {
+  opac::line_buffer_stdio();
   ros::init(argc, argv, "mujoco_sim");
   ros::NodeHandle nh;
   ros::NodeHandle private_nh("~");

@@ -5,8 +5,10 @@
 #include <memory>
 
 #include "opac/ros/agent_node.hpp"
+#include "opac/util/line_buffered_stdio.hpp"
 
 int main(int argc, char** argv) {
+  opac::line_buffer_stdio();
   ros::init(argc, argv, "opac_agent");
   ros::NodeHandle nh;
   ros::NodeHandle pnh("~");
