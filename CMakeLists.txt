@@ -15,6 +15,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_library(OPENBLAS_LIBRARY NAMES openblas REQUIRED)
 find_package(mujoco REQUIRED)
 
+# The Python package opac (python/opac, see setup.py); the generated opac.msg
+# and opac.srv modules join it.
+catkin_python_setup()
+
 add_message_files(FILES Observation.msg Status.msg)
 add_service_files(FILES Reset.srv GetTaskInfo.srv Train.srv Evaluate.srv SaveCheckpoint.srv LoadCheckpoint.srv)
 generate_messages(DEPENDENCIES std_msgs)
@@ -88,6 +92,12 @@ add_executable(mujoco_sim src/ros/mujoco_sim_main.cpp)
 target_link_libraries(mujoco_sim opac_ros)
 add_executable(opac_agent src/ros/opac_agent_main.cpp)
 target_link_libraries(opac_agent opac_ros)
+
+# The command line client of the agent (python/opac/cli.py). In the devel
+# space rosrun runs scripts/opac_cli itself: a catkin relay script beside it
+# would make the name ambiguous to rosrun, which also searches the
+# workspace .ws/ inside this checkout.
+install(PROGRAMS scripts/opac_cli DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # The headless trainer: the trainer loop over the in-process tasks, no ROS.
 add_executable(opac_train src/tools/opac_train.cpp)
@@ -163,4 +173,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(test_record_bag test/record_bag.test test/test_record_bag.cpp)
   target_include_directories(test_record_bag PRIVATE ${rosbag_INCLUDE_DIRS})
   target_link_libraries(test_record_bag opac_ros ${rosbag_LIBRARIES})
+
+  # Python: the package opac without a master, then rostests whose test
+  # nodes are Python unittests (test/test_*.py) against running nodes.
+  catkin_add_nosetests(test/test_python_package.py)
 endif()

@@ -11,6 +11,7 @@
   <license>MIT</license>
 
   <buildtool_depend>catkin</buildtool_depend>
+  <buildtool_depend>python3-setuptools</buildtool_depend>
 
   <depend>roscpp</depend>
   <depend>rospy</depend>
@@ -31,6 +32,7 @@
   <exec_depend>message_runtime</exec_depend>
 
   <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>rosbash</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 
   <exec_depend>rosbag</exec_depend>
