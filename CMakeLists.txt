@@ -177,4 +177,8 @@ if(CATKIN_ENABLE_TESTING)
   # Python: the package opac without a master, then rostests whose test
   # nodes are Python unittests (test/test_*.py) against running nodes.
   catkin_add_nosetests(test/test_python_package.py)
+  # Helper of test_sim_env.py: the in-process task's trajectory.
+  add_executable(opac_print_trajectory test/print_trajectory.cpp)
+  target_link_libraries(opac_print_trajectory opac_core)
+  add_rostest(test/sim_env.test DEPENDENCIES mujoco_sim opac_print_trajectory)
 endif()
