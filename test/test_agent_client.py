@@ -220,4 +220,8 @@ class AgentClientTest(unittest.TestCase):
 
 if __name__ == "__main__":
     rospy.init_node("test_agent_client")
-    rostest.rosrun("opac", "agent_client", AgentClientTest)
+    log_root = rospy.get_param("~log_root")
+    rostest.rosrun("opac", "agent_client", AgentClientTest)  # exits 1 if a case failed
+    # The agents' logs stay for a failed run to be looked into.
+    if log_root.startswith("/tmp/opac_agent_client_test"):
+        shutil.rmtree(log_root, ignore_errors=True)
