@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """rostest of opac.AgentClient and opac_cli against running agents (test/agent_client.test).
 
-Two agents of one configuration and seed: /opac_a and /opac_b, each over
-its own lockstep inverted_pendulum sims, total_steps 4000. The cases run in
-the order of their numbers and build on each other:
+Two agents of one configuration and seed, but for total_steps: /opac_a
+(1,000,000, so that it trains on while opac_cli, slow to start, pauses it)
+and /opac_b (4000), each over its own lockstep inverted_pendulum sims. The
+cases run in the order of their numbers and build on each other:
 
   01  the status before training: state idle
   02  refusals raise AgentError with the node's message and change nothing
@@ -13,8 +14,8 @@ the order of their numbers and build on each other:
       (evaluations, losses, counters, eval.csv)
   05  a paused agent loads a checkpoint
   06  opac_cli: status, evaluate, save, load, train, watch, pause, and its
-      exit status on refusals (1) and when no agent answers (3)
-  07  training to the end: state finished, and a further train is refused
+      exit status on refusals (1), bad usage (2) and when no agent answers (3)
+  07  /opac_b trains to the end: state finished, and a further train is refused
 """
 import csv
 import os
@@ -31,7 +32,8 @@ import opac
 
 TIMEOUT = 60.0         # seconds for the agents to come up or a status to come
 TRAIN_TIMEOUT = 300.0  # seconds for a training run of this file
-TOTAL = 4000           # as agent_client.test sets total_steps
+TOTAL_A = 1000000      # as agent_client.test sets total_steps
+TOTAL_B = 4000
 PAUSE_AT_MOST = 1500   # the first run's length
 
 
@@ -74,21 +76,21 @@ class AgentClientTest(unittest.TestCase):
 
     # -------------------------------------------------------------------------
     def test_01_status_before_training(self):
-        for agent in (self.a, self.b):
+        for agent, total in ((self.a, TOTAL_A), (self.b, TOTAL_B)):
             s = agent.status()
             self.assertEqual(s.task, "inverted_pendulum")
             self.assertEqual(s.preset, "opac_mean")
             self.assertEqual(s.state, "idle")
             self.assertFalse(s.training)
             self.assertEqual(s.step, 0)
-            self.assertEqual(s.total_steps, TOTAL)
+            self.assertEqual(s.total_steps, total)
 
     def test_02_refusals_raise_agent_error_and_change_nothing(self):
         with self.assertRaisesRegex(opac.AgentError, "nothing to pause.*idle") as e:
             self.a.pause()
         self.assertEqual(e.exception.service, "/opac_a/pause")
         with self.assertRaisesRegex(opac.AgentError, "exceeds"):
-            self.a.train(TOTAL + 1)
+            self.a.train(TOTAL_A + 1)
         with self.assertRaisesRegex(opac.AgentError, r"episodes must be in \[1, 10000\]"):
             self.a.evaluate(10001)
         missing = os.path.join(self.dir, "missing.bin")
@@ -162,14 +164,14 @@ class AgentClientTest(unittest.TestCase):
         rc, out, err = cli("--ns", "/opac_a", "status")
         self.assertEqual(rc, 0, err)
         self.assertIn("/opac_a: inverted_pendulum opac_mean, idle", out)
-        self.assertIn("step %d of %d" % (PAUSE_AT_MOST, TOTAL), out)
+        self.assertIn("step %d of %d" % (PAUSE_AT_MOST, TOTAL_A), out)
 
         rc, out, err = cli("--ns", "/opac_a", "evaluate", "2")
         self.assertEqual(rc, 0, err)
         self.assertRegex(out, r"returns: \S+ \S+\n")
         self.assertIn("over 2 episodes", out)
 
-        for args, says in ((["pause"], "nothing to pause"), (["train", "5000"], "exceeds"),
+        for args, says in ((["pause"], "nothing to pause"), (["train", str(TOTAL_A + 1)], "exceeds"),
                            (["load", os.path.join(self.dir, "missing.bin")], "missing.bin")):
             rc, out, err = cli("--ns", "/opac_a", *args)
             self.assertEqual(rc, 1, args)
@@ -195,25 +197,31 @@ class AgentClientTest(unittest.TestCase):
         self.assertEqual(rc, 0, err)
         lines = out.splitlines()
         self.assertTrue(lines, "watch printed nothing")
-        self.assertRegex(lines[-1], r"^idle \| step %d/%d" % (PAUSE_AT_MOST + 100, TOTAL))
+        self.assertRegex(lines[-1], r"^idle \| step %d/%d" % (PAUSE_AT_MOST + 100, TOTAL_A))
 
+        # A run to total_steps outlasts the commands below by far.
         rc, out, err = cli("--ns", "/opac_a", "train", "0")
         self.assertEqual(rc, 0, err)
+        self.a.wait_for_status(lambda s: s.state == "training", since=rospy.Time.now())
+        for args, says in ((["train", "10"], "already training"), (["load", path], "call /opac_a/pause first")):
+            rc, out, err = cli("--ns", "/opac_a", *args)
+            self.assertEqual(rc, 1, args)
+            self.assertIn(says, err)
         rc, out, err = cli("--ns", "/opac_a", "pause")
         self.assertEqual(rc, 0, err)
         self.assertIn("paused at step", out)
         rc, out, err = cli("--ns", "/opac_a", "status")
-        self.assertIn("paused", out.splitlines()[0])
+        self.assertIn("/opac_a: inverted_pendulum opac_mean, paused", out)
 
     def test_07_training_to_the_end_finishes_the_run(self):
-        self.a.train(0)
-        s = self.a.wait_until_stopped(timeout=TRAIN_TIMEOUT)
-        self.assertEqual((s.state, s.step), ("finished", TOTAL))
+        self.b.train(0)
+        s = self.b.wait_until_stopped(timeout=TRAIN_TIMEOUT)
+        self.assertEqual((s.state, s.step), ("finished", TOTAL_B))
         with self.assertRaisesRegex(opac.AgentError, "complete"):
-            self.a.train(1)
+            self.b.train(1)
         with self.assertRaisesRegex(opac.AgentError, "nothing to pause.*finished"):
-            self.a.pause()
-        rc, out, err = cli("--ns", "/opac_a", "train", "1")
+            self.b.pause()
+        rc, out, err = cli("--ns", "/opac_b", "train", "1")
         self.assertEqual(rc, 1)
         self.assertIn("complete", err)
 
