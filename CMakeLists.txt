@@ -18,6 +18,10 @@ find_library(XSMM_LIBRARY NAMES xsmm REQUIRED)
 find_path(XSMM_INCLUDE_DIR libxsmm.h REQUIRED)
 find_package(mujoco REQUIRED)
 
+# The Python package opac (python/opac, see setup.py); the generated opac.msg
+# and opac.srv modules join it.
+catkin_python_setup()
+
 add_message_files(FILES Observation.msg Status.msg)
 add_service_files(FILES Reset.srv GetTaskInfo.srv Train.srv Evaluate.srv SaveCheckpoint.srv LoadCheckpoint.srv)
 generate_messages(DEPENDENCIES std_msgs)
@@ -48,6 +52,7 @@ add_library(opac_core
   src/rl/learner.cpp
   src/rl/policy.cpp
   src/rl/trainer.cpp
+  src/rl/run_state.cpp
   src/rl/progress_line.cpp
   src/rl/value_diagnostics.cpp
   src/io/checkpoint_file.cpp
@@ -55,6 +60,7 @@ add_library(opac_core
   src/util/printable.cpp
   src/util/blas_threads.cpp
   src/util/fork_join.cpp
+  src/util/line_buffered_stdio.cpp
   src/sim/mujoco_task.cpp
   src/sim/tasks.cpp
   src/sim/task_registry.cpp
@@ -100,6 +106,12 @@ add_executable(mujoco_sim src/ros/mujoco_sim_main.cpp)
 target_link_libraries(mujoco_sim opac_ros)
 add_executable(opac_agent src/ros/opac_agent_main.cpp)
 target_link_libraries(opac_agent opac_ros)
+
+# The command line client of the agent (python/opac/cli.py). In the devel
+# space rosrun runs scripts/opac_cli itself: a catkin relay script beside it
+# would make the name ambiguous to rosrun, which also searches the
+# workspace .ws/ inside this checkout.
+install(PROGRAMS scripts/opac_cli DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 # The headless trainer: the trainer loop over the in-process tasks, no ROS.
 add_executable(opac_train src/tools/opac_train.cpp)
@@ -149,6 +161,7 @@ if(CATKIN_ENABLE_TESTING)
     test_value_diagnostics
     test_checkpoint_sandbox
     test_trainer_interruptions
+    test_run_state
     test_tasks
   )
   foreach(name ${OPAC_CORE_TESTS})
@@ -181,4 +194,14 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest_gtest(test_record_bag test/record_bag.test test/test_record_bag.cpp)
   target_include_directories(test_record_bag PRIVATE ${rosbag_INCLUDE_DIRS})
   target_link_libraries(test_record_bag opac_ros ${rosbag_LIBRARIES})
+
+  # Python: the package opac without a master, then rostests whose test
+  # nodes are Python unittests (test/test_*.py) against running nodes.
+  catkin_add_nosetests(test/test_python_package.py)
+  # Helper of test_sim_env.py: the in-process task's trajectory.
+  add_executable(opac_print_trajectory test/print_trajectory.cpp)
+  target_link_libraries(opac_print_trajectory opac_core)
+  add_rostest(test/sim_env.test DEPENDENCIES mujoco_sim opac_print_trajectory)
+  add_rostest(test/agent_client.test DEPENDENCIES mujoco_sim opac_agent)
+  add_rostest(test/log_lines.test DEPENDENCIES mujoco_sim opac_agent)
 endif()

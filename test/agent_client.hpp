@@ -44,7 +44,7 @@ inline std::string describe(const std::vector<double>& v) {
 
 inline std::string describe(const opac::Status& s) {
   std::ostringstream o;
-  o << "status: task " << s.task << ", preset " << s.preset << ", training " << int(s.training) << ", step " << s.step
+  o << "status: task " << s.task << ", preset " << s.preset << ", " << s.state << ", step " << s.step
     << "/" << s.total_steps << ", updates " << s.updates << ", last evaluation @" << s.last_evaluation_step;
   return o.str();
 }

@@ -105,6 +105,7 @@ TEST_F(AgentNodeTest, StatusNamesTaskAndPreset) {
   EXPECT_EQ(s.task, "inverted_pendulum");
   EXPECT_EQ(s.preset, "opac_mean");
   EXPECT_FALSE(s.training);
+  EXPECT_EQ(s.state, "idle");
   EXPECT_EQ(s.step, 0u);
   EXPECT_EQ(s.total_steps, kTotalSteps);
   EXPECT_EQ(s.percent, 0.0);
@@ -150,8 +151,9 @@ TEST_F(AgentNodeTest, TrainRunsAndRefusesRequestsWhileTraining) {
   const opac::LoadCheckpoint::Response load = g->agent->load(g->dir + "/missing.bin");
   EXPECT_FALSE(load.success);
   EXPECT_TRUE(contains(load.message, "training")) << load.message;
+  EXPECT_TRUE(contains(load.message, "call /opac/pause first")) << load.message;
 
-  EXPECT_TRUE(g->agent->wait_status([](const opac::Status& s) { return s.training; }))
+  EXPECT_TRUE(g->agent->wait_status([](const opac::Status& s) { return s.training && s.state == "training"; }))
       << describe(g->agent->status());
   // Evaluations run beside training, on the evaluation sim.
   const opac::Evaluate::Response during = g->agent->evaluate(1);
@@ -161,6 +163,7 @@ TEST_F(AgentNodeTest, TrainRunsAndRefusesRequestsWhileTraining) {
                                     kTrainTimeout))
       << describe(g->agent->status());
   const opac::Status s = g->agent->status();
+  EXPECT_EQ(s.state, "idle");
   EXPECT_EQ(s.total_steps, kTotalSteps);
   EXPECT_NEAR(s.percent, 100.0 * 2000 / kTotalSteps, 1e-9);
   EXPECT_GT(s.episode, 0u);
@@ -382,6 +385,7 @@ TEST_F(AgentNodeTest, TrainToTheEndThenLoadTheCheckpointBack) {
                                     kTrainTimeout))
       << describe(g->agent->status());
   EXPECT_EQ(g->agent->status().last_evaluation_step, kTotalSteps);
+  EXPECT_EQ(g->agent->status().state, "finished");
   const opac::Train::Response done = g->agent->train(0);
   EXPECT_FALSE(done.success);
   EXPECT_TRUE(contains(done.message, "complete")) << done.message;
@@ -392,6 +396,7 @@ TEST_F(AgentNodeTest, TrainToTheEndThenLoadTheCheckpointBack) {
   EXPECT_TRUE(g->agent->wait_status([](const opac::Status& s) { return s.step == 2000 && !s.training; }))
       << describe(g->agent->status());
   EXPECT_EQ(g->agent->status().last_evaluation_step, 2000u);
+  EXPECT_EQ(g->agent->status().state, "idle");
 
   const opac::Evaluate::Response a = g->agent->evaluate(5);
   ASSERT_NO_FATAL_FAILURE(check_evaluation(a, 5));
