@@ -33,6 +33,7 @@ catkin_package(
 # ---------------------------------------------------------------------------
 add_library(opac_core
   src/util/random.cpp
+  src/util/printable.cpp
   src/nn/mlp.cpp
   src/nn/adam.cpp
   src/rl/actors.cpp

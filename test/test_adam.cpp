@@ -210,6 +210,46 @@ TEST(Adam, LoadRefusesOtherSizeOrTruncatedDataAndChangesNothing) {
   EXPECT_EQ(target.steps(), 2);
 }
 
+// Moments that no Adam step can produce (NaN, infinite, a negative second
+// moment) are refused naming the moment, and nothing changes.
+TEST(Adam, LoadRefusesNonFiniteOrNegativeMomentsAndChangesNothing) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    double m0, v0;
+    const char* expected;
+  };
+  const Case cases[] = {
+      {nan, 0.5, "critic 2 optimiser first moment holds NaN at index 0"},
+      {0.1, inf, "critic 2 optimiser second moment holds +inf at index 0"},
+      {-inf, 0.5, "critic 2 optimiser first moment holds -inf"},
+      {0.1, -0.5, "critic 2 optimiser second moment holds a negative value"},
+  };
+  Adam<double> target(2, kConfigA);
+  VectorT<double> q = vec2<double>(1.0, 2.0);
+  target.step(q, vec2<double>(0.7, -0.7));
+  const VectorT<double> m_before = target.first_moment();
+  const VectorT<double> v_before = target.second_moment();
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.expected);
+    ByteWriter bad;
+    bad.put<int64_t>(3);
+    const VectorT<double> m = vec2<double>(c.m0, 0.25), v = vec2<double>(c.v0, 0.5);
+    bad.put_array(m.data(), 2);
+    bad.put_array(v.data(), 2);
+    ByteReader in(bad.bytes());
+    try {
+      target.load(in, "critic 2");
+      ADD_FAILURE() << "accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(target.steps(), 1);
+    EXPECT_EQ(target.first_moment(), m_before);
+    EXPECT_EQ(target.second_moment(), v_before);
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Constructor validation
 // ---------------------------------------------------------------------------

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <functional>
 #include <new>
 #include <stdexcept>
@@ -756,6 +757,43 @@ TEST_P(PerPreset, LoadStateRefusesTruncatedGarbageAndTrailingBytes) {
   // The good state itself still loads.
   EXPECT_NO_THROW(learner.load_state(good));
   EXPECT_EQ(learner.save_state(), good);
+}
+
+// A state holding a NaN or an infinity in a network or in log-alpha (or a
+// log-alpha whose temperature overflows) is refused, naming the network.
+TEST_P(PerPreset, LoadStateRefusesNonFiniteValuesNamingTheNetwork) {
+  const LearnerConfig config = small_config(GetParam());
+  Learner learner(config);
+  ReplayBuffer buf = make_buffer(8);
+  train(learner, buf, 3);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  struct Case {
+    std::string what;
+    void (*spoil)(Learner&, float, float);
+    std::vector<std::string> parts;
+  };
+  std::vector<Case> cases = {
+      {"critic 2", [](Learner& l, float n, float) { l.critics().critic(1).parameters()(7) = n; },
+       {"critic 2 parameters", "NaN", "index 7"}},
+      {"target critic 1", [](Learner& l, float, float i) { l.critics().target(0).parameters()(0) = -i; },
+       {"target critic 1 parameters", "-inf"}},
+      {"actor", [](Learner& l, float, float i) { l.actor_network().parameters()(3) = i; }, {"actor parameters", "+inf"}},
+  };
+  if (config.entropy) {
+    cases.push_back({"log_alpha NaN", [](Learner& l, float n, float) { l.set_log_alpha(n); }, {"log_alpha"}});
+    cases.push_back({"log_alpha 1000", [](Learner& l, float, float) { l.set_log_alpha(1000.0f); }, {"log_alpha"}});
+  }
+  if (config.actor_target) {
+    cases.push_back({"actor target", [](Learner& l, float n, float) { l.actor_target_network()->parameters()(1) = n; },
+                     {"actor target parameters", "NaN"}});
+  }
+  for (const Case& c : cases) {
+    Learner source(config);
+    train(source, buf, 2);
+    c.spoil(source, nan, inf);
+    expect_load_refused(learner, source.save_state(), c.what, c.parts);
+  }
 }
 
 // ---------------------------------------------------------------------------

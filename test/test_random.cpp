@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/util/random.hpp"
@@ -57,6 +59,41 @@ TEST(Random, SaveLoadContinuesTheSequenceIncludingCachedNormal) {
   restored.load(in);
   EXPECT_TRUE(restored == r);
   for (int i = 0; i < 10; ++i) EXPECT_EQ(restored.normal(), r.normal());
+}
+
+// A generator state that save() cannot produce is refused, changing nothing:
+// the all-zero xoshiro state (it yields only zeros), a cached-normal flag
+// other than 0 or 1, a non-finite cached normal.
+TEST(Random, LoadRefusesImpossibleStatesAndChangesNothing) {
+  struct Case {
+    uint64_t word;
+    uint8_t flag;
+    double cached;
+    const char* expected;
+  };
+  const Case cases[] = {
+      {0, 0, 0.0, "all zero"},
+      {5, 2, 0.0, "flag"},
+      {5, 1, std::nan(""), "non-finite"},
+      {5, 0, -INFINITY, "non-finite"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.expected);
+    ByteWriter w;
+    for (int i = 0; i < 4; ++i) w.put<uint64_t>(i == 3 ? c.word : 0);
+    w.put<uint8_t>(c.flag);
+    w.put<double>(c.cached);
+    Random r(3);
+    const Random before = r;
+    ByteReader in(w.bytes());
+    try {
+      r.load(in);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos) << e.what();
+    }
+    EXPECT_TRUE(r == before);
+  }
 }
 
 }  // namespace opac

@@ -8,10 +8,12 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "opac/io/byte_stream.hpp"
@@ -437,6 +439,69 @@ TEST(ReplayBuffer, LoadRefusesTruncatedDataAndChangesNothing) {
     EXPECT_EQ(b.size(), 3u);
     EXPECT_EQ(saved(b), before);
   }
+}
+
+// The bytes of `bytes` with the one occurrence of float `from` replaced by
+// `to` (the test fails if `from` does not occur exactly once).
+std::vector<uint8_t> with_float_replaced(std::vector<uint8_t> bytes, float from, float to) {
+  uint8_t pattern[sizeof(float)], replacement[sizeof(float)];
+  std::memcpy(pattern, &from, sizeof(float));
+  std::memcpy(replacement, &to, sizeof(float));
+  std::vector<size_t> found;
+  for (size_t i = 0; i + sizeof(float) <= bytes.size(); ++i) {
+    if (std::memcmp(bytes.data() + i, pattern, sizeof(float)) == 0) found.push_back(i);
+  }
+  EXPECT_EQ(found.size(), 1u) << "float " << from << " occurs " << found.size() << " times";
+  if (!found.empty()) std::memcpy(bytes.data() + found[0], replacement, sizeof(float));
+  return bytes;
+}
+
+// Contents that add() would have refused (NaN, infinities) or could not
+// have written (flags other than 0 and 1) are refused on
+// load, naming the field, and nothing changes.
+TEST(ReplayBuffer, LoadRefusesNonFiniteValuesAndBadFlagsAndChangesNothing) {
+  ReplayBuffer a(kObs, kAct, 9, 3);
+  for (int id = 0; id < 6; ++id) add_id(a, id);
+  const std::vector<uint8_t> good = saved(a);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  // The values of transition 3 (make_transition) that occur once in the bytes.
+  std::vector<std::pair<std::vector<uint8_t>, std::string>> cases = {
+      {with_float_replaced(good, 3.25f, nan), "replay observations holds NaN"},
+      {with_float_replaced(good, -3.25f, inf), "replay actions holds +inf"},
+      {with_float_replaced(good, 3.75f, -inf), "replay next observations holds -inf"},
+  };
+  // The flags are the last two arrays: size terminal bytes, a count, size truncated bytes.
+  const size_t last_truncated = good.size() - 1, last_terminal = good.size() - 1 - 6 - 8;
+  for (const size_t at : {last_truncated, last_terminal}) {
+    std::vector<uint8_t> flag = good;
+    flag.at(at) = 2;
+    cases.emplace_back(flag, "not 0 or 1");
+  }
+
+  ReplayBuffer b(kObs, kAct, 9, 8);
+  for (int id = 0; id < 3; ++id) add_id(b, 200 + id);
+  const std::vector<uint8_t> before = saved(b);
+  for (const auto& [bytes, expected] : cases) {
+    SCOPED_TRACE(expected);
+    ByteReader in(bytes);
+    try {
+      b.load(in);
+      ADD_FAILURE() << "accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(saved(b), before);
+  }
+  // A reward: the rewards above (the ids) also begin observations, so one
+  // transition with a reward of its own.
+  ReplayBuffer one(kObs, kAct, 9, 3);
+  const Transition t = make_transition(1);
+  one.add(t.obs.data(), t.action.data(), 77.5f, t.next_obs.data(), false, false);
+  const std::vector<uint8_t> bad_reward = with_float_replaced(saved(one), 77.5f, nan);
+  ByteReader in(bad_reward);
+  EXPECT_THROW(b.load(in), std::runtime_error);
+  EXPECT_EQ(saved(b), before);
 }
 
 // Real memory, not sizeof arithmetic: a full Walker2d-sized buffer must take

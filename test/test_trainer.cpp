@@ -848,6 +848,28 @@ TEST_F(BadLoad, AnotherTask) {
   expect_refused(path, {"hopper", "inverted_pendulum"});
 }
 
+// What a message quotes from a file is escaped: a task name of raw bytes
+// never reaches the terminal as it is.
+TEST_F(BadLoad, RawBytesOfTheFileAreEscapedInTheMessage) {
+  const std::string path = dir_.file("raw_task.bin");
+  {
+    TrainerConfig config = small_config(21);
+    config.task = "\xff\xfe\x1b[2J\\";
+    Rig raw(config, small_learner());
+    raw->save_checkpoint(path, false);
+  }
+  Trainer& t = **rig_;
+  try {
+    t.load_checkpoint(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const std::runtime_error& e) {
+    const std::string message = e.what();
+    EXPECT_TRUE(contains(message, "task \\xff\\xfe\\x1b[2J\\\\,")) << message;
+    for (const char c : message) EXPECT_TRUE(c >= 0x20 && c < 0x7f) << "raw byte " << int(uint8_t(c)) << " in " << message;
+  }
+  expect_refused(path, {"inverted_pendulum"});
+}
+
 TEST_F(BadLoad, AnotherPreset) {
   const std::string path = dir_.file("sac.bin");
   {

@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "opac/io/byte_stream.hpp"
+#include "opac/util/finite.hpp"
 
 namespace opac {
 
@@ -48,6 +49,11 @@ void Adam<T>::load(ByteReader& in, const std::string& name) {
   VectorT<T> m(m_.size()), v(v_.size());
   in.get_array(m.data(), static_cast<size_t>(m.size()), (name + " optimiser first moment").c_str());
   in.get_array(v.data(), static_cast<size_t>(v.size()), (name + " optimiser second moment").c_str());
+  require_finite(m.data(), static_cast<size_t>(m.size()), "serialised " + name + " optimiser first moment");
+  require_finite(v.data(), static_cast<size_t>(v.size()), "serialised " + name + " optimiser second moment");
+  if (v.size() > 0 && v.minCoeff() < T(0)) {
+    throw std::runtime_error("serialised " + name + " optimiser second moment holds a negative value");
+  }
   t_ = t;
   m_ = std::move(m);
   v_ = std::move(v);

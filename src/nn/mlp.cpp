@@ -5,6 +5,7 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/layers.hpp"
+#include "opac/util/finite.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac {
@@ -128,6 +129,7 @@ void Mlp<T>::load(ByteReader& in, const std::string& name) {
   if (sizes != sizes_) throw std::runtime_error("serialised " + name + " has different layer sizes");
   VectorT<T> params(params_.size());
   in.get_array(params.data(), static_cast<size_t>(params.size()), (name + " parameters").c_str());
+  require_finite(params.data(), static_cast<size_t>(params.size()), "serialised " + name + " parameters");
   params_ = params;
 }
 

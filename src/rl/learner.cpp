@@ -6,6 +6,7 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/util/blas_threads.hpp"
+#include "opac/util/printable.hpp"
 
 namespace opac {
 namespace {
@@ -383,6 +384,16 @@ std::vector<const Mlp<T>*> BasicLearner<T>::networks() const {
 }
 
 template <typename T>
+std::vector<std::string> BasicLearner<T>::network_names() const {
+  std::vector<std::string> names;
+  for (int i = 0; i < critics_.size(); ++i) names.push_back("critic " + std::to_string(i + 1));
+  for (int i = 0; i < critics_.size(); ++i) names.push_back("target critic " + std::to_string(i + 1));
+  names.push_back("actor");
+  if (config_.actor_target) names.push_back("actor target");
+  return names;
+}
+
+template <typename T>
 void BasicLearner<T>::save(ByteWriter& out) const {
   out.put_bytes(kMagic, sizeof(kMagic));
   out.put<uint32_t>(sizeof(T));
@@ -413,7 +424,7 @@ BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
   if (scalar != sizeof(T)) throw std::runtime_error("learner state was saved with another scalar type");
   const std::string preset = in.get_string(256);
   if (preset != config_.preset) {
-    throw std::runtime_error("learner state is of preset " + preset + ", this learner is " + config_.preset);
+    throw std::runtime_error("learner state is of preset " + printable(preset) + ", this learner is " + config_.preset);
   }
   const auto obs_dim = in.get<int32_t>();
   const auto act_dim = in.get<int32_t>();
@@ -434,7 +445,7 @@ BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
   const auto actor_kind = in.get<uint8_t>();
   const auto actor_target = in.get<uint8_t>();
   if (num_critics != config_.num_critics || actor_kind != static_cast<uint8_t>(config_.actor_kind) ||
-      (actor_target != 0) != config_.actor_target) {
+      actor_target != (config_.actor_target ? 1 : 0)) {
     throw std::runtime_error("learner state has another critic count or actor layout");
   }
 
@@ -443,24 +454,27 @@ BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
   LearnerConfig staged_config = config_;
   staged_config.threads = 1;
   BasicLearner<T> staged(staged_config);
+  const std::vector<std::string> names = network_names();
   std::vector<Mlp<T>*> nets;
   for (int i = 0; i < staged.critics_.size(); ++i) nets.push_back(&staged.critics_.critic(i));
   for (int i = 0; i < staged.critics_.size(); ++i) nets.push_back(&staged.critics_.target(i));
   nets.push_back(&staged.actor_network());
   if (Mlp<T>* t = staged.actor_target_network()) nets.push_back(t);
-  for (size_t k = 0; k < nets.size(); ++k) nets[k]->load(in, "network " + std::to_string(k));
-  for (size_t i = 0; i < staged.critic_optimizers_.size(); ++i) {
-    staged.critic_optimizers_[i].load(in, "critic " + std::to_string(i));
-  }
+  for (size_t k = 0; k < nets.size(); ++k) nets[k]->load(in, names[k]);
+  for (size_t i = 0; i < staged.critic_optimizers_.size(); ++i) staged.critic_optimizers_[i].load(in, names[i]);
   staged.actor_optimizer_.load(in, "actor");
   staged.log_alpha_(0) = in.get<T>();
-  staged.alpha_optimizer_.load(in, "temperature");
+  staged.alpha_optimizer_.load(in, "log_alpha");
   staged.updates_ = in.get<int64_t>();
   staged.last_actor_loss_ = in.get<T>();
   staged.last_mean_log_prob_ = in.get<T>();
   staged.rng_.load(in);
-  if (staged.updates_ < 0 || !std::isfinite(staged.log_alpha_(0))) {
-    throw std::runtime_error("learner state has an invalid counter or temperature");
+  if (staged.updates_ < 0) throw std::runtime_error("learner state has a negative update count");
+  if (!std::isfinite(staged.log_alpha_(0)) || !std::isfinite(staged.alpha())) {
+    throw std::runtime_error("learner state has a log_alpha whose temperature is not finite");
+  }
+  if (!std::isfinite(staged.last_actor_loss_) || !std::isfinite(staged.last_mean_log_prob_)) {
+    throw std::runtime_error("learner state has a non-finite last actor loss or log-probability");
   }
   return staged;
 }

@@ -5,15 +5,24 @@
 #include <stdexcept>
 
 #include "opac/io/byte_stream.hpp"
+#include "opac/util/finite.hpp"
 
 namespace opac {
 namespace {
 
 void check_finite(const float* values, int n, const char* field) {
-  for (int i = 0; i < n; ++i) {
-    if (!std::isfinite(values[i])) {
-      throw std::invalid_argument(std::string("ReplayBuffer::add: ") + field + "[" + std::to_string(i) + "] is " +
-                                  (std::isnan(values[i]) ? "NaN" : "infinite") + "; transition not stored");
+  const size_t i = first_non_finite(values, static_cast<size_t>(n));
+  if (i < static_cast<size_t>(n)) {
+    throw std::invalid_argument(std::string("ReplayBuffer::add: ") + field + "[" + std::to_string(i) + "] is " +
+                                (std::isnan(values[i]) ? "NaN" : "infinite") + "; transition not stored");
+  }
+}
+
+// Flags are stored as bytes 0 or 1.
+void check_flags(const uint8_t* terminal, const uint8_t* truncated, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    if (terminal[i] > 1 || truncated[i] > 1) {
+      throw std::runtime_error("serialised replay flags of transition " + std::to_string(i) + " are not 0 or 1");
     }
   }
 }
@@ -118,6 +127,11 @@ void ReplayBuffer::load(ByteReader& in) {
   in.get_array(staged.next_obs_.get(), size * obs_dim_, "replay next observations");
   in.get_array(staged.terminal_.get(), size, "replay terminal flags");
   in.get_array(staged.truncated_.get(), size, "replay truncation flags");
+  require_finite(staged.obs_.get(), size * obs_dim_, "serialised replay observations");
+  require_finite(staged.action_.get(), size * act_dim_, "serialised replay actions");
+  require_finite(staged.reward_.get(), size, "serialised replay rewards");
+  require_finite(staged.next_obs_.get(), size * obs_dim_, "serialised replay next observations");
+  check_flags(staged.terminal_.get(), staged.truncated_.get(), size);
   staged.size_ = size;
   staged.next_ = next;
   *this = std::move(staged);

@@ -10,6 +10,8 @@
 #include "opac/io/byte_stream.hpp"
 #include "opac/io/checkpoint_file.hpp"
 #include "opac/util/code_version.hpp"
+#include "opac/util/finite.hpp"
+#include "opac/util/printable.hpp"
 
 namespace opac {
 namespace {
@@ -93,6 +95,13 @@ EvaluationResult get_evaluation(ByteReader& in) {
   if (m > in.remaining() / sizeof(int)) throw std::runtime_error("checkpoint evaluation record is truncated");
   e.lengths.resize(m);
   in.get_bytes(e.lengths.data(), m * sizeof(int));
+  const double figures[] = {e.mean, e.std, e.min, e.max, e.wall_s};
+  require_finite(figures, 5, "checkpoint evaluation record at step " + std::to_string(e.step));
+  require_finite(e.returns.data(), e.returns.size(), "checkpoint evaluation returns at step " + std::to_string(e.step));
+  if (e.step < 0 || e.returns.size() != e.lengths.size() ||
+      std::any_of(e.lengths.begin(), e.lengths.end(), [](int n) { return n < 1; })) {
+    throw std::runtime_error("checkpoint evaluation record at step " + std::to_string(e.step) + " is inconsistent");
+  }
   return e;
 }
 
@@ -565,11 +574,12 @@ void Trainer::load_checkpoint(const std::string& path) {
     if (in.get_string(64) != kSectionName) throw std::runtime_error("it holds no trainer state");
     const std::string task = in.get_string(256);
     if (task != config_.task) {
-      throw std::runtime_error("it is for task " + task + ", this trainer runs task " + config_.task);
+      throw std::runtime_error("it is for task " + printable(task) + ", this trainer runs task " + config_.task);
     }
     const std::string preset = in.get_string(256);
     if (preset != learner_.config().preset) {
-      throw std::runtime_error("it is for preset " + preset + ", this trainer runs preset " + learner_.config().preset);
+      throw std::runtime_error("it is for preset " + printable(preset) + ", this trainer runs preset " +
+                               learner_.config().preset);
     }
     in.get_string();  // the learner configuration, for people reading the file
     const auto learner_size = in.get<uint64_t>();
@@ -596,13 +606,19 @@ void Trainer::load_checkpoint(const std::string& path) {
     if (n_evals > in.remaining()) throw std::runtime_error("the evaluation history is truncated");
     std::vector<EvaluationResult> evaluations;
     for (uint64_t i = 0; i < n_evals; ++i) evaluations.push_back(get_evaluation(in));
-    const bool has_buffer = in.get<uint8_t>() != 0;
+    const auto buffer_flag = in.get<uint8_t>();
+    if (buffer_flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
+    const bool has_buffer = buffer_flag == 1;
     auto buffer = std::make_unique<ReplayBuffer>(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,
                                                  mix(config_.seed, 2));
     if (has_buffer) buffer->load(in);
     if (in.remaining() != 0) throw std::runtime_error("it has trailing bytes");
-    if (step < 0 || episodes < 0 || updates < 0 || !std::isfinite(wall)) {
+    if (step < 0 || episodes < 0 || episodes > step || learning_starts < 0 || updates < 0 || last_length < 0 ||
+        !std::isfinite(last_return) || !std::isfinite(wall) || wall < 0) {
       throw std::runtime_error("its counters are invalid");
+    }
+    if (has_buffer && buffer->size() > static_cast<uint64_t>(step)) {
+      throw std::runtime_error("its replay buffer holds more transitions than steps were taken");
     }
 
     // Everything checked: commit.

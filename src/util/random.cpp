@@ -1,6 +1,7 @@
 #include "opac/util/random.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "opac/io/byte_stream.hpp"
 
@@ -77,9 +78,17 @@ void Random::save(ByteWriter& out) const {
 }
 
 void Random::load(ByteReader& in) {
-  for (auto& word : s_) word = in.get<uint64_t>();
-  has_cached_normal_ = in.get<uint8_t>() != 0;
-  cached_normal_ = in.get<double>();
+  std::array<uint64_t, 4> s;
+  for (auto& word : s) word = in.get<uint64_t>();
+  const auto has_cached = in.get<uint8_t>();
+  const auto cached = in.get<double>();
+  // xoshiro's all-zero state only ever yields zeros.
+  if (s == std::array<uint64_t, 4>{}) throw std::runtime_error("serialised generator state is all zero");
+  if (has_cached > 1) throw std::runtime_error("serialised generator has a bad cached-normal flag");
+  if (!std::isfinite(cached)) throw std::runtime_error("serialised generator holds a non-finite cached normal");
+  s_ = s;
+  has_cached_normal_ = has_cached != 0;
+  cached_normal_ = cached;
 }
 
 bool Random::operator==(const Random& other) const {

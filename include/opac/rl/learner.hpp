@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "opac/nn/adam.hpp"
@@ -121,6 +122,9 @@ class BasicLearner {
   Policy policy_snapshot() const;
   // Every network in a fixed order: critics, target critics, actor, actor target.
   std::vector<const Mlp<T>*> networks() const;
+  // Their names in the same order, as messages give them: "critic 1" ...
+  // "critic N", "target critic 1" ..., "actor", "actor target".
+  std::vector<std::string> network_names() const;
 
   // The whole learner state (networks, optimiser moments and step counts,
   // log-alpha, update counter, generator) as bytes, and back. load_state
