@@ -42,6 +42,9 @@ add_library(opac_core
   src/rl/learner_config.cpp
   src/rl/learner.cpp
   src/rl/policy.cpp
+  src/rl/trainer_config.cpp
+  src/rl/evaluation.cpp
+  src/rl/run_state.cpp
   src/rl/trainer.cpp
   src/rl/progress_line.cpp
   src/rl/value_diagnostics.cpp

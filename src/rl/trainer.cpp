@@ -1,32 +1,24 @@
 #include "opac/rl/trainer.hpp"
 
 #include <algorithm>
-#include <climits>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
 
-#include "opac/io/byte_stream.hpp"
 #include "opac/io/checkpoint_file.hpp"
+#include "opac/rl/run_state.hpp"
 #include "opac/util/code_version.hpp"
-#include "opac/util/finite.hpp"
 #include "opac/util/printable.hpp"
 
 namespace opac {
 namespace {
-
-constexpr char kSectionName[] = "opac-trainer";
 
 uint64_t mix(uint64_t a, uint64_t b) {
   uint64_t z = a * 0x9e3779b97f4a7c15ULL + b + 0x632be59bd9b4e019ULL;
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
-}
-
-void require(bool ok, const std::string& field, const std::string& why) {
-  if (!ok) throw std::invalid_argument("trainer config: " + field + " " + why);
 }
 
 // The learner configuration with the task's sizes and the run's seed.
@@ -51,155 +43,7 @@ const TrainerConfig& validated(const TrainerConfig& c) {
   return c;
 }
 
-EvaluationResult summarize(int64_t step, std::vector<double> returns, std::vector<int> lengths) {
-  EvaluationResult r;
-  r.step = step;
-  const double n = static_cast<double>(returns.size());
-  double sum = 0;
-  for (double x : returns) sum += x;
-  r.mean = sum / n;
-  double sq = 0;
-  for (double x : returns) sq += (x - r.mean) * (x - r.mean);
-  r.std = std::sqrt(sq / n);  // population std over the episodes, as numpy's default
-  r.min = *std::min_element(returns.begin(), returns.end());
-  r.max = *std::max_element(returns.begin(), returns.end());
-  r.returns = std::move(returns);
-  r.lengths = std::move(lengths);
-  return r;
-}
-
-void put_evaluation(ByteWriter& out, const EvaluationResult& e) {
-  out.put(e.step);
-  out.put(e.mean);
-  out.put(e.std);
-  out.put(e.min);
-  out.put(e.max);
-  out.put(e.wall_s);
-  out.put_array(e.returns.data(), e.returns.size());
-  out.put_array(e.lengths.data(), e.lengths.size());
-}
-
-EvaluationResult get_evaluation(ByteReader& in) {
-  EvaluationResult e;
-  e.step = in.get<int64_t>();
-  e.mean = in.get<double>();
-  e.std = in.get<double>();
-  e.min = in.get<double>();
-  e.max = in.get<double>();
-  e.wall_s = in.get<double>();
-  const auto n = in.get<uint64_t>();
-  if (n > in.remaining() / sizeof(double)) throw std::runtime_error("checkpoint evaluation record is truncated");
-  e.returns.resize(n);
-  in.get_bytes(e.returns.data(), n * sizeof(double));
-  const auto m = in.get<uint64_t>();
-  if (m > in.remaining() / sizeof(int)) throw std::runtime_error("checkpoint evaluation record is truncated");
-  e.lengths.resize(m);
-  in.get_bytes(e.lengths.data(), m * sizeof(int));
-  const double figures[] = {e.mean, e.std, e.min, e.max, e.wall_s};
-  require_finite(figures, 5, "checkpoint evaluation record at step " + std::to_string(e.step));
-  require_finite(e.returns.data(), e.returns.size(), "checkpoint evaluation returns at step " + std::to_string(e.step));
-  if (e.step < 0 || e.returns.size() != e.lengths.size() ||
-      std::any_of(e.lengths.begin(), e.lengths.end(), [](int n) { return n < 1; })) {
-    throw std::runtime_error("checkpoint evaluation record at step " + std::to_string(e.step) + " is inconsistent");
-  }
-  return e;
-}
-
 }  // namespace
-
-// ---- TrainerConfig ---------------------------------------------------------
-void TrainerConfig::validate() const {
-  require(total_steps > 0, "total_steps", "must be positive, got " + std::to_string(total_steps));
-  require(random_steps >= 0, "random_steps", "must be >= 0");
-  require(updates_per_step >= 1, "updates_per_step", "must be at least 1");
-  require(eval_interval >= 0, "eval_interval", "must be >= 0 (0 = never)");
-  require(eval_episodes >= 1, "eval_episodes", "must be at least 1, got " + std::to_string(eval_episodes));
-  require(value_episodes >= 0, "value_episodes", "must be >= 0 (0 = no value diagnostics)");
-  require(value_horizon >= 1, "value_horizon", "must be at least 1");
-  require(checkpoint_interval >= 0, "checkpoint_interval", "must be >= 0 (0 = never)");
-  require(replay_capacity > 0, "replay_capacity", "must be positive");
-  require(std::isfinite(progress_interval_s) && progress_interval_s > 0, "progress_interval_s", "must be positive");
-}
-
-std::string TrainerConfig::to_yaml() const {
-  std::ostringstream o;
-  o << "task: " << task << "\n";
-  o << "total_steps: " << total_steps << "\n";
-  o << "random_steps: " << random_steps << "\n";
-  o << "updates_per_step: " << updates_per_step << "\n";
-  o << "eval_interval: " << eval_interval << "\n";
-  o << "eval_episodes: " << eval_episodes << "\n";
-  o << "value_episodes: " << value_episodes << "\n";
-  o << "value_horizon: " << value_horizon << "\n";
-  o << "checkpoint_interval: " << checkpoint_interval << "\n";
-  o << "checkpoint_replay_buffer: " << (checkpoint_replay_buffer ? "true" : "false") << "\n";
-  o << "replay_capacity: " << replay_capacity << "\n";
-  o << "seed: " << seed << "\n";
-  o << "output_dir: \"" << output_dir << "\"\n";
-  o << "progress_interval_s: " << progress_interval_s << "\n";
-  return o.str();
-}
-
-void TrainerConfig::set(const std::string& key, const std::string& value) {
-  auto integer = [&](long long lo, long long hi = LLONG_MAX) {
-    size_t used = 0;
-    long long x = 0;
-    try {
-      x = std::stoll(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != value.size() || x < lo || x > hi) {
-      throw std::invalid_argument("trainer config: " + key + " = '" + value + "' is not an integer in [" +
-                                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    }
-    return x;
-  };
-  if (key == "task") {
-    task = value;
-  } else if (key == "total_steps") {
-    total_steps = integer(1);
-  } else if (key == "random_steps") {
-    random_steps = integer(0);
-  } else if (key == "updates_per_step") {
-    updates_per_step = static_cast<int>(integer(1, INT_MAX));
-  } else if (key == "eval_interval") {
-    eval_interval = integer(0);
-  } else if (key == "eval_episodes") {
-    eval_episodes = static_cast<int>(integer(1, INT_MAX));
-  } else if (key == "value_episodes") {
-    value_episodes = static_cast<int>(integer(0, INT_MAX));
-  } else if (key == "value_horizon") {
-    value_horizon = static_cast<int>(integer(1, INT_MAX));
-  } else if (key == "checkpoint_interval") {
-    checkpoint_interval = integer(0);
-  } else if (key == "checkpoint_replay_buffer") {
-    if (value != "true" && value != "false") throw std::invalid_argument("trainer config: " + key + " must be true or false");
-    checkpoint_replay_buffer = value == "true";
-  } else if (key == "replay_capacity") {
-    replay_capacity = static_cast<size_t>(integer(1));
-  } else if (key == "seed") {
-    seed = static_cast<uint64_t>(integer(0));
-  } else if (key == "output_dir") {
-    // to_yaml writes the folder in quotes.
-    output_dir = value.size() >= 2 && value.front() == '"' && value.back() == '"' ? value.substr(1, value.size() - 2)
-                                                                                  : value;
-  } else if (key == "progress_interval_s") {
-    size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != value.size() || !(x > 0)) {
-      throw std::invalid_argument("trainer config: progress_interval_s = '" + value + "' is not a positive number");
-    }
-    progress_interval_s = x;
-  } else {
-    throw std::invalid_argument("trainer config: unknown field '" + key + "'");
-  }
-}
 
 // ---- Trainer ---------------------------------------------------------------
 Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_config, Environment& train_env,
@@ -208,7 +52,7 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
       train_env_(train_env),
       eval_env_(eval_env),
       learner_(fitted(learner_config, train_env, config)),
-      buffer_(std::make_unique<ReplayBuffer>(train_env.info().obs_dim, train_env.info().act_dim,
+      buffer_(std::make_shared<ReplayBuffer>(train_env.info().obs_dim, train_env.info().act_dim,
                                              config.replay_capacity, mix(config.seed, 2))),
       rng_(mix(config.seed, 1)) {
   if (&train_env == &eval_env) throw std::invalid_argument("Trainer: training and evaluation need two environments");
@@ -402,7 +246,7 @@ EvaluationResult Trainer::run_evaluation(Policy policy, int episodes, int64_t st
     returns.push_back(total);
     lengths.push_back(length);
   }
-  EvaluationResult result = summarize(step, std::move(returns), std::move(lengths));
+  EvaluationResult result = summarize_episodes(step, std::move(returns), std::move(lengths));
   result.wall_s = wall_seconds();
   return result;
 }
@@ -532,113 +376,75 @@ std::string Trainer::default_checkpoint_path() const {
   return (config_.output_dir.empty() ? std::string(".") : config_.output_dir) + "/checkpoint.bin";
 }
 
-std::vector<uint8_t> Trainer::serialize(bool include_replay_buffer) const {
-  ByteWriter out;
-  out.put_string(kSectionName);
-  out.put_string(config_.task);
-  out.put_string(learner_.config().preset);
-  out.put_string(learner_.config().to_yaml());
-  const std::vector<uint8_t> learner = learner_.save_state();
-  out.put_array(learner.data(), learner.size());
-  out.put(step_);
-  out.put(episodes_);
-  out.put(learning_starts_);
-  out.put(updates_);
-  out.put(last_episode_return_);
-  out.put<int32_t>(last_episode_length_);
-  out.put(wall_seconds());
-  rng_.save(out);
-  out.put<uint64_t>(evaluations_.size());
-  for (const auto& e : evaluations_) put_evaluation(out, e);
-  out.put<uint8_t>(include_replay_buffer ? 1 : 0);
-  if (include_replay_buffer) buffer_->save(out);
-  return out.take();
+RunState Trainer::run_state(bool include_replay_buffer) const {
+  RunState s;
+  s.task = config_.task;
+  s.preset = learner_.config().preset;
+  s.learner_yaml = learner_.config().to_yaml();
+  s.learner = learner_.save_state();
+  s.step = step_;
+  s.episodes = episodes_;
+  s.learning_starts = learning_starts_;
+  s.updates = updates_;
+  s.last_episode_return = last_episode_return_;
+  s.last_episode_length = last_episode_length_;
+  s.wall_s = wall_seconds();
+  s.rng = rng_;
+  s.evaluations = evaluations_;
+  if (include_replay_buffer) s.replay_buffer = buffer_;
+  return s;
 }
 
 void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffer) {
   std::vector<uint8_t> bytes;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
-    bytes = serialize(include_replay_buffer);
+    bytes = encode_run_state(run_state(include_replay_buffer));
   }
   write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes);
 }
 
 void Trainer::load_checkpoint(const std::string& path) {
   if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
-  const std::vector<uint8_t> bytes = read_checkpoint_file(path);
-  std::lock_guard<std::mutex> lock(state_mutex_);
-  if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
-  ByteReader in(bytes);
+  RunState s;
   try {
-    if (in.get_string(64) != kSectionName) throw std::runtime_error("it holds no trainer state");
-    const std::string task = in.get_string(256);
-    if (task != config_.task) {
-      throw std::runtime_error("it is for task " + printable(task) + ", this trainer runs task " + config_.task);
+    s = decode_run_state(read_checkpoint_file(path), buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity);
+    if (s.task != config_.task) {
+      throw std::runtime_error("it is for task " + printable(s.task) + ", this trainer runs task " + config_.task);
     }
-    const std::string preset = in.get_string(256);
-    if (preset != learner_.config().preset) {
-      throw std::runtime_error("it is for preset " + printable(preset) + ", this trainer runs preset " +
+    if (s.preset != learner_.config().preset) {
+      throw std::runtime_error("it is for preset " + printable(s.preset) + ", this trainer runs preset " +
                                learner_.config().preset);
     }
-    in.get_string();  // the learner configuration, for people reading the file
-    const auto learner_size = in.get<uint64_t>();
-    if (learner_size > in.remaining()) throw std::runtime_error("the learner state is truncated");
-    std::vector<uint8_t> learner_bytes(learner_size);
-    in.get_bytes(learner_bytes.data(), learner_size);
-    {
-      // Validate on a scratch learner before touching ours.
-      LearnerConfig scratch_config = learner_.config();
-      scratch_config.threads = 1;
-      Learner scratch(scratch_config);
-      scratch.load_state(learner_bytes);
-    }
-    const auto step = in.get<int64_t>();
-    const auto episodes = in.get<int64_t>();
-    const auto learning_starts = in.get<int64_t>();
-    const auto updates = in.get<int64_t>();
-    const auto last_return = in.get<double>();
-    const auto last_length = in.get<int32_t>();
-    const auto wall = in.get<double>();
-    Random rng;
-    rng.load(in);
-    const auto n_evals = in.get<uint64_t>();
-    if (n_evals > in.remaining()) throw std::runtime_error("the evaluation history is truncated");
-    std::vector<EvaluationResult> evaluations;
-    for (uint64_t i = 0; i < n_evals; ++i) evaluations.push_back(get_evaluation(in));
-    const auto buffer_flag = in.get<uint8_t>();
-    if (buffer_flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
-    const bool has_buffer = buffer_flag == 1;
-    auto buffer = std::make_unique<ReplayBuffer>(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,
-                                                 mix(config_.seed, 2));
-    if (has_buffer) buffer->load(in);
-    if (in.remaining() != 0) throw std::runtime_error("it has trailing bytes");
-    if (step < 0 || episodes < 0 || episodes > step || learning_starts < 0 || updates < 0 || last_length < 0 ||
-        !std::isfinite(last_return) || !std::isfinite(wall) || wall < 0) {
-      throw std::runtime_error("its counters are invalid");
-    }
-    if (has_buffer && buffer->size() > static_cast<uint64_t>(step)) {
-      throw std::runtime_error("its replay buffer holds more transitions than steps were taken");
-    }
-
-    // Everything checked: commit.
-    learner_.load_state(learner_bytes);
-    buffer_ = std::move(buffer);
-    step_ = step;
-    episodes_ = episodes;
-    learning_starts_ = has_buffer ? learning_starts : step + config_.random_steps;
-    updates_ = updates;
-    last_episode_return_ = last_return;
-    last_episode_length_ = last_length;
-    wall_offset_s_ = wall;
-    session_start_ = std::chrono::steady_clock::now();
-    rng_ = rng;
-    evaluations_ = std::move(evaluations);
-    value_rows_.clear();
-    episode_open_ = false;
+    // Validate on a scratch learner before touching ours.
+    LearnerConfig scratch_config = learner_.config();
+    scratch_config.threads = 1;
+    Learner scratch(scratch_config);
+    scratch.load_state(s.learner);
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot load checkpoint '" + path + "': " + e.what());
   }
+
+  // Everything checked: commit.
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
+  learner_.load_state(s.learner);
+  const bool has_buffer = s.replay_buffer != nullptr;
+  buffer_ = has_buffer ? std::move(s.replay_buffer)
+                       : std::make_shared<ReplayBuffer>(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,
+                                                        mix(config_.seed, 2));
+  step_ = s.step;
+  episodes_ = s.episodes;
+  learning_starts_ = has_buffer ? s.learning_starts : s.step + config_.random_steps;
+  updates_ = s.updates;
+  last_episode_return_ = s.last_episode_return;
+  last_episode_length_ = s.last_episode_length;
+  wall_offset_s_ = s.wall_s;
+  session_start_ = std::chrono::steady_clock::now();
+  rng_ = s.rng;
+  evaluations_ = std::move(s.evaluations);
+  value_rows_.clear();
+  episode_open_ = false;
 }
 
 }  // namespace opac

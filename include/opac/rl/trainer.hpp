@@ -27,45 +27,16 @@
 #include <string>
 #include <vector>
 
+#include "opac/rl/evaluation.hpp"
 #include "opac/rl/learner.hpp"
 #include "opac/rl/replay_buffer.hpp"
+#include "opac/rl/run_state.hpp"
+#include "opac/rl/trainer_config.hpp"
 #include "opac/rl/value_diagnostics.hpp"
 #include "opac/sim/environment.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac {
-
-struct TrainerConfig {
-  std::string task;                   // recorded in checkpoints, checked on load
-  int64_t total_steps = 1000000;      // environment steps of a whole run
-  int64_t random_steps = 10000;       // uniform random actions before learning
-  int updates_per_step = 1;
-  int64_t eval_interval = 5000;       // 0: no periodic evaluation
-  int eval_episodes = 20;
-  int value_episodes = 5;             // value-bias rollouts per periodic evaluation (0: none)
-  int value_horizon = 300;            // truncated episodes: states this far before the cut
-  int64_t checkpoint_interval = 0;    // 0: no periodic checkpoints
-  bool checkpoint_replay_buffer = false;
-  size_t replay_capacity = ReplayBuffer::kDefaultCapacity;
-  uint64_t seed = 0;                  // environment seeds, random actions, replay sampling
-  std::string output_dir;             // "": write no files
-  double progress_interval_s = 5.0;   // wall seconds between progress callbacks
-
-  // Throws std::invalid_argument naming the first bad field.
-  void validate() const;
-  std::string to_yaml() const;
-  // Sets a field from its text form; throws std::invalid_argument on an
-  // unknown key or a bad value.
-  void set(const std::string& key, const std::string& value);
-};
-
-struct EvaluationResult {
-  int64_t step = 0;  // training step of the evaluated policy
-  std::vector<double> returns;
-  std::vector<int> lengths;
-  double mean = 0, std = 0, min = 0, max = 0;
-  double wall_s = 0;  // wall time of the run when the evaluation finished
-};
 
 struct TrainerProgress {
   int64_t step = 0;
@@ -157,13 +128,14 @@ class Trainer {
   void open_logs();
   void report_progress(bool force);
   double wall_seconds() const;
-  std::vector<uint8_t> serialize(bool include_replay_buffer) const;
+  // The state a checkpoint holds; the caller holds state_mutex_.
+  RunState run_state(bool include_replay_buffer) const;
 
   TrainerConfig config_;
   Environment& train_env_;
   Environment& eval_env_;
   Learner learner_;
-  std::unique_ptr<ReplayBuffer> buffer_;
+  std::shared_ptr<ReplayBuffer> buffer_;  // shared with a RunState being written
   Random rng_;
 
   mutable std::mutex state_mutex_;  // everything below, between training steps

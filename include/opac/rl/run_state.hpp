@@ -1,0 +1,54 @@
+// The trainer's state as a checkpoint's payload holds it, and its byte form
+// (inside the container of io/checkpoint_file.hpp, format version 1), in
+// this order:
+//   string "opac-trainer", string task, string preset, string the learner
+//   configuration as YAML (for people; read, never used), byte array the
+//   learner state (BasicLearner::save_state), int64 step, episodes,
+//   learning_starts, updates, double last episode return, int32 last episode
+//   length, double wall seconds, the generator (Random::save), uint64 n and
+//   n evaluations (int64 step, double mean, std, min, max, wall_s, double
+//   array returns, int32 array lengths), uint8 replay flag (0 or 1) and with
+//   1 the replay buffer (ReplayBuffer::save).
+// Strings and arrays are a uint64 count and the elements.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "opac/rl/evaluation.hpp"
+#include "opac/rl/replay_buffer.hpp"
+#include "opac/util/random.hpp"
+
+namespace opac {
+
+struct RunState {
+  std::string task;
+  std::string preset;
+  std::string learner_yaml;
+  std::vector<uint8_t> learner;  // BasicLearner::save_state()
+  int64_t step = 0;
+  int64_t episodes = 0;          // finished training episodes
+  int64_t learning_starts = 0;   // first step that updates
+  int64_t updates = 0;
+  double last_episode_return = 0;
+  int32_t last_episode_length = 0;
+  double wall_s = 0;
+  Random rng;                    // the trainer's (random actions)
+  std::vector<EvaluationResult> evaluations;
+  std::shared_ptr<ReplayBuffer> replay_buffer;  // null: not stored
+};
+
+std::vector<uint8_t> encode_run_state(const RunState& state);
+
+// Parses a payload. Throws std::runtime_error, saying what is wrong, for a
+// payload that is truncated, has trailing bytes, holds a non-finite or
+// impossible value (a negative counter, a flag other than 0 or 1, more
+// finished episodes than steps), or a replay buffer of another shape than
+// obs_dim x act_dim x replay_capacity. The learner bytes are not parsed
+// here (BasicLearner::load_state checks them).
+RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int act_dim, size_t replay_capacity);
+
+}  // namespace opac

@@ -1,0 +1,116 @@
+#include "opac/rl/run_state.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "opac/io/byte_stream.hpp"
+#include "opac/util/finite.hpp"
+
+namespace opac {
+namespace {
+
+constexpr char kSectionName[] = "opac-trainer";
+
+void put_evaluation(ByteWriter& out, const EvaluationResult& e) {
+  out.put(e.step);
+  out.put(e.mean);
+  out.put(e.std);
+  out.put(e.min);
+  out.put(e.max);
+  out.put(e.wall_s);
+  out.put_array(e.returns.data(), e.returns.size());
+  out.put_array(e.lengths.data(), e.lengths.size());
+}
+
+EvaluationResult get_evaluation(ByteReader& in) {
+  EvaluationResult e;
+  e.step = in.get<int64_t>();
+  e.mean = in.get<double>();
+  e.std = in.get<double>();
+  e.min = in.get<double>();
+  e.max = in.get<double>();
+  e.wall_s = in.get<double>();
+  const auto n = in.get<uint64_t>();
+  if (n > in.remaining() / sizeof(double)) throw std::runtime_error("its evaluation record is truncated");
+  e.returns.resize(n);
+  in.get_bytes(e.returns.data(), n * sizeof(double));
+  const auto m = in.get<uint64_t>();
+  if (m > in.remaining() / sizeof(int)) throw std::runtime_error("its evaluation record is truncated");
+  e.lengths.resize(m);
+  in.get_bytes(e.lengths.data(), m * sizeof(int));
+  const std::string where = "its evaluation record at step " + std::to_string(e.step);
+  const double figures[] = {e.mean, e.std, e.min, e.max, e.wall_s};
+  require_finite(figures, 5, where);
+  require_finite(e.returns.data(), e.returns.size(), where + " (returns)");
+  if (e.step < 0 || e.returns.size() != e.lengths.size() ||
+      std::any_of(e.lengths.begin(), e.lengths.end(), [](int length) { return length < 1; })) {
+    throw std::runtime_error(where + " is inconsistent");
+  }
+  return e;
+}
+
+}  // namespace
+
+std::vector<uint8_t> encode_run_state(const RunState& s) {
+  ByteWriter out;
+  out.put_string(kSectionName);
+  out.put_string(s.task);
+  out.put_string(s.preset);
+  out.put_string(s.learner_yaml);
+  out.put_array(s.learner.data(), s.learner.size());
+  out.put(s.step);
+  out.put(s.episodes);
+  out.put(s.learning_starts);
+  out.put(s.updates);
+  out.put(s.last_episode_return);
+  out.put<int32_t>(s.last_episode_length);
+  out.put(s.wall_s);
+  s.rng.save(out);
+  out.put<uint64_t>(s.evaluations.size());
+  for (const auto& e : s.evaluations) put_evaluation(out, e);
+  out.put<uint8_t>(s.replay_buffer ? 1 : 0);
+  if (s.replay_buffer) s.replay_buffer->save(out);
+  return out.take();
+}
+
+RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int act_dim, size_t replay_capacity) {
+  ByteReader in(payload);
+  RunState s;
+  if (in.get_string(64) != kSectionName) throw std::runtime_error("it holds no trainer state");
+  s.task = in.get_string(256);
+  s.preset = in.get_string(256);
+  s.learner_yaml = in.get_string();
+  const auto learner_size = in.get<uint64_t>();
+  if (learner_size > in.remaining()) throw std::runtime_error("the learner state is truncated");
+  s.learner.resize(learner_size);
+  in.get_bytes(s.learner.data(), learner_size);
+  s.step = in.get<int64_t>();
+  s.episodes = in.get<int64_t>();
+  s.learning_starts = in.get<int64_t>();
+  s.updates = in.get<int64_t>();
+  s.last_episode_return = in.get<double>();
+  s.last_episode_length = in.get<int32_t>();
+  s.wall_s = in.get<double>();
+  s.rng.load(in);
+  const auto n_evals = in.get<uint64_t>();
+  if (n_evals > in.remaining()) throw std::runtime_error("the evaluation history is truncated");
+  for (uint64_t i = 0; i < n_evals; ++i) s.evaluations.push_back(get_evaluation(in));
+  const auto buffer_flag = in.get<uint8_t>();
+  if (buffer_flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
+  if (buffer_flag == 1) {
+    s.replay_buffer = std::make_shared<ReplayBuffer>(obs_dim, act_dim, replay_capacity);
+    s.replay_buffer->load(in);
+  }
+  if (in.remaining() != 0) throw std::runtime_error("it has trailing bytes");
+  if (s.step < 0 || s.episodes < 0 || s.episodes > s.step || s.learning_starts < 0 || s.updates < 0 ||
+      s.last_episode_length < 0 || !std::isfinite(s.last_episode_return) || !std::isfinite(s.wall_s) || s.wall_s < 0) {
+    throw std::runtime_error("its counters are invalid");
+  }
+  if (s.replay_buffer && s.replay_buffer->size() > static_cast<uint64_t>(s.step)) {
+    throw std::runtime_error("its replay buffer holds more transitions than steps were taken");
+  }
+  return s;
+}
+
+}  // namespace opac
