@@ -48,6 +48,8 @@ add_library(opac_core
   src/rl/trainer.cpp
   src/rl/progress_line.cpp
   src/rl/value_diagnostics.cpp
+  src/io/durable_file.cpp
+  src/io/checkpoint_generations.cpp
   src/io/checkpoint_file.cpp
   src/util/blas_threads.cpp
   src/util/fork_join.cpp
@@ -135,6 +137,7 @@ if(CATKIN_ENABLE_TESTING)
     test_learning
     test_learner_threads
     test_trainer
+    test_checkpoint_files
     test_value_diagnostics
     test_tasks
   )

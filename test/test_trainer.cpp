@@ -38,47 +38,24 @@
 #include "opac/rl/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/code_version.hpp"
+#include "core_test_support.hpp"
 
 namespace opac {
 namespace {
 
 namespace fs = std::filesystem;
+using opac_test::contains;
+using opac_test::expect_throw_with;
+using opac_test::read_bytes;
+using opac_test::temp_files;
+using opac_test::TempDir;
+using opac_test::write_bytes;
 
 constexpr int kEpisodeLimit = 200;  // short episodes keep the evaluations cheap
 
 // ---------------------------------------------------------------------------
 // Helpers
 // ---------------------------------------------------------------------------
-
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "opac_test_trainer_XXXXXX").string();
-    std::vector<char> buf(pattern.begin(), pattern.end());
-    buf.push_back('\0');
-    if (::mkdtemp(buf.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = buf.data();
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-  std::string file(const std::string& name) const { return path_ + "/" + name; }
-
- private:
-  std::string path_;
-};
-
-std::vector<uint8_t> read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-void write_bytes(const std::string& path, const std::vector<uint8_t>& bytes) {
-  std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-}
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path);
@@ -99,20 +76,6 @@ std::vector<std::string> split(const std::string& s, char sep) {
   std::stringstream in(s);
   for (std::string item; std::getline(in, item, sep);) parts.push_back(item);
   return parts;
-}
-
-// Files in `dir` whose name contains ".tmp.".
-std::vector<std::string> temp_files(const std::string& dir) {
-  std::vector<std::string> found;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    const std::string name = entry.path().filename().string();
-    if (name.find(".tmp.") != std::string::npos) found.push_back(name);
-  }
-  return found;
-}
-
-bool contains(const std::string& haystack, const std::string& needle) {
-  return haystack.find(needle) != std::string::npos;
 }
 
 TrainerConfig small_config(uint64_t seed = 7) {
@@ -190,25 +153,13 @@ void expect_consistent(const EvaluationResult& e, int episodes) {
   }
 }
 
-// Expects `f` to throw exception type E whose message contains every one of `parts`.
-template <typename E, typename F>
-void expect_throw_with(F&& f, const std::vector<std::string>& parts) {
-  try {
-    f();
-    ADD_FAILURE() << "no exception thrown (expected one mentioning '" << (parts.empty() ? "" : parts[0]) << "')";
-  } catch (const E& e) {
-    for (const auto& p : parts) EXPECT_TRUE(contains(e.what(), p)) << "message '" << e.what() << "' lacks '" << p << "'";
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "wrong exception type, message: " << e.what();
-  }
-}
-
 // ---------------------------------------------------------------------------
 // Configuration
 // ---------------------------------------------------------------------------
 
 TEST(ConfigTrainer, DefaultsAndSmallConfigAreValid) {
   EXPECT_NO_THROW(TrainerConfig().validate());
+  EXPECT_EQ(TrainerConfig().checkpoint_keep, 3);
   EXPECT_NO_THROW(small_config().validate());
 }
 
@@ -226,6 +177,8 @@ TEST(ConfigTrainer, ValidateRefusesEachBadFieldNamingIt) {
       {"eval_interval", [](TrainerConfig& c) { c.eval_interval = -1; }},
       {"eval_episodes", [](TrainerConfig& c) { c.eval_episodes = 0; }},
       {"checkpoint_interval", [](TrainerConfig& c) { c.checkpoint_interval = -1; }},
+      {"checkpoint_keep", [](TrainerConfig& c) { c.checkpoint_keep = 0; }},
+      {"checkpoint_keep", [](TrainerConfig& c) { c.checkpoint_keep = 1001; }},
       {"replay_capacity", [](TrainerConfig& c) { c.replay_capacity = 0; }},
       {"progress_interval_s", [](TrainerConfig& c) { c.progress_interval_s = 0; }},
       {"progress_interval_s", [](TrainerConfig& c) { c.progress_interval_s = -1; }},
@@ -264,6 +217,7 @@ TEST(ConfigTrainer, SetParsesEveryField) {
   c.set("eval_episodes", "7");
   c.set("checkpoint_interval", "500");
   c.set("checkpoint_replay_buffer", "true");
+  c.set("checkpoint_keep", "5");
   c.set("replay_capacity", "999");
   c.set("seed", "42");
   c.set("output_dir", "/tmp/somewhere");
@@ -276,6 +230,7 @@ TEST(ConfigTrainer, SetParsesEveryField) {
   EXPECT_EQ(c.eval_episodes, 7);
   EXPECT_EQ(c.checkpoint_interval, 500);
   EXPECT_TRUE(c.checkpoint_replay_buffer);
+  EXPECT_EQ(c.checkpoint_keep, 5);
   EXPECT_EQ(c.replay_capacity, 999u);
   EXPECT_EQ(c.seed, 42u);
   EXPECT_EQ(c.output_dir, "/tmp/somewhere");
@@ -287,7 +242,8 @@ TEST(ConfigTrainer, SetParsesEveryField) {
   // to_yaml writes every field.
   const std::string yaml = c.to_yaml();
   for (const char* key : {"task", "total_steps", "random_steps", "updates_per_step", "eval_interval", "eval_episodes",
-                          "checkpoint_interval", "checkpoint_replay_buffer", "replay_capacity", "seed", "output_dir",
+                          "checkpoint_interval", "checkpoint_replay_buffer", "checkpoint_keep", "replay_capacity",
+                          "seed", "output_dir",
                           "progress_interval_s"}) {
     EXPECT_TRUE(contains(yaml, std::string(key) + ": ")) << key;
   }
@@ -304,7 +260,8 @@ TEST(ConfigTrainer, SetRefusesUnknownKeysAndBadValuesChangingNothing) {
       {"total_steps", "10x"},      {"total_steps", "1.5"},       {"random_steps", "-1"},
       {"updates_per_step", "0"},   {"eval_interval", "-3"},      {"eval_episodes", "0"},
       {"eval_episodes", "two"},    {"checkpoint_interval", "-1"}, {"checkpoint_replay_buffer", "maybe"},
-      {"checkpoint_replay_buffer", "1"}, {"replay_capacity", "0"}, {"seed", "-1"},
+      {"checkpoint_replay_buffer", "1"}, {"checkpoint_keep", "0"}, {"checkpoint_keep", "1001"},
+      {"checkpoint_keep", "2.5"},  {"replay_capacity", "0"}, {"seed", "-1"},
       {"seed", "x"},               {"progress_interval_s", "0"}, {"progress_interval_s", "-1"},
       {"progress_interval_s", "abc"}, {"progress_interval_s", "1s"},
   };
@@ -742,13 +699,64 @@ TEST(Checkpoint, WritesAreAtomic) {
   Rig c(small_config(), small_learner());
   c->load_checkpoint(path);
   EXPECT_EQ(c->step(), 150);
+}
 
-  // The container itself: round trip, and the CRC-32 check value.
-  const std::vector<uint8_t> payload = {1, 2, 3, 250, 0, 7};
-  write_checkpoint_file(dir.file("raw.bin"), payload);
-  EXPECT_EQ(read_checkpoint_file(dir.file("raw.bin")), payload);
-  const std::string check = "123456789";
-  EXPECT_EQ(crc32(reinterpret_cast<const uint8_t*>(check.data()), check.size()), 0xCBF43926u);
+// Periodic checkpoints keep checkpoint_keep generations; resuming takes the
+// newest that loads and says why the newer ones were refused.
+TEST(CheckpointGenerations, ResumeTakesTheNewestThatLoadsAndSaysWhy) {
+  TempDir dir;
+  TrainerConfig config = small_config(13);
+  config.total_steps = 500;
+  config.eval_interval = 0;
+  config.checkpoint_interval = 100;
+  config.checkpoint_keep = 3;
+  config.output_dir = dir.path();
+  Rig rig(config, small_learner());
+  ASSERT_EQ(rig->train(0), 500);
+  const std::string path = rig->default_checkpoint_path();
+  ASSERT_TRUE(fs::exists(path));
+  ASSERT_TRUE(fs::exists(path + ".1"));
+  ASSERT_TRUE(fs::exists(path + ".2"));
+  EXPECT_FALSE(fs::exists(path + ".3"));
+  EXPECT_TRUE(temp_files(dir.path()).empty());
+
+  config.output_dir = "";
+  Rig other(config, small_learner());
+  CheckpointChoice choice = other->load_latest_checkpoint(path);
+  EXPECT_EQ(choice.path, path);
+  EXPECT_TRUE(choice.refused.empty());
+  EXPECT_EQ(other->step(), 500);
+
+  // The newest damaged: the one before it, saying why.
+  std::vector<uint8_t> bytes = read_bytes(path);
+  bytes[bytes.size() / 2] ^= 0x01;
+  write_bytes(path, bytes);
+  choice = other->load_latest_checkpoint(path);
+  EXPECT_EQ(choice.path, path + ".1");
+  EXPECT_EQ(other->step(), 400);
+  ASSERT_EQ(choice.refused.size(), 1u);
+  EXPECT_TRUE(contains(choice.refused[0], path + "'")) << choice.refused[0];
+  EXPECT_TRUE(contains(choice.refused[0], "checksum")) << choice.refused[0];
+
+  // Two damaged: the third.
+  bytes = read_bytes(path + ".1");
+  write_bytes(path + ".1", std::vector<uint8_t>(bytes.begin(), bytes.begin() + 100));
+  choice = other->load_latest_checkpoint(path);
+  EXPECT_EQ(choice.path, path + ".2");
+  EXPECT_EQ(other->step(), 300);
+  ASSERT_EQ(choice.refused.size(), 2u);
+  EXPECT_TRUE(contains(choice.refused[1], path + ".1")) << choice.refused[1];
+
+  // All damaged: refused, listing each, and nothing changes.
+  write_bytes(path + ".2", {});
+  ASSERT_EQ(other->train(10), 10);
+  const std::vector<uint8_t> state = other->learner().save_state();
+  expect_throw_with<std::runtime_error>([&] { other->load_latest_checkpoint(path); },
+                                        {"no generation", path + "'", path + ".1", path + ".2", "checksum"});
+  EXPECT_EQ(other->step(), 310);
+  EXPECT_EQ(other->learner().save_state(), state);
+  expect_throw_with<std::runtime_error>([&] { other->load_latest_checkpoint(dir.file("nothing.bin")); },
+                                        {"no checkpoint", dir.file("nothing.bin")});
 }
 
 // A failed load changes nothing and training still works after it.

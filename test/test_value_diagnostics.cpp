@@ -23,6 +23,7 @@
 #include "opac/rl/value_diagnostics.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/random.hpp"
+#include "core_test_support.hpp"
 
 namespace opac {
 namespace {
@@ -198,24 +199,7 @@ TEST(Probe, UsesTheLearnersCriticsAndLeavesTheLearnerAlone) {
 }
 
 // ---------------------------------------------------------------------------
-class TempDir {
- public:
-  TempDir() {
-    std::string pattern = (fs::temp_directory_path() / "opac_test_values_XXXXXX").string();
-    std::vector<char> buf(pattern.begin(), pattern.end());
-    buf.push_back('\0');
-    if (::mkdtemp(buf.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = buf.data();
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
+using opac_test::TempDir;
 
 TrainerConfig short_run(int value_episodes, const std::string& dir) {
   TrainerConfig c;

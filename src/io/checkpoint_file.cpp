@@ -1,21 +1,26 @@
 #include "opac/io/checkpoint_file.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
-#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <mutex>
 #include <stdexcept>
 
 #include "opac/io/byte_stream.hpp"
+#include "opac/io/checkpoint_generations.hpp"
+#include "opac/io/durable_file.hpp"
 
 namespace opac {
 namespace {
 
 constexpr char kMagic[8] = {'O', 'P', 'A', 'C', 'C', 'K', 'P', 'T'};
+constexpr size_t kHeader = sizeof(kMagic) + sizeof(uint32_t) + sizeof(uint64_t);
 
 std::array<uint32_t, 256> make_crc_table() {
   std::array<uint32_t, 256> table{};
@@ -27,20 +32,46 @@ std::array<uint32_t, 256> make_crc_table() {
   return table;
 }
 
-std::string system_error(const std::string& what, const std::string& path) {
-  return what + " '" + path + "': " + std::strerror(errno);
+// The test hook (set_checkpoint_write_hook) and the commits of this process.
+std::mutex hook_mutex;
+CheckpointWriteHook write_hook;
+size_t hook_chunk_bytes = 0;
+std::mutex commit_mutex;
+
+void notify(const CheckpointWriteHook& hook, const char* stage, size_t written, size_t total) {
+  if (hook) hook(stage, written, total);
 }
 
-void write_all(int fd, const uint8_t* data, size_t size, const std::string& path) {
-  while (size > 0) {
-    const ssize_t n = ::write(fd, data, size);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      throw std::runtime_error(system_error("cannot write checkpoint", path));
+// Writes `bytes` to a new file `tmp` and fsyncs it; the errors name the
+// checkpoint `path` and the cause.
+void write_temporary(const std::string& tmp, const std::string& path, const std::vector<uint8_t>& bytes,
+                     const CheckpointWriteHook& hook, size_t chunk_bytes) {
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+  if (fd < 0) throw std::runtime_error(describe_errno("cannot create checkpoint", tmp));
+  try {
+    const size_t chunk = chunk_bytes > 0 ? chunk_bytes : bytes.size();
+    size_t done = 0;
+    while (done < bytes.size()) {
+      const ssize_t n = ::write(fd, bytes.data() + done, std::min(chunk, bytes.size() - done));
+      if (n < 0) {
+        if (errno == EINTR) continue;
+        throw std::runtime_error(describe_errno("cannot write checkpoint", path));
+      }
+      done += static_cast<size_t>(n);
+      notify(hook, "chunk", done, bytes.size());
     }
-    data += n;
-    size -= static_cast<size_t>(n);
+    if (::fsync(fd) != 0) throw std::runtime_error(describe_errno("cannot flush checkpoint", path));
+  } catch (...) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw;
   }
+  if (::close(fd) != 0) {
+    const std::string message = describe_errno("cannot close checkpoint", path);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(message);
+  }
+  notify(hook, "synced", bytes.size(), bytes.size());
 }
 
 }  // namespace
@@ -52,68 +83,91 @@ uint32_t crc32(const uint8_t* data, size_t size) {
   return c ^ 0xFFFFFFFFu;
 }
 
-void write_checkpoint_file(const std::string& path, const std::vector<uint8_t>& payload) {
-  if (path.empty()) throw std::runtime_error("checkpoint path is empty");
+std::vector<uint8_t> seal_checkpoint(const std::vector<uint8_t>& payload) {
   ByteWriter out;
   out.put_bytes(kMagic, sizeof(kMagic));
   out.put<uint32_t>(kCheckpointVersion);
   out.put<uint64_t>(payload.size());
   out.put_bytes(payload.data(), payload.size());
   out.put<uint32_t>(crc32(out.bytes().data(), out.bytes().size()));
-  const std::vector<uint8_t>& bytes = out.bytes();
-
-  // A name of its own for every write, so that concurrent saves to one path
-  // (service threads, periodic checkpoints) never share a temporary file.
-  static std::atomic<uint64_t> counter{0};
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter.fetch_add(1));
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error(system_error("cannot create checkpoint", tmp));
-  try {
-    write_all(fd, bytes.data(), bytes.size(), tmp);
-    if (::fsync(fd) != 0) throw std::runtime_error(system_error("cannot flush checkpoint", tmp));
-  } catch (...) {
-    ::close(fd);
-    ::unlink(tmp.c_str());
-    throw;
-  }
-  if (::close(fd) != 0) {
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(system_error("cannot close checkpoint", tmp));
-  }
-  if (::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string message = system_error("cannot move checkpoint into place at", path);
-    ::unlink(tmp.c_str());
-    throw std::runtime_error(message);
-  }
+  return out.take();
 }
 
-std::vector<uint8_t> read_checkpoint_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(system_error("cannot open checkpoint", path));
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw std::runtime_error(system_error("cannot read checkpoint", path));
-  const size_t header = sizeof(kMagic) + sizeof(uint32_t) + sizeof(uint64_t);
-  if (bytes.size() < header + sizeof(uint32_t) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
-    throw std::runtime_error("'" + path + "' is not an opac checkpoint");
+std::vector<uint8_t> unseal_checkpoint(const std::vector<uint8_t>& bytes, const std::string& name) {
+  if (bytes.size() < kHeader + sizeof(uint32_t) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0) {
+    throw std::runtime_error("'" + name + "' is not an opac checkpoint");
   }
   ByteReader r(bytes);
   char magic[sizeof(kMagic)];
   r.get_bytes(magic, sizeof(magic));
   const auto version = r.get<uint32_t>();
   if (version != kCheckpointVersion) {
-    throw std::runtime_error("checkpoint '" + path + "' has format version " + std::to_string(version) +
+    throw std::runtime_error("checkpoint '" + name + "' has format version " + std::to_string(version) +
                              ", this build reads version " + std::to_string(kCheckpointVersion));
   }
   const auto size = r.get<uint64_t>();
-  if (size != bytes.size() - header - sizeof(uint32_t)) {
-    throw std::runtime_error("checkpoint '" + path + "' is truncated or has trailing bytes");
+  if (size != bytes.size() - kHeader - sizeof(uint32_t)) {
+    throw std::runtime_error("checkpoint '" + name + "' is truncated or has trailing bytes");
   }
   uint32_t stored;
   std::memcpy(&stored, bytes.data() + bytes.size() - sizeof(uint32_t), sizeof(uint32_t));
   if (stored != crc32(bytes.data(), bytes.size() - sizeof(uint32_t))) {
-    throw std::runtime_error("checkpoint '" + path + "' is corrupt (checksum mismatch)");
+    throw std::runtime_error("checkpoint '" + name + "' is corrupt (checksum mismatch)");
   }
-  return std::vector<uint8_t>(bytes.begin() + header, bytes.end() - sizeof(uint32_t));
+  return std::vector<uint8_t>(bytes.begin() + kHeader, bytes.end() - sizeof(uint32_t));
+}
+
+void write_checkpoint_file(const std::string& path, const std::vector<uint8_t>& payload, int keep) {
+  if (path.empty()) throw std::runtime_error("checkpoint path is empty");
+  if (keep < 1) throw std::invalid_argument("write_checkpoint_file: keep must be at least 1");
+  struct stat st;
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    throw std::runtime_error("cannot write checkpoint '" + path + "': it exists and is not a regular file");
+  }
+  CheckpointWriteHook hook;
+  size_t chunk_bytes;
+  {
+    std::lock_guard<std::mutex> lock(hook_mutex);
+    hook = write_hook;
+    chunk_bytes = hook_chunk_bytes;
+  }
+  const std::vector<uint8_t> bytes = seal_checkpoint(payload);
+  remove_dead_writers_temporaries(path);
+  // A name of its own for every write, so that concurrent saves to one path
+  // (service threads, periodic checkpoints) never share a temporary file.
+  const std::string tmp = temporary_path_for(path);
+  write_temporary(tmp, path, bytes, hook, chunk_bytes);
+  // From here on the new checkpoint is complete on disk; commits to the
+  // same path follow one another.
+  std::lock_guard<std::mutex> lock(commit_mutex);
+  try {
+    make_room_for_generation(path, keep);
+  } catch (...) {
+    ::unlink(tmp.c_str());
+    throw;
+  }
+  notify(hook, "rotated", bytes.size(), bytes.size());
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const std::string message = describe_errno("cannot move checkpoint into place at", path);
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(message);
+  }
+  sync_folder_of(path);
+  notify(hook, "renamed", bytes.size(), bytes.size());
+}
+
+std::vector<uint8_t> read_checkpoint_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(describe_errno("cannot open checkpoint", path));
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw std::runtime_error(describe_errno("cannot read checkpoint", path));
+  return unseal_checkpoint(bytes, path);
+}
+
+void set_checkpoint_write_hook(CheckpointWriteHook hook, size_t chunk_bytes) {
+  std::lock_guard<std::mutex> lock(hook_mutex);
+  write_hook = std::move(hook);
+  hook_chunk_bytes = chunk_bytes;
 }
 
 }  // namespace opac

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "opac/io/checkpoint_file.hpp"
+#include "opac/io/checkpoint_generations.hpp"
 #include "opac/rl/run_state.hpp"
 #include "opac/util/code_version.hpp"
 #include "opac/util/printable.hpp"
@@ -401,7 +402,25 @@ void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffe
     std::lock_guard<std::mutex> lock(state_mutex_);
     bytes = encode_run_state(run_state(include_replay_buffer));
   }
-  write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes);
+  write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes, config_.checkpoint_keep);
+}
+
+CheckpointChoice Trainer::load_latest_checkpoint(const std::string& path) {
+  const std::vector<std::string> candidates = existing_generations(path);
+  if (candidates.empty()) throw std::runtime_error("no checkpoint at '" + path + "' (nor older generations of it)");
+  CheckpointChoice choice;
+  for (const std::string& candidate : candidates) {
+    try {
+      load_checkpoint(candidate);
+      choice.path = candidate;
+      return choice;
+    } catch (const std::runtime_error& e) {
+      choice.refused.push_back(e.what());
+    }
+  }
+  std::string message = "no generation of checkpoint '" + path + "' loads:";
+  for (const std::string& why : choice.refused) message += "\n  " + why;
+  throw std::runtime_error(message);
 }
 
 void Trainer::load_checkpoint(const std::string& path) {

@@ -23,6 +23,8 @@ void TrainerConfig::validate() const {
   require(value_episodes >= 0, "value_episodes", "must be >= 0 (0 = no value diagnostics)");
   require(value_horizon >= 1, "value_horizon", "must be at least 1");
   require(checkpoint_interval >= 0, "checkpoint_interval", "must be >= 0 (0 = never)");
+  require(checkpoint_keep >= 1 && checkpoint_keep <= kMaxCheckpointKeep, "checkpoint_keep",
+          "must be in [1, " + std::to_string(kMaxCheckpointKeep) + "], got " + std::to_string(checkpoint_keep));
   require(replay_capacity > 0, "replay_capacity", "must be positive");
   require(std::isfinite(progress_interval_s) && progress_interval_s > 0, "progress_interval_s", "must be positive");
 }
@@ -39,6 +41,7 @@ std::string TrainerConfig::to_yaml() const {
   o << "value_horizon: " << value_horizon << "\n";
   o << "checkpoint_interval: " << checkpoint_interval << "\n";
   o << "checkpoint_replay_buffer: " << (checkpoint_replay_buffer ? "true" : "false") << "\n";
+  o << "checkpoint_keep: " << checkpoint_keep << "\n";
   o << "replay_capacity: " << replay_capacity << "\n";
   o << "seed: " << seed << "\n";
   o << "output_dir: \"" << output_dir << "\"\n";
@@ -82,6 +85,8 @@ void TrainerConfig::set(const std::string& key, const std::string& value) {
   } else if (key == "checkpoint_replay_buffer") {
     if (value != "true" && value != "false") throw std::invalid_argument("trainer config: " + key + " must be true or false");
     checkpoint_replay_buffer = value == "true";
+  } else if (key == "checkpoint_keep") {
+    checkpoint_keep = static_cast<int>(integer(1, kMaxCheckpointKeep));
   } else if (key == "replay_capacity") {
     replay_capacity = static_cast<size_t>(integer(1));
   } else if (key == "seed") {

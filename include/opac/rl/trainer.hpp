@@ -60,6 +60,12 @@ struct TrainerProgress {
   bool training = false;
 };
 
+// What load_latest_checkpoint loaded.
+struct CheckpointChoice {
+  std::string path;                  // the generation loaded
+  std::vector<std::string> refused;  // each newer generation's refusal, newest first
+};
+
 class Trainer {
  public:
   // `train_env` and `eval_env` must outlive the trainer and be distinct.
@@ -81,14 +87,21 @@ class Trainer {
   EvaluationResult evaluate(int episodes);
 
   // Checkpoint of the whole training state (learner, counters, generator,
-  // optionally the replay buffer), written atomically. Throws on failure,
-  // leaving any previous file intact.
+  // optionally the replay buffer), written atomically and durably, keeping
+  // the checkpoint_keep - 1 generations before it (path.1, path.2, ...; see
+  // io/checkpoint_generations.hpp). Throws on failure, leaving the previous
+  // files intact.
   void save_checkpoint(const std::string& path, bool include_replay_buffer);
   // Loads a checkpoint; throws std::runtime_error, changing nothing, for a
   // missing or damaged file or one of another task, preset or network size.
   // Without a stored replay buffer, learning resumes after refilling the
   // buffer with random_steps steps of the loaded policy.
   void load_checkpoint(const std::string& path);
+  // Loads the newest generation of `path` that loads: path, else path.1,
+  // path.2, ... Returns the file loaded and why each newer one was refused.
+  // Throws std::runtime_error, changing nothing, if none exists or none
+  // loads (the message lists every refusal).
+  CheckpointChoice load_latest_checkpoint(const std::string& path);
   // Default checkpoint path: <output_dir>/checkpoint.bin (or ./checkpoint.bin).
   std::string default_checkpoint_path() const;
 

@@ -11,6 +11,8 @@
 namespace opac {
 
 struct TrainerConfig {
+  static constexpr int kMaxCheckpointKeep = 1000;
+
   std::string task;                   // recorded in checkpoints, checked on load
   int64_t total_steps = 1000000;      // environment steps of a whole run
   int64_t random_steps = 10000;       // uniform random actions before learning
@@ -21,6 +23,7 @@ struct TrainerConfig {
   int value_horizon = 300;            // truncated episodes: states this far before the cut
   int64_t checkpoint_interval = 0;    // 0: no periodic checkpoints
   bool checkpoint_replay_buffer = false;
+  int checkpoint_keep = 3;            // checkpoint generations kept: path, path.1, ... path.<keep-1>
   size_t replay_capacity = ReplayBuffer::kDefaultCapacity;
   uint64_t seed = 0;                  // environment seeds, random actions, replay sampling
   std::string output_dir;             // "": write no files
