@@ -138,6 +138,7 @@ if(CATKIN_ENABLE_TESTING)
     test_learner_threads
     test_trainer
     test_checkpoint_files
+    test_trainer_stops
     test_value_diagnostics
     test_tasks
   )

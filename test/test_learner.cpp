@@ -797,6 +797,74 @@ TEST_P(PerPreset, LoadStateRefusesNonFiniteValuesNamingTheNetwork) {
 }
 
 // ---------------------------------------------------------------------------
+// (d2) Divergence: a step that meets a NaN or an infinity is not taken.
+// ---------------------------------------------------------------------------
+
+// The parameters of every network, concatenated.
+std::vector<float> all_parameters(const Learner& learner) {
+  std::vector<float> all;
+  for (const Mlp<float>* net : learner.networks()) {
+    all.insert(all.end(), net->parameters().data(), net->parameters().data() + net->parameters().size());
+  }
+  return all;
+}
+
+// Rewards of 1e38 (finite in float, but their squared errors are not): the
+// first update stops in the critic loss, naming a critic, and no network moves.
+TEST_P(PerPreset, HugeRewardsStopTheUpdateInTheCriticLossTouchingNoNetwork) {
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    LearnerConfig config = small_config(GetParam());
+    config.threads = threads;
+    Learner learner(config);
+    ReplayBuffer sane = make_buffer(8);
+    train(learner, sane, 3);
+    ReplayBuffer huge(kObs, kAct, 100, 3);
+    const std::vector<float> s(kObs, 0.1f), a(kAct, 0.2f);
+    for (int i = 0; i < 100; ++i) huge.add(s.data(), a.data(), 1e38f, s.data(), false, false);
+    Batch<float> batch;
+    huge.sample(kBatch, batch);
+    const std::vector<float> before = all_parameters(learner);
+    try {
+      learner.update(batch);
+      ADD_FAILURE() << "no divergence";
+    } catch (const DivergenceError& e) {
+      EXPECT_EQ(e.network(), "critic 1") << e.what();
+      EXPECT_NE(std::string(e.what()).find("critic 1: its loss is +inf"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(all_parameters(learner), before);
+    EXPECT_EQ(learner.num_updates(), 3);
+  }
+}
+
+// An absurd actor learning rate: the actor's parameters reach 1e30 in its
+// first step, its outputs overflow after, and the update that meets them
+// names the actor (or its target) before anything becomes NaN.
+TEST(Divergence, AbsurdActorLearningRateNamesTheActor) {
+  for (const std::string preset : {"opac_mean", "sac"}) {
+    SCOPED_TRACE(preset);
+    LearnerConfig config = small_config(preset);
+    config.actor_lr = 1e30;
+    Learner learner(config);
+    ReplayBuffer buf = make_buffer(8);
+    Batch<float> batch;
+    std::string network, message;
+    int updates = 0;
+    for (; updates < 20 && network.empty(); ++updates) {
+      buf.sample(kBatch, batch);
+      try {
+        learner.update(batch);
+      } catch (const DivergenceError& e) {
+        network = e.network();
+        message = e.what();
+      }
+    }
+    EXPECT_TRUE(network == "actor" || network == "actor target") << message;
+    for (float x : all_parameters(learner)) ASSERT_TRUE(std::isfinite(x)) << message;
+  }
+}
+
+// ---------------------------------------------------------------------------
 // (e) No allocation in a steady update step.
 // ---------------------------------------------------------------------------
 

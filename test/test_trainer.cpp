@@ -39,6 +39,7 @@
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/code_version.hpp"
 #include "core_test_support.hpp"
+#include "trainer_rig.hpp"
 
 namespace opac {
 namespace {
@@ -50,8 +51,10 @@ using opac_test::read_bytes;
 using opac_test::temp_files;
 using opac_test::TempDir;
 using opac_test::write_bytes;
-
-constexpr int kEpisodeLimit = 200;  // short episodes keep the evaluations cheap
+using opac_test::kEpisodeLimit;
+using opac_test::Rig;
+using opac_test::small_config;
+using opac_test::small_learner;
 
 // ---------------------------------------------------------------------------
 // Helpers
@@ -77,45 +80,6 @@ std::vector<std::string> split(const std::string& s, char sep) {
   for (std::string item; std::getline(in, item, sep);) parts.push_back(item);
   return parts;
 }
-
-TrainerConfig small_config(uint64_t seed = 7) {
-  TrainerConfig c;
-  c.total_steps = 600;
-  c.random_steps = 100;
-  c.updates_per_step = 1;
-  c.eval_interval = 200;
-  c.eval_episodes = 3;
-  c.checkpoint_interval = 0;
-  c.replay_capacity = 5000;
-  c.seed = seed;
-  c.progress_interval_s = 1e9;  // only the forced report at the end of train()
-  return c;
-}
-
-LearnerConfig small_learner(const std::string& task = "inverted_pendulum", const std::string& preset = "opac_mean",
-                            std::vector<int> hidden = {32, 32}) {
-  auto env = make_task(task, "", kEpisodeLimit);
-  LearnerConfig c = LearnerConfig::preset_config(preset, env->info().obs_dim, env->info().act_dim);
-  c.hidden = std::move(hidden);
-  c.batch_size = 32;
-  c.threads = 1;
-  return c;
-}
-
-// Two environments of one task and a trainer on them; the environments
-// outlive the trainer (members are destroyed in reverse order).
-struct Rig {
-  std::unique_ptr<MujocoTask> train_env;
-  std::unique_ptr<MujocoTask> eval_env;
-  std::unique_ptr<Trainer> trainer;
-
-  Rig(const TrainerConfig& config, const LearnerConfig& learner, const std::string& task = "inverted_pendulum")
-      : train_env(make_task(task, "", kEpisodeLimit)), eval_env(make_task(task, "", kEpisodeLimit)) {
-    trainer = std::make_unique<Trainer>(config, learner, *train_env, *eval_env);
-  }
-  Trainer& operator*() { return *trainer; }
-  Trainer* operator->() { return trainer.get(); }
-};
 
 void expect_same_evaluation(const EvaluationResult& a, const EvaluationResult& b) {
   EXPECT_EQ(a.step, b.step);

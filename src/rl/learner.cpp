@@ -6,6 +6,7 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/util/blas_threads.hpp"
+#include "opac/util/finite.hpp"
 #include "opac/util/printable.hpp"
 
 namespace opac {
@@ -117,6 +118,7 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
     slice_critic_loss(slices_[i], scale);
   };
   team_->run(critic_pass);
+  check_critic_pass();
   critic_step();
   for (const auto& s : slices_) {
     stats.critic_loss += s.critic_loss;
@@ -127,6 +129,7 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
   if (policy_step) {
     auto actor_pass = [this, scale](int i) { slice_actor_loss(slices_[i], scale); };
     team_->run(actor_pass);
+    check_actor_pass();
     actor_step();
     if (config_.entropy) temperature_step();
     update_target_networks();
@@ -247,11 +250,58 @@ void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
 }
 
 template <typename T>
+void BasicLearner<T>::check_critic_pass() const {
+  const T alpha_value = alpha();
+  for (const auto& s : slices_) {
+    if (!s.y.allFinite()) {
+      if (!std::isfinite(alpha_value)) throw DivergenceError("log_alpha", "its temperature is " + non_finite_name(alpha_value));
+      if (!s.target_action.allFinite() || !s.target_log_prob.allFinite()) {
+        throw DivergenceError(config_.actor_target ? "actor target" : "actor", "its action at s' is not finite");
+      }
+      for (int i = 0; i < critics_.size(); ++i) {
+        if (!s.target_q.row(i).allFinite()) {
+          throw DivergenceError("target critic " + std::to_string(i + 1), "its value at (s', a') is not finite");
+        }
+      }
+      throw DivergenceError("target", "y is not finite");
+    }
+    if (!std::isfinite(s.critic_loss)) {
+      for (int i = 0; i < critics_.size(); ++i) {
+        const T loss = (s.critics.loss_tapes[i].output() - s.y).squaredNorm();
+        if (!std::isfinite(loss)) {
+          throw DivergenceError("critic " + std::to_string(i + 1), "its loss is " + non_finite_name(loss));
+        }
+      }
+      throw DivergenceError("critics", "their loss is " + non_finite_name(s.critic_loss));
+    }
+  }
+}
+
+template <typename T>
+void BasicLearner<T>::check_actor_pass() const {
+  for (const auto& s : slices_) {
+    if (std::isfinite(s.actor_loss)) continue;
+    // The critics' values of the policy's actions, then the actor itself.
+    for (Eigen::Index i = 0; i < s.policy_q.rows(); ++i) {
+      if (!s.policy_q.row(i).allFinite()) {
+        throw DivergenceError("critic " + std::to_string(i + 1), "its value at (s, pi(s)) is not finite");
+      }
+    }
+    throw DivergenceError("actor", "its loss is " + non_finite_name(s.actor_loss));
+  }
+}
+
+template <typename T>
 void BasicLearner<T>::critic_step() {
   for (int i = 0; i < critics_.size(); ++i) {
     VectorT<T>& g = critics_.critic(i).gradients();
     g = slices_[0].critics.gradients[i];
     for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].critics.gradients[i];
+    // A finite squared norm: every gradient is finite and so is Adam's
+    // second moment of it.
+    if (!std::isfinite(g.squaredNorm())) {
+      throw DivergenceError("critic " + std::to_string(i + 1), "its gradient is not finite");
+    }
     critic_optimizers_[i].step(critics_.critic(i).parameters(), g);
   }
 }
@@ -268,13 +318,19 @@ void BasicLearner<T>::actor_step() {
     log_prob_.middleCols(slices_[k].begin, slices_[k].log_prob.cols()) = slices_[k].log_prob;
   }
   last_mean_log_prob_ = log_prob_.mean();
+  if (!std::isfinite(g.squaredNorm())) throw DivergenceError("actor", "its gradient is not finite");
   actor_optimizer_.step(actor_network().parameters(), g);
 }
 
 template <typename T>
 void BasicLearner<T>::temperature_step() {
   temperature_loss_and_gradient(log_prob_, &d_log_alpha_(0));
+  if (!std::isfinite(d_log_alpha_(0))) throw DivergenceError("log_alpha", "its gradient is not finite");
   alpha_optimizer_.step(log_alpha_, d_log_alpha_);
+  if (!std::isfinite(alpha())) {
+    throw DivergenceError("log_alpha", "it reached " + std::to_string(log_alpha_(0)) + ", a temperature of " +
+                                           non_finite_name(alpha()));
+  }
 }
 
 template <typename T>
@@ -391,6 +447,27 @@ std::vector<std::string> BasicLearner<T>::network_names() const {
   names.push_back("actor");
   if (config_.actor_target) names.push_back("actor target");
   return names;
+}
+
+template <typename T>
+std::string BasicLearner<T>::non_finite_part() const {
+  auto finite = [](const VectorT<T>& v) { return v.allFinite(); };
+  const std::vector<const Mlp<T>*> nets = networks();
+  const std::vector<std::string> names = network_names();
+  for (size_t k = 0; k < nets.size(); ++k) {
+    if (!finite(nets[k]->parameters())) return names[k];
+  }
+  for (size_t i = 0; i < critic_optimizers_.size(); ++i) {
+    if (!finite(critic_optimizers_[i].first_moment()) || !finite(critic_optimizers_[i].second_moment())) {
+      return names[i] + " optimiser";
+    }
+  }
+  if (!finite(actor_optimizer_.first_moment()) || !finite(actor_optimizer_.second_moment())) return "actor optimiser";
+  if (!std::isfinite(log_alpha_(0)) || !std::isfinite(alpha()) || !finite(alpha_optimizer_.first_moment()) ||
+      !finite(alpha_optimizer_.second_moment())) {
+    return "log_alpha";
+  }
+  return "";
 }
 
 template <typename T>

@@ -10,6 +10,7 @@
 #include "opac/io/checkpoint_generations.hpp"
 #include "opac/rl/run_state.hpp"
 #include "opac/util/code_version.hpp"
+#include "opac/util/finite.hpp"
 #include "opac/util/printable.hpp"
 
 namespace opac {
@@ -45,6 +46,20 @@ const TrainerConfig& validated(const TrainerConfig& c) {
 }
 
 }  // namespace
+
+const char* to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::kNone:
+      return "none";
+    case StopReason::kReachedTarget:
+      return "reached target";
+    case StopReason::kStopRequested:
+      return "stop requested";
+    case StopReason::kDiverged:
+      return "diverged";
+  }
+  return "?";
+}
 
 // ---- Trainer ---------------------------------------------------------------
 Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_config, Environment& train_env,
@@ -109,6 +124,7 @@ int64_t Trainer::train(int64_t steps) {
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     if (training_.load()) throw std::logic_error("a training run is already going on");
+    if (diverged_) throw std::logic_error(divergence_ + "; load a checkpoint to go on");
     if (step_ >= config_.total_steps) {
       throw std::logic_error("training is complete: step " + std::to_string(step_) + " of total_steps " +
                              std::to_string(config_.total_steps));
@@ -116,44 +132,133 @@ int64_t Trainer::train(int64_t steps) {
     start = step_;
     target_step_ = steps == 0 ? config_.total_steps : std::min(config_.total_steps, step_ + steps);
     training_.store(true);
-    stop_.store(false);
+    stop_reason_ = StopReason::kNone;
     last_report_ = std::chrono::steady_clock::now();
     last_report_step_ = step_;
     last_report_updates_ = updates_;
   }
+  // Whatever ends this call, it is no longer training, and the stop request
+  // it answered is used up.
   struct Done {
-    std::atomic<bool>& flag;
-    ~Done() { flag.store(false); }
-  } done{training_};
+    std::atomic<bool>& training;
+    std::atomic<bool>& stop;
+    ~Done() {
+      training.store(false);
+      stop.store(false);
+    }
+  } done{training_, stop_};
   open_logs();
+  // A run resumed from a checkpoint taken before its step's evaluation
+  // (a stop during it) evaluates first.
+  if (evaluation_due(step())) periodic_evaluation(step());
 
   for (;;) {
     int64_t now;
     {
       std::lock_guard<std::mutex> lock(state_mutex_);
-      if (stop_.load() || step_ >= target_step_) break;
-      training_step();
+      if (stop_.load()) {
+        stop_reason_ = StopReason::kStopRequested;
+        break;
+      }
+      if (step_ >= target_step_) {
+        stop_reason_ = StopReason::kReachedTarget;
+        break;
+      }
+      try {
+        training_step();
+      } catch (const DivergenceError& e) {
+        mark_diverged(e.what());
+        break;
+      }
       now = step_;
     }
-    if (config_.eval_interval > 0 && now % config_.eval_interval == 0) {
-      std::unique_ptr<Policy> policy;
-      std::unique_ptr<ValueProbe> probe;
-      {
-        std::lock_guard<std::mutex> lock(state_mutex_);
-        policy = std::make_unique<Policy>(learner_.policy_snapshot());
-        if (config_.value_episodes > 0) probe = std::make_unique<ValueProbe>(learner_);
-      }
-      record_evaluation(run_evaluation(*policy, config_.eval_episodes, now));
-      if (probe) record_values(measure_values_at(std::move(probe), now));
-    }
-    if (config_.checkpoint_interval > 0 && now % config_.checkpoint_interval == 0) {
-      save_checkpoint(default_checkpoint_path(), config_.checkpoint_replay_buffer);
-    }
+    if (evaluation_due(now)) periodic_evaluation(now);
+    if (config_.checkpoint_interval > 0 && now % config_.checkpoint_interval == 0) periodic_checkpoint();
+    if (diverged()) break;
     report_progress(false);
   }
   training_.store(false);
   report_progress(true);
   return step() - start;
+}
+
+bool Trainer::evaluation_due(int64_t step) const {
+  if (config_.eval_interval <= 0 || step <= 0 || step % config_.eval_interval != 0) return false;
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return evaluations_.empty() || evaluations_.back().step != step;
+}
+
+void Trainer::periodic_evaluation(int64_t now) {
+  std::unique_ptr<Policy> policy;
+  std::unique_ptr<ValueProbe> probe;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    policy = std::make_unique<Policy>(learner_.policy_snapshot());
+    if (config_.value_episodes > 0) probe = std::make_unique<ValueProbe>(learner_);
+  }
+  // A stop request abandons the evaluation (the next session runs it).
+  std::optional<EvaluationResult> result;
+  try {
+    result = run_evaluation(*policy, config_.eval_episodes, now, &stop_);
+  } catch (const DivergenceError& e) {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    mark_diverged(e.what());
+    return;
+  }
+  if (!result) return;
+  record_evaluation(*result);
+  if (probe && !stop_.load()) record_values(measure_values_at(std::move(probe), now));
+}
+
+void Trainer::periodic_checkpoint() {
+  try {
+    save_run_checkpoint();
+  } catch (const std::exception&) {
+    // Recorded in progress() and told to the checkpoint callback; the next
+    // interval tries again. A diverged state is not saved, and training
+    // ends on it in train().
+  }
+}
+
+void Trainer::mark_diverged(const std::string& what) {
+  diverged_ = true;
+  divergence_ = "training diverged at step " + std::to_string(step_) + ": " + what;
+  stop_reason_ = StopReason::kDiverged;
+}
+
+bool Trainer::diverged() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return diverged_;
+}
+
+void Trainer::save_run_checkpoint() {
+  const std::string path = default_checkpoint_path();
+  int64_t at;
+  std::function<void(const CheckpointReport&)> callback;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    at = step_;
+    callback = checkpoint_callback_;
+  }
+  CheckpointReport report{at, path, ""};
+  try {
+    if (!config_.output_dir.empty()) std::filesystem::create_directories(config_.output_dir);
+    save_checkpoint(path, config_.checkpoint_replay_buffer);
+  } catch (const std::exception& e) {
+    report.error = e.what();
+  }
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    last_checkpoint_error_ = report.error;
+    if (report.error.empty()) last_checkpoint_step_ = at;
+  }
+  if (callback) callback(report);
+  if (!report.error.empty()) throw std::runtime_error(report.error);
+}
+
+void Trainer::set_checkpoint_callback(std::function<void(const CheckpointReport&)> callback) {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  checkpoint_callback_ = std::move(callback);
 }
 
 void Trainer::start_episode() {
@@ -172,6 +277,9 @@ void Trainer::training_step() {
     for (int k = 0; k < act_dim; ++k) action_f_[k] = static_cast<float>(rng_.uniform(-1.0, 1.0));
   } else {
     learner_.act(obs_f_.data(), action_f_.data(), false);
+    if (first_non_finite(action_f_.data(), action_f_.size()) < action_f_.size()) {
+      throw DivergenceError("actor", "its action is not finite");
+    }
   }
   for (int k = 0; k < act_dim; ++k) action_[k] = action_f_[k];
 
@@ -217,7 +325,7 @@ EvaluationResult Trainer::evaluate(int episodes) {
     policy = std::make_unique<Policy>(learner_.policy_snapshot());
     at = step_;
   }
-  EvaluationResult result = run_evaluation(*policy, episodes, at);
+  EvaluationResult result = *run_evaluation(*policy, episodes, at, nullptr);
   std::function<void(const EvaluationResult&)> callback;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
@@ -227,7 +335,8 @@ EvaluationResult Trainer::evaluate(int episodes) {
   return result;
 }
 
-EvaluationResult Trainer::run_evaluation(Policy policy, int episodes, int64_t step) {
+std::optional<EvaluationResult> Trainer::run_evaluation(Policy policy, int episodes, int64_t step,
+                                                       const std::atomic<bool>* abort) {
   std::lock_guard<std::mutex> lock(eval_mutex_);
   std::vector<double> returns;
   std::vector<int> lengths;
@@ -237,7 +346,11 @@ EvaluationResult Trainer::run_evaluation(Policy policy, int episodes, int64_t st
     double total = 0;
     int length = 0;
     for (;;) {
+      if (abort != nullptr && abort->load()) return std::nullopt;
       policy.act(obs, action);
+      if (first_non_finite(action.data(), action.size()) < action.size()) {
+        throw DivergenceError("actor", "its evaluation action is not finite");
+      }
       const StepResult r = eval_env_.step(action);
       total += r.reward;
       ++length;
@@ -351,6 +464,11 @@ TrainerProgress Trainer::progress() const {
   p.eta_s = env_rate_ > 0 ? static_cast<double>(p.target_step - step_) / env_rate_ : 0.0;
   p.wall_s = wall_seconds();
   p.training = training_.load();
+  p.stop_reason = stop_reason_;
+  p.last_checkpoint_step = last_checkpoint_step_;
+  p.last_checkpoint_error = last_checkpoint_error_;
+  p.diverged = diverged_;
+  p.divergence = divergence_;
   return p;
 }
 
@@ -400,6 +518,15 @@ void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffe
   std::vector<uint8_t> bytes;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
+    if (!diverged_) {
+      // The state load_checkpoint would refuse is never written.
+      const std::string part = learner_.non_finite_part();
+      if (!part.empty()) mark_diverged(part + ": it holds a non-finite value");
+    }
+    if (diverged_) {
+      throw std::logic_error("cannot save a checkpoint of a diverged state (" + divergence_ +
+                             "); the last good checkpoint is kept");
+    }
     bytes = encode_run_state(run_state(include_replay_buffer));
   }
   write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes, config_.checkpoint_keep);
@@ -464,6 +591,8 @@ void Trainer::load_checkpoint(const std::string& path) {
   evaluations_ = std::move(s.evaluations);
   value_rows_.clear();
   episode_open_ = false;
+  diverged_ = false;
+  divergence_.clear();
 }
 
 }  // namespace opac

@@ -27,6 +27,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,22 @@ namespace opac {
 
 class ByteWriter;
 class ByteReader;
+
+// Thrown by update() when a value of the step is NaN or infinite (a target,
+// a loss, a gradient, the temperature): network() names where it arose
+// ("critic 2", "target critic 1", "actor", "actor target", "log_alpha",
+// "critics" or "target"), what() is "<network>: <what happened>". The step
+// that would have applied it is not taken, so the networks stay finite;
+// the learner is then mid-update and only fit to be looked at or reloaded.
+class DivergenceError : public std::runtime_error {
+ public:
+  DivergenceError(const std::string& network, const std::string& what)
+      : std::runtime_error(network + ": " + what), network_(network) {}
+  const std::string& network() const { return network_; }
+
+ private:
+  std::string network_;
+};
 
 template <typename T>
 struct UpdateStats {
@@ -81,7 +98,9 @@ class BasicLearner {
 
   const LearnerConfig& config() const { return config_; }
 
-  // One gradient step on a batch of config.batch_size transitions.
+  // One gradient step on a batch of config.batch_size transitions. Throws
+  // DivergenceError, before the step that would apply it, when the step
+  // meets a non-finite value.
   UpdateStats<T> update(const Batch<T>& batch);
 
   // Action in [-1, 1]^act_dim for one observation. Deterministic: tanh(mean)
@@ -125,6 +144,10 @@ class BasicLearner {
   // Their names in the same order, as messages give them: "critic 1" ...
   // "critic N", "target critic 1" ..., "actor", "actor target".
   std::vector<std::string> network_names() const;
+  // The first part of the state holding a NaN or an infinity: a network's
+  // name, "<network> optimiser" (its Adam moments), or "log_alpha" (also for
+  // a temperature that overflows); "" if every value is finite.
+  std::string non_finite_part() const;
 
   // The whole learner state (networks, optimiser moments and step counts,
   // log-alpha, update counter, generator) as bytes, and back. load_state
@@ -147,6 +170,12 @@ class BasicLearner {
   void slice_actor_loss(LearnerSlice<T>& s, T scale) const;
   // Cuts batch and noise into the slices.
   void scatter(const Batch<T>& batch);
+  // Throws DivergenceError naming the source of a non-finite target or
+  // critic loss in the slices.
+  void check_critic_pass() const;
+  // The same for a non-finite actor loss: a critic's value of the policy's
+  // actions, or the actor.
+  void check_actor_pass() const;
   void critic_step();
   void actor_step();
   void temperature_step();

@@ -24,6 +24,7 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,22 @@
 #include "opac/util/random.hpp"
 
 namespace opac {
+
+// Why the last train() call ended.
+enum class StopReason {
+  kNone,           // no train() call has ended yet (or one is running)
+  kReachedTarget,  // its steps are done
+  kStopRequested,  // request_stop()
+  kDiverged,       // a NaN or an infinity in a loss, a gradient or the parameters
+};
+const char* to_string(StopReason reason);
+
+// The outcome of one run checkpoint (save_run_checkpoint, periodic ones).
+struct CheckpointReport {
+  int64_t step = 0;
+  std::string path;
+  std::string error;  // "": written
+};
 
 struct TrainerProgress {
   int64_t step = 0;
@@ -58,6 +75,11 @@ struct TrainerProgress {
   double eta_s = 0;
   double wall_s = 0;
   bool training = false;
+  StopReason stop_reason = StopReason::kNone;  // of the last train() call
+  int64_t last_checkpoint_step = -1;           // of the last run checkpoint written (-1: none yet)
+  std::string last_checkpoint_error;           // why the last run checkpoint failed ("": it did not)
+  bool diverged = false;                       // training stopped on a non-finite value
+  std::string divergence;                      // "training diverged at step S: <network>: <what>"
 };
 
 // What load_latest_checkpoint loaded.
@@ -76,11 +98,32 @@ class Trainer {
   Trainer& operator=(const Trainer&) = delete;
 
   // Trains for `steps` environment steps (0: up to total_steps), or until
-  // request_stop(). Returns the steps taken. Throws std::logic_error if a
-  // training run is already going on or total_steps is reached.
+  // request_stop(), or until training diverges. Returns the steps taken;
+  // progress().stop_reason says why it ended. Throws std::logic_error if a
+  // training run is already going on, total_steps is reached, or training
+  // has diverged (load a checkpoint to go on).
+  //
+  // Periodic checkpoints (checkpoint_interval) go through
+  // save_run_checkpoint(); one that fails does not end training: it is in
+  // progress().last_checkpoint_error and the checkpoint callback, and the
+  // next interval tries again. A periodic evaluation that a stop request
+  // meets is abandoned; the next train() call (after a resume, too) runs it
+  // first.
+  //
+  // Divergence: a NaN or an infinity in a target, a loss, a gradient, the
+  // temperature or an action ends training before it reaches the networks
+  // (see DivergenceError); progress() then has diverged and divergence
+  // ("training diverged at step S: critic 2: its loss is +inf"), no
+  // checkpoint of that state is written, and save_checkpoint() refuses.
+  // evaluate() and progress() still work.
   int64_t train(int64_t steps);
+  // Asks the current train() call to return after its step. If none is
+  // running, the next train() call returns at once, without a step: each
+  // request ends one call. Safe from any thread and from a signal-waiting
+  // thread (it only sets a flag).
   void request_stop() { stop_.store(true); }
   bool training() const { return training_.load(); }
+  bool diverged() const;
 
   // The paper's evaluation of a snapshot of the current policy; `episodes`
   // >= 1 (throws std::invalid_argument otherwise).
@@ -104,6 +147,13 @@ class Trainer {
   CheckpointChoice load_latest_checkpoint(const std::string& path);
   // Default checkpoint path: <output_dir>/checkpoint.bin (or ./checkpoint.bin).
   std::string default_checkpoint_path() const;
+  // The run's checkpoint: save_checkpoint(default_checkpoint_path(),
+  // checkpoint_replay_buffer), creating output_dir if it is missing. What
+  // periodic checkpoints do, and what a final save after a stop calls.
+  // Records the outcome in progress() (last_checkpoint_step or
+  // last_checkpoint_error), tells the checkpoint callback, and throws
+  // std::runtime_error on failure.
+  void save_run_checkpoint();
 
   TrainerProgress progress() const;
   // Called from the training thread every progress_interval_s and at the end
@@ -111,6 +161,9 @@ class Trainer {
   void set_progress_callback(std::function<void(const TrainerProgress&)> callback);
   // Called after every evaluation (periodic ones and evaluate()).
   void set_evaluation_callback(std::function<void(const EvaluationResult&)> callback);
+  // Called after every run checkpoint (save_run_checkpoint, periodic ones),
+  // written or failed, from the thread that wrote it.
+  void set_checkpoint_callback(std::function<void(const CheckpointReport&)> callback);
 
   const TrainerConfig& config() const { return config_; }
   const Learner& learner() const { return learner_; }
@@ -134,7 +187,16 @@ class Trainer {
   void training_step();
   void finish_episode(const StepResult& result);
   void start_episode();
-  EvaluationResult run_evaluation(Policy policy, int episodes, int64_t step);
+  // The protocol's episodes; nullopt if *abort is set meanwhile. Throws
+  // DivergenceError for a non-finite action.
+  std::optional<EvaluationResult> run_evaluation(Policy policy, int episodes, int64_t step,
+                                                 const std::atomic<bool>* abort);
+  // A periodic evaluation is due at `step` and not yet recorded.
+  bool evaluation_due(int64_t step) const;
+  void periodic_evaluation(int64_t now);
+  void periodic_checkpoint();
+  // Under state_mutex_: ends training on a divergence described by `what`.
+  void mark_diverged(const std::string& what);
   void record_evaluation(const EvaluationResult& result);
   ValueRow measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t step);
   void record_values(const ValueRow& row);
@@ -182,8 +244,15 @@ class Trainer {
   int64_t last_report_updates_ = 0;
   double env_rate_ = 0, update_rate_ = 0;
 
+  StopReason stop_reason_ = StopReason::kNone;
+  int64_t last_checkpoint_step_ = -1;
+  std::string last_checkpoint_error_;
+  bool diverged_ = false;
+  std::string divergence_;
+
   std::function<void(const TrainerProgress&)> progress_callback_;
   std::function<void(const EvaluationResult&)> evaluation_callback_;
+  std::function<void(const CheckpointReport&)> checkpoint_callback_;
   std::ofstream eval_log_, episode_log_, values_log_;
 };
 
