@@ -34,6 +34,7 @@ catkin_package(
 add_library(opac_core
   src/util/random.cpp
   src/util/printable.cpp
+  src/util/stop_signals.cpp
   src/nn/mlp.cpp
   src/nn/adam.cpp
   src/rl/actors.cpp
@@ -139,6 +140,7 @@ if(CATKIN_ENABLE_TESTING)
     test_trainer
     test_checkpoint_files
     test_trainer_stops
+    test_stop_signals
     test_value_diagnostics
     test_tasks
   )
@@ -146,6 +148,11 @@ if(CATKIN_ENABLE_TESTING)
     catkin_add_gtest(${name} test/${name}.cpp)
     target_link_libraries(${name} opac_core gtest_main)
   endforeach()
+  # The headless trainer as a child process.
+  catkin_add_gtest(test_opac_train test/test_opac_train.cpp)
+  target_link_libraries(test_opac_train opac_core gtest_main)
+  target_compile_definitions(test_opac_train PRIVATE OPAC_TRAIN_BINARY="$<TARGET_FILE:opac_train>")
+  add_dependencies(test_opac_train opac_train)
   foreach(name test_models test_models_3d)
     catkin_add_gtest(${name} test/${name}.cpp)
     target_link_libraries(${name} opac_core gtest_main mujoco::mujoco)

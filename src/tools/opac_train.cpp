@@ -5,8 +5,14 @@
 //          [--random-steps 10000] [--eval-interval 5000] [--eval-episodes 20]
 //          [--value-episodes 5] [--value-horizon 300]
 //          [--threads 2] [--output DIR] [--checkpoint-interval N]
-//          [--checkpoint-buffer] [--resume CHECKPOINT] [--model PATH]
-//          [--set learner_field=value ...] [--progress-interval S]
+//          [--checkpoint-buffer] [--checkpoint-keep K] [--resume CHECKPOINT]
+//          [--model PATH] [--set learner_field=value ...] [--progress-interval S]
+//
+// SIGINT and SIGTERM: the step in progress finishes, a final checkpoint is
+// written (with the replay buffer under --checkpoint-buffer), and it exits 0;
+// a second signal exits at once with 128 + the signal. Exit status 1: an
+// error; 2: bad arguments; 3: training diverged (the last good checkpoint is
+// kept).
 #include <unistd.h>
 
 #include <cstdio>
@@ -21,6 +27,7 @@
 #include "opac/rl/progress_line.hpp"
 #include "opac/rl/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
+#include "opac/util/stop_signals.hpp"
 
 namespace {
 
@@ -34,14 +41,21 @@ struct Options {
   int threads = 2;
 };
 
-[[noreturn]] void usage(const std::string& error) {
+// A bad command line: main() prints it with the usage and exits 2.
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+[[noreturn]] void usage(const std::string& error) { throw UsageError(error); }
+
+void print_usage(const std::string& error) {
   std::cerr << "opac_train: " << error << "\n"
             << "usage: opac_train --task NAME [--preset opac_mean|opac_median|sac|td3] [--seed S] [--steps N]\n"
                "         [--random-steps N] [--eval-interval N] [--eval-episodes N] [--threads N]\n"
                "         [--value-episodes N] [--value-horizon N]\n"
-               "         [--output DIR] [--checkpoint-interval N] [--checkpoint-buffer] [--resume FILE]\n"
+               "         [--output DIR] [--checkpoint-interval N] [--checkpoint-buffer] [--checkpoint-keep K]\n"
+               "         [--resume FILE]\n"
                "         [--model FILE] [--set learner_field=value ...] [--progress-interval S]\n";
-  std::exit(2);
 }
 
 Options parse(int argc, char** argv) {
@@ -67,6 +81,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--output") o.trainer.set("output_dir", value(i));
     else if (a == "--checkpoint-interval") o.trainer.set("checkpoint_interval", value(i));
     else if (a == "--checkpoint-buffer") o.trainer.checkpoint_replay_buffer = true;
+    else if (a == "--checkpoint-keep") o.trainer.set("checkpoint_keep", value(i));
     else if (a == "--progress-interval") o.trainer.set("progress_interval_s", value(i));
     else if (a == "--threads") o.threads = std::atoi(value(i).c_str());
     else if (a == "--set") {
@@ -81,10 +96,26 @@ Options parse(int argc, char** argv) {
   return o;
 }
 
+constexpr int kDiverged = 3;
+
+// Resumes from the newest generation of `path` that loads, saying which and
+// why newer ones were refused; refuses a target below the checkpoint's step.
+void resume(opac::Trainer& trainer, const std::string& path) {
+  const opac::CheckpointChoice choice = trainer.load_latest_checkpoint(path);
+  for (const std::string& why : choice.refused) std::cerr << "opac_train: skipped a damaged checkpoint: " << why << "\n";
+  std::cerr << "opac_train: resumed from " << choice.path << " at step " << trainer.step() << "\n";
+  if (trainer.step() > trainer.config().total_steps) {
+    usage("--steps " + std::to_string(trainer.config().total_steps) + " is below the step of the checkpoint (" +
+          std::to_string(trainer.step()) + "); give --steps " + std::to_string(trainer.step()) + " or more");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
+    // First, so that no signal of this run goes unhandled.
+    opac::StopSignals signals("opac_train");
     Options o = parse(argc, argv);
     auto train_env = opac::make_task(o.task, o.model);
     auto eval_env = opac::make_task(o.task, o.model);
@@ -94,20 +125,51 @@ int main(int argc, char** argv) {
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
     o.trainer.task = o.task;
     opac::Trainer trainer(o.trainer, learner, *train_env, *eval_env);
-    if (!o.resume.empty()) {
-      trainer.load_checkpoint(o.resume);
-      std::cerr << "opac_train: resumed from " << o.resume << " at step " << trainer.step() << "\n";
-    }
-    opac::ProgressLine line(std::cerr, isatty(fileno(stderr)) != 0);
+    if (!o.resume.empty()) resume(trainer, o.resume);
+    const bool terminal = isatty(fileno(stderr)) != 0;
+    opac::ProgressLine line(std::cerr, terminal);
+    signals.on_stop([&](int signal) {
+      std::cerr << (terminal ? "\n" : "") << "opac_train: " << opac::signal_name(signal)
+                << ": stopping after this step, then a final checkpoint (a second signal exits at once)\n";
+      trainer.request_stop();
+    });
     trainer.set_progress_callback([&](const opac::TrainerProgress& p) { line.show(p); });
     trainer.set_evaluation_callback([&](const opac::EvaluationResult& e) { line.evaluation(e); });
+    trainer.set_checkpoint_callback([&](const opac::CheckpointReport& r) {
+      if (r.error.empty()) return;
+      line.finish();
+      std::cerr << "opac_train: checkpoint at step " << r.step << " failed, training goes on and tries again at the "
+                << "next interval: " << r.error << "\n";
+    });
     if (trainer.step() < o.trainer.total_steps) trainer.train(0);
     line.finish();
+    const opac::TrainerProgress p = trainer.progress();
+    if (p.diverged) {
+      std::cerr << "opac_train: " << p.divergence << "\nopac_train: no checkpoint of the diverged state was written; "
+                << (p.last_checkpoint_step >= 0 ? "the last good one is of step " + std::to_string(p.last_checkpoint_step)
+                                                : std::string("there was none this session"))
+                << "\n";
+      return kDiverged;
+    }
     if (!o.trainer.output_dir.empty()) {
-      trainer.save_checkpoint(trainer.default_checkpoint_path(), o.trainer.checkpoint_replay_buffer);
-      std::ofstream(o.trainer.output_dir + "/DONE") << trainer.step() << "\n";
+      // The final checkpoint, unless the last periodic one is of this step.
+      if (p.last_checkpoint_step != trainer.step() || !p.last_checkpoint_error.empty()) trainer.save_run_checkpoint();
+      if (trainer.step() >= o.trainer.total_steps) {
+        std::ofstream done(o.trainer.output_dir + "/DONE");
+        done << trainer.step() << "\n";
+        if (!done.flush()) throw std::runtime_error("cannot write " + o.trainer.output_dir + "/DONE");
+      }
+    }
+    if (signals.received() != 0) {
+      std::cerr << "opac_train: stopped by " << opac::signal_name(signals.received()) << " at step " << trainer.step()
+                << (o.trainer.output_dir.empty() ? std::string(" (no --output, no checkpoint)")
+                                                 : "; final checkpoint " + trainer.default_checkpoint_path())
+                << "\n";
     }
     return 0;
+  } catch (const UsageError& e) {
+    print_usage(e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::cerr << "opac_train: error: " << e.what() << "\n";
     return 1;

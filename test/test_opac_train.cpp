@@ -1,0 +1,181 @@
+// The headless trainer binary (src/tools/opac_train.cpp), run as a child
+// process on InvertedPendulum with small networks:
+//
+//   Signals     SIGINT and SIGTERM: the step in progress finishes, a final
+//               checkpoint (with the replay buffer under --checkpoint-buffer)
+//               holds the last step trained, the logs are flushed, exit 0
+//               within 10 s
+//   Resume      --steps below the checkpoint's step is a clear error that
+//               writes nothing; at the checkpoint's step into a new folder it
+//               writes its checkpoint and DONE there; a damaged newest
+//               checkpoint falls back to the one before, saying so
+//   Divergence  exit status 3, the message, the last good checkpoint kept
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include "opac/io/checkpoint_file.hpp"
+#include "opac/rl/run_state.hpp"
+#include "child_process.hpp"
+#include "core_test_support.hpp"
+#include "trainer_rig.hpp"
+
+namespace opac {
+namespace {
+
+namespace fs = std::filesystem;
+using opac_test::Child;
+using opac_test::contains;
+using opac_test::describe_status;
+using opac_test::TempDir;
+
+// opac_train with small, fast settings and `extra` options.
+Child start_trainer(const std::vector<std::string>& extra) {
+  std::vector<std::string> argv = {OPAC_TRAIN_BINARY, "--task",        "inverted_pendulum", "--threads",
+                                   "1",               "--set",         "hidden=32,32",      "--set",
+                                   "batch_size=32",   "--random-steps", "100",              "--eval-episodes",
+                                   "2"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  return Child::exec(argv);
+}
+
+// Runs opac_train to its end (at most 120 s); its wait status.
+int run_trainer(const std::vector<std::string>& extra, std::string* output = nullptr) {
+  Child child = start_trainer(extra);
+  const std::optional<int> status = child.wait_exit(120);
+  if (output != nullptr) *output = child.output();
+  EXPECT_TRUE(status) << "opac_train did not end: " << child.output();
+  return status.value_or(-1);
+}
+
+// The run state in a checkpoint file.
+RunState state_in(const std::string& path) {
+  const opac::LearnerConfig l = opac_test::small_learner();
+  return decode_run_state(read_checkpoint_file(path), l.obs_dim, l.act_dim, ReplayBuffer::kDefaultCapacity);
+}
+
+std::optional<int64_t> number_after(const std::string& text, const std::string& pattern) {
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex(pattern + "([0-9]+)"))) return std::nullopt;
+  return std::stoll(m[1]);
+}
+
+TEST(Signals, SigintAndSigtermWriteAFinalCheckpointOfTheLastStepAndExitZero) {
+  for (const int sig : {SIGINT, SIGTERM}) {
+    const std::string name = sig == SIGINT ? "SIGINT" : "SIGTERM";
+    SCOPED_TRACE(name);
+    TempDir dir;
+    Child child = start_trainer({"--steps", "1000000", "--eval-interval", "0", "--checkpoint-interval", "0",
+                                 "--checkpoint-buffer", "--progress-interval", "0.05", "--output", dir.path()});
+    // Learning has begun (past the 100 random steps).
+    const auto line = child.wait_for_line(
+        [](const std::string& l) { return number_after(l, "^step ").value_or(0) > 300; }, 60);
+    ASSERT_TRUE(line) << child.output();
+    child.signal(sig);
+    const std::optional<int> status = child.wait_exit(10);
+    ASSERT_TRUE(status) << "no exit within 10 s of " << name << ": " << child.output();
+    ASSERT_TRUE(WIFEXITED(*status)) << describe_status(*status);
+    EXPECT_EQ(WEXITSTATUS(*status), 0) << child.output();
+
+    const std::optional<int64_t> last = number_after(child.output(), "stopped by " + name + " at step ");
+    ASSERT_TRUE(last) << child.output();
+    EXPECT_GT(*last, 300);
+    const RunState s = state_in(dir.file("checkpoint.bin"));
+    EXPECT_EQ(s.step, *last);
+    ASSERT_TRUE(s.replay_buffer);
+    EXPECT_EQ(s.replay_buffer->size(), static_cast<size_t>(*last));
+    EXPECT_FALSE(fs::exists(dir.file("DONE")));
+    EXPECT_TRUE(opac_test::temp_files(dir.path()).empty());
+    // The logs are whole: every finished episode up to the last step.
+    std::ifstream episodes(dir.file("episodes.csv"));
+    std::string row, last_row;
+    int rows = 0;
+    while (std::getline(episodes, row)) {
+      last_row = row;
+      ++rows;
+    }
+    EXPECT_EQ(rows, s.episodes + 1);  // and the header
+    EXPECT_LE(std::stoll(last_row.substr(0, last_row.find(','))), *last);
+  }
+}
+
+class Resume : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // A finished 300-step run with checkpoints at 100, 200, 300.
+    ASSERT_EQ(run_trainer({"--steps", "300", "--eval-interval", "100", "--checkpoint-interval", "100", "--output",
+                           dir_.file("a")}),
+              0);
+    ASSERT_EQ(state_in(dir_.file("a/checkpoint.bin")).step, 300);
+    ASSERT_EQ(state_in(dir_.file("a/checkpoint.bin.1")).step, 200);
+  }
+  TempDir dir_;
+};
+
+TEST_F(Resume, StepsBelowTheCheckpointsStepIsAClearErrorThatWritesNothing) {
+  std::string output;
+  const int status = run_trainer({"--steps", "200", "--resume", dir_.file("a/checkpoint.bin"), "--output",
+                                  dir_.file("b")},
+                                 &output);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2) << output;
+  EXPECT_TRUE(contains(output, "--steps 200 is below the step of the checkpoint (300)")) << output;
+  EXPECT_FALSE(fs::exists(dir_.file("b")));
+}
+
+TEST_F(Resume, AtTheCheckpointsStepIntoANewFolderWritesItsCheckpointAndDone) {
+  std::string output;
+  const int status = run_trainer({"--steps", "300", "--resume", dir_.file("a/checkpoint.bin"), "--output",
+                                  dir_.file("new/folder")},
+                                 &output);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << output;
+  EXPECT_EQ(state_in(dir_.file("new/folder/checkpoint.bin")).step, 300);
+  std::ifstream done(dir_.file("new/folder/DONE"));
+  int64_t steps = 0;
+  done >> steps;
+  EXPECT_EQ(steps, 300);
+}
+
+TEST_F(Resume, ADamagedNewestCheckpointFallsBackToTheOneBeforeSayingSo) {
+  const std::string path = dir_.file("a/checkpoint.bin");
+  std::vector<uint8_t> bytes = opac_test::read_bytes(path);
+  bytes[bytes.size() / 3] ^= 0x20;
+  opac_test::write_bytes(path, bytes);
+  std::string output;
+  const int status = run_trainer({"--steps", "400", "--eval-interval", "100", "--checkpoint-interval", "100",
+                                  "--resume", path, "--output", dir_.file("a")},
+                                 &output);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << output;
+  EXPECT_TRUE(contains(output, "skipped a damaged checkpoint: cannot load checkpoint '" + path + "'")) << output;
+  EXPECT_TRUE(contains(output, "checksum")) << output;
+  EXPECT_TRUE(contains(output, "resumed from " + path + ".1 at step 200")) << output;
+  EXPECT_EQ(state_in(path).step, 400);
+}
+
+TEST(Divergence, ExitsThreeWithTheMessageKeepingTheLastGoodCheckpoint) {
+  TempDir dir;
+  std::string output;
+  const int status = run_trainer({"--steps", "1000", "--eval-interval", "0", "--checkpoint-interval", "50", "--set",
+                                  "critic_lr=1e30", "--output", dir.path()},
+                                 &output);
+  ASSERT_TRUE(WIFEXITED(status)) << describe_status(status);
+  EXPECT_EQ(WEXITSTATUS(status), 3) << output;
+  EXPECT_TRUE(contains(output, "training diverged at step 100: critic ")) << output;
+  // The periodic checkpoint of step 100 would have followed its update.
+  EXPECT_TRUE(contains(output, "the last good one is of step 50")) << output;
+  EXPECT_EQ(state_in(dir.file("checkpoint.bin")).step, 50);
+  EXPECT_FALSE(fs::exists(dir.file("DONE")));
+}
+
+}  // namespace
+}  // namespace opac
