@@ -141,6 +141,7 @@ if(CATKIN_ENABLE_TESTING)
     test_checkpoint_files
     test_trainer_stops
     test_stop_signals
+    test_checkpoint_kills
     test_value_diagnostics
     test_tasks
   )
