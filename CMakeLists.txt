@@ -142,6 +142,7 @@ if(CATKIN_ENABLE_TESTING)
     test_trainer_stops
     test_stop_signals
     test_checkpoint_kills
+    test_full_disk
     test_value_diagnostics
     test_tasks
   )
