@@ -143,6 +143,7 @@ if(CATKIN_ENABLE_TESTING)
     test_stop_signals
     test_checkpoint_kills
     test_full_disk
+    test_checkpoint_fuzz
     test_value_diagnostics
     test_tasks
   )

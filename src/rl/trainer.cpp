@@ -496,6 +496,11 @@ std::string Trainer::default_checkpoint_path() const {
 }
 
 RunState Trainer::run_state(bool include_replay_buffer) const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return run_state_locked(include_replay_buffer);
+}
+
+RunState Trainer::run_state_locked(bool include_replay_buffer) const {
   RunState s;
   s.task = config_.task;
   s.preset = learner_.config().preset;
@@ -527,7 +532,7 @@ void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffe
       throw std::logic_error("cannot save a checkpoint of a diverged state (" + divergence_ +
                              "); the last good checkpoint is kept");
     }
-    bytes = encode_run_state(run_state(include_replay_buffer));
+    bytes = encode_run_state(run_state_locked(include_replay_buffer));
   }
   write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes, config_.checkpoint_keep);
 }

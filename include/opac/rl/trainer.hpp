@@ -140,6 +140,9 @@ class Trainer {
   // Without a stored replay buffer, learning resumes after refilling the
   // buffer with random_steps steps of the loaded policy.
   void load_checkpoint(const std::string& path);
+  // The state a checkpoint written now would hold (with the replay buffer:
+  // the trainer's own, shared, not a copy).
+  RunState run_state(bool include_replay_buffer) const;
   // Loads the newest generation of `path` that loads: path, else path.1,
   // path.2, ... Returns the file loaded and why each newer one was refused.
   // Throws std::runtime_error, changing nothing, if none exists or none
@@ -203,8 +206,8 @@ class Trainer {
   void open_logs();
   void report_progress(bool force);
   double wall_seconds() const;
-  // The state a checkpoint holds; the caller holds state_mutex_.
-  RunState run_state(bool include_replay_buffer) const;
+  // run_state() for a caller that holds state_mutex_.
+  RunState run_state_locked(bool include_replay_buffer) const;
 
   TrainerConfig config_;
   Environment& train_env_;
