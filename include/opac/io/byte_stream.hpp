@@ -73,6 +73,7 @@ class ByteReader {
       throw std::runtime_error("serialised data is truncated: wanted " + std::to_string(n) + " more bytes, " +
                                std::to_string(remaining()) + " left");
     }
+    if (n == 0) return;  // `out` may be the null data() of an empty vector
     std::memcpy(out, data_ + pos_, n);
     pos_ += n;
   }
