@@ -27,52 +27,13 @@ catkin_package(
 )
 
 # ---------------------------------------------------------------------------
-# opac_core: the ROS-free learning (and, later, simulation) library.
-# Eigen's matrix products go to OpenBLAS (EIGEN_USE_BLAS); the definition is
-# PUBLIC because every translation unit including Eigen must agree on it.
+# opac_core: the ROS-free learning and simulation library, and the headless
+# trainer opac_train over it (cmake/opac_core.cmake, shared with the
+# sanitizer build in test/sanitize/).
 # ---------------------------------------------------------------------------
-add_library(opac_core
-  src/util/random.cpp
-  src/util/printable.cpp
-  src/util/stop_signals.cpp
-  src/nn/mlp.cpp
-  src/nn/adam.cpp
-  src/rl/actors.cpp
-  src/rl/critic_ensemble.cpp
-  src/rl/replay_buffer.cpp
-  src/rl/learner_config.cpp
-  src/rl/learner.cpp
-  src/rl/policy.cpp
-  src/rl/trainer_config.cpp
-  src/rl/evaluation.cpp
-  src/rl/run_state.cpp
-  src/rl/trainer.cpp
-  src/rl/progress_line.cpp
-  src/rl/value_diagnostics.cpp
-  src/io/durable_file.cpp
-  src/io/checkpoint_generations.cpp
-  src/io/checkpoint_file.cpp
-  src/util/blas_threads.cpp
-  src/util/fork_join.cpp
-  src/sim/mujoco_task.cpp
-  src/sim/tasks.cpp
-  src/sim/task_registry.cpp
-)
-target_include_directories(opac_core PUBLIC include)
-target_compile_definitions(opac_core PUBLIC EIGEN_USE_BLAS)
-target_link_libraries(opac_core PUBLIC Eigen3::Eigen ${OPENBLAS_LIBRARY} mujoco::mujoco)
-target_compile_definitions(opac_core PRIVATE
-  OPAC_DEFAULT_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
-# The code version is taken at every build, not at configure time, so that a
-# run's config.yaml names the commit its binary was built from.
-set(OPAC_CODE_VERSION_CPP ${CMAKE_CURRENT_BINARY_DIR}/code_version.cpp)
-add_custom_target(opac_code_version
-  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUTPUT=${OPAC_CODE_VERSION_CPP}
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/write_code_version.cmake
-  BYPRODUCTS ${OPAC_CODE_VERSION_CPP}
-  COMMENT "opac code version")
-target_sources(opac_core PRIVATE ${OPAC_CODE_VERSION_CPP})
-add_dependencies(opac_core opac_code_version)
+set(OPAC_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
+include(cmake/opac_core.cmake)
+opac_add_core_library()
 
 # ---------------------------------------------------------------------------
 # opac_ros: the nodes' plumbing (messages, topics, services, parameters) over
@@ -93,10 +54,6 @@ add_executable(mujoco_sim src/ros/mujoco_sim_main.cpp)
 target_link_libraries(mujoco_sim opac_ros)
 add_executable(opac_agent src/ros/opac_agent_main.cpp)
 target_link_libraries(opac_agent opac_ros)
-
-# The headless trainer: the trainer loop over the in-process tasks, no ROS.
-add_executable(opac_train src/tools/opac_train.cpp)
-target_link_libraries(opac_train opac_core)
 
 # ---------------------------------------------------------------------------
 # Developer tool: compares one of our models with a reference MJCF file
@@ -127,39 +84,9 @@ install(DIRECTORY config models launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTIN
 # Tests: gtest for the core (no master needed).
 # ---------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
-  set(OPAC_CORE_TESTS
-    test_random
-    test_layers
-    test_adam
-    test_target_rules
-    test_gradients
-    test_replay_buffer
-    test_learner
-    test_learning
-    test_learner_threads
-    test_trainer
-    test_checkpoint_files
-    test_trainer_stops
-    test_stop_signals
-    test_checkpoint_kills
-    test_full_disk
-    test_checkpoint_fuzz
-    test_value_diagnostics
-    test_tasks
-  )
   foreach(name ${OPAC_CORE_TESTS})
     catkin_add_gtest(${name} test/${name}.cpp)
-    target_link_libraries(${name} opac_core gtest_main)
-  endforeach()
-  # The headless trainer as a child process.
-  catkin_add_gtest(test_opac_train test/test_opac_train.cpp)
-  target_link_libraries(test_opac_train opac_core gtest_main)
-  target_compile_definitions(test_opac_train PRIVATE OPAC_TRAIN_BINARY="$<TARGET_FILE:opac_train>")
-  add_dependencies(test_opac_train opac_train)
-  foreach(name test_models test_models_3d)
-    catkin_add_gtest(${name} test/${name}.cpp)
-    target_link_libraries(${name} opac_core gtest_main mujoco::mujoco)
-    target_compile_definitions(${name} PRIVATE OPAC_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
+    opac_configure_core_test(${name})
   endforeach()
 
   # Python: the results summariser and the multi-run driver.

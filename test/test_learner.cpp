@@ -125,6 +125,13 @@ struct Scope {
 
 }  // namespace alloc_count
 
+// AddressSanitizer owns malloc and operator new: under ./opac test --sanitize
+// nothing is interposed and the allocation tests are skipped.
+#ifdef OPAC_SANITIZE
+#define SKIP_IF_ALLOCATIONS_UNCOUNTED() GTEST_SKIP() << "allocation counting replaces malloc, which AddressSanitizer owns"
+#else
+#define SKIP_IF_ALLOCATIONS_UNCOUNTED() (void)0
+
 extern "C" {
 void* malloc(size_t size) noexcept {
   alloc_count::on_malloc("malloc", size);
@@ -180,6 +187,7 @@ void operator delete(void* p, size_t, std::align_val_t) noexcept { std::free(p);
 void operator delete[](void* p, size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+#endif  // OPAC_SANITIZE
 
 namespace opac {
 
@@ -905,6 +913,7 @@ void expect_no_allocation_after_warm_up(LearnerConfig config, int obs_dim, int a
 
 // Small networks, one learner thread.
 TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpSmall) {
+  SKIP_IF_ALLOCATIONS_UNCOUNTED();
   expect_no_allocation_after_warm_up(small_config(GetParam()), kObs, kAct);
 }
 
@@ -913,6 +922,7 @@ TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpSmall) {
 // (one per core, as at process start): the products are large enough for
 // OpenBLAS to run them on its own threads.
 TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpWalkerSizes) {
+  SKIP_IF_ALLOCATIONS_UNCOUNTED();
   LearnerConfig config = LearnerConfig::preset_config(GetParam(), 17, 6);
   config.seed = 5;
   // An earlier multi-threaded learner may have pinned OpenBLAS to one thread.
@@ -922,6 +932,7 @@ TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpWalkerSizes) {
 
 // Walker2d sizes with two learner threads (OpenBLAS pinned to one).
 TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpWalkerSizesTwoThreads) {
+  SKIP_IF_ALLOCATIONS_UNCOUNTED();
   LearnerConfig config = LearnerConfig::preset_config(GetParam(), 17, 6);
   config.seed = 5;
   config.threads = 2;
@@ -948,6 +959,7 @@ TEST_P(PerPreset, SameSeedGivesBitIdenticalNetworksAtWalkerSizes) {
 
 // The counter itself works (so that zero above means something).
 TEST(AllocationCounter, SeesNewAndMallocAndEigen) {
+  SKIP_IF_ALLOCATIONS_UNCOUNTED();
   alloc_count::Scope scope(0);
   int* p = new int(3);
   std::vector<double>* v = new std::vector<double>(100);

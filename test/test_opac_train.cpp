@@ -18,7 +18,6 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
-#include <regex>
 #include <string>
 #include <vector>
 
@@ -62,10 +61,14 @@ RunState state_in(const std::string& path) {
   return decode_run_state(read_checkpoint_file(path), l.obs_dim, l.act_dim, ReplayBuffer::kDefaultCapacity);
 }
 
-std::optional<int64_t> number_after(const std::string& text, const std::string& pattern) {
-  std::smatch m;
-  if (!std::regex_search(text, m, std::regex(pattern + "([0-9]+)"))) return std::nullopt;
-  return std::stoll(m[1]);
+// The number right after the first `prefix` in `text`.
+std::optional<int64_t> number_after(const std::string& text, const std::string& prefix) {
+  const auto at = text.find(prefix);
+  if (at == std::string::npos) return std::nullopt;
+  const auto begin = at + prefix.size();
+  const auto end = text.find_first_not_of("0123456789", begin);
+  if (end == begin) return std::nullopt;
+  return std::stoll(text.substr(begin, end - begin));
 }
 
 TEST(Signals, SigintAndSigtermWriteAFinalCheckpointOfTheLastStepAndExitZero) {
@@ -77,7 +80,8 @@ TEST(Signals, SigintAndSigtermWriteAFinalCheckpointOfTheLastStepAndExitZero) {
                                  "--checkpoint-buffer", "--progress-interval", "0.05", "--output", dir.path()});
     // Learning has begun (past the 100 random steps).
     const auto line = child.wait_for_line(
-        [](const std::string& l) { return number_after(l, "^step ").value_or(0) > 300; }, 60);
+        [](const std::string& l) { return l.rfind("step ", 0) == 0 && number_after(l, "step ").value_or(0) > 300; },
+        60);
     ASSERT_TRUE(line) << child.output();
     child.signal(sig);
     const std::optional<int> status = child.wait_exit(10);

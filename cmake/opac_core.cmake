@@ -1,0 +1,99 @@
+# The ROS-free core, its headless trainer and its gtests, shared by the
+# catkin build (CMakeLists.txt) and the sanitizer build (test/sanitize/),
+# so that both build the same files the same way.
+#
+# Needs Eigen3::Eigen, OPENBLAS_LIBRARY and mujoco::mujoco found first, and
+# OPAC_ROOT set to the repository root.
+
+set(OPAC_CORE_SOURCES
+  src/util/random.cpp
+  src/util/printable.cpp
+  src/util/stop_signals.cpp
+  src/nn/mlp.cpp
+  src/nn/adam.cpp
+  src/rl/actors.cpp
+  src/rl/critic_ensemble.cpp
+  src/rl/replay_buffer.cpp
+  src/rl/learner_config.cpp
+  src/rl/learner.cpp
+  src/rl/policy.cpp
+  src/rl/trainer_config.cpp
+  src/rl/evaluation.cpp
+  src/rl/run_state.cpp
+  src/rl/trainer.cpp
+  src/rl/progress_line.cpp
+  src/rl/value_diagnostics.cpp
+  src/io/durable_file.cpp
+  src/io/checkpoint_generations.cpp
+  src/io/checkpoint_file.cpp
+  src/util/blas_threads.cpp
+  src/util/fork_join.cpp
+  src/sim/mujoco_task.cpp
+  src/sim/tasks.cpp
+  src/sim/task_registry.cpp
+)
+
+# The core's gtests: each test/<name>.cpp, linked with opac_core and gtest_main.
+set(OPAC_CORE_TESTS
+  test_random
+  test_layers
+  test_adam
+  test_target_rules
+  test_gradients
+  test_replay_buffer
+  test_learner
+  test_learning
+  test_learner_threads
+  test_trainer
+  test_checkpoint_files
+  test_trainer_stops
+  test_stop_signals
+  test_checkpoint_kills
+  test_full_disk
+  test_checkpoint_fuzz
+  test_value_diagnostics
+  test_tasks
+  test_models
+  test_models_3d
+  test_opac_train
+)
+
+# opac_core: the ROS-free learning and simulation library. Eigen's matrix
+# products go to OpenBLAS (EIGEN_USE_BLAS); the definition is PUBLIC because
+# every translation unit including Eigen must agree on it.
+function(opac_add_core_library)
+  list(TRANSFORM OPAC_CORE_SOURCES PREPEND ${OPAC_ROOT}/)
+  add_library(opac_core ${OPAC_CORE_SOURCES})
+  target_include_directories(opac_core PUBLIC ${OPAC_ROOT}/include)
+  target_compile_definitions(opac_core PUBLIC EIGEN_USE_BLAS)
+  target_link_libraries(opac_core PUBLIC Eigen3::Eigen ${OPENBLAS_LIBRARY} mujoco::mujoco)
+  target_compile_definitions(opac_core PRIVATE OPAC_DEFAULT_MODEL_DIR="${OPAC_ROOT}/models")
+  # The code version is taken at every build, not at configure time, so that
+  # a run's config.yaml names the commit its binary was built from.
+  set(version_cpp ${CMAKE_CURRENT_BINARY_DIR}/code_version.cpp)
+  add_custom_target(opac_code_version
+    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${OPAC_ROOT} -DOUTPUT=${version_cpp}
+            -P ${OPAC_ROOT}/cmake/write_code_version.cmake
+    BYPRODUCTS ${version_cpp}
+    COMMENT "opac code version")
+  target_sources(opac_core PRIVATE ${version_cpp})
+  add_dependencies(opac_core opac_code_version)
+
+  # The headless trainer: the trainer loop over the in-process tasks, no ROS.
+  add_executable(opac_train ${OPAC_ROOT}/src/tools/opac_train.cpp)
+  target_link_libraries(opac_train opac_core)
+endfunction()
+
+# What a core test needs beyond opac_core and gtest_main, once its target
+# `name` exists.
+function(opac_configure_core_test name)
+  target_link_libraries(${name} opac_core gtest_main)
+  target_include_directories(${name} PRIVATE ${OPAC_ROOT}/test)
+  if(name MATCHES "^test_models")
+    target_link_libraries(${name} mujoco::mujoco)
+    target_compile_definitions(${name} PRIVATE OPAC_MODEL_DIR="${OPAC_ROOT}/models")
+  elseif(name STREQUAL "test_opac_train")
+    target_compile_definitions(${name} PRIVATE OPAC_TRAIN_BINARY="$<TARGET_FILE:opac_train>")
+    add_dependencies(${name} opac_train)
+  endif()
+endfunction()
