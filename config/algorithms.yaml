@@ -30,5 +30,6 @@ trainer:
   value_horizon: 300        # truncated rollouts: only states this many steps before the cut
   checkpoint_interval: 50000
   checkpoint_replay_buffer: false
+  checkpoint_keep: 3        # checkpoint.bin and the generations before it, checkpoint.bin.1 and .2
   replay_capacity: 1000000
   progress_interval_s: 5.0

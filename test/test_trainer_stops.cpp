@@ -193,6 +193,22 @@ TEST(Divergence, AnAbsurdLearningRateStopsTrainingNamingTheNetworkAndTheStep) {
   EXPECT_EQ(rig->learner().non_finite_part(), "");  // the step that met it was not taken
 }
 
+// The same for the actor: its outputs overflow in the next action it takes
+// or in the target policy's.
+TEST(Divergence, AnAbsurdActorLearningRateNamesTheActor) {
+  for (const char* preset : {"td3", "sac"}) {
+    SCOPED_TRACE(preset);
+    TrainerConfig config = small_config(6);
+    LearnerConfig learner = small_learner("inverted_pendulum", preset);
+    learner.actor_lr = 1e30;
+    Rig rig(config, learner);
+    const int64_t taken = rig->train(0);
+    const TrainerProgress p = rig->progress();
+    ASSERT_TRUE(p.diverged);
+    EXPECT_TRUE(contains(p.divergence, "training diverged at step " + std::to_string(taken) + ": actor")) << p.divergence;
+  }
+}
+
 // ---------------------------------------------------------------------------
 // Periodic checkpoints
 // ---------------------------------------------------------------------------

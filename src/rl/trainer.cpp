@@ -173,6 +173,7 @@ int64_t Trainer::train(int64_t steps) {
       now = step_;
     }
     if (evaluation_due(now)) periodic_evaluation(now);
+    if (diverged()) break;  // in the evaluation: no checkpoint of that state
     if (config_.checkpoint_interval > 0 && now % config_.checkpoint_interval == 0) periodic_checkpoint();
     if (diverged()) break;
     report_progress(false);

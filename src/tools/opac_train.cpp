@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
     trainer.set_progress_callback([&](const opac::TrainerProgress& p) { line.show(p); });
     trainer.set_evaluation_callback([&](const opac::EvaluationResult& e) { line.evaluation(e); });
     trainer.set_checkpoint_callback([&](const opac::CheckpointReport& r) {
-      if (r.error.empty()) return;
+      if (r.error.empty() || trainer.diverged()) return;  // a divergence is told below
       line.finish();
       std::cerr << "opac_train: checkpoint at step " << r.step << " failed, training goes on and tries again at the "
                 << "next interval: " << r.error << "\n";
