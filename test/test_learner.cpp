@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <functional>
 #include <new>
 #include <stdexcept>
@@ -125,6 +126,13 @@ struct Scope {
 
 }  // namespace alloc_count
 
+// AddressSanitizer owns malloc and operator new: under ./opac test --sanitize
+// nothing is interposed and the allocation tests are skipped.
+#ifdef OPAC_SANITIZE
+#define SKIP_IF_ALLOCATIONS_UNCOUNTED() GTEST_SKIP() << "allocation counting replaces malloc, which AddressSanitizer owns"
+#else
+#define SKIP_IF_ALLOCATIONS_UNCOUNTED() (void)0
+
 extern "C" {
 void* malloc(size_t size) noexcept {
   alloc_count::on_malloc("malloc", size);
@@ -180,6 +188,7 @@ void operator delete(void* p, size_t, std::align_val_t) noexcept { std::free(p);
 void operator delete[](void* p, size_t, std::align_val_t) noexcept { std::free(p); }
 void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept { std::free(p); }
+#endif  // OPAC_SANITIZE
 
 namespace opac {
 
@@ -759,6 +768,111 @@ TEST_P(PerPreset, LoadStateRefusesTruncatedGarbageAndTrailingBytes) {
   EXPECT_EQ(learner.save_state(), good);
 }
 
+// A state holding a NaN or an infinity in a network or in log-alpha (or a
+// log-alpha whose temperature overflows) is refused, naming the network.
+TEST_P(PerPreset, LoadStateRefusesNonFiniteValuesNamingTheNetwork) {
+  const LearnerConfig config = small_config(GetParam());
+  Learner learner(config);
+  ReplayBuffer buf = make_buffer(8);
+  train(learner, buf, 3);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  struct Case {
+    std::string what;
+    void (*spoil)(Learner&, float, float);
+    std::vector<std::string> parts;
+  };
+  std::vector<Case> cases = {
+      {"critic 2", [](Learner& l, float n, float) { l.critics().critic(1).parameters()(7) = n; },
+       {"critic 2 parameters", "NaN", "index 7"}},
+      {"target critic 1", [](Learner& l, float, float i) { l.critics().target(0).parameters()(0) = -i; },
+       {"target critic 1 parameters", "-inf"}},
+      {"actor", [](Learner& l, float, float i) { l.actor_network().parameters()(3) = i; }, {"actor parameters", "+inf"}},
+  };
+  if (config.entropy) {
+    cases.push_back({"log_alpha NaN", [](Learner& l, float n, float) { l.set_log_alpha(n); }, {"log_alpha"}});
+    cases.push_back({"log_alpha 1000", [](Learner& l, float, float) { l.set_log_alpha(1000.0f); }, {"log_alpha"}});
+  }
+  if (config.actor_target) {
+    cases.push_back({"actor target", [](Learner& l, float n, float) { l.actor_target_network()->parameters()(1) = n; },
+                     {"actor target parameters", "NaN"}});
+  }
+  for (const Case& c : cases) {
+    Learner source(config);
+    train(source, buf, 2);
+    c.spoil(source, nan, inf);
+    expect_load_refused(learner, source.save_state(), c.what, c.parts);
+  }
+}
+
+// ---------------------------------------------------------------------------
+// (d2) Divergence: a step that meets a NaN or an infinity is not taken.
+// ---------------------------------------------------------------------------
+
+// The parameters of every network, concatenated.
+std::vector<float> all_parameters(const Learner& learner) {
+  std::vector<float> all;
+  for (const Mlp<float>* net : learner.networks()) {
+    all.insert(all.end(), net->parameters().data(), net->parameters().data() + net->parameters().size());
+  }
+  return all;
+}
+
+// Rewards of 1e38 (finite in float, but their squared errors are not): the
+// first update stops in the critic loss, naming a critic, and no network moves.
+TEST_P(PerPreset, HugeRewardsStopTheUpdateInTheCriticLossTouchingNoNetwork) {
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    LearnerConfig config = small_config(GetParam());
+    config.threads = threads;
+    Learner learner(config);
+    ReplayBuffer sane = make_buffer(8);
+    train(learner, sane, 3);
+    ReplayBuffer huge(kObs, kAct, 100, 3);
+    const std::vector<float> s(kObs, 0.1f), a(kAct, 0.2f);
+    for (int i = 0; i < 100; ++i) huge.add(s.data(), a.data(), 1e38f, s.data(), false, false);
+    Batch<float> batch;
+    huge.sample(kBatch, batch);
+    const std::vector<float> before = all_parameters(learner);
+    try {
+      learner.update(batch);
+      ADD_FAILURE() << "no divergence";
+    } catch (const DivergenceError& e) {
+      EXPECT_EQ(e.network(), "critic 1") << e.what();
+      EXPECT_NE(std::string(e.what()).find("critic 1: its loss is +inf"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(all_parameters(learner), before);
+    EXPECT_EQ(learner.num_updates(), 3);
+  }
+}
+
+// An absurd actor learning rate: the actor's parameters reach 1e30 in its
+// first step, its outputs overflow after, and the update that meets them
+// names the actor (or its target) before anything becomes NaN.
+TEST(Divergence, AbsurdActorLearningRateNamesTheActor) {
+  for (const std::string preset : {"opac_mean", "sac"}) {
+    SCOPED_TRACE(preset);
+    LearnerConfig config = small_config(preset);
+    config.actor_lr = 1e30;
+    Learner learner(config);
+    ReplayBuffer buf = make_buffer(8);
+    Batch<float> batch;
+    std::string network, message;
+    int updates = 0;
+    for (; updates < 20 && network.empty(); ++updates) {
+      buf.sample(kBatch, batch);
+      try {
+        learner.update(batch);
+      } catch (const DivergenceError& e) {
+        network = e.network();
+        message = e.what();
+      }
+    }
+    EXPECT_TRUE(network == "actor" || network == "actor target") << message;
+    for (float x : all_parameters(learner)) ASSERT_TRUE(std::isfinite(x)) << message;
+  }
+}
+
 // ---------------------------------------------------------------------------
 // (e) No allocation in a steady update step.
 // ---------------------------------------------------------------------------
@@ -800,6 +914,7 @@ void expect_no_allocation_after_warm_up(LearnerConfig config, int obs_dim, int a
 
 // Small networks, one learner thread.
 TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpSmall) {
+  SKIP_IF_ALLOCATIONS_UNCOUNTED();
   expect_no_allocation_after_warm_up(small_config(GetParam()), kObs, kAct);
 }
 
@@ -808,6 +923,7 @@ TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpSmall) {
 // (one per core, as at process start): the products are large enough for
 // OpenBLAS to run them on its own threads.
 TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpWalkerSizes) {
+  SKIP_IF_ALLOCATIONS_UNCOUNTED();
   LearnerConfig config = LearnerConfig::preset_config(GetParam(), 17, 6);
   config.seed = 5;
   // An earlier multi-threaded learner may have pinned OpenBLAS to one thread.
@@ -817,6 +933,7 @@ TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpWalkerSizes) {
 
 // Walker2d sizes with two learner threads (OpenBLAS pinned to one).
 TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpWalkerSizesTwoThreads) {
+  SKIP_IF_ALLOCATIONS_UNCOUNTED();
   LearnerConfig config = LearnerConfig::preset_config(GetParam(), 17, 6);
   config.seed = 5;
   config.threads = 2;
@@ -858,6 +975,7 @@ TEST_P(PerPreset, SameSeedGivesBitIdenticalNetworksAtWalkerSizes) {
 
 // The counter itself works (so that zero above means something).
 TEST(AllocationCounter, SeesNewAndMallocAndEigen) {
+  SKIP_IF_ALLOCATIONS_UNCOUNTED();
   alloc_count::Scope scope(0);
   int* p = new int(3);
   std::vector<double>* v = new std::vector<double>(100);

@@ -8,6 +8,8 @@
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
 #include "opac/util/blas_threads.hpp"
+#include "opac/util/finite.hpp"
+#include "opac/util/printable.hpp"
 
 namespace opac {
 namespace {
@@ -130,6 +132,7 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
     slice_critic_loss(slices_[i], scale);
   };
   team_->run(critic_pass);
+  check_critic_pass();
   critic_step();
   for (const auto& s : slices_) {
     stats.critic_loss += s.critic_loss;
@@ -140,6 +143,7 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
   if (policy_step) {
     auto actor_pass = [this, scale](int i) { slice_actor_loss(slices_[i], scale); };
     team_->run(actor_pass);
+    check_actor_pass();
     actor_step();
     if (config_.entropy) temperature_step();
     update_target_networks();
@@ -277,11 +281,58 @@ void BasicLearner<T>::for_each_network(int count, F& f) {
 }
 
 template <typename T>
+void BasicLearner<T>::check_critic_pass() const {
+  const T alpha_value = alpha();
+  for (const auto& s : slices_) {
+    if (!s.y.allFinite()) {
+      if (!std::isfinite(alpha_value)) throw DivergenceError("log_alpha", "its temperature is " + non_finite_name(alpha_value));
+      if (!s.target_action.allFinite() || !s.target_log_prob.allFinite()) {
+        throw DivergenceError(config_.actor_target ? "actor target" : "actor", "its action at s' is not finite");
+      }
+      for (int i = 0; i < critics_.size(); ++i) {
+        if (!s.target_q.row(i).allFinite()) {
+          throw DivergenceError("target critic " + std::to_string(i + 1), "its value at (s', a') is not finite");
+        }
+      }
+      throw DivergenceError("target", "y is not finite");
+    }
+    if (!std::isfinite(s.critic_loss)) {
+      for (int i = 0; i < critics_.size(); ++i) {
+        const T loss = (s.critics.loss_tapes[i].output() - s.y).squaredNorm();
+        if (!std::isfinite(loss)) {
+          throw DivergenceError("critic " + std::to_string(i + 1), "its loss is " + non_finite_name(loss));
+        }
+      }
+      throw DivergenceError("critics", "their loss is " + non_finite_name(s.critic_loss));
+    }
+  }
+}
+
+template <typename T>
+void BasicLearner<T>::check_actor_pass() const {
+  for (const auto& s : slices_) {
+    if (std::isfinite(s.actor_loss)) continue;
+    // The critics' values of the policy's actions, then the actor itself.
+    for (Eigen::Index i = 0; i < s.policy_q.rows(); ++i) {
+      if (!s.policy_q.row(i).allFinite()) {
+        throw DivergenceError("critic " + std::to_string(i + 1), "its value at (s, pi(s)) is not finite");
+      }
+    }
+    throw DivergenceError("actor", "its loss is " + non_finite_name(s.actor_loss));
+  }
+}
+
+template <typename T>
 void BasicLearner<T>::critic_step() {
   auto step = [this](int i) {
     VectorT<T>& g = critics_.critic(i).gradients();
     g = slices_[0].critics.gradients[i];
     for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].critics.gradients[i];
+    // A finite squared norm: every gradient is finite and so is Adam's
+    // second moment of it.
+    if (!std::isfinite(g.squaredNorm())) {
+      throw DivergenceError("critic " + std::to_string(i + 1), "its gradient is not finite");
+    }
     critic_optimizers_[i].step(critics_.critic(i).parameters(), g);
     critics_.critic(i).sync_low_precision();
   };
@@ -300,6 +351,7 @@ void BasicLearner<T>::actor_step() {
     log_prob_.middleCols(slices_[k].begin, slices_[k].log_prob.cols()) = slices_[k].log_prob;
   }
   last_mean_log_prob_ = log_prob_.mean();
+  if (!std::isfinite(g.squaredNorm())) throw DivergenceError("actor", "its gradient is not finite");
   actor_optimizer_.step(actor_network().parameters(), g);
   actor_network().sync_low_precision();
 }
@@ -307,7 +359,12 @@ void BasicLearner<T>::actor_step() {
 template <typename T>
 void BasicLearner<T>::temperature_step() {
   temperature_loss_and_gradient(log_prob_, &d_log_alpha_(0));
+  if (!std::isfinite(d_log_alpha_(0))) throw DivergenceError("log_alpha", "its gradient is not finite");
   alpha_optimizer_.step(log_alpha_, d_log_alpha_);
+  if (!std::isfinite(alpha())) {
+    throw DivergenceError("log_alpha", "it reached " + std::to_string(log_alpha_(0)) + ", a temperature of " +
+                                           non_finite_name(alpha()));
+  }
 }
 
 template <typename T>
@@ -447,6 +504,37 @@ std::vector<const Mlp<T>*> BasicLearner<T>::networks() const {
 }
 
 template <typename T>
+std::vector<std::string> BasicLearner<T>::network_names() const {
+  std::vector<std::string> names;
+  for (int i = 0; i < critics_.size(); ++i) names.push_back("critic " + std::to_string(i + 1));
+  for (int i = 0; i < critics_.size(); ++i) names.push_back("target critic " + std::to_string(i + 1));
+  names.push_back("actor");
+  if (config_.actor_target) names.push_back("actor target");
+  return names;
+}
+
+template <typename T>
+std::string BasicLearner<T>::non_finite_part() const {
+  auto finite = [](const VectorT<T>& v) { return v.allFinite(); };
+  const std::vector<const Mlp<T>*> nets = networks();
+  const std::vector<std::string> names = network_names();
+  for (size_t k = 0; k < nets.size(); ++k) {
+    if (!finite(nets[k]->parameters())) return names[k];
+  }
+  for (size_t i = 0; i < critic_optimizers_.size(); ++i) {
+    if (!finite(critic_optimizers_[i].first_moment()) || !finite(critic_optimizers_[i].second_moment())) {
+      return names[i] + " optimiser";
+    }
+  }
+  if (!finite(actor_optimizer_.first_moment()) || !finite(actor_optimizer_.second_moment())) return "actor optimiser";
+  if (!std::isfinite(log_alpha_(0)) || !std::isfinite(alpha()) || !finite(alpha_optimizer_.first_moment()) ||
+      !finite(alpha_optimizer_.second_moment())) {
+    return "log_alpha";
+  }
+  return "";
+}
+
+template <typename T>
 void BasicLearner<T>::save(ByteWriter& out) const {
   out.put_bytes(kMagic, sizeof(kMagic));
   out.put<uint32_t>(sizeof(T));
@@ -489,7 +577,7 @@ BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
   }
   const std::string preset = in.get_string(256);
   if (preset != config_.preset) {
-    throw std::runtime_error("learner state is of preset " + preset + ", this learner is " + config_.preset);
+    throw std::runtime_error("learner state is of preset " + printable(preset) + ", this learner is " + config_.preset);
   }
   const auto obs_dim = in.get<int32_t>();
   const auto act_dim = in.get<int32_t>();
@@ -510,7 +598,7 @@ BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
   const auto actor_kind = in.get<uint8_t>();
   const auto actor_target = in.get<uint8_t>();
   if (num_critics != config_.num_critics || actor_kind != static_cast<uint8_t>(config_.actor_kind) ||
-      (actor_target != 0) != config_.actor_target) {
+      actor_target != (config_.actor_target ? 1 : 0)) {
     throw std::runtime_error("learner state has another critic count or actor layout");
   }
 
@@ -519,24 +607,27 @@ BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
   LearnerConfig staged_config = config_;
   staged_config.threads = 1;
   BasicLearner<T> staged(staged_config);
+  const std::vector<std::string> names = network_names();
   std::vector<Mlp<T>*> nets;
   for (int i = 0; i < staged.critics_.size(); ++i) nets.push_back(&staged.critics_.critic(i));
   for (int i = 0; i < staged.critics_.size(); ++i) nets.push_back(&staged.critics_.target(i));
   nets.push_back(&staged.actor_network());
   if (Mlp<T>* t = staged.actor_target_network()) nets.push_back(t);
-  for (size_t k = 0; k < nets.size(); ++k) nets[k]->load(in, "network " + std::to_string(k));
-  for (size_t i = 0; i < staged.critic_optimizers_.size(); ++i) {
-    staged.critic_optimizers_[i].load(in, "critic " + std::to_string(i));
-  }
+  for (size_t k = 0; k < nets.size(); ++k) nets[k]->load(in, names[k]);
+  for (size_t i = 0; i < staged.critic_optimizers_.size(); ++i) staged.critic_optimizers_[i].load(in, names[i]);
   staged.actor_optimizer_.load(in, "actor");
   staged.log_alpha_(0) = in.get<T>();
-  staged.alpha_optimizer_.load(in, "temperature");
+  staged.alpha_optimizer_.load(in, "log_alpha");
   staged.updates_ = in.get<int64_t>();
   staged.last_actor_loss_ = in.get<T>();
   staged.last_mean_log_prob_ = in.get<T>();
   staged.rng_.load(in);
-  if (staged.updates_ < 0 || !std::isfinite(staged.log_alpha_(0))) {
-    throw std::runtime_error("learner state has an invalid counter or temperature");
+  if (staged.updates_ < 0) throw std::runtime_error("learner state has a negative update count");
+  if (!std::isfinite(staged.log_alpha_(0)) || !std::isfinite(staged.alpha())) {
+    throw std::runtime_error("learner state has a log_alpha whose temperature is not finite");
+  }
+  if (!std::isfinite(staged.last_actor_loss_) || !std::isfinite(staged.last_mean_log_prob_)) {
+    throw std::runtime_error("learner state has a non-finite last actor loss or log-probability");
   }
   staged.load_note_.clear();
   if (saved_precision != config_.precision) {

@@ -1,30 +1,26 @@
 #include "opac/rl/trainer.hpp"
 
 #include <algorithm>
-#include <climits>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
 
-#include "opac/io/byte_stream.hpp"
 #include "opac/io/checkpoint_file.hpp"
+#include "opac/io/checkpoint_generations.hpp"
+#include "opac/rl/run_state.hpp"
 #include "opac/util/code_version.hpp"
+#include "opac/util/finite.hpp"
+#include "opac/util/printable.hpp"
 
 namespace opac {
 namespace {
-
-constexpr char kSectionName[] = "opac-trainer";
 
 uint64_t mix(uint64_t a, uint64_t b) {
   uint64_t z = a * 0x9e3779b97f4a7c15ULL + b + 0x632be59bd9b4e019ULL;
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
-}
-
-void require(bool ok, const std::string& field, const std::string& why) {
-  if (!ok) throw std::invalid_argument("trainer config: " + field + " " + why);
 }
 
 // The learner configuration with the task's sizes and the run's seed.
@@ -49,53 +45,6 @@ const TrainerConfig& validated(const TrainerConfig& c) {
   return c;
 }
 
-EvaluationResult summarize(int64_t step, std::vector<double> returns, std::vector<int> lengths) {
-  EvaluationResult r;
-  r.step = step;
-  const double n = static_cast<double>(returns.size());
-  double sum = 0;
-  for (double x : returns) sum += x;
-  r.mean = sum / n;
-  double sq = 0;
-  for (double x : returns) sq += (x - r.mean) * (x - r.mean);
-  r.std = std::sqrt(sq / n);  // population std over the episodes, as numpy's default
-  r.min = *std::min_element(returns.begin(), returns.end());
-  r.max = *std::max_element(returns.begin(), returns.end());
-  r.returns = std::move(returns);
-  r.lengths = std::move(lengths);
-  return r;
-}
-
-void put_evaluation(ByteWriter& out, const EvaluationResult& e) {
-  out.put(e.step);
-  out.put(e.mean);
-  out.put(e.std);
-  out.put(e.min);
-  out.put(e.max);
-  out.put(e.wall_s);
-  out.put_array(e.returns.data(), e.returns.size());
-  out.put_array(e.lengths.data(), e.lengths.size());
-}
-
-EvaluationResult get_evaluation(ByteReader& in) {
-  EvaluationResult e;
-  e.step = in.get<int64_t>();
-  e.mean = in.get<double>();
-  e.std = in.get<double>();
-  e.min = in.get<double>();
-  e.max = in.get<double>();
-  e.wall_s = in.get<double>();
-  const auto n = in.get<uint64_t>();
-  if (n > in.remaining() / sizeof(double)) throw std::runtime_error("checkpoint evaluation record is truncated");
-  e.returns.resize(n);
-  in.get_bytes(e.returns.data(), n * sizeof(double));
-  const auto m = in.get<uint64_t>();
-  if (m > in.remaining() / sizeof(int)) throw std::runtime_error("checkpoint evaluation record is truncated");
-  e.lengths.resize(m);
-  in.get_bytes(e.lengths.data(), m * sizeof(int));
-  return e;
-}
-
 // Runs `f`, again while the environment interrupts it (at most
 // kInterruptionRetries times; the last interruption propagates).
 constexpr int kInterruptionRetries = 5;
@@ -112,98 +61,18 @@ auto retry_interrupted(F&& f) {
 
 }  // namespace
 
-// ---- TrainerConfig ---------------------------------------------------------
-void TrainerConfig::validate() const {
-  require(total_steps > 0, "total_steps", "must be positive, got " + std::to_string(total_steps));
-  require(random_steps >= 0, "random_steps", "must be >= 0");
-  require(updates_per_step >= 1, "updates_per_step", "must be at least 1");
-  require(eval_interval >= 0, "eval_interval", "must be >= 0 (0 = never)");
-  require(eval_episodes >= 1, "eval_episodes", "must be at least 1, got " + std::to_string(eval_episodes));
-  require(value_episodes >= 0, "value_episodes", "must be >= 0 (0 = no value diagnostics)");
-  require(value_horizon >= 1, "value_horizon", "must be at least 1");
-  require(checkpoint_interval >= 0, "checkpoint_interval", "must be >= 0 (0 = never)");
-  require(replay_capacity > 0, "replay_capacity", "must be positive");
-  require(std::isfinite(progress_interval_s) && progress_interval_s > 0, "progress_interval_s", "must be positive");
-}
-
-std::string TrainerConfig::to_yaml() const {
-  std::ostringstream o;
-  o << "task: " << task << "\n";
-  o << "total_steps: " << total_steps << "\n";
-  o << "random_steps: " << random_steps << "\n";
-  o << "updates_per_step: " << updates_per_step << "\n";
-  o << "eval_interval: " << eval_interval << "\n";
-  o << "eval_episodes: " << eval_episodes << "\n";
-  o << "value_episodes: " << value_episodes << "\n";
-  o << "value_horizon: " << value_horizon << "\n";
-  o << "checkpoint_interval: " << checkpoint_interval << "\n";
-  o << "checkpoint_replay_buffer: " << (checkpoint_replay_buffer ? "true" : "false") << "\n";
-  o << "replay_capacity: " << replay_capacity << "\n";
-  o << "seed: " << seed << "\n";
-  o << "output_dir: \"" << output_dir << "\"\n";
-  o << "progress_interval_s: " << progress_interval_s << "\n";
-  return o.str();
-}
-
-void TrainerConfig::set(const std::string& key, const std::string& value) {
-  auto integer = [&](long long lo, long long hi = LLONG_MAX) {
-    size_t used = 0;
-    long long x = 0;
-    try {
-      x = std::stoll(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != value.size() || x < lo || x > hi) {
-      throw std::invalid_argument("trainer config: " + key + " = '" + value + "' is not an integer in [" +
-                                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
-    }
-    return x;
-  };
-  if (key == "task") {
-    task = value;
-  } else if (key == "total_steps") {
-    total_steps = integer(1);
-  } else if (key == "random_steps") {
-    random_steps = integer(0);
-  } else if (key == "updates_per_step") {
-    updates_per_step = static_cast<int>(integer(1, INT_MAX));
-  } else if (key == "eval_interval") {
-    eval_interval = integer(0);
-  } else if (key == "eval_episodes") {
-    eval_episodes = static_cast<int>(integer(1, INT_MAX));
-  } else if (key == "value_episodes") {
-    value_episodes = static_cast<int>(integer(0, INT_MAX));
-  } else if (key == "value_horizon") {
-    value_horizon = static_cast<int>(integer(1, INT_MAX));
-  } else if (key == "checkpoint_interval") {
-    checkpoint_interval = integer(0);
-  } else if (key == "checkpoint_replay_buffer") {
-    if (value != "true" && value != "false") throw std::invalid_argument("trainer config: " + key + " must be true or false");
-    checkpoint_replay_buffer = value == "true";
-  } else if (key == "replay_capacity") {
-    replay_capacity = static_cast<size_t>(integer(1));
-  } else if (key == "seed") {
-    seed = static_cast<uint64_t>(integer(0));
-  } else if (key == "output_dir") {
-    // to_yaml writes the folder in quotes.
-    output_dir = value.size() >= 2 && value.front() == '"' && value.back() == '"' ? value.substr(1, value.size() - 2)
-                                                                                  : value;
-  } else if (key == "progress_interval_s") {
-    size_t used = 0;
-    double x = 0;
-    try {
-      x = std::stod(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != value.size() || !(x > 0)) {
-      throw std::invalid_argument("trainer config: progress_interval_s = '" + value + "' is not a positive number");
-    }
-    progress_interval_s = x;
-  } else {
-    throw std::invalid_argument("trainer config: unknown field '" + key + "'");
+const char* to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::kNone:
+      return "none";
+    case StopReason::kReachedTarget:
+      return "reached target";
+    case StopReason::kStopRequested:
+      return "stop requested";
+    case StopReason::kDiverged:
+      return "diverged";
   }
+  return "?";
 }
 
 // ---- Trainer ---------------------------------------------------------------
@@ -213,7 +82,7 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
       train_env_(train_env),
       eval_env_(eval_env),
       learner_(fitted(learner_config, train_env, config)),
-      buffer_(std::make_unique<ReplayBuffer>(train_env.info().obs_dim, train_env.info().act_dim,
+      buffer_(std::make_shared<ReplayBuffer>(train_env.info().obs_dim, train_env.info().act_dim,
                                              config.replay_capacity, mix(config.seed, 2))),
       rng_(mix(config.seed, 1)) {
   if (&train_env == &eval_env) throw std::invalid_argument("Trainer: training and evaluation need two environments");
@@ -269,6 +138,7 @@ int64_t Trainer::train(int64_t steps) {
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     if (training_.load()) throw std::logic_error("a training run is already going on");
+    if (diverged_) throw std::logic_error(divergence_ + "; load a checkpoint to go on");
     if (step_ >= config_.total_steps) {
       throw std::logic_error("training is complete: step " + std::to_string(step_) + " of total_steps " +
                              std::to_string(config_.total_steps));
@@ -276,44 +146,134 @@ int64_t Trainer::train(int64_t steps) {
     start = step_;
     target_step_ = steps == 0 ? config_.total_steps : std::min(config_.total_steps, step_ + steps);
     training_.store(true);
-    stop_.store(false);
+    stop_reason_ = StopReason::kNone;
     last_report_ = std::chrono::steady_clock::now();
     last_report_step_ = step_;
     last_report_updates_ = updates_;
   }
+  // Whatever ends this call, it is no longer training, and the stop request
+  // it answered is used up.
   struct Done {
-    std::atomic<bool>& flag;
-    ~Done() { flag.store(false); }
-  } done{training_};
+    std::atomic<bool>& training;
+    std::atomic<bool>& stop;
+    ~Done() {
+      training.store(false);
+      stop.store(false);
+    }
+  } done{training_, stop_};
   open_logs();
+  // A run resumed from a checkpoint taken before its step's evaluation
+  // (a stop during it) evaluates first.
+  if (evaluation_due(step())) periodic_evaluation(step());
 
   for (;;) {
     int64_t now;
     {
       std::lock_guard<std::mutex> lock(state_mutex_);
-      if (stop_.load() || step_ >= target_step_) break;
-      training_step();
+      if (stop_.load()) {
+        stop_reason_ = StopReason::kStopRequested;
+        break;
+      }
+      if (step_ >= target_step_) {
+        stop_reason_ = StopReason::kReachedTarget;
+        break;
+      }
+      try {
+        training_step();
+      } catch (const DivergenceError& e) {
+        mark_diverged(e.what());
+        break;
+      }
       now = step_;
     }
-    if (config_.eval_interval > 0 && now % config_.eval_interval == 0) {
-      std::unique_ptr<Policy> policy;
-      std::unique_ptr<ValueProbe> probe;
-      {
-        std::lock_guard<std::mutex> lock(state_mutex_);
-        policy = std::make_unique<Policy>(learner_.policy_snapshot());
-        if (config_.value_episodes > 0) probe = std::make_unique<ValueProbe>(learner_);
-      }
-      record_evaluation(run_evaluation(*policy, config_.eval_episodes, now));
-      if (probe) record_values(measure_values_at(std::move(probe), now));
-    }
-    if (config_.checkpoint_interval > 0 && now % config_.checkpoint_interval == 0) {
-      save_checkpoint(default_checkpoint_path(), config_.checkpoint_replay_buffer);
-    }
+    if (evaluation_due(now)) periodic_evaluation(now);
+    if (diverged()) break;  // in the evaluation: no checkpoint of that state
+    if (config_.checkpoint_interval > 0 && now % config_.checkpoint_interval == 0) periodic_checkpoint();
+    if (diverged()) break;
     report_progress(false);
   }
   training_.store(false);
   report_progress(true);
   return step() - start;
+}
+
+bool Trainer::evaluation_due(int64_t step) const {
+  if (config_.eval_interval <= 0 || step <= 0 || step % config_.eval_interval != 0) return false;
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return evaluations_.empty() || evaluations_.back().step != step;
+}
+
+void Trainer::periodic_evaluation(int64_t now) {
+  std::unique_ptr<Policy> policy;
+  std::unique_ptr<ValueProbe> probe;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    policy = std::make_unique<Policy>(learner_.policy_snapshot());
+    if (config_.value_episodes > 0) probe = std::make_unique<ValueProbe>(learner_);
+  }
+  // A stop request abandons the evaluation (the next session runs it).
+  std::optional<EvaluationResult> result;
+  try {
+    result = run_evaluation(*policy, config_.eval_episodes, now, &stop_);
+  } catch (const DivergenceError& e) {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    mark_diverged(e.what());
+    return;
+  }
+  if (!result) return;
+  record_evaluation(*result);
+  if (probe && !stop_.load()) record_values(measure_values_at(std::move(probe), now));
+}
+
+void Trainer::periodic_checkpoint() {
+  try {
+    save_run_checkpoint();
+  } catch (const std::exception&) {
+    // Recorded in progress() and told to the checkpoint callback; the next
+    // interval tries again. A diverged state is not saved, and training
+    // ends on it in train().
+  }
+}
+
+void Trainer::mark_diverged(const std::string& what) {
+  diverged_ = true;
+  divergence_ = "training diverged at step " + std::to_string(step_) + ": " + what;
+  stop_reason_ = StopReason::kDiverged;
+}
+
+bool Trainer::diverged() const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return diverged_;
+}
+
+void Trainer::save_run_checkpoint() {
+  const std::string path = default_checkpoint_path();
+  int64_t at;
+  std::function<void(const CheckpointReport&)> callback;
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    at = step_;
+    callback = checkpoint_callback_;
+  }
+  CheckpointReport report{at, path, ""};
+  try {
+    if (!config_.output_dir.empty()) std::filesystem::create_directories(config_.output_dir);
+    save_checkpoint(path, config_.checkpoint_replay_buffer);
+  } catch (const std::exception& e) {
+    report.error = e.what();
+  }
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    last_checkpoint_error_ = report.error;
+    if (report.error.empty()) last_checkpoint_step_ = at;
+  }
+  if (callback) callback(report);
+  if (!report.error.empty()) throw std::runtime_error(report.error);
+}
+
+void Trainer::set_checkpoint_callback(std::function<void(const CheckpointReport&)> callback) {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  checkpoint_callback_ = std::move(callback);
 }
 
 void Trainer::start_episode() {
@@ -332,6 +292,9 @@ void Trainer::training_step() {
     for (int k = 0; k < act_dim; ++k) action_f_[k] = static_cast<float>(rng_.uniform(-1.0, 1.0));
   } else {
     learner_.act(obs_f_.data(), action_f_.data(), false);
+    if (first_non_finite(action_f_.data(), action_f_.size()) < action_f_.size()) {
+      throw DivergenceError("actor", "its action is not finite");
+    }
   }
   for (int k = 0; k < act_dim; ++k) action_[k] = action_f_[k];
 
@@ -387,7 +350,7 @@ EvaluationResult Trainer::evaluate(int episodes) {
     policy = std::make_unique<Policy>(learner_.policy_snapshot());
     at = step_;
   }
-  EvaluationResult result = run_evaluation(*policy, episodes, at);
+  EvaluationResult result = *run_evaluation(*policy, episodes, at, nullptr);
   std::function<void(const EvaluationResult&)> callback;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
@@ -397,7 +360,8 @@ EvaluationResult Trainer::evaluate(int episodes) {
   return result;
 }
 
-EvaluationResult Trainer::run_evaluation(Policy policy, int episodes, int64_t step) {
+std::optional<EvaluationResult> Trainer::run_evaluation(Policy policy, int episodes, int64_t step,
+                                                       const std::atomic<bool>* abort) {
   std::lock_guard<std::mutex> lock(eval_mutex_);
   std::vector<double> returns;
   std::vector<int> lengths;
@@ -405,24 +369,31 @@ EvaluationResult Trainer::run_evaluation(Policy policy, int episodes, int64_t st
   for (int i = 0; i < episodes; ++i) {
     // An episode the environment interrupted is run again from its seed, so
     // the protocol's episodes are always whole.
-    const auto [total, length] = retry_interrupted([&] {
-      std::vector<double> obs = eval_env_.reset(eval_episode_seed(i));
-      double sum = 0;
-      int steps = 0;
-      for (;;) {
-        policy.act(obs, action);
-        const StepResult r = eval_env_.step(action);
-        sum += r.reward;
-        ++steps;
-        if (r.done()) break;
-        obs = eval_env_.observation();
-      }
-      return std::make_pair(sum, steps);
-    });
+    const std::optional<std::pair<double, int>> episode =
+        retry_interrupted([&]() -> std::optional<std::pair<double, int>> {
+          std::vector<double> obs = eval_env_.reset(eval_episode_seed(i));
+          double sum = 0;
+          int steps = 0;
+          for (;;) {
+            if (abort != nullptr && abort->load()) return std::nullopt;
+            policy.act(obs, action);
+            if (first_non_finite(action.data(), action.size()) < action.size()) {
+              throw DivergenceError("actor", "its evaluation action is not finite");
+            }
+            const StepResult r = eval_env_.step(action);
+            sum += r.reward;
+            ++steps;
+            if (r.done()) break;
+            obs = eval_env_.observation();
+          }
+          return std::make_pair(sum, steps);
+        });
+    if (!episode) return std::nullopt;
+    const auto [total, length] = *episode;
     returns.push_back(total);
     lengths.push_back(length);
   }
-  EvaluationResult result = summarize(step, std::move(returns), std::move(lengths));
+  EvaluationResult result = summarize_episodes(step, std::move(returns), std::move(lengths));
   result.wall_s = wall_seconds();
   return result;
 }
@@ -530,6 +501,11 @@ TrainerProgress Trainer::progress() const {
   p.eta_s = env_rate_ > 0 ? static_cast<double>(p.target_step - step_) / env_rate_ : 0.0;
   p.wall_s = wall_seconds();
   p.training = training_.load();
+  p.stop_reason = stop_reason_;
+  p.last_checkpoint_step = last_checkpoint_step_;
+  p.last_checkpoint_error = last_checkpoint_error_;
+  p.diverged = diverged_;
+  p.divergence = divergence_;
   return p;
 }
 
@@ -556,106 +532,109 @@ std::string Trainer::default_checkpoint_path() const {
   return (config_.output_dir.empty() ? std::string(".") : config_.output_dir) + "/checkpoint.bin";
 }
 
-std::vector<uint8_t> Trainer::serialize(bool include_replay_buffer) const {
-  ByteWriter out;
-  out.put_string(kSectionName);
-  out.put_string(config_.task);
-  out.put_string(learner_.config().preset);
-  out.put_string(learner_.config().to_yaml());
-  const std::vector<uint8_t> learner = learner_.save_state();
-  out.put_array(learner.data(), learner.size());
-  out.put(step_);
-  out.put(episodes_);
-  out.put(learning_starts_);
-  out.put(updates_);
-  out.put(last_episode_return_);
-  out.put<int32_t>(last_episode_length_);
-  out.put(wall_seconds());
-  rng_.save(out);
-  out.put<uint64_t>(evaluations_.size());
-  for (const auto& e : evaluations_) put_evaluation(out, e);
-  out.put<uint8_t>(include_replay_buffer ? 1 : 0);
-  if (include_replay_buffer) buffer_->save(out);
-  return out.take();
+RunState Trainer::run_state(bool include_replay_buffer) const {
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  return run_state_locked(include_replay_buffer);
+}
+
+RunState Trainer::run_state_locked(bool include_replay_buffer) const {
+  RunState s;
+  s.task = config_.task;
+  s.preset = learner_.config().preset;
+  s.learner_yaml = learner_.config().to_yaml();
+  s.learner = learner_.save_state();
+  s.step = step_;
+  s.episodes = episodes_;
+  s.learning_starts = learning_starts_;
+  s.updates = updates_;
+  s.last_episode_return = last_episode_return_;
+  s.last_episode_length = last_episode_length_;
+  s.wall_s = wall_seconds();
+  s.rng = rng_;
+  s.evaluations = evaluations_;
+  if (include_replay_buffer) s.replay_buffer = buffer_;
+  return s;
 }
 
 void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffer) {
   std::vector<uint8_t> bytes;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
-    bytes = serialize(include_replay_buffer);
+    if (!diverged_) {
+      // The state load_checkpoint would refuse is never written.
+      const std::string part = learner_.non_finite_part();
+      if (!part.empty()) mark_diverged(part + ": it holds a non-finite value");
+    }
+    if (diverged_) {
+      throw std::logic_error("cannot save a checkpoint of a diverged state (" + divergence_ +
+                             "); the last good checkpoint is kept");
+    }
+    bytes = encode_run_state(run_state_locked(include_replay_buffer));
   }
-  write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes);
+  write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes, config_.checkpoint_keep);
+}
+
+CheckpointChoice Trainer::load_latest_checkpoint(const std::string& path) {
+  const std::vector<std::string> candidates = existing_generations(path);
+  if (candidates.empty()) throw std::runtime_error("no checkpoint at '" + path + "' (nor older generations of it)");
+  CheckpointChoice choice;
+  for (const std::string& candidate : candidates) {
+    try {
+      choice.note = load_checkpoint(candidate);
+      choice.path = candidate;
+      return choice;
+    } catch (const std::runtime_error& e) {
+      choice.refused.push_back(e.what());
+    }
+  }
+  std::string message = "no generation of checkpoint '" + path + "' loads:";
+  for (const std::string& why : choice.refused) message += "\n  " + why;
+  throw std::runtime_error(message);
 }
 
 std::string Trainer::load_checkpoint(const std::string& path) {
   if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
-  const std::vector<uint8_t> bytes = read_checkpoint_file(path);
-  std::lock_guard<std::mutex> lock(state_mutex_);
-  if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
-  ByteReader in(bytes);
+  RunState s;
   try {
-    if (in.get_string(64) != kSectionName) throw std::runtime_error("it holds no trainer state");
-    const std::string task = in.get_string(256);
-    if (task != config_.task) {
-      throw std::runtime_error("it is for task " + task + ", this trainer runs task " + config_.task);
+    s = decode_run_state(read_checkpoint_file(path), buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity);
+    if (s.task != config_.task) {
+      throw std::runtime_error("it is for task " + printable(s.task) + ", this trainer runs task " + config_.task);
     }
-    const std::string preset = in.get_string(256);
-    if (preset != learner_.config().preset) {
-      throw std::runtime_error("it is for preset " + preset + ", this trainer runs preset " + learner_.config().preset);
+    if (s.preset != learner_.config().preset) {
+      throw std::runtime_error("it is for preset " + printable(s.preset) + ", this trainer runs preset " +
+                               learner_.config().preset);
     }
-    in.get_string();  // the learner configuration, for people reading the file
-    const auto learner_size = in.get<uint64_t>();
-    if (learner_size > in.remaining()) throw std::runtime_error("the learner state is truncated");
-    std::vector<uint8_t> learner_bytes(learner_size);
-    in.get_bytes(learner_bytes.data(), learner_size);
-    {
-      // Validate on a scratch learner before touching ours.
-      LearnerConfig scratch_config = learner_.config();
-      scratch_config.threads = 1;
-      Learner scratch(scratch_config);
-      scratch.load_state(learner_bytes);
-    }
-    const auto step = in.get<int64_t>();
-    const auto episodes = in.get<int64_t>();
-    const auto learning_starts = in.get<int64_t>();
-    const auto updates = in.get<int64_t>();
-    const auto last_return = in.get<double>();
-    const auto last_length = in.get<int32_t>();
-    const auto wall = in.get<double>();
-    Random rng;
-    rng.load(in);
-    const auto n_evals = in.get<uint64_t>();
-    if (n_evals > in.remaining()) throw std::runtime_error("the evaluation history is truncated");
-    std::vector<EvaluationResult> evaluations;
-    for (uint64_t i = 0; i < n_evals; ++i) evaluations.push_back(get_evaluation(in));
-    const bool has_buffer = in.get<uint8_t>() != 0;
-    auto buffer = std::make_unique<ReplayBuffer>(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,
-                                                 mix(config_.seed, 2));
-    if (has_buffer) buffer->load(in);
-    if (in.remaining() != 0) throw std::runtime_error("it has trailing bytes");
-    if (step < 0 || episodes < 0 || updates < 0 || !std::isfinite(wall)) {
-      throw std::runtime_error("its counters are invalid");
-    }
-
-    // Everything checked: commit.
-    learner_.load_state(learner_bytes);
-    buffer_ = std::move(buffer);
-    step_ = step;
-    episodes_ = episodes;
-    learning_starts_ = has_buffer ? learning_starts : step + config_.random_steps;
-    updates_ = updates;
-    last_episode_return_ = last_return;
-    last_episode_length_ = last_length;
-    wall_offset_s_ = wall;
-    session_start_ = std::chrono::steady_clock::now();
-    rng_ = rng;
-    evaluations_ = std::move(evaluations);
-    value_rows_.clear();
-    episode_open_ = false;
+    // Validate on a scratch learner before touching ours.
+    LearnerConfig scratch_config = learner_.config();
+    scratch_config.threads = 1;
+    Learner scratch(scratch_config);
+    scratch.load_state(s.learner);
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot load checkpoint '" + path + "': " + e.what());
   }
+
+  // Everything checked: commit.
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
+  learner_.load_state(s.learner);
+  const bool has_buffer = s.replay_buffer != nullptr;
+  buffer_ = has_buffer ? std::move(s.replay_buffer)
+                       : std::make_shared<ReplayBuffer>(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,
+                                                        mix(config_.seed, 2));
+  step_ = s.step;
+  episodes_ = s.episodes;
+  learning_starts_ = has_buffer ? s.learning_starts : s.step + config_.random_steps;
+  updates_ = s.updates;
+  last_episode_return_ = s.last_episode_return;
+  last_episode_length_ = s.last_episode_length;
+  wall_offset_s_ = s.wall_s;
+  session_start_ = std::chrono::steady_clock::now();
+  rng_ = s.rng;
+  evaluations_ = std::move(s.evaluations);
+  value_rows_.clear();
+  episode_open_ = false;
+  diverged_ = false;
+  divergence_.clear();
   return learner_.load_note().empty() ? std::string() : "checkpoint '" + path + "': " + learner_.load_note();
 }
 

@@ -30,7 +30,7 @@
 #include "opac/Status.h"
 #include "opac/io/checkpoint_sandbox.hpp"
 #include "opac/rl/progress_line.hpp"
-#include "opac/rl/run_state.hpp"
+#include "opac/rl/training_state.hpp"
 #include "opac/ros/config_params.hpp"
 #include "opac/util/printable.hpp"
 #include "opac/sim/task_registry.hpp"
@@ -205,7 +205,7 @@ bool AgentNode::on_pause(std_srvs::Trigger::Request&, std_srvs::Trigger::Respons
   std::unique_lock<std::mutex> lock(worker_mutex_);
   if (!busy_.load()) {
     const TrainerProgress p = trainer_->progress();
-    res.message = std::string("nothing to pause: the run is ") + to_string(run_state(p, false, paused_.load())) +
+    res.message = std::string("nothing to pause: the run is ") + to_string(training_state(p, false, paused_.load())) +
                   " at step " + std::to_string(p.step) + " of " + std::to_string(p.total_steps);
     return true;
   }
@@ -302,7 +302,7 @@ void AgentNode::publish_status() {
   s.task = task_;
   s.preset = preset_;
   s.training = busy_.load();
-  s.state = to_string(run_state(p, s.training, paused_.load()));
+  s.state = to_string(training_state(p, s.training, paused_.load()));
   s.step = static_cast<uint64_t>(p.step);
   s.total_steps = static_cast<uint64_t>(p.total_steps);
   s.percent = p.total_steps > 0 ? 100.0 * static_cast<double>(p.step) / static_cast<double>(p.total_steps) : 0.0;

@@ -1,25 +1,54 @@
-// The state of a training run as people and clients see it (the agent's
-// Status.state): idle, training, paused, finished or diverged.
+// The trainer's state as a checkpoint's payload holds it, and its byte form
+// (inside the container of io/checkpoint_file.hpp, format version 1), in
+// this order:
+//   string "opac-trainer", string task, string preset, string the learner
+//   configuration as YAML (for people; read, never used), byte array the
+//   learner state (BasicLearner::save_state), int64 step, episodes,
+//   learning_starts, updates, double last episode return, int32 last episode
+//   length, double wall seconds, the generator (Random::save), uint64 n and
+//   n evaluations (int64 step, double mean, std, min, max, wall_s, double
+//   array returns, int32 array lengths), uint8 replay flag (0 or 1) and with
+//   1 the replay buffer (ReplayBuffer::save).
+// Strings and arrays are a uint64 count and the elements.
 #pragma once
 
-#include "opac/rl/trainer.hpp"
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "opac/rl/evaluation.hpp"
+#include "opac/rl/replay_buffer.hpp"
+#include "opac/util/random.hpp"
 
 namespace opac {
 
-enum class RunState { kIdle, kTraining, kPaused, kFinished, kDiverged };
+struct RunState {
+  std::string task;
+  std::string preset;
+  std::string learner_yaml;
+  std::vector<uint8_t> learner;  // BasicLearner::save_state()
+  int64_t step = 0;
+  int64_t episodes = 0;          // finished training episodes
+  int64_t learning_starts = 0;   // first step that updates
+  int64_t updates = 0;
+  double last_episode_return = 0;
+  int32_t last_episode_length = 0;
+  double wall_s = 0;
+  Random rng;                    // the trainer's (random actions)
+  std::vector<EvaluationResult> evaluations;
+  std::shared_ptr<ReplayBuffer> replay_buffer;  // null: not stored
+};
 
-// "idle", "training", "paused", "finished", "diverged".
-const char* to_string(RunState state);
+std::vector<uint8_t> encode_run_state(const RunState& state);
 
-// Whether the run's learning has diverged. The trainer's divergence stop
-// (TrainerProgress::diverged, from the reliability work) is read here and
-// nowhere else; until it exists, no run diverges.
-bool diverged(const TrainerProgress& progress);
-
-// The state of a run from the trainer's progress and what its driver knows:
-// `training`, a train() call is running or about to start; `paused`, the
-// last one was stopped by a pause request. In that order of precedence:
-// training, diverged, finished (step >= total_steps), paused, idle.
-RunState run_state(const TrainerProgress& progress, bool training, bool paused);
+// Parses a payload. Throws std::runtime_error, saying what is wrong, for a
+// payload that is truncated, has trailing bytes, holds a non-finite or
+// impossible value (a negative counter, a flag other than 0 or 1, more
+// finished episodes than steps), or a replay buffer of another shape than
+// obs_dim x act_dim x replay_capacity. The learner bytes are not parsed
+// here (BasicLearner::load_state checks them).
+RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int act_dim, size_t replay_capacity);
 
 }  // namespace opac

@@ -24,47 +24,35 @@
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "opac/rl/evaluation.hpp"
 #include "opac/rl/learner.hpp"
 #include "opac/rl/replay_buffer.hpp"
+#include "opac/rl/run_state.hpp"
+#include "opac/rl/trainer_config.hpp"
 #include "opac/rl/value_diagnostics.hpp"
 #include "opac/sim/environment.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac {
 
-struct TrainerConfig {
-  std::string task;                   // recorded in checkpoints, checked on load
-  int64_t total_steps = 1000000;      // environment steps of a whole run
-  int64_t random_steps = 10000;       // uniform random actions before learning
-  int updates_per_step = 1;
-  int64_t eval_interval = 5000;       // 0: no periodic evaluation
-  int eval_episodes = 20;
-  int value_episodes = 5;             // value-bias rollouts per periodic evaluation (0: none)
-  int value_horizon = 300;            // truncated episodes: states this far before the cut
-  int64_t checkpoint_interval = 0;    // 0: no periodic checkpoints
-  bool checkpoint_replay_buffer = false;
-  size_t replay_capacity = ReplayBuffer::kDefaultCapacity;
-  uint64_t seed = 0;                  // environment seeds, random actions, replay sampling
-  std::string output_dir;             // "": write no files
-  double progress_interval_s = 5.0;   // wall seconds between progress callbacks
-
-  // Throws std::invalid_argument naming the first bad field.
-  void validate() const;
-  std::string to_yaml() const;
-  // Sets a field from its text form; throws std::invalid_argument on an
-  // unknown key or a bad value.
-  void set(const std::string& key, const std::string& value);
+// Why the last train() call ended.
+enum class StopReason {
+  kNone,           // no train() call has ended yet (or one is running)
+  kReachedTarget,  // its steps are done
+  kStopRequested,  // request_stop()
+  kDiverged,       // a NaN or an infinity in a loss, a gradient or the parameters
 };
+const char* to_string(StopReason reason);
 
-struct EvaluationResult {
-  int64_t step = 0;  // training step of the evaluated policy
-  std::vector<double> returns;
-  std::vector<int> lengths;
-  double mean = 0, std = 0, min = 0, max = 0;
-  double wall_s = 0;  // wall time of the run when the evaluation finished
+// The outcome of one run checkpoint (save_run_checkpoint, periodic ones).
+struct CheckpointReport {
+  int64_t step = 0;
+  std::string path;
+  std::string error;  // "": written
 };
 
 struct TrainerProgress {
@@ -88,6 +76,18 @@ struct TrainerProgress {
   double eta_s = 0;
   double wall_s = 0;
   bool training = false;
+  StopReason stop_reason = StopReason::kNone;  // of the last train() call
+  int64_t last_checkpoint_step = -1;           // of the last run checkpoint written (-1: none yet)
+  std::string last_checkpoint_error;           // why the last run checkpoint failed ("": it did not)
+  bool diverged = false;                       // training stopped on a non-finite value
+  std::string divergence;                      // "training diverged at step S: <network>: <what>"
+};
+
+// What load_latest_checkpoint loaded.
+struct CheckpointChoice {
+  std::string path;                  // the generation loaded
+  std::vector<std::string> refused;  // each newer generation's refusal, newest first
+  std::string note;                  // what load_checkpoint said of it ("" = nothing)
 };
 
 class Trainer {
@@ -100,19 +100,42 @@ class Trainer {
   Trainer& operator=(const Trainer&) = delete;
 
   // Trains for `steps` environment steps (0: up to total_steps), or until
-  // request_stop(). Returns the steps taken. Throws std::logic_error if a
-  // training run is already going on or total_steps is reached.
+  // request_stop(), or until training diverges. Returns the steps taken;
+  // progress().stop_reason says why it ended. Throws std::logic_error if a
+  // training run is already going on, total_steps is reached, or training
+  // has diverged (load a checkpoint to go on).
+  //
+  // Periodic checkpoints (checkpoint_interval) go through
+  // save_run_checkpoint(); one that fails does not end training: it is in
+  // progress().last_checkpoint_error and the checkpoint callback, and the
+  // next interval tries again. A periodic evaluation that a stop request
+  // meets is abandoned; the next train() call (after a resume, too) runs it
+  // first.
+  //
+  // Divergence: a NaN or an infinity in a target, a loss, a gradient, the
+  // temperature or an action ends training before it reaches the networks
+  // (see DivergenceError); progress() then has diverged and divergence
+  // ("training diverged at step S: critic 2: its loss is +inf"), no
+  // checkpoint of that state is written, and save_checkpoint() refuses.
+  // evaluate() and progress() still work.
   int64_t train(int64_t steps);
+  // Asks the current train() call to return after its step. If none is
+  // running, the next train() call returns at once, without a step: each
+  // request ends one call. Safe from any thread and from a signal-waiting
+  // thread (it only sets a flag).
   void request_stop() { stop_.store(true); }
   bool training() const { return training_.load(); }
+  bool diverged() const;
 
   // The paper's evaluation of a snapshot of the current policy; `episodes`
   // >= 1 (throws std::invalid_argument otherwise).
   EvaluationResult evaluate(int episodes);
 
   // Checkpoint of the whole training state (learner, counters, generator,
-  // optionally the replay buffer), written atomically. Throws on failure,
-  // leaving any previous file intact.
+  // optionally the replay buffer), written atomically and durably, keeping
+  // the checkpoint_keep - 1 generations before it (path.1, path.2, ...; see
+  // io/checkpoint_generations.hpp). Throws on failure, leaving the previous
+  // files intact.
   void save_checkpoint(const std::string& path, bool include_replay_buffer);
   // Loads a checkpoint; throws std::runtime_error, changing nothing, for a
   // missing or damaged file or one of another task, preset or network size.
@@ -121,8 +144,23 @@ class Trainer {
   // people, or "": a checkpoint of the other precision (fp32 / bf16) loads,
   // and the note says so.
   std::string load_checkpoint(const std::string& path);
+  // The state a checkpoint written now would hold (with the replay buffer:
+  // the trainer's own, shared, not a copy).
+  RunState run_state(bool include_replay_buffer) const;
+  // Loads the newest generation of `path` that loads: path, else path.1,
+  // path.2, ... Returns the file loaded, why each newer one was refused, and
+  // load_checkpoint's note. Throws std::runtime_error, changing nothing, if
+  // none exists or none loads (the message lists every refusal).
+  CheckpointChoice load_latest_checkpoint(const std::string& path);
   // Default checkpoint path: <output_dir>/checkpoint.bin (or ./checkpoint.bin).
   std::string default_checkpoint_path() const;
+  // The run's checkpoint: save_checkpoint(default_checkpoint_path(),
+  // checkpoint_replay_buffer), creating output_dir if it is missing. What
+  // periodic checkpoints do, and what a final save after a stop calls.
+  // Records the outcome in progress() (last_checkpoint_step or
+  // last_checkpoint_error), tells the checkpoint callback, and throws
+  // std::runtime_error on failure.
+  void save_run_checkpoint();
 
   TrainerProgress progress() const;
   // Called from the training thread every progress_interval_s and at the end
@@ -130,6 +168,9 @@ class Trainer {
   void set_progress_callback(std::function<void(const TrainerProgress&)> callback);
   // Called after every evaluation (periodic ones and evaluate()).
   void set_evaluation_callback(std::function<void(const EvaluationResult&)> callback);
+  // Called after every run checkpoint (save_run_checkpoint, periodic ones),
+  // written or failed, from the thread that wrote it.
+  void set_checkpoint_callback(std::function<void(const CheckpointReport&)> callback);
 
   const TrainerConfig& config() const { return config_; }
   const Learner& learner() const { return learner_; }
@@ -153,20 +194,30 @@ class Trainer {
   void training_step();
   void finish_episode(const StepResult& result);
   void start_episode();
-  EvaluationResult run_evaluation(Policy policy, int episodes, int64_t step);
+  // The protocol's episodes; nullopt if *abort is set meanwhile. Throws
+  // DivergenceError for a non-finite action.
+  std::optional<EvaluationResult> run_evaluation(Policy policy, int episodes, int64_t step,
+                                                 const std::atomic<bool>* abort);
+  // A periodic evaluation is due at `step` and not yet recorded.
+  bool evaluation_due(int64_t step) const;
+  void periodic_evaluation(int64_t now);
+  void periodic_checkpoint();
+  // Under state_mutex_: ends training on a divergence described by `what`.
+  void mark_diverged(const std::string& what);
   void record_evaluation(const EvaluationResult& result);
   ValueRow measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t step);
   void record_values(const ValueRow& row);
   void open_logs();
   void report_progress(bool force);
   double wall_seconds() const;
-  std::vector<uint8_t> serialize(bool include_replay_buffer) const;
+  // run_state() for a caller that holds state_mutex_.
+  RunState run_state_locked(bool include_replay_buffer) const;
 
   TrainerConfig config_;
   Environment& train_env_;
   Environment& eval_env_;
   Learner learner_;
-  std::unique_ptr<ReplayBuffer> buffer_;
+  std::shared_ptr<ReplayBuffer> buffer_;  // shared with a RunState being written
   Random rng_;
 
   mutable std::mutex state_mutex_;  // everything below, between training steps
@@ -201,8 +252,15 @@ class Trainer {
   int64_t last_report_updates_ = 0;
   double env_rate_ = 0, update_rate_ = 0;
 
+  StopReason stop_reason_ = StopReason::kNone;
+  int64_t last_checkpoint_step_ = -1;
+  std::string last_checkpoint_error_;
+  bool diverged_ = false;
+  std::string divergence_;
+
   std::function<void(const TrainerProgress&)> progress_callback_;
   std::function<void(const EvaluationResult&)> evaluation_callback_;
+  std::function<void(const CheckpointReport&)> checkpoint_callback_;
   std::ofstream eval_log_, episode_log_, values_log_;
 };
 
