@@ -11,7 +11,6 @@
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
 #include <signal.h>
-#include <xmlrpcpp/XmlRpc.h>
 
 #include <atomic>
 #include <mutex>
@@ -19,6 +18,7 @@
 #include <thread>
 
 #include "agent_client.hpp"
+#include "node_process.hpp"
 #include "ros_test_support.hpp"
 
 namespace {
@@ -26,33 +26,12 @@ namespace {
 using opac_test::AgentClient;
 using opac_test::bitwise_equal;
 using opac_test::describe;
+using opac_test::pid_of;
 using opac_test::wait_for;
 
 constexpr double kNoticeTimeout = 10.0;  // wall seconds for the agent to notice a dead sim
 constexpr double kTrainTimeout = 150.0;
 constexpr uint64_t kTotalSteps = 6000;   // as agent_sim_restart.test sets it
-
-// The process id of a node, from its own XML-RPC server (getPid); 0 if it
-// is not registered or does not answer.
-int pid_of(const std::string& node) {
-  XmlRpc::XmlRpcValue args, result, payload;
-  args[0] = ros::this_node::getName();
-  args[1] = node;
-  if (!ros::master::execute("lookupNode", args, result, payload, false)) return 0;
-  const std::string uri = payload;
-  // http://host:port/
-  const size_t host_at = uri.find("//") + 2, port_at = uri.find(':', host_at), end = uri.find('/', port_at);
-  if (host_at < 2 || port_at == std::string::npos) return 0;
-  XmlRpc::XmlRpcClient client(uri.substr(host_at, port_at - host_at).c_str(),
-                              std::stoi(uri.substr(port_at + 1, end - port_at - 1)), "/");
-  XmlRpc::XmlRpcValue pid_args, pid_result;
-  pid_args[0] = ros::this_node::getName();
-  if (!client.execute("getPid", pid_args, pid_result) || pid_result.getType() != XmlRpc::XmlRpcValue::TypeArray ||
-      pid_result.size() < 3 || static_cast<int>(pid_result[0]) != 1) {
-    return 0;
-  }
-  return static_cast<int>(pid_result[2]);
-}
 
 // Kills `node` with SIGKILL and waits for roslaunch to start another.
 void kill_and_await_respawn(const std::string& node) {

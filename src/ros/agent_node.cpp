@@ -140,6 +140,29 @@ AgentNode::~AgentNode() {
   stop_worker(lock);
 }
 
+void AgentNode::stop_and_checkpoint() {
+  {
+    std::unique_lock<std::mutex> lock(worker_mutex_);
+    stop_worker(lock);
+  }
+  if (mode_ != "train") return;
+  const TrainerProgress p = trainer_->progress();
+  if (p.diverged) {
+    ROS_WARN("opac_agent: %s; no final checkpoint, the last good one is kept", p.divergence.c_str());
+    return;
+  }
+  const std::string path = trainer_->default_checkpoint_path();
+  const bool with_buffer = trainer_->config().checkpoint_replay_buffer;
+  try {
+    trainer_->save_checkpoint(path, with_buffer);
+    ROS_INFO("opac_agent: stopped at step %lld; final checkpoint %s%s", static_cast<long long>(p.step), path.c_str(),
+             with_buffer ? " (with the replay buffer)" : "");
+  } catch (const std::exception& e) {
+    ROS_ERROR("opac_agent: stopped at step %lld; the final checkpoint failed: %s", static_cast<long long>(p.step),
+              e.what());
+  }
+}
+
 void AgentNode::stop_worker(std::unique_lock<std::mutex>& lock) {
   // train() clears a stop requested before it began, so the request is
   // repeated until the worker is done.
@@ -175,6 +198,8 @@ bool AgentNode::start_training(uint64_t steps, std::string& message) {
   worker_ = std::thread([this, steps] {
     try {
       trainer_->train(static_cast<int64_t>(steps));
+      const TrainerProgress p = trainer_->progress();
+      if (p.diverged) ROS_ERROR("opac_agent: %s; the last good checkpoint is kept", p.divergence.c_str());
     } catch (const std::exception& e) {
       ROS_ERROR("opac_agent: training stopped: %s", e.what());
     }

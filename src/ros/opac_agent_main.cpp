@@ -6,10 +6,14 @@
 
 #include "opac/ros/agent_node.hpp"
 #include "opac/util/line_buffered_stdio.hpp"
+#include "opac/util/stop_signals.hpp"
 
 int main(int argc, char** argv) {
   opac::line_buffer_stdio();
-  ros::init(argc, argv, "opac_agent");
+  // SIGINT (roslaunch's Ctrl-C) and SIGTERM: stop after the current step, a
+  // final checkpoint, exit 0; a second signal exits at once.
+  opac::StopSignals signals("opac_agent");
+  ros::init(argc, argv, "opac_agent", ros::init_options::NoSigintHandler);
   ros::NodeHandle nh;
   ros::NodeHandle pnh("~");
   // Services (an evaluation can take a while), timers and status run on
@@ -23,6 +27,13 @@ int main(int argc, char** argv) {
     ROS_FATAL("opac_agent: %s", e.what());
     return 1;
   }
+  signals.on_stop([&agent](int signal) {
+    ROS_INFO("opac_agent: %s: stopping after this step, then a final checkpoint (a second signal exits at once)",
+             opac::signal_name(signal).c_str());
+    agent->stop_and_checkpoint();
+    ros::shutdown();
+  });
   ros::waitForShutdown();
+  agent.reset();
   return 0;
 }

@@ -35,6 +35,12 @@ class AgentNode {
   AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh);
   ~AgentNode();
 
+  // For a clean exit (SIGINT, SIGTERM): stops training after the current
+  // step and writes a final checkpoint to the run's default path (with the
+  // replay buffer when trainer/checkpoint_replay_buffer is set), unless the
+  // run diverged, whose last good checkpoint is kept.
+  void stop_and_checkpoint();
+
  private:
   bool on_train(opac::Train::Request& req, opac::Train::Response& res);
   bool on_pause(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
