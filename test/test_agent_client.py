@@ -22,7 +22,6 @@ import os
 import re
 import shutil
 import subprocess
-import tempfile
 import unittest
 
 import rospy
@@ -64,7 +63,10 @@ class AgentClientTest(unittest.TestCase):
         cls.a = opac.AgentClient("/opac_a", timeout=TIMEOUT)
         cls.b = opac.AgentClient("/opac_b", timeout=TIMEOUT)
         cls.log_root = rospy.get_param("~log_root")
-        cls.dir = tempfile.mkdtemp(prefix="opac_test_agent_client_")
+        # The agents' shared checkpoint folder (~checkpoint_dir): the only
+        # place their services save to and load from.
+        cls.dir = os.path.join(cls.log_root, "checkpoints")
+        os.makedirs(cls.dir, exist_ok=True)
         cls.checkpoint_b = None
 
     @classmethod

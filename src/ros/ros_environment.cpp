@@ -176,6 +176,8 @@ void RosEnvironment::lost(const std::string& why) {
 
 const std::vector<double>& RosEnvironment::reset(uint64_t seed) {
   if (interrupted_ || sim_gone_ || !connected()) {
+    // Gone between episodes (not noticed by a step): counted here.
+    if (!interrupted_ && sim_gone_) interruptions_.fetch_add(1);
     sim_gone_ = false;
     ROS_WARN("opac_agent: waiting up to %.0f s for the sim in '%s'", timeout_s_, nh_.getNamespace().c_str());
     read_task_info(timeout_s_);
