@@ -80,7 +80,8 @@ TEST(Random, LoadRefusesImpossibleStatesAndChangesNothing) {
   for (const Case& c : cases) {
     SCOPED_TRACE(c.expected);
     ByteWriter w;
-    for (int i = 0; i < 4; ++i) w.put<uint64_t>(i == 3 ? c.word : 0);
+    const uint64_t words[4] = {0, 0, 0, c.word};
+    w.put_bytes(words, sizeof(words));
     w.put<uint8_t>(c.flag);
     w.put<double>(c.cached);
     Random r(3);
