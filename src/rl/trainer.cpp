@@ -156,6 +156,7 @@ int64_t Trainer::train(int64_t steps) {
     int64_t now;
     {
       std::lock_guard<std::mutex> lock(state_mutex_);
+      if (diverged_) break;  // in the evaluation a resumed run made first
       if (stop_.load()) {
         stop_reason_ = StopReason::kStopRequested;
         break;
@@ -244,7 +245,7 @@ void Trainer::save_run_checkpoint() {
   CheckpointReport report{at, path, ""};
   try {
     if (!config_.output_dir.empty()) std::filesystem::create_directories(config_.output_dir);
-    save_checkpoint(path, config_.checkpoint_replay_buffer);
+    report.step = at = write_checkpoint(path, config_.checkpoint_replay_buffer);
   } catch (const std::exception& e) {
     report.error = e.what();
   }
@@ -521,7 +522,12 @@ RunState Trainer::run_state_locked(bool include_replay_buffer) const {
 }
 
 void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffer) {
+  write_checkpoint(path, include_replay_buffer);
+}
+
+int64_t Trainer::write_checkpoint(const std::string& path, bool include_replay_buffer) {
   std::vector<uint8_t> bytes;
+  int64_t at;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
     if (!diverged_) {
@@ -534,8 +540,10 @@ void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffe
                              "); the last good checkpoint is kept");
     }
     bytes = encode_run_state(run_state_locked(include_replay_buffer));
+    at = step_;
   }
   write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes, config_.checkpoint_keep);
+  return at;
 }
 
 CheckpointChoice Trainer::load_latest_checkpoint(const std::string& path) {

@@ -206,6 +206,8 @@ class Trainer {
   void open_logs();
   void report_progress(bool force);
   double wall_seconds() const;
+  // save_checkpoint(); returns the step it wrote.
+  int64_t write_checkpoint(const std::string& path, bool include_replay_buffer);
   // run_state() for a caller that holds state_mutex_.
   RunState run_state_locked(bool include_replay_buffer) const;
 
