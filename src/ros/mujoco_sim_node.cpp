@@ -76,6 +76,8 @@
 // once.
 #include "opac/ros/mujoco_sim_node.hpp"
 
+#include <boost/make_shared.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <set>
@@ -255,7 +257,7 @@ void MujocoSimNode::start_episode(uint64_t seed) {
   obs_msg_.truncated = false;
   std::copy(obs.begin(), obs.end(), obs_msg_.observation.begin());
 
-  obs_pub_.publish(obs_msg_);
+  publish_observation();
   publish_clock(stamp);
   publish_scene(stamp, /*force=*/true, /*force_markers=*/true);
 }
@@ -278,7 +280,7 @@ void MujocoSimNode::step(const std::vector<double>& action) {
   const std::vector<double>& obs = task_->observation();
   std::copy(obs.begin(), obs.end(), obs_msg_.observation.begin());
 
-  obs_pub_.publish(obs_msg_);  // first: a lockstep client is waiting for it
+  publish_observation();  // first: a lockstep client is waiting for it
   publish_clock(stamp);
   publish_scene(stamp, /*force=*/r.done(), /*force_markers=*/false);
 
@@ -289,7 +291,13 @@ void MujocoSimNode::step(const std::vector<double>& action) {
 
 void MujocoSimNode::reject() {
   ++obs_msg_.rejected_commands;
-  obs_pub_.publish(obs_msg_);
+  publish_observation();
+}
+
+void MujocoSimNode::publish_observation() {
+  // A fresh message each time, never changed once published: subscribers in
+  // this process (nodelets) get this very object, without serialisation.
+  obs_pub_.publish(boost::make_shared<opac::Observation>(obs_msg_));
 }
 
 void MujocoSimNode::publish_clock(const ros::Time& stamp) {

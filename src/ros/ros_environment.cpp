@@ -1,5 +1,7 @@
 #include "opac/ros/ros_environment.hpp"
 
+#include <boost/make_shared.hpp>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -25,7 +27,6 @@ RosEnvironment::RosEnvironment(const ros::NodeHandle& parent, const std::string&
   info_client_ = nh_.serviceClient<opac::GetTaskInfo>("get_task_info");
   read_task_info(timeout_s);
   obs_.assign(info_.obs_dim, 0.0);
-  command_.data.assign(info_.act_dim, 0.0);
 
   command_pub_ = nh_.advertise<std_msgs::Float64MultiArray>(
       "command", 1, ros::SubscriberStatusCallback(),
@@ -222,8 +223,11 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
   if (!started_) throw std::logic_error("step before reset");
   if (over_) throw std::logic_error("the episode is over; call reset first");
   if (sim_gone_ || !connected()) lost("its node is gone");
-  command_.data = action;
-  command_pub_.publish(command_);
+  // A fresh message, never changed once published: a sim in this process (a
+  // nodelet) gets this very object, without serialisation.
+  const auto command = boost::make_shared<std_msgs::Float64MultiArray>();
+  command->data = action;
+  command_pub_.publish(command);
 
   const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s_);
   ros::WallTime ask_again = ros::WallTime::now() + ros::WallDuration(kResubscribeS);

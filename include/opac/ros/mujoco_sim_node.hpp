@@ -80,6 +80,8 @@ class MujocoSimNode {
   void step(const std::vector<double>& action);
   // Counts a refused command and republishes the current observation.
   void reject();
+  // Publishes a fresh copy of obs_msg_ on `observation`.
+  void publish_observation();
 
   double sim_time() const;
   void publish_clock(const ros::Time& stamp);

@@ -10,6 +10,8 @@
 // node itself (GetTaskInfo's `node`), have obs_dim finite values and a finite
 // reward, and be the next step of the current episode. Anything else is
 // refused, counted (rejected()) and logged, and never reaches the trainer.
+// A sim running as a nodelet names its manager, the node of every nodelet in
+// that process: observations from any other node are still refused.
 //
 // A sim that goes away mid-episode (its node died; roslaunch may respawn
 // it) is noticed within about kLossPollS of the step that waits on it: step()
@@ -102,7 +104,6 @@ class RosEnvironment : public Environment {
   EnvironmentInfo info_;
   std::string sim_node_;  // the only publisher of observations accepted
   std::vector<double> obs_;
-  std_msgs::Float64MultiArray command_;
   std::unique_ptr<ros::AsyncSpinner> spinner_;  // serves queue_
   std::mutex inbox_mutex_;                       // inbox_ and sim_node_
   std::condition_variable inbox_ready_;
