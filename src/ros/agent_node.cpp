@@ -67,7 +67,9 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   sandbox_ = std::make_unique<CheckpointSandbox>(checkpoint_dir);
   if (mode_ != "train" && mode_ != "play") throw std::invalid_argument("~mode must be train or play, not " + mode_);
 
-  services_ = ros::NodeHandle(pnh_.param<std::string>("service_namespace", "/opac"));
+  // A child of nh: the services and the status timer run on nh's callback
+  // queue (the nodelet gives the agent one of its own).
+  services_ = ros::NodeHandle(nh_, pnh_.param<std::string>("service_namespace", "/opac"));
   if (mode_ == "train") {
     auto train = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("train_namespace", "train"), timeout);
     auto eval = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("eval_namespace", "eval"), timeout);

@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   ros::NodeHandle pnh("~");
   // Services (an evaluation can take a while), timers and status run on
   // their own threads, beside the training thread.
-  ros::AsyncSpinner spinner(4);
+  ros::AsyncSpinner spinner(opac::AgentNode::kServiceThreads);
   spinner.start();
   std::unique_ptr<opac::AgentNode> agent;
   try {

@@ -26,6 +26,10 @@ namespace opac {
 
 class AgentNode {
  public:
+  // Threads serving the services, timers and status (an evaluation holds
+  // its thread for seconds): opac_agent's spinner and the nodelet's.
+  static constexpr int kServiceThreads = 4;
+
   // Reads the parameters (see the table at the top of agent_node.cpp),
   // connects to the sims and advertises the services. Throws
   // std::runtime_error / std::invalid_argument on a bad parameter or a sim
