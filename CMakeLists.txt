@@ -17,6 +17,15 @@ find_library(OPENBLAS_LIBRARY NAMES openblas REQUIRED)
 find_library(XSMM_LIBRARY NAMES xsmm REQUIRED)
 find_path(XSMM_INCLUDE_DIR libxsmm.h REQUIRED)
 find_package(mujoco REQUIRED)
+# The nodelets: nodelet (only opac_nodelets and the ROS bench link it).
+find_package(nodelet REQUIRED)
+# Debian's pluginlib and class_loader are their ament builds, without catkin
+# configurations: the headers the plugin registration needs, found directly.
+find_path(PLUGINLIB_INCLUDE_DIR pluginlib/class_list_macros.hpp PATH_SUFFIXES pluginlib REQUIRED)
+find_path(CLASS_LOADER_INCLUDE_DIR class_loader/class_loader.hpp PATH_SUFFIXES class_loader REQUIRED)
+find_path(RCPPUTILS_INCLUDE_DIR rcpputils/shared_library.hpp PATH_SUFFIXES rcpputils REQUIRED)
+find_path(RCUTILS_INCLUDE_DIR rcutils/types.h PATH_SUFFIXES rcutils REQUIRED)
+find_library(CLASS_LOADER_LIBRARY NAMES class_loader REQUIRED)
 
 add_message_files(FILES Observation.msg Status.msg)
 add_service_files(FILES Reset.srv GetTaskInfo.srv Train.srv Evaluate.srv SaveCheckpoint.srv LoadCheckpoint.srv)
@@ -96,6 +105,15 @@ target_include_directories(opac_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(opac_ros PUBLIC opac_core ${catkin_LIBRARIES})
 add_dependencies(opac_ros ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
 
+# The same two nodes as nodelets (nodelet_plugins.xml): a plugin library.
+add_library(opac_nodelets SHARED
+  src/ros/mujoco_sim_nodelet.cpp
+  src/ros/agent_nodelet.cpp
+)
+target_include_directories(opac_nodelets PRIVATE ${nodelet_INCLUDE_DIRS}
+  ${PLUGINLIB_INCLUDE_DIR} ${CLASS_LOADER_INCLUDE_DIR} ${RCPPUTILS_INCLUDE_DIR} ${RCUTILS_INCLUDE_DIR})
+target_link_libraries(opac_nodelets opac_ros ${nodelet_LIBRARIES} ${CLASS_LOADER_LIBRARY})
+
 add_executable(mujoco_sim src/ros/mujoco_sim_main.cpp)
 target_link_libraries(mujoco_sim opac_ros)
 add_executable(opac_agent src/ros/opac_agent_main.cpp)
@@ -123,12 +141,13 @@ target_link_libraries(opac_bench_env opac_core)
 add_executable(opac_bench_ros bench/bench_ros.cpp)
 target_link_libraries(opac_bench_ros opac_ros)
 
-install(TARGETS opac_core opac_ros mujoco_sim opac_agent opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models
+install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/opac/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 install(DIRECTORY config models launch DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 
 # ---------------------------------------------------------------------------
 # Tests: gtest for the core (no master needed).

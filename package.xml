@@ -23,6 +23,8 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_msgs</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
   <depend>eigen</depend>
   <depend>mujoco</depend>
   <depend>libopenblas-dev</depend>
@@ -41,5 +43,6 @@
   <test_depend>gtest</test_depend>
 
   <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
   </export>
 </package>

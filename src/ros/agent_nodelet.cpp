@@ -1,0 +1,62 @@
+// opac/AgentNodelet: the opac_agent node (opac::AgentNode, same parameters,
+// services and topics; see src/ros/agent_node.cpp) as a nodelet. In a
+// manager beside its sims, commands and observations pass between them as
+// pointers, without serialisation.
+//
+// The agent runs on nothing of the manager's:
+//   - its services, timers and status have a callback queue of their own,
+//     served by AgentNode::kServiceThreads threads (as in opac_agent), so an
+//     evaluation that blocks for seconds holds none of the manager's worker
+//     threads, which are left to the sims' commands;
+//   - its observations arrive on its RosEnvironments' queues and threads;
+//   - it starts on a thread of its own: AgentNode waits for its sims, which
+//     the manager, one load at a time, may only load after this one.
+// If it cannot start (a bad parameter, a sim that does not come up), it logs
+// the reason with ROS_FATAL and shuts its manager down, as opac_agent exits.
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/callback_queue.h>
+#include <ros/ros.h>
+
+#include <exception>
+#include <memory>
+#include <thread>
+
+#include "opac/ros/agent_node.hpp"
+
+namespace opac {
+
+class AgentNodelet : public nodelet::Nodelet {
+ public:
+  ~AgentNodelet() override {
+    if (starter_.joinable()) starter_.join();
+    if (spinner_) spinner_->stop();  // waits for callbacks under way
+    node_.reset();
+  }
+
+ private:
+  void onInit() override {
+    ros::NodeHandle nh = getNodeHandle(), pnh = getPrivateNodeHandle();
+    nh.setCallbackQueue(&queue_);
+    pnh.setCallbackQueue(&queue_);
+    spinner_ = std::make_unique<ros::AsyncSpinner>(AgentNode::kServiceThreads, &queue_);
+    spinner_->start();
+    starter_ = std::thread([this, nh, pnh] {
+      try {
+        node_ = std::make_unique<AgentNode>(nh, pnh);
+      } catch (const std::exception& e) {
+        NODELET_FATAL("opac_agent: %s", e.what());
+        ros::requestShutdown();
+      }
+    });
+  }
+
+  ros::CallbackQueue queue_;
+  std::unique_ptr<ros::AsyncSpinner> spinner_;
+  std::unique_ptr<AgentNode> node_;
+  std::thread starter_;
+};
+
+}  // namespace opac
+
+PLUGINLIB_EXPORT_CLASS(opac::AgentNodelet, nodelet::Nodelet)
