@@ -1,7 +1,10 @@
 <!-- Trains a controller: a training sim (namespace train), an evaluation sim
      (namespace eval) and the opac_agent node, configured from
      config/algorithms.yaml and config/<task>.yaml.
-       roslaunch opac train.launch task:=hopper algorithm:=sac seed:=200 -->
+       roslaunch opac train.launch task:=hopper algorithm:=sac seed:=200
+     By default the three run as nodelets in one manager, /opac_manager, and
+     pass commands and observations as pointers; nodelets:=false runs them as
+     three processes (then a sim may run on another machine). -->
 <launch>
   <arg name="task" default="walker2d"/>
   <arg name="algorithm" default="opac_mean"/>   <!-- opac_mean | opac_median | sac | td3 -->
@@ -11,33 +14,41 @@
   <arg name="checkpoint" default=""/>           <!-- resume from this checkpoint -->
   <arg name="use_sim_time" default="false"/>    <!-- the training sim publishes /clock -->
   <arg name="rviz" default="false"/>            <!-- watch the training sim in rviz -->
+  <arg name="nodelets" default="true"/>         <!-- sims and agent in one nodelet manager -->
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
 
+  <node if="$(arg nodelets)" name="opac_manager" pkg="nodelet" type="nodelet" args="manager"
+        output="screen" required="true"/>
+
   <group ns="train">
-    <node name="sim" pkg="opac" type="mujoco_sim" output="screen" required="true">
-      <param name="task" value="$(arg task)"/>
-      <param name="mode" value="lockstep"/>
-      <param name="seed" value="$(arg seed)"/>
-      <param name="publish_clock" value="$(arg use_sim_time)"/>
-      <param name="publish_tf" value="true"/>
-      <param name="publish_markers" value="true"/>
-    </node>
+    <rosparam ns="sim" subst_value="true">
+      {task: $(arg task), mode: lockstep, seed: $(arg seed), publish_clock: $(arg use_sim_time),
+       publish_tf: true, publish_markers: true}
+    </rosparam>
+    <include file="$(find opac)/launch/opac_node.launch">
+      <arg name="type" value="mujoco_sim"/>
+      <arg name="name" value="sim"/>
+      <arg name="nodelets" value="$(arg nodelets)"/>
+      <arg name="required" value="true"/>
+    </include>
   </group>
 
   <!-- Only one node may publish /clock and /tf: the evaluation sim does neither. -->
   <group ns="eval">
-    <node name="sim" pkg="opac" type="mujoco_sim" output="screen" required="true">
-      <param name="task" value="$(arg task)"/>
-      <param name="mode" value="lockstep"/>
-      <param name="seed" value="$(arg seed)"/>
-      <param name="publish_clock" value="false"/>
-      <param name="publish_tf" value="false"/>
-      <param name="publish_markers" value="false"/>
-    </node>
+    <rosparam ns="sim" subst_value="true">
+      {task: $(arg task), mode: lockstep, seed: $(arg seed), publish_clock: false,
+       publish_tf: false, publish_markers: false}
+    </rosparam>
+    <include file="$(find opac)/launch/opac_node.launch">
+      <arg name="type" value="mujoco_sim"/>
+      <arg name="name" value="sim"/>
+      <arg name="nodelets" value="$(arg nodelets)"/>
+      <arg name="required" value="true"/>
+    </include>
   </group>
 
-  <node name="opac_agent" pkg="opac" type="opac_agent" output="screen" required="true">
+  <group ns="opac_agent">   <!-- the agent's private parameters -->
     <rosparam file="$(find opac)/config/algorithms.yaml" command="load"/>
     <rosparam file="$(find opac)/config/$(arg task).yaml" command="load"/>
     <param name="task" value="$(arg task)"/>
@@ -46,7 +57,13 @@
     <param name="autostart" value="$(arg autostart)"/>
     <param name="log_dir" value="$(arg log_dir)"/>
     <param name="checkpoint" value="$(arg checkpoint)"/>
-  </node>
+  </group>
+  <include file="$(find opac)/launch/opac_node.launch">
+    <arg name="type" value="opac_agent"/>
+    <arg name="name" value="opac_agent"/>
+    <arg name="nodelets" value="$(arg nodelets)"/>
+    <arg name="required" value="true"/>
+  </include>
 
   <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find opac)/config/opac.rviz"/>
 </launch>

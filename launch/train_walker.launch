@@ -6,6 +6,7 @@
   <arg name="seed" default="0"/>
   <arg name="log_dir" default=""/>
   <arg name="rviz" default="false"/>
+  <arg name="nodelets" default="true"/>   <!-- false: the sims and the agent as processes -->
   <include file="$(find opac)/launch/train.launch">
     <arg name="task" value="walker2d"/>
     <arg name="algorithm" value="$(arg algorithm)"/>
@@ -13,5 +14,6 @@
     <arg name="autostart" value="true"/>
     <arg name="log_dir" value="$(arg log_dir)"/>
     <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="nodelets" value="$(arg nodelets)"/>
   </include>
 </launch>
