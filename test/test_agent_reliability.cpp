@@ -4,6 +4,9 @@
 //   ObservationChecks  the test node is a sim of its own; RosEnvironment takes
 //                      only the next step of the current episode, with
 //                      obs_dim finite values, and counts what it refuses
+//   SimIdentity        the node a sim names in its task info (~sim_node: the
+//                      sim's own, or as a nodelet its manager's) is the
+//                      publisher of its observations
 //   StrangersLeaveTrainingAlone
 //                      /attacked trains while forged observations arrive on
 //                      its sims' topics and 200 service calls and status
@@ -168,6 +171,26 @@ TEST(ObservationChecks, OnlyTheNextStepOfTheSimsEpisodeWithFiniteValuesIsTaken) 
   // A first observation with NaN is refused by reset().
   sim.set_reset_observation({0, nan, 0});
   EXPECT_THROW(env.reset(2), std::runtime_error);
+}
+
+// ===========================================================================
+// The sim's name: what RosEnvironment accepts observations from.
+// ===========================================================================
+TEST(SimIdentity, TheSimNamesTheNodeItsObservationsComeFrom) {
+  const std::string expected = ros::NodeHandle("~").param<std::string>("sim_node", "");
+  ASSERT_FALSE(expected.empty()) << "agent_reliability.test gives the test ~sim_node";
+  opac::GetTaskInfo info;
+  ASSERT_TRUE(ros::service::waitForService("/quiet_train/get_task_info", ros::Duration(kTimeout)));
+  ASSERT_TRUE(ros::service::call("/quiet_train/get_task_info", info));
+  EXPECT_EQ(info.response.node, expected);
+
+  // The latched last observation comes at once, named after its publisher.
+  std::string publisher;
+  const boost::function<void(const ros::MessageEvent<opac::Observation const>&)> on_observation =
+      [&](const ros::MessageEvent<opac::Observation const>& e) { publisher = e.getPublisherName(); };
+  ros::Subscriber sub = ros::NodeHandle().subscribe<opac::Observation>("/quiet_train/observation", 1, on_observation);
+  ASSERT_TRUE(wait_for([&] { return !publisher.empty(); }, kTimeout)) << "no observation on /quiet_train";
+  EXPECT_EQ(publisher, info.response.node);
 }
 
 // ===========================================================================

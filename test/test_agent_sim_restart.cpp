@@ -6,7 +6,14 @@
 //                        trains to the end
 //   EvaluationSimRestart an evaluation that loses its sim reruns the lost
 //                        episode and answers what it answers without the kill
+//
+// As nodelets (agent_sim_restart_nodelets.test, ~nodelet_manager set) a sim
+// dies by being unloaded from its manager, which breaks the bond of its
+// `nodelet load` process: that exits, and roslaunch starts it again to load
+// a new sim. (Killing the loader leads to the same unload, but only after
+// the bond's 4 s heartbeat timeout, by when this test's short run is over.)
 #include <gtest/gtest.h>
+#include <nodelet/NodeletUnload.h>
 #include <opac/Observation.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
@@ -54,11 +61,21 @@ int pid_of(const std::string& node) {
   return static_cast<int>(pid_result[2]);
 }
 
-// Kills `node` with SIGKILL and waits for roslaunch to start another.
-void kill_and_await_respawn(const std::string& node) {
+// Takes the sim `node` down, with SIGKILL or, as a nodelet, by unloading
+// it from ~nodelet_manager, and waits for roslaunch to start its process
+// (the sim or its loader) again.
+void take_down_and_await_respawn(const std::string& node) {
   const int pid = pid_of(node);
   ASSERT_GT(pid, 0) << "cannot find the process of " << node;
-  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  const std::string manager = ros::NodeHandle("~").param<std::string>("nodelet_manager", "");
+  if (manager.empty()) {
+    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  } else {
+    nodelet::NodeletUnload unload;
+    unload.request.name = node;
+    ASSERT_TRUE(ros::service::call(manager + "/unload_nodelet", unload)) << manager << "/unload_nodelet did not answer";
+    ASSERT_TRUE(unload.response.success) << manager << " did not unload " << node;
+  }
   EXPECT_TRUE(wait_for(
       [&] {
         const int now = pid_of(node);
@@ -68,12 +85,13 @@ void kill_and_await_respawn(const std::string& node) {
       << node << " was not started again";
 }
 
-// Lines the agent logs (its publications on /rosout).
+// Lines the agent logs (its publications on /rosout, under the name of the
+// node it runs in: ~agent_node).
 class AgentLog {
  public:
-  AgentLog() {
+  AgentLog() : node_(ros::NodeHandle("~").param<std::string>("agent_node", "/opac_agent")) {
     sub_ = ros::NodeHandle().subscribe<rosgraph_msgs::Log>("/rosout", 1000, [this](const rosgraph_msgs::Log::ConstPtr& m) {
-      if (m->name != "/opac_agent") return;
+      if (m->name != node_) return;
       std::lock_guard<std::mutex> lock(mutex_);
       text_ += m->msg + "\n";
     });
@@ -88,6 +106,7 @@ class AgentLog {
   }
 
  private:
+  std::string node_;
   ros::Subscriber sub_;
   std::mutex mutex_;
   std::string text_;
@@ -113,7 +132,7 @@ TEST_F(SimRestart, TrainingSimRestart) {
   EXPECT_EQ(agent_->status().train_sim_interruptions, 0u);
 
   const ros::WallTime killed = ros::WallTime::now();
-  kill_and_await_respawn("/train/sim");
+  take_down_and_await_respawn("/train/sim");
   EXPECT_TRUE(agent_->wait_status([](const opac::Status& s) { return s.train_sim_interruptions == 1; }, kNoticeTimeout))
       << describe(agent_->status());
   const uint64_t at = agent_->status().step;
@@ -147,7 +166,7 @@ TEST_F(SimRestart, EvaluationSimRestart) {
   });
   ASSERT_TRUE(wait_for([&] { return deep_enough.load() || answered.load(); }, 60.0));
   EXPECT_FALSE(answered.load()) << "the evaluation ended before the kill";
-  kill_and_await_respawn("/eval/sim");
+  take_down_and_await_respawn("/eval/sim");
   EXPECT_TRUE(wait_for([&] { return answered.load(); }, 60.0));
   call.join();
 
