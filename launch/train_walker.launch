@@ -10,6 +10,7 @@
   <arg name="autostart" default="true"/>   <!-- false: wait for /opac/train -->
   <arg name="checkpoint" default=""/>      <!-- resume from this checkpoint -->
   <arg name="rviz" default="false"/>
+  <arg name="nodelets" default="true"/>   <!-- false: the sims and the agent as processes -->
   <include file="$(find opac)/launch/train.launch">
     <arg name="task" value="walker2d"/>
     <arg name="algorithm" value="$(arg algorithm)"/>
@@ -18,5 +19,6 @@
     <arg name="log_dir" value="$(arg log_dir)"/>
     <arg name="checkpoint" value="$(arg checkpoint)"/>
     <arg name="rviz" value="$(arg rviz)"/>
+    <arg name="nodelets" value="$(arg nodelets)"/>
   </include>
 </launch>

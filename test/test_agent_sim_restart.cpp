@@ -6,7 +6,14 @@
 //                        trains to the end
 //   EvaluationSimRestart an evaluation that loses its sim reruns the lost
 //                        episode and answers what it answers without the kill
+//
+// As nodelets (agent_sim_restart_nodelets.test, ~nodelet_manager set) a sim
+// dies by being unloaded from its manager, which breaks the bond of its
+// `nodelet load` process: that exits, and roslaunch starts it again to load
+// a new sim. (Killing the loader leads to the same unload, but only after
+// the bond's 4 s heartbeat timeout, by when this test's short run is over.)
 #include <gtest/gtest.h>
+#include <nodelet/NodeletUnload.h>
 #include <opac/Observation.h>
 #include <ros/ros.h>
 #include <rosgraph_msgs/Log.h>
@@ -33,11 +40,21 @@ constexpr double kNoticeTimeout = 10.0;  // wall seconds for the agent to notice
 constexpr double kTrainTimeout = 150.0;
 constexpr uint64_t kTotalSteps = 6000;   // as agent_sim_restart.test sets it
 
-// Kills `node` with SIGKILL and waits for roslaunch to start another.
-void kill_and_await_respawn(const std::string& node) {
+// Takes the sim `node` down, with SIGKILL or, as a nodelet, by unloading
+// it from ~nodelet_manager, and waits for roslaunch to start its process
+// (the sim or its loader) again.
+void take_down_and_await_respawn(const std::string& node) {
   const int pid = pid_of(node);
   ASSERT_GT(pid, 0) << "cannot find the process of " << node;
-  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  const std::string manager = ros::NodeHandle("~").param<std::string>("nodelet_manager", "");
+  if (manager.empty()) {
+    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  } else {
+    nodelet::NodeletUnload unload;
+    unload.request.name = node;
+    ASSERT_TRUE(ros::service::call(manager + "/unload_nodelet", unload)) << manager << "/unload_nodelet did not answer";
+    ASSERT_TRUE(unload.response.success) << manager << " did not unload " << node;
+  }
   EXPECT_TRUE(wait_for(
       [&] {
         const int now = pid_of(node);
@@ -47,12 +64,13 @@ void kill_and_await_respawn(const std::string& node) {
       << node << " was not started again";
 }
 
-// Lines the agent logs (its publications on /rosout).
+// Lines the agent logs (its publications on /rosout, under the name of the
+// node it runs in: ~agent_node).
 class AgentLog {
  public:
-  AgentLog() {
+  AgentLog() : node_(ros::NodeHandle("~").param<std::string>("agent_node", "/opac_agent")) {
     sub_ = ros::NodeHandle().subscribe<rosgraph_msgs::Log>("/rosout", 1000, [this](const rosgraph_msgs::Log::ConstPtr& m) {
-      if (m->name != "/opac_agent") return;
+      if (m->name != node_) return;
       std::lock_guard<std::mutex> lock(mutex_);
       text_ += m->msg + "\n";
     });
@@ -67,6 +85,7 @@ class AgentLog {
   }
 
  private:
+  std::string node_;
   ros::Subscriber sub_;
   std::mutex mutex_;
   std::string text_;
@@ -92,7 +111,7 @@ TEST_F(SimRestart, TrainingSimRestart) {
   EXPECT_EQ(agent_->status().train_sim_interruptions, 0u);
 
   const ros::WallTime killed = ros::WallTime::now();
-  kill_and_await_respawn("/train/sim");
+  take_down_and_await_respawn("/train/sim");
   EXPECT_TRUE(agent_->wait_status([](const opac::Status& s) { return s.train_sim_interruptions == 1; }, kNoticeTimeout))
       << describe(agent_->status());
   const uint64_t at = agent_->status().step;
@@ -126,7 +145,7 @@ TEST_F(SimRestart, EvaluationSimRestart) {
   });
   ASSERT_TRUE(wait_for([&] { return deep_enough.load() || answered.load(); }, 60.0));
   EXPECT_FALSE(answered.load()) << "the evaluation ended before the kill";
-  kill_and_await_respawn("/eval/sim");
+  take_down_and_await_respawn("/eval/sim");
   EXPECT_TRUE(wait_for([&] { return answered.load(); }, 60.0));
   call.join();
 
