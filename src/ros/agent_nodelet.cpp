@@ -28,8 +28,12 @@ namespace opac {
 
 class AgentNodelet : public nodelet::Nodelet {
  public:
+  // The manager unloads its nodelets when it stops (roslaunch's Ctrl-C is a
+  // SIGINT to the manager): training stops after the current step and the
+  // final checkpoint is written, as opac_agent does on SIGINT.
   ~AgentNodelet() override {
     if (starter_.joinable()) starter_.join();
+    if (node_) node_->stop_and_checkpoint();
     if (spinner_) spinner_->stop();  // waits for callbacks under way
     node_.reset();
   }
