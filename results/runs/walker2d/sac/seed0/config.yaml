@@ -1,17 +1,19 @@
 # opac run configuration
-code_version: 3c5a160-dirty
+code_version: d2b8c74-dirty
 trainer:
   task: walker2d
-  total_steps: 1000000
+  total_steps: 300000
   random_steps: 10000
   updates_per_step: 1
   eval_interval: 5000
   eval_episodes: 20
+  value_episodes: 5
+  value_horizon: 300
   checkpoint_interval: 25000
   checkpoint_replay_buffer: true
   replay_capacity: 1000000
   seed: 0
-  output_dir: "results/runs/walker2d/sac/seed0"
+  output_dir: "/work/main/results/runs/walker2d/sac/seed0"
   progress_interval_s: 5
 learner:
   preset: sac
