@@ -414,17 +414,6 @@ void Trainer::record_evaluation(const EvaluationResult& result) {
   if (callback) callback(result);
 }
 
-ValueRow Trainer::measure_values() {
-  std::unique_ptr<ValueProbe> probe;
-  int64_t at;
-  {
-    std::lock_guard<std::mutex> lock(state_mutex_);
-    probe = std::make_unique<ValueProbe>(learner_);
-    at = step_;
-  }
-  return measure_values_at(std::move(probe), at);
-}
-
 ValueRow Trainer::measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t step) {
   std::vector<uint64_t> seeds;
   for (int i = 0; i < config_.value_episodes; ++i) seeds.push_back(value_episode_seed(i));

@@ -235,7 +235,6 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
   ros::WallTime ask_again = ros::WallTime::now() + ros::WallDuration(kResubscribeS);
   for (;;) {
     if (ros::WallTime::now() > ask_again) {
-      resubscriptions_.fetch_add(1);
       ROS_WARN_THROTTLE(5.0, "opac_agent: no answer from the sim in '%s' for %.1f s; subscribing to its observation "
                         "anew for its last one", nh_.getNamespace().c_str(), kResubscribeS);
       subscribe();

@@ -183,10 +183,6 @@ class Trainer {
   uint64_t eval_episode_seed(int i) const;
   uint64_t value_episode_seed(int i) const;
 
-  // The value-bias diagnostics of the current policy and critics (see
-  // value_diagnostics.hpp) on the evaluation environment, with
-  // value_episodes rollouts. Touches no training state.
-  ValueRow measure_values();
   // The rows of this session's periodic evaluations.
   std::vector<ValueRow> value_rows() const;
 

@@ -74,7 +74,6 @@ class RosEnvironment : public Environment {
   // Safe to read from any thread.
   RejectedObservations rejected() const;
   uint64_t interruptions() const { return interruptions_.load(); }
-  uint64_t resubscriptions() const { return resubscriptions_.load(); }
 
  private:
   void on_observation(const ros::MessageEvent<opac::Observation const>& event);
@@ -116,7 +115,6 @@ class RosEnvironment : public Environment {
   bool interrupted_ = false;  // lost mid-episode; the next reset waits for the sim
   std::atomic<bool> sim_gone_{false};  // set from the queue's thread
   std::atomic<uint64_t> interruptions_{0};
-  std::atomic<uint64_t> resubscriptions_{0};
   std::atomic<uint64_t> wrong_publisher_{0}, bad_size_{0}, non_finite_{0}, out_of_sequence_{0};
 };
 
