@@ -2,13 +2,12 @@
 // and the message escaping it uses (src/util/printable.cpp).
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "core_test_support.hpp"
 #include "opac/io/checkpoint_file.hpp"
 #include "opac/io/checkpoint_sandbox.hpp"
 #include "opac/util/printable.hpp"
@@ -21,16 +20,11 @@ namespace fs = std::filesystem;
 class Sandbox : public ::testing::Test {
  protected:
   void SetUp() override {
-    std::string pattern = (fs::temp_directory_path() / "opac_test_sandbox_XXXXXX").string();
-    std::vector<char> buf(pattern.begin(), pattern.end());
-    buf.push_back('\0');
-    ASSERT_NE(::mkdtemp(buf.data()), nullptr);
-    base_ = fs::canonical(buf.data()).string();
+    base_ = fs::canonical(dir_.path()).string();
     root_ = base_ + "/checkpoints";
     fs::create_directories(base_ + "/outside");
     write(base_ + "/outside/user_file.txt", "precious");
   }
-  void TearDown() override { fs::remove_all(base_); }
 
   static void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
   static std::string read(const std::string& path) {
@@ -48,6 +42,7 @@ class Sandbox : public ::testing::Test {
     }
   }
 
+  opac_test::TempDir dir_;
   std::string base_, root_;
 };
 
