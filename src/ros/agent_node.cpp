@@ -108,6 +108,11 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
 
   trainer_->set_progress_callback([](const TrainerProgress& p) { ROS_INFO("%s", format_progress(p).c_str()); });
   trainer_->set_evaluation_callback([](const EvaluationResult& e) { ROS_INFO("%s", format_evaluation(e).c_str()); });
+  // A periodic checkpoint that fails (a full disk) does not end training;
+  // it is said here and tried again at the next interval.
+  trainer_->set_checkpoint_callback([](const CheckpointReport& r) {
+    if (!r.error.empty()) ROS_ERROR("opac_agent: checkpoint at step %lld failed: %s", static_cast<long long>(r.step), r.error.c_str());
+  });
 
   train_srv_ = services_.advertiseService("train", &AgentNode::on_train, this);
   pause_srv_ = services_.advertiseService("pause", &AgentNode::on_pause, this);
@@ -153,15 +158,13 @@ void AgentNode::stop_and_checkpoint() {
     ROS_WARN("opac_agent: %s; no final checkpoint, the last good one is kept", p.divergence.c_str());
     return;
   }
-  const std::string path = trainer_->default_checkpoint_path();
-  const bool with_buffer = trainer_->config().checkpoint_replay_buffer;
   try {
-    trainer_->save_checkpoint(path, with_buffer);
-    ROS_INFO("opac_agent: stopped at step %lld; final checkpoint %s%s", static_cast<long long>(p.step), path.c_str(),
-             with_buffer ? " (with the replay buffer)" : "");
-  } catch (const std::exception& e) {
-    ROS_ERROR("opac_agent: stopped at step %lld; the final checkpoint failed: %s", static_cast<long long>(p.step),
-              e.what());
+    trainer_->save_run_checkpoint();
+    ROS_INFO("opac_agent: stopped at step %lld; final checkpoint %s%s", static_cast<long long>(p.step),
+             trainer_->default_checkpoint_path().c_str(),
+             trainer_->config().checkpoint_replay_buffer ? " (with the replay buffer)" : "");
+  } catch (const std::exception&) {
+    // Said by the checkpoint callback.
   }
 }
 
