@@ -7,7 +7,7 @@
 //   - its services, timers and status have a callback queue of their own,
 //     served by AgentNode::kServiceThreads threads (as in opac_agent), so an
 //     evaluation that blocks for seconds holds none of the manager's worker
-//     threads, which are left to the sims' commands;
+//     threads (the sims have a thread each: see mujoco_sim_nodelet.cpp);
 //   - its observations arrive on its RosEnvironments' queues and threads;
 //   - it starts on a thread of its own: AgentNode waits for its sims, which
 //     the manager, one load at a time, may only load after this one.

@@ -3,15 +3,20 @@
 // nodelet. In a manager beside the agent, commands and observations pass
 // between them as pointers, without serialisation.
 //
-// Its callbacks run on the nodelet's single-threaded queue, served by the
-// manager's worker threads, one at a time as in the mujoco_sim process. The
-// agent nodelet takes none of those threads (see agent_nodelet.cpp), so a
-// sim's commands are answered however long the agent's services block.
+// Its callbacks run one at a time, as in the mujoco_sim process, on a
+// callback queue and a thread of its own rather than on the manager's
+// worker threads: a command then wakes that thread directly (the manager's
+// queues wake a dispatcher thread first, which then wakes a worker: one
+// thread hand-over more per step), and nothing else loaded into the
+// manager, nor the agent's blocking services, can keep a sim's commands
+// waiting.
 //
 // A bad parameter or a model that cannot be loaded fails the load: the
 // manager logs it and `nodelet load` exits non-zero, as mujoco_sim does.
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
+#include <ros/callback_queue.h>
+#include <ros/ros.h>
 
 #include <exception>
 #include <memory>
@@ -21,16 +26,29 @@
 namespace opac {
 
 class MujocoSimNodelet : public nodelet::Nodelet {
+ public:
+  ~MujocoSimNodelet() override {
+    if (spinner_) spinner_->stop();  // waits for a callback under way
+    node_.reset();
+  }
+
  private:
   void onInit() override {
+    ros::NodeHandle nh = getNodeHandle(), pnh = getPrivateNodeHandle();
+    nh.setCallbackQueue(&queue_);
+    pnh.setCallbackQueue(&queue_);
     try {
-      node_ = std::make_unique<MujocoSimNode>(getNodeHandle(), getPrivateNodeHandle());
+      node_ = std::make_unique<MujocoSimNode>(nh, pnh);
     } catch (const std::exception& e) {
       NODELET_FATAL("mujoco_sim: %s", e.what());
       throw;
     }
+    spinner_ = std::make_unique<ros::AsyncSpinner>(1, &queue_);
+    spinner_->start();
   }
 
+  ros::CallbackQueue queue_;
+  std::unique_ptr<ros::AsyncSpinner> spinner_;
   std::unique_ptr<MujocoSimNode> node_;
 };
 
