@@ -139,7 +139,9 @@ target_link_libraries(opac_bench_learner opac_core)
 add_executable(opac_bench_env bench/bench_env.cpp)
 target_link_libraries(opac_bench_env opac_core)
 add_executable(opac_bench_ros bench/bench_ros.cpp)
-target_link_libraries(opac_bench_ros opac_ros)
+target_include_directories(opac_bench_ros PRIVATE ${nodelet_INCLUDE_DIRS})
+target_link_libraries(opac_bench_ros opac_ros ${nodelet_LIBRARIES})
+add_dependencies(opac_bench_ros opac_nodelets)  # the plugin it loads
 
 install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}

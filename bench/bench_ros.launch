@@ -1,8 +1,11 @@
-<!-- ./opac bench ros: a lockstep mujoco_sim in namespace bench (no tf,
-     markers or clock) and the benchmark driving it. -->
+<!-- ./opac bench ros: a lockstep mujoco_sim process in namespace bench (no
+     tf, markers or clock) and the benchmark driving it; the benchmark loads
+     a second sim with the same parameters, as a nodelet, into itself
+     (namespace bench_nodelet) and drives both in alternating rounds. -->
 <launch>
   <arg name="task" default="walker2d"/>
-  <arg name="steps" default="20000"/>
+  <arg name="steps" default="20000"/>   <!-- per mode -->
+  <arg name="rounds" default="20"/>   <!-- chunks of steps/rounds per mode, alternating -->
   <group ns="bench">
     <node name="sim" pkg="opac" type="mujoco_sim" required="true">
       <param name="task" value="$(arg task)"/>
@@ -15,6 +18,8 @@
   <node name="bench_ros" pkg="opac" type="opac_bench_ros" output="screen" required="true">
     <param name="task" value="$(arg task)"/>
     <param name="steps" value="$(arg steps)"/>
+    <param name="rounds" value="$(arg rounds)"/>
     <param name="sim_namespace" value="bench"/>
+    <param name="nodelet_namespace" value="bench_nodelet"/>
   </node>
 </launch>
