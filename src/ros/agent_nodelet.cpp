@@ -15,7 +15,6 @@
 // the reason with ROS_FATAL and shuts its manager down, as opac_agent exits.
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
-#include <ros/callback_queue.h>
 #include <ros/ros.h>
 
 #include <exception>
@@ -23,6 +22,7 @@
 #include <thread>
 
 #include "opac/ros/agent_node.hpp"
+#include "opac/ros/nodelet_threads.hpp"
 
 namespace opac {
 
@@ -30,17 +30,14 @@ class AgentNodelet : public nodelet::Nodelet {
  public:
   ~AgentNodelet() override {
     if (starter_.joinable()) starter_.join();
-    if (spinner_) spinner_->stop();  // waits for callbacks under way
+    threads_.stop();  // first: no callback runs on a node half destroyed
     node_.reset();
   }
 
  private:
   void onInit() override {
-    ros::NodeHandle nh = getNodeHandle(), pnh = getPrivateNodeHandle();
-    nh.setCallbackQueue(&queue_);
-    pnh.setCallbackQueue(&queue_);
-    spinner_ = std::make_unique<ros::AsyncSpinner>(AgentNode::kServiceThreads, &queue_);
-    spinner_->start();
+    const ros::NodeHandle nh = threads_.on_queue(getNodeHandle()), pnh = threads_.on_queue(getPrivateNodeHandle());
+    threads_.start(AgentNode::kServiceThreads);
     starter_ = std::thread([this, nh, pnh] {
       try {
         node_ = std::make_unique<AgentNode>(nh, pnh);
@@ -51,8 +48,7 @@ class AgentNodelet : public nodelet::Nodelet {
     });
   }
 
-  ros::CallbackQueue queue_;
-  std::unique_ptr<ros::AsyncSpinner> spinner_;
+  NodeletThreads threads_;
   std::unique_ptr<AgentNode> node_;
   std::thread starter_;
 };

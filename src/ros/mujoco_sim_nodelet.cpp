@@ -15,40 +15,35 @@
 // manager logs it and `nodelet load` exits non-zero, as mujoco_sim does.
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
-#include <ros/callback_queue.h>
-#include <ros/ros.h>
 
 #include <exception>
 #include <memory>
 
 #include "opac/ros/mujoco_sim_node.hpp"
+#include "opac/ros/nodelet_threads.hpp"
 
 namespace opac {
 
 class MujocoSimNodelet : public nodelet::Nodelet {
  public:
   ~MujocoSimNodelet() override {
-    if (spinner_) spinner_->stop();  // waits for a callback under way
+    threads_.stop();  // first: no callback runs on a node half destroyed
     node_.reset();
   }
 
  private:
   void onInit() override {
-    ros::NodeHandle nh = getNodeHandle(), pnh = getPrivateNodeHandle();
-    nh.setCallbackQueue(&queue_);
-    pnh.setCallbackQueue(&queue_);
     try {
-      node_ = std::make_unique<MujocoSimNode>(nh, pnh);
+      node_ = std::make_unique<MujocoSimNode>(threads_.on_queue(getNodeHandle()),
+                                              threads_.on_queue(getPrivateNodeHandle()));
     } catch (const std::exception& e) {
       NODELET_FATAL("mujoco_sim: %s", e.what());
       throw;
     }
-    spinner_ = std::make_unique<ros::AsyncSpinner>(1, &queue_);
-    spinner_->start();
+    threads_.start(1);
   }
 
-  ros::CallbackQueue queue_;
-  std::unique_ptr<ros::AsyncSpinner> spinner_;
+  NodeletThreads threads_;
   std::unique_ptr<MujocoSimNode> node_;
 };
 
