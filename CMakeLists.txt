@@ -198,8 +198,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_agent_sim_restart opac_ros)
   add_rostest_gtest(test_agent_learning test/agent_learning.test test/test_agent_learning.cpp)
   target_link_libraries(test_agent_learning opac_ros)
-  # The agent rostests again with the sims and agents as nodelets of one
-  # manager (each wrapper includes its .test file with nodelets:=true).
+  # The sim and agent rostests again with the sims and agents as nodelets of
+  # one manager (each wrapper includes its .test file with nodelets:=true).
+  add_rostest(test/sim_node_nodelets.test DEPENDENCIES test_sim_node opac_nodelets)
   add_rostest(test/agent_node_nodelets.test DEPENDENCIES test_agent_node opac_nodelets)
   add_rostest(test/agent_reliability_nodelets.test DEPENDENCIES test_agent_reliability opac_nodelets)
   add_rostest(test/agent_sim_restart_nodelets.test DEPENDENCIES test_agent_sim_restart opac_nodelets)
