@@ -38,6 +38,10 @@ using opac_test::wait_for;
 constexpr double kNoticeTimeout = 10.0;  // wall seconds for the agent to notice a dead sim
 constexpr double kTrainTimeout = 150.0;
 constexpr uint64_t kTotalSteps = 6000;   // as agent_sim_restart.test sets it
+// Episodes of the evaluation that loses its sim: enough (about 1400 steps)
+// that the kill, a few steps into the first, lands inside the evaluation
+// even when the test's own process runs late on a loaded machine.
+constexpr uint32_t kEvalEpisodes = 20;
 
 // The process id of a node, from its own XML-RPC server (getPid); 0 if it
 // is not registered or does not answer.
@@ -61,29 +65,47 @@ int pid_of(const std::string& node) {
   return static_cast<int>(pid_result[2]);
 }
 
-// Takes the sim `node` down, with SIGKILL or, as a nodelet, by unloading
-// it from ~nodelet_manager, and waits for roslaunch to start its process
-// (the sim or its loader) again.
-void take_down_and_await_respawn(const std::string& node) {
-  const int pid = pid_of(node);
-  ASSERT_GT(pid, 0) << "cannot find the process of " << node;
-  const std::string manager = ros::NodeHandle("~").param<std::string>("nodelet_manager", "");
-  if (manager.empty()) {
-    ASSERT_EQ(::kill(pid, SIGKILL), 0);
-  } else {
-    nodelet::NodeletUnload unload;
-    unload.request.name = node;
-    ASSERT_TRUE(ros::service::call(manager + "/unload_nodelet", unload)) << manager << "/unload_nodelet did not answer";
-    ASSERT_TRUE(unload.response.success) << manager << " did not unload " << node;
+// A sim to take down, with SIGKILL or, as a nodelet, by unloading it from
+// ~nodelet_manager. Everything it needs (the process id, the manager's
+// service) is looked up when it is made, so that the take-down acts at once:
+// an evaluation of a few hundred steps does not wait.
+class SimTakedown {
+ public:
+  explicit SimTakedown(std::string node)
+      : node_(std::move(node)), manager_(ros::NodeHandle("~").param<std::string>("nodelet_manager", "")) {
+    pid_ = pid_of(node_);
+    if (!manager_.empty()) {
+      unload_ = ros::NodeHandle().serviceClient<nodelet::NodeletUnload>(manager_ + "/unload_nodelet", true);
+      unload_.waitForExistence(ros::Duration(30.0));
+    }
   }
-  EXPECT_TRUE(wait_for(
-      [&] {
-        const int now = pid_of(node);
-        return now > 0 && now != pid;
-      },
-      30.0))
-      << node << " was not started again";
-}
+
+  // Takes the sim down, then waits for roslaunch to start its process (the
+  // sim or its loader) again.
+  void take_down_and_await_respawn() {
+    ASSERT_GT(pid_, 0) << "cannot find the process of " << node_;
+    if (manager_.empty()) {
+      ASSERT_EQ(::kill(pid_, SIGKILL), 0);
+    } else {
+      nodelet::NodeletUnload unload;
+      unload.request.name = node_;
+      ASSERT_TRUE(unload_.call(unload)) << manager_ << "/unload_nodelet did not answer";
+      ASSERT_TRUE(unload.response.success) << manager_ << " did not unload " << node_;
+    }
+    EXPECT_TRUE(wait_for(
+        [&] {
+          const int now = pid_of(node_);
+          return now > 0 && now != pid_;
+        },
+        30.0))
+        << node_ << " was not started again";
+  }
+
+ private:
+  std::string node_, manager_;
+  int pid_ = 0;
+  ros::ServiceClient unload_;
+};
 
 // Lines the agent logs (its publications on /rosout, under the name of the
 // node it runs in: ~agent_node).
@@ -131,8 +153,9 @@ TEST_F(SimRestart, TrainingSimRestart) {
       << describe(agent_->status());
   EXPECT_EQ(agent_->status().train_sim_interruptions, 0u);
 
+  SimTakedown sim("/train/sim");
   const ros::WallTime killed = ros::WallTime::now();
-  take_down_and_await_respawn("/train/sim");
+  sim.take_down_and_await_respawn();
   EXPECT_TRUE(agent_->wait_status([](const opac::Status& s) { return s.train_sim_interruptions == 1; }, kNoticeTimeout))
       << describe(agent_->status());
   const uint64_t at = agent_->status().step;
@@ -149,24 +172,31 @@ TEST_F(SimRestart, TrainingSimRestart) {
 
 TEST_F(SimRestart, EvaluationSimRestart) {
   ASSERT_EQ(agent_->fresh_status().step, kTotalSteps) << "needs TrainingSimRestart";
-  const opac::Evaluate::Response reference = agent_->evaluate(5);
+  const opac::Evaluate::Response reference = agent_->evaluate(kEvalEpisodes);
   ASSERT_TRUE(reference.success) << reference.message;
   const uint64_t before = agent_->fresh_status().eval_sim_interruptions;
 
   // Kill the evaluation sim a few steps into the evaluation.
+  SimTakedown sim("/eval/sim");
+  // The first message is the sim's latched last one, the end of the
+  // reference evaluation: only a later episode is the evaluation under way.
+  int64_t latched_episode = -1;
   std::atomic<bool> deep_enough{false};
   ros::Subscriber watch = ros::NodeHandle().subscribe<opac::Observation>(
-      "/eval/observation", 100, [&](const opac::Observation::ConstPtr& m) { deep_enough = deep_enough || m->step >= 5; });
-  ASSERT_TRUE(wait_for([&] { return watch.getNumPublishers() > 0; }, 30.0)) << "cannot watch /eval/observation";
+      "/eval/observation", 100, [&](const opac::Observation::ConstPtr& m) {
+        if (latched_episode < 0) latched_episode = m->episode;
+        deep_enough = deep_enough || (m->episode > latched_episode && m->step >= 5);
+      });
+  ASSERT_TRUE(wait_for([&] { return latched_episode >= 0; }, 30.0)) << "cannot watch /eval/observation";
   opac::Evaluate::Response during;
   std::atomic<bool> answered{false};
   std::thread call([&] {
-    during = agent_->evaluate(5);
+    during = agent_->evaluate(kEvalEpisodes);
     answered = true;
   });
   ASSERT_TRUE(wait_for([&] { return deep_enough.load() || answered.load(); }, 60.0));
   EXPECT_FALSE(answered.load()) << "the evaluation ended before the kill";
-  take_down_and_await_respawn("/eval/sim");
+  sim.take_down_and_await_respawn();
   EXPECT_TRUE(wait_for([&] { return answered.load(); }, 60.0));
   call.join();
 
