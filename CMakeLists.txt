@@ -102,7 +102,9 @@ target_link_libraries(opac_bench_learner opac_core)
 add_executable(opac_bench_env bench/bench_env.cpp)
 target_link_libraries(opac_bench_env opac_core)
 add_executable(opac_bench_ros bench/bench_ros.cpp)
-target_link_libraries(opac_bench_ros opac_ros)
+target_include_directories(opac_bench_ros PRIVATE ${nodelet_INCLUDE_DIRS})
+target_link_libraries(opac_bench_ros opac_ros ${nodelet_LIBRARIES})
+add_dependencies(opac_bench_ros opac_nodelets)  # the plugin it loads
 
 install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -139,8 +141,9 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_agent_signals opac_ros)
   add_rostest_gtest(test_agent_learning test/agent_learning.test test/test_agent_learning.cpp)
   target_link_libraries(test_agent_learning opac_ros)
-  # The agent rostests again with the sims and agents as nodelets of one
-  # manager (each wrapper includes its .test file with nodelets:=true).
+  # The sim and agent rostests again with the sims and agents as nodelets of
+  # one manager (each wrapper includes its .test file with nodelets:=true).
+  add_rostest(test/sim_node_nodelets.test DEPENDENCIES test_sim_node opac_nodelets)
   add_rostest(test/agent_node_nodelets.test DEPENDENCIES test_agent_node opac_nodelets)
   add_rostest(test/agent_reliability_nodelets.test DEPENDENCIES test_agent_reliability opac_nodelets)
   add_rostest(test/agent_sim_restart_nodelets.test DEPENDENCIES test_agent_sim_restart opac_nodelets)

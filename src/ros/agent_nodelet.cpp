@@ -7,7 +7,7 @@
 //   - its services, timers and status have a callback queue of their own,
 //     served by AgentNode::kServiceThreads threads (as in opac_agent), so an
 //     evaluation that blocks for seconds holds none of the manager's worker
-//     threads, which are left to the sims' commands;
+//     threads (the sims have a thread each: see mujoco_sim_nodelet.cpp);
 //   - its observations arrive on its RosEnvironments' queues and threads;
 //   - it starts on a thread of its own: AgentNode waits for its sims, which
 //     the manager, one load at a time, may only load after this one.
@@ -15,7 +15,6 @@
 // the reason with ROS_FATAL and shuts its manager down, as opac_agent exits.
 #include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
-#include <ros/callback_queue.h>
 #include <ros/ros.h>
 
 #include <exception>
@@ -23,6 +22,7 @@
 #include <thread>
 
 #include "opac/ros/agent_node.hpp"
+#include "opac/ros/nodelet_threads.hpp"
 
 namespace opac {
 
@@ -34,17 +34,14 @@ class AgentNodelet : public nodelet::Nodelet {
   ~AgentNodelet() override {
     if (starter_.joinable()) starter_.join();
     if (node_) node_->stop_and_checkpoint();
-    if (spinner_) spinner_->stop();  // waits for callbacks under way
+    threads_.stop();  // then: no callback runs on a node half destroyed
     node_.reset();
   }
 
  private:
   void onInit() override {
-    ros::NodeHandle nh = getNodeHandle(), pnh = getPrivateNodeHandle();
-    nh.setCallbackQueue(&queue_);
-    pnh.setCallbackQueue(&queue_);
-    spinner_ = std::make_unique<ros::AsyncSpinner>(AgentNode::kServiceThreads, &queue_);
-    spinner_->start();
+    const ros::NodeHandle nh = threads_.on_queue(getNodeHandle()), pnh = threads_.on_queue(getPrivateNodeHandle());
+    threads_.start(AgentNode::kServiceThreads);
     starter_ = std::thread([this, nh, pnh] {
       try {
         node_ = std::make_unique<AgentNode>(nh, pnh);
@@ -55,8 +52,7 @@ class AgentNodelet : public nodelet::Nodelet {
     });
   }
 
-  ros::CallbackQueue queue_;
-  std::unique_ptr<ros::AsyncSpinner> spinner_;
+  NodeletThreads threads_;
   std::unique_ptr<AgentNode> node_;
   std::thread starter_;
 };

@@ -3,10 +3,13 @@
 // nodelet. In a manager beside the agent, commands and observations pass
 // between them as pointers, without serialisation.
 //
-// Its callbacks run on the nodelet's single-threaded queue, served by the
-// manager's worker threads, one at a time as in the mujoco_sim process. The
-// agent nodelet takes none of those threads (see agent_nodelet.cpp), so a
-// sim's commands are answered however long the agent's services block.
+// Its callbacks run one at a time, as in the mujoco_sim process, on a
+// callback queue and a thread of its own rather than on the manager's
+// worker threads: a command then wakes that thread directly (the manager's
+// queues wake a dispatcher thread first, which then wakes a worker: one
+// thread hand-over more per step), and nothing else loaded into the
+// manager, nor the agent's blocking services, can keep a sim's commands
+// waiting.
 //
 // A bad parameter or a model that cannot be loaded fails the load: the
 // manager logs it and `nodelet load` exits non-zero, as mujoco_sim does.
@@ -17,20 +20,30 @@
 #include <memory>
 
 #include "opac/ros/mujoco_sim_node.hpp"
+#include "opac/ros/nodelet_threads.hpp"
 
 namespace opac {
 
 class MujocoSimNodelet : public nodelet::Nodelet {
+ public:
+  ~MujocoSimNodelet() override {
+    threads_.stop();  // first: no callback runs on a node half destroyed
+    node_.reset();
+  }
+
  private:
   void onInit() override {
     try {
-      node_ = std::make_unique<MujocoSimNode>(getNodeHandle(), getPrivateNodeHandle());
+      node_ = std::make_unique<MujocoSimNode>(threads_.on_queue(getNodeHandle()),
+                                              threads_.on_queue(getPrivateNodeHandle()));
     } catch (const std::exception& e) {
       NODELET_FATAL("mujoco_sim: %s", e.what());
       throw;
     }
+    threads_.start(1);
   }
 
+  NodeletThreads threads_;
   std::unique_ptr<MujocoSimNode> node_;
 };
 
