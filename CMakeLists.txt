@@ -123,6 +123,10 @@ if(CATKIN_ENABLE_TESTING)
     opac_configure_core_test(${name})
   endforeach()
 
+  # The ROS library's own pieces that need no master.
+  catkin_add_gtest(test_inline_callback_queue test/test_inline_callback_queue.cpp)
+  target_link_libraries(test_inline_callback_queue opac_ros gtest_main)
+
   # Python: the results summariser and the multi-run driver.
   catkin_add_nosetests(test/test_plot_results.py)
   catkin_add_nosetests(test/test_run_experiments.py)

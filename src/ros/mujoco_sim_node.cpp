@@ -76,6 +76,7 @@
 // once.
 #include "opac/ros/mujoco_sim_node.hpp"
 
+#include <boost/bind/bind.hpp>
 #include <boost/make_shared.hpp>
 
 #include <algorithm>
@@ -84,6 +85,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "opac/ros/inline_callback_queue.hpp"
 #include "opac/ros/scene_messages.hpp"
 #include "opac/sim/task_registry.hpp"
 
@@ -215,7 +217,15 @@ MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
 
   start_episode(config_.seed);
 
-  command_sub_ = nh_.subscribe("command", 100, &MujocoSimNode::on_command, this, ros::TransportHints().tcpNoDelay());
+  // Commands are handled in the thread that delivers them (see
+  // inline_callback_queue.hpp): in a nodelet manager the agent's publish()
+  // runs the step; the services and the timer take mutex_ as on_command does.
+  ros::SubscribeOptions command_options;
+  command_options.init<std_msgs::Float64MultiArray>(
+      "command", 100, boost::bind(&MujocoSimNode::on_command, this, boost::placeholders::_1));
+  command_options.transport_hints = ros::TransportHints().tcpNoDelay();
+  command_options.callback_queue = &InlineCallbackQueue::instance();
+  command_sub_ = nh_.subscribe(command_options);
   reset_srv_ = nh_.advertiseService("reset", &MujocoSimNode::on_reset, this);
   info_srv_ = nh_.advertiseService("get_task_info", &MujocoSimNode::on_get_task_info, this);
 
@@ -332,7 +342,14 @@ void MujocoSimNode::publish_scene(const ros::Time& stamp, bool force, bool force
   }
 }
 
+MujocoSimNode::~MujocoSimNode() {
+  // First, while everything it uses is still there: shutdown() waits for a
+  // command being handled in another thread.
+  command_sub_.shutdown();
+}
+
 void MujocoSimNode::on_command(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+  std::lock_guard<std::mutex> lock(mutex_);
   const std::vector<double>& a = msg->data;
   const EnvironmentInfo& info = task_->info();
   if (a.size() != static_cast<size_t>(info.act_dim)) {
@@ -373,6 +390,7 @@ void MujocoSimNode::on_command(const std_msgs::Float64MultiArray::ConstPtr& msg)
 }
 
 void MujocoSimNode::on_realtime_timer(const ros::WallTimerEvent&) {
+  std::lock_guard<std::mutex> lock(mutex_);
   const double wall = (ros::WallTime::now() - realtime_origin_).toSec();
   const auto due = static_cast<int64_t>(wall * config_.realtime_factor / task_->info().dt);
   int taken = 0;
@@ -392,6 +410,7 @@ void MujocoSimNode::on_realtime_timer(const ros::WallTimerEvent&) {
 }
 
 bool MujocoSimNode::on_reset(opac::Reset::Request& req, opac::Reset::Response& res) {
+  std::lock_guard<std::mutex> lock(mutex_);
   start_episode(req.seed);
   res.success = true;
   res.message = "episode " + std::to_string(obs_msg_.episode) + " started with seed " + std::to_string(req.seed);

@@ -3,13 +3,12 @@
 // nodelet. In a manager beside the agent, commands and observations pass
 // between them as pointers, without serialisation.
 //
-// Its callbacks run one at a time, as in the mujoco_sim process, on a
+// Its commands are handled in the thread that delivers them (the agent's
+// publish, in the same manager: see inline_callback_queue.hpp), so a step
+// costs no thread hand-over. Its services and realtime timer run on a
 // callback queue and a thread of its own rather than on the manager's
-// worker threads: a command then wakes that thread directly (the manager's
-// queues wake a dispatcher thread first, which then wakes a worker: one
-// thread hand-over more per step), and nothing else loaded into the
-// manager, nor the agent's blocking services, can keep a sim's commands
-// waiting.
+// worker threads, so nothing else loaded into the manager, nor the agent's
+// blocking services, can keep them waiting.
 //
 // A bad parameter or a model that cannot be loaded fails the load: the
 // manager logs it and `nodelet load` exits non-zero, as mujoco_sim does.

@@ -1,5 +1,6 @@
 #include "opac/ros/ros_environment.hpp"
 
+#include <boost/bind/bind.hpp>
 #include <boost/make_shared.hpp>
 
 #include <algorithm>
@@ -9,6 +10,7 @@
 
 #include "opac/GetTaskInfo.h"
 #include "opac/Reset.h"
+#include "opac/ros/inline_callback_queue.hpp"
 #include "opac/util/printable.hpp"
 
 namespace opac {
@@ -43,8 +45,16 @@ void RosEnvironment::on_command_disconnect(const ros::SingleSubscriberPublisher&
 }
 
 void RosEnvironment::subscribe() {
-  observation_sub_ = nh_.subscribe("observation", kObservationQueue, &RosEnvironment::on_observation, this,
-                                   ros::TransportHints().tcpNoDelay());
+  // Checked in the thread that delivers each observation (see
+  // inline_callback_queue.hpp): from a sim in this process, the trainer's own
+  // publish of the command; from another process, the network thread that
+  // read it. No queue, so none is dropped, however many strangers publish.
+  ros::SubscribeOptions options;
+  options.initByFullCallbackType<const ros::MessageEvent<opac::Observation const>&>(
+      "observation", kObservationQueue, boost::bind(&RosEnvironment::on_observation, this, boost::placeholders::_1));
+  options.transport_hints = ros::TransportHints().tcpNoDelay();
+  options.callback_queue = &InlineCallbackQueue::instance();
+  observation_sub_ = nh_.subscribe(options);
 }
 
 RosEnvironment::~RosEnvironment() {

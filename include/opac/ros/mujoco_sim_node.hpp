@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,8 @@ class MujocoSimNode {
   // and exits non-zero.
   MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh);
 
+  ~MujocoSimNode();
+
   MujocoSimNode(const MujocoSimNode&) = delete;
   MujocoSimNode& operator=(const MujocoSimNode&) = delete;
 
@@ -90,6 +93,9 @@ class MujocoSimNode {
   void publish_scene(const ros::Time& stamp, bool force, bool force_markers);
 
   SimNodeConfig config_;
+  // Held by every callback: commands run in the thread that delivers them,
+  // the services and the timer on the node's spinner.
+  std::mutex mutex_;
   std::unique_ptr<MujocoTask> task_;
   ros::NodeHandle nh_;
 

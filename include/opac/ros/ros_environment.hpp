@@ -50,10 +50,12 @@ struct RejectedObservations {
 class RosEnvironment : public Environment {
  public:
   static constexpr double kLossPollS = 0.02;
-  static constexpr uint32_t kObservationQueue = 1000;  // messages waiting to be checked
+  // roscpp's queue of the subscription; observations are checked as they
+  // are delivered (inline_callback_queue.hpp), so it holds at most one.
+  static constexpr uint32_t kObservationQueue = 1000;
   // A step not answered this long is asked again: the subscription is made
-  // anew and the sim's latched last observation comes once more (a flood on
-  // the topic may have pushed it out of the queue).
+  // anew and the sim's latched last observation comes once more (should a
+  // connection have lost it).
   static constexpr double kResubscribeS = 0.5;
 
   // Waits up to timeout_s for the sim in `sim_namespace` (its services and
