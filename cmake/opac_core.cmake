@@ -15,6 +15,7 @@ set(OPAC_CORE_SOURCES
   src/nn/precision.cpp
   src/nn/gemm_bf16_xsmm.cpp
   src/nn/gemm_bf16_avx512.cpp
+  src/nn/update_avx512.cpp
   src/rl/actors.cpp
   src/rl/critic_ensemble.cpp
   src/rl/replay_buffer.cpp
@@ -44,6 +45,7 @@ set(OPAC_CORE_TESTS
   test_random
   test_layers
   test_adam
+  test_update_kernels
   test_target_rules
   test_gradients
   test_replay_buffer
@@ -82,7 +84,11 @@ function(opac_add_core_library)
   # The bf16 kernels of our own use AVX-512 BF16; they only run after the CPU
   # check (bf16::require_support), which lives in a file built without it.
   set_source_files_properties(${OPAC_ROOT}/src/nn/gemm_bf16_avx512.cpp PROPERTIES
-    COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512bf16;-Wno-maybe-uninitialized")
+    COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512vl;-mavx512bf16;-Wno-uninitialized;-Wno-maybe-uninitialized")
+  # The fused update passes: AVX-512F, and no fused multiply-adds, so that
+  # they round as the Eigen expressions they replace (update_kernels.hpp).
+  set_source_files_properties(${OPAC_ROOT}/src/nn/update_avx512.cpp PROPERTIES
+    COMPILE_OPTIONS "-mavx512f;-ffp-contract=off;-Wno-uninitialized;-Wno-maybe-uninitialized")
   target_compile_definitions(opac_core PRIVATE OPAC_DEFAULT_MODEL_DIR="${OPAC_ROOT}/models")
   # The code version is taken at every build, not at configure time, so that
   # a run's config.yaml names the commit its binary was built from.

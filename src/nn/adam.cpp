@@ -2,8 +2,10 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 #include "opac/io/byte_stream.hpp"
+#include "opac/nn/update_kernels.hpp"
 #include "opac/util/finite.hpp"
 
 namespace opac {
@@ -36,6 +38,38 @@ void Adam<T>::step(Eigen::Ref<VectorT<T>> params, const Eigen::Ref<const VectorT
 }
 
 template <typename T>
+void Adam<T>::begin_step() {
+  ++t_;
+  const double bias1 = 1.0 - std::pow(config_.beta1, static_cast<double>(t_));
+  const double bias2 = 1.0 - std::pow(config_.beta2, static_cast<double>(t_));
+  step_size_ = static_cast<T>(config_.learning_rate / bias1);
+  inv_sqrt_bias2_ = static_cast<T>(1.0 / std::sqrt(bias2));
+}
+
+template <typename T>
+void Adam<T>::step_range(Eigen::Index begin, Eigen::Index end, T* params, const T* grads) {
+  if (begin < 0 || end > m_.size() || begin > end) throw std::invalid_argument("Adam::step_range: range outside the parameters");
+  const T b1 = static_cast<T>(config_.beta1);
+  const T b2 = static_cast<T>(config_.beta2);
+  const T eps = static_cast<T>(config_.epsilon);
+  if constexpr (std::is_same<T, float>::value) {
+    if (avx512::available()) {
+      avx512::adam(params + begin, m_.data() + begin, v_.data() + begin, grads + begin, end - begin, b1, b2,
+                   step_size_, inv_sqrt_bias2_, eps);
+      return;
+    }
+  }
+  const T c1 = T(1) - b1, c2 = T(1) - b2;
+  T* m = m_.data();
+  T* v = v_.data();
+  for (Eigen::Index j = begin; j < end; ++j) {
+    m[j] = b1 * m[j] + c1 * grads[j];
+    v[j] = b2 * v[j] + c2 * (grads[j] * grads[j]);
+    params[j] -= step_size_ * m[j] / (std::sqrt(v[j]) * inv_sqrt_bias2_ + eps);
+  }
+}
+
+template <typename T>
 void Adam<T>::save(ByteWriter& out) const {
   out.put(t_);
   out.put_array(m_.data(), static_cast<size_t>(m_.size()));
@@ -57,6 +91,11 @@ void Adam<T>::load(ByteReader& in, const std::string& name) {
   t_ = t;
   m_ = std::move(m);
   v_ = std::move(v);
+}
+
+bool avx512::available() {
+  static const bool yes = __builtin_cpu_supports("avx512f");
+  return yes;
 }
 
 template class Adam<float>;

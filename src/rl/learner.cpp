@@ -7,6 +7,7 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
+#include "opac/nn/update_kernels.hpp"
 #include "opac/util/blas_threads.hpp"
 #include "opac/util/finite.hpp"
 #include "opac/util/printable.hpp"
@@ -323,7 +324,69 @@ void BasicLearner<T>::check_actor_pass() const {
 }
 
 template <typename T>
+bool BasicLearner<T>::shares_gradient_steps() const {
+  return std::is_same<T, float>::value && config_.precision == Precision::kBf16;
+}
+
+template <typename T>
+template <typename Net, typename Grad, typename Opt, typename Name>
+void BasicLearner<T>::shared_gradient_steps(int count, Net net, Grad grad, Opt opt, Name name) {
+  if constexpr (std::is_same<T, float>::value) {
+    const int members = team_->size();
+    const int parts = static_cast<int>(slices_.size());
+    partial_norms_.resize(static_cast<size_t>(members) * count);
+    gradient_parts_.resize(static_cast<size_t>(members) * parts);
+    step_params_.resize(count);
+    step_grads_.resize(count);
+    for (int i = 0; i < count; ++i) {
+      step_params_[i] = net(i).parameters().data();  // also marks its bf16 copies stale
+      step_grads_[i] = net(i).gradients().data();
+    }
+    // Member `member`'s part of n parameters, in whole 16-float blocks.
+    auto part_of = [members](Eigen::Index n, int member) {
+      const Eigen::Index blocks = (n + 15) / 16;
+      const Eigen::Index begin = std::min<Eigen::Index>(n, blocks * member / members * 16);
+      const Eigen::Index end = std::min<Eigen::Index>(n, blocks * (member + 1) / members * 16);
+      return std::make_pair(begin, end);
+    };
+    auto sum = [&](int member) {
+      const T** p = gradient_parts_.data() + static_cast<size_t>(member) * parts;
+      for (int i = 0; i < count; ++i) {
+        const auto [begin, end] = part_of(net(i).gradients().size(), member);
+        for (int k = 0; k < parts; ++k) p[k] = grad(k, i).data() + begin;
+        partial_norms_[static_cast<size_t>(member) * count + i] =
+            avx512::sum_and_square_norm(step_grads_[i] + begin, p, parts, end - begin);
+      }
+    };
+    team_->run(sum);
+    for (int i = 0; i < count; ++i) {
+      T norm = 0;
+      for (int member = 0; member < members; ++member) norm += partial_norms_[static_cast<size_t>(member) * count + i];
+      if (!std::isfinite(norm)) throw DivergenceError(name(i), "its gradient is not finite");
+    }
+    for (int i = 0; i < count; ++i) opt(i).begin_step();
+    auto step = [&](int member) {
+      for (int i = 0; i < count; ++i) {
+        const auto [begin, end] = part_of(net(i).gradients().size(), member);
+        opt(i).step_range(begin, end, step_params_[i], step_grads_[i]);
+      }
+    };
+    team_->run(step);
+    auto sync = [&](int i) { net(i).sync_low_precision(); };
+    for_each_network(count, sync);
+  }
+}
+
+template <typename T>
 void BasicLearner<T>::critic_step() {
+  if (shares_gradient_steps()) {
+    shared_gradient_steps(
+        critics_.size(), [this](int i) -> Mlp<T>& { return critics_.critic(i); },
+        [this](int k, int i) -> const VectorT<T>& { return slices_[k].critics.gradients[i]; },
+        [this](int i) -> Adam<T>& { return critic_optimizers_[i]; },
+        [](int i) { return "critic " + std::to_string(i + 1); });
+    return;
+  }
   auto step = [this](int i) {
     VectorT<T>& g = critics_.critic(i).gradients();
     g = slices_[0].critics.gradients[i];
@@ -341,16 +404,23 @@ void BasicLearner<T>::critic_step() {
 
 template <typename T>
 void BasicLearner<T>::actor_step() {
-  VectorT<T>& g = actor_network().gradients();
-  g = slices_[0].actor_gradients;
   last_actor_loss_ = 0;
   ensure_shape(log_prob_, 1, config_.batch_size);
-  for (size_t k = 0; k < slices_.size(); ++k) {
-    if (k > 0) g += slices_[k].actor_gradients;
-    last_actor_loss_ += slices_[k].actor_loss;
-    log_prob_.middleCols(slices_[k].begin, slices_[k].log_prob.cols()) = slices_[k].log_prob;
+  for (const auto& slice : slices_) {
+    last_actor_loss_ += slice.actor_loss;
+    log_prob_.middleCols(slice.begin, slice.log_prob.cols()) = slice.log_prob;
   }
   last_mean_log_prob_ = log_prob_.mean();
+  if (shares_gradient_steps()) {
+    shared_gradient_steps(
+        1, [this](int) -> Mlp<T>& { return actor_network(); },
+        [this](int k, int) -> const VectorT<T>& { return slices_[k].actor_gradients; },
+        [this](int) -> Adam<T>& { return actor_optimizer_; }, [](int) { return std::string("actor"); });
+    return;
+  }
+  VectorT<T>& g = actor_network().gradients();
+  g = slices_[0].actor_gradients;
+  for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].actor_gradients;
   if (!std::isfinite(g.squaredNorm())) throw DivergenceError("actor", "its gradient is not finite");
   actor_optimizer_.step(actor_network().parameters(), g);
   actor_network().sync_low_precision();
