@@ -323,7 +323,12 @@ def execute(planned_runs, trainer, jobs, threads, extra, out=sys.stdout, poll_s=
                                                      " ".join(cmd)))
                 log.flush()
                 try:
-                    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+                    # A session of its own: a Ctrl-C at the terminal reaches the
+                    # driver only, which then sends each run one SIGTERM. (A
+                    # second signal makes opac_train give up its final
+                    # checkpoint, so the terminal's must not reach it too.)
+                    proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                            start_new_session=True)
                 except OSError as e:
                     log.write("=== cannot start: %s\n" % e)
                     log.close()

@@ -269,6 +269,19 @@ with open(os.path.join(top, "calls"), "a") as f:
 with open(os.path.join(top, "times"), "a") as f:
     f.write("%r 1\n" % time.time())
 if seed == 99:
+    import signal
+    def on_signal(signum, frame):
+        # As opac_train: the first SIGINT or SIGTERM writes the final
+        # checkpoint and exits 0; a second one gives up at once.
+        with open(os.path.join(out, "signals"), "a") as f:
+            f.write("%d\n" % signum)
+        if getattr(on_signal, "seen", False):
+            os._exit(3)
+        on_signal.seen = True
+        time.sleep(0.5)
+        sys.exit(0)
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
     open(os.path.join(out, "pid"), "w").write(str(os.getpid()))
     time.sleep(60)
 time.sleep(0.3)
@@ -370,6 +383,30 @@ class ExecuteTest(TempDirTest):
         self.assertIn("interrupted (SIGTERM)", text)
         with self.assertRaises(ProcessLookupError):  # the trainer was stopped and reaped
             os.kill(child, 0)
+
+    def test_ctrl_c_reaches_each_run_once(self):
+        # A Ctrl-C at a terminal is a SIGINT to the whole foreground process
+        # group: the driver's, here a session of its own.
+        import signal
+        import subprocess
+        import time
+        cmd = [sys.executable, os.path.join(SCRIPTS, "run_experiments.py"), "--tasks", "hopper", "--presets", "sac",
+               "--seeds", "99", "--steps", "3000", "--out", self.out, "--trainer", self.trainer]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True,
+                                env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"), start_new_session=True)
+        pid_file = os.path.join(self.run_path(seed=99), "pid")
+        deadline = time.time() + 20
+        while not os.path.exists(pid_file) and time.time() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.1)
+        os.killpg(proc.pid, signal.SIGINT)
+        text, _ = proc.communicate(timeout=30)
+        self.assertEqual(proc.returncode, 128 + signal.SIGINT, text)
+        self.assertIn("stopped  hopper/sac/seed99", text)
+        with open(os.path.join(self.run_path(seed=99), "signals")) as f:
+            self.assertEqual(f.read().split(), [str(int(signal.SIGTERM))])  # one signal: its final checkpoint
+        with open(os.path.join(self.run_path(seed=99), "log.txt")) as f:
+            self.assertIn("=== interrupted", f.read())
 
     def test_dry_run_starts_nothing(self):
         rc, text = self.main("--seeds", "0", "1", "--dry-run")
