@@ -3,6 +3,7 @@
 
 usage: plot_results.py [--runs results/runs] [--out results] [--td3-curves DIR]
                        [--tasks T ...] [--presets P ...] [--finished-only]
+                       [--compare-precision BF16_RUNS]
 
 Reads <runs>/<task>/<preset>/seed<seed>/eval.csv (the files opac_train
 writes: step,mean,std,min,max,wall_s; "mean" is the mean return of one
@@ -31,6 +32,13 @@ where no state qualified) and writes
                      across-seed mean bias (estimate - return) with a band of
                      one std, and below it the mean estimate (solid) and
                      return (dashed).
+
+With --compare-precision BF16_RUNS (a second tree, of bf16 runs), it also
+writes <out>/precision.md: per task and preset with runs in both trees (the
+fp32 runs of the bf16 runs' seeds), each precision's Table 1 statistic,
+final return and wall time, and at how many common evaluation steps the
+bf16 across-seed mean lies within the fp32 seeds' range; and
+<out>/<task>_precision.png, both curves and that range.
 
 Statistics follow the paper's definition (reference/anchors.md): for every
 evaluation point the mean over the seeds, then the maximum over the run; the
@@ -641,6 +649,77 @@ def value_bias_markdown(values, tasks, presets, bias_figures=False):
     return lines
 
 
+def compare_precisions(fp32, bf16):
+    """How a bf16 cell's across-seed mean compares with the spread of the
+    fp32 seeds of the same task and preset. fp32, bf16 = summarize(...).
+    At every evaluation step common to both (and so to every seed of both),
+    the fp32 seeds' range [min, max] and whether the bf16 mean lies in it.
+
+    Returns a dict: steps (the common steps), low, high (the fp32 range at
+    each), inside (bool array), n_inside, n_steps, within (True when the
+    bf16 mean is inside at every common step; None without a common step or
+    with fewer than two fp32 seeds, when there is no spread)."""
+    common = sorted(set(int(x) for x in fp32["steps"]) & set(int(x) for x in bf16["steps"]))
+    result = {"steps": np.array(common, dtype=np.int64), "low": np.zeros(0), "high": np.zeros(0),
+              "inside": np.zeros(0, dtype=bool), "n_inside": 0, "n_steps": len(common), "within": None}
+    if not common or fp32["n_seeds"] < 2:
+        return result
+    at32 = {int(x): i for i, x in enumerate(fp32["steps"])}
+    at16 = {int(x): i for i, x in enumerate(bf16["steps"])}
+    columns = [at32[x] for x in common]
+    low = fp32["values"][:, columns].min(axis=0)
+    high = fp32["values"][:, columns].max(axis=0)
+    mean16 = np.array([bf16["mean"][at16[x]] for x in common])
+    inside = (mean16 >= low) & (mean16 <= high)
+    result.update({"low": low, "high": high, "inside": inside, "n_inside": int(inside.sum()),
+                   "within": bool(inside.all())})
+    return result
+
+
+def precision_markdown(pairs, tasks, presets, walls, figures=False):
+    """The precision comparison's lines: per task and preset with runs in
+    both precisions, the Table 1 statistic, the final return, the wall time
+    per run, and where the bf16 mean lies against the fp32 seeds' range.
+    pairs = {(task, preset): (summary fp32, summary bf16, compare_precisions())},
+    walls = {(task, preset, precision): {seed: seconds}}."""
+    lines = ["# fp32 and bf16", "",
+             "Each row: one precision's runs of a task and preset. Table 1: the maximum over evaluation "
+             "points of the across-seed mean, +- the across-seed std there; final: the same at the last "
+             "common step. Inside: at how many of the evaluation steps common to both precisions the bf16 "
+             "across-seed mean lies within the fp32 seeds' range (min to max); bf16 stays within the fp32 "
+             "spread when it does at every one.", ""]
+    cols = ["task", "preset", "precision", "seeds", "last step", "Table 1", "final", "wall time per run",
+            "bf16 mean inside the fp32 range"]
+    lines += ["| " + " | ".join(cols) + " |", "|---" * len(cols) + "|"]
+    verdicts = []
+    for task in tasks:
+        for preset in presets:
+            if (task, preset) not in pairs:
+                continue
+            s32, s16, c = pairs[(task, preset)]
+            for name, s in (("fp32", s32), ("bf16", s16)):
+                best = MISSING if s["best_mean"] is None else "%s (at %d)" % (
+                    fmt_pm(s["best_mean"], s["best_std"]), s["best_step"])
+                final = MISSING if s["final_mean"] is None else fmt_pm(s["final_mean"], s["final_std"])
+                inside = MISSING
+                if name == "bf16" and c["n_steps"]:
+                    inside = ("%d of %d steps" % (c["n_inside"], c["n_steps"])) if c["within"] is not None else (
+                        "no spread (one fp32 seed)")
+                row = [task_title(task), preset_title(preset), name, str(s["n_seeds"]),
+                       str(s["final_step"]) if s["final_step"] is not None else MISSING, best, final,
+                       fmt_walls(walls.get((task, preset, name), {})), inside]
+                lines.append("| " + " | ".join(row) + " |")
+            if c["within"] is not None:
+                verdicts.append("- %s, %s: bf16 %s the fp32 seeds' spread (%d of %d common steps)." % (
+                    task_title(task), preset, "stays within" if c["within"] else "leaves", c["n_inside"],
+                    c["n_steps"]))
+    lines += [""] + verdicts + ([""] if verdicts else [])
+    if figures:
+        lines += ["Figures: `<task>_precision.png` (fp32 solid, bf16 dashed, each with a band of one std; "
+                  "the fp32 seeds' range shaded grey).", ""]
+    return lines
+
+
 # ---------------------------------------------------------------------------
 # Plotting
 # ---------------------------------------------------------------------------
@@ -743,6 +822,27 @@ def plot_bias(task, values, presets, path):
     save_figure(plt, fig, path)
 
 
+def plot_precision(task, preset, fp32, bf16, comparison, path):
+    """One task's precision figure: the fp32 and bf16 across-seed means of
+    `preset` with a band of one std, and the fp32 seeds' range in grey."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    color = PRESET_COLORS.get(preset, "tab:red")
+    last = 0
+    if len(comparison["steps"]) and comparison["within"] is not None:
+        ax.fill_between(comparison["steps"], comparison["low"], comparison["high"], color="gray", alpha=0.2,
+                        linewidth=0, label="fp32 seeds' range")
+    if len(fp32["steps"]):
+        last = max(last, plot_band(ax, fp32, color, "fp32, " + curve_label(preset, fp32["n_seeds"])))
+    if len(bf16["steps"]):
+        last = max(last, plot_band(ax, bf16, "black", "bf16, " + curve_label(preset, bf16["n_seeds"]),
+                                   linestyle="--"))
+    ax.set_title("%s: fp32 and bf16" % task_title(task))
+    ax.set_xlabel("time steps")
+    finish_axes(ax, "average return", last)
+    save_figure(plt, fig, path)
+
+
 # ---------------------------------------------------------------------------
 # Command line
 # ---------------------------------------------------------------------------
@@ -759,6 +859,9 @@ def parse_args(argv):
     p.add_argument("--presets", nargs="+", help="presets to report (default: every preset found)")
     p.add_argument("--finished-only", action="store_true", help="leave out seeds without a DONE file")
     p.add_argument("--no-plots", action="store_true", help="write summary.md only")
+    p.add_argument("--compare-precision", metavar="BF16_RUNS",
+                   help="a second results tree of bf16 runs (opac_train --set precision=bf16): write "
+                        "precision.md and <task>_precision.png comparing them with --runs (fp32)")
     return p.parse_args(argv)
 
 
@@ -812,6 +915,48 @@ def main(argv=None):
             plot_bias(task, cells, presets, path)
             print("plot_results: wrote %s" % path, file=sys.stderr)
     print("plot_results: wrote %s" % os.path.join(args.out, "summary.md"), file=sys.stderr)
+    if args.compare_precision:
+        return write_precision_comparison(args, runs, tasks, presets)
+    return 0
+
+
+def write_precision_comparison(args, runs32, tasks, presets):
+    """precision.md and the <task>_precision.png figures for the cells with
+    runs in both trees (args.runs, fp32, and args.compare_precision, bf16)."""
+    runs16 = find_runs(args.compare_precision)
+    if not runs16:
+        print("plot_results: no runs under %s" % args.compare_precision, file=sys.stderr)
+        return 1
+    pairs, walls = {}, {}
+    for task in ordered(set(tasks) | set(runs16), TASK_ORDER):
+        for preset in presets:
+            dirs32, dirs16 = runs32.get(task, {}).get(preset), runs16.get(task, {}).get(preset)
+            if not dirs32 or not dirs16:
+                continue
+            # The fp32 seeds are those of the bf16 runs: the same seeds in each precision.
+            dirs32 = {seed: d for seed, d in dirs32.items() if seed in dirs16}
+            if not dirs32:
+                continue
+            curves32, walls[(task, preset, "fp32")], _ = load_cell(dirs32, args.finished_only)
+            curves16, walls[(task, preset, "bf16")], _ = load_cell(dirs16, args.finished_only)
+            s32, s16 = summarize(curves32), summarize(curves16)
+            pairs[(task, preset)] = (s32, s16, compare_precisions(s32, s16))
+    if not pairs:
+        print("plot_results: no task and preset with runs in both %s and %s" % (args.runs, args.compare_precision),
+              file=sys.stderr)
+        return 1
+    pair_tasks = ordered({t for t, _ in pairs}, TASK_ORDER)
+    text = "\n".join(precision_markdown(pairs, pair_tasks, presets, walls, figures=not args.no_plots))
+    path = os.path.join(args.out, "precision.md")
+    with open(path, "w") as f:
+        f.write(text)
+    print(text, end="")
+    if not args.no_plots:
+        for (task, preset), (s32, s16, c) in sorted(pairs.items()):
+            figure = os.path.join(args.out, "%s_precision.png" % task)
+            plot_precision(task, preset, s32, s16, c, figure)
+            print("plot_results: wrote %s" % figure, file=sys.stderr)
+    print("plot_results: wrote %s" % path, file=sys.stderr)
     return 0
 
 

@@ -405,6 +405,71 @@ class Td3CurveTest(TempDirTest):
         self.assertIsNone(pr.load_td3_curves(REFERENCE_CURVES, "humanoid"))
 
 
+class PrecisionTest(TempDirTest):
+    def setUp(self):
+        super().setUp()
+        self.runs16 = os.path.join(self.tmp, "runs_bf16")
+
+    def summaries(self):
+        s32 = pr.summarize(pr.load_cell(pr.find_runs(self.runs)["hopper"]["opac_mean"])[0])
+        s16 = pr.summarize(pr.load_cell(pr.find_runs(self.runs16)["hopper"]["opac_mean"])[0])
+        return s32, s16
+
+    def test_bf16_mean_against_the_fp32_range_at_common_steps(self):
+        write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 10), (2000, 20), (3000, 30), (4000, 40)])
+        write_eval(self.runs, "hopper", "opac_mean", 1, [(1000, 14), (2000, 28), (3000, 50), (4000, 44)])
+        # bf16 means: 12 (in [10, 14]), 29 (above 28), 30 (in [30, 50]); no step 4000
+        write_eval(self.runs16, "hopper", "opac_mean", 0, [(1000, 11), (2000, 29), (3000, 20)])
+        write_eval(self.runs16, "hopper", "opac_mean", 1, [(1000, 13), (2000, 29), (3000, 40)])
+        c = pr.compare_precisions(*self.summaries())
+        self.assertEqual(list(c["steps"]), [1000, 2000, 3000])
+        self.assertEqual(list(c["low"]), [10, 20, 30])
+        self.assertEqual(list(c["high"]), [14, 28, 50])
+        self.assertEqual(list(c["inside"]), [True, False, True])
+        self.assertEqual((c["n_inside"], c["n_steps"], c["within"]), (2, 3, False))
+
+    def test_within_when_inside_everywhere_and_no_verdict_without_spread(self):
+        write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 10), (2000, 20)])
+        write_eval(self.runs16, "hopper", "opac_mean", 0, [(1000, 10), (2000, 20)])
+        c = pr.compare_precisions(*self.summaries())
+        self.assertIsNone(c["within"])  # one fp32 seed: no range
+        write_eval(self.runs, "hopper", "opac_mean", 1, [(1000, 12), (2000, 30)])
+        write_eval(self.runs16, "hopper", "opac_mean", 0, [(1000, 11), (2000, 20)])
+        c = pr.compare_precisions(*self.summaries())
+        self.assertEqual((c["n_inside"], c["within"]), (2, True))
+
+    def test_precision_md_and_figure(self):
+        for seed, (a, b) in enumerate([(10, 20), (14, 28)]):
+            write_eval(self.runs, "hopper", "opac_mean", seed, [(1000, a), (2000, b)])
+            write_eval(self.runs16, "hopper", "opac_mean", seed, [(1000, a + 1), (2000, b - 1)], wall_per_step=0.25)
+        write_eval(self.runs, "hopper", "opac_mean", 872, [(1000, 99), (2000, 99)])  # no bf16 twin: left out
+        write_eval(self.runs, "walker2d", "opac_mean", 0, [(1000, 1)])  # fp32 only: no row
+        out = os.path.join(self.tmp, "plots")
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            rc = pr.main(["--runs", self.runs, "--out", out, "--compare-precision", self.runs16])
+        self.assertEqual(rc, 0)
+        with open(os.path.join(out, "precision.md")) as f:
+            text = f.read()
+        self.assertIn("| Hopper | OPAC mean of smaller 2 (`opac_mean`) | fp32 | 2 | 2000 | 24.00 +- 4.00 (at 2000)", text)
+        self.assertIn("| bf16 | 2 | 2000 | 23.00 +- 4.00 (at 2000) | 23.00 +- 4.00 |", text)
+        self.assertIn("2 of 2 steps", text)
+        self.assertIn("bf16 stays within the fp32 seeds' spread (2 of 2 common steps)", text)
+        self.assertIn("16.7 min", text)  # fp32 wall time per run: 0.5 s x 2000 steps
+        self.assertNotIn("Walker2d", text)
+        png = os.path.join(out, "hopper_precision.png")
+        with open(png, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        self.assertFalse(os.path.exists(os.path.join(out, "walker2d_precision.png")))
+
+    def test_no_bf16_runs_is_an_error(self):
+        write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 10)])
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
+            rc = pr.main(["--runs", self.runs, "--out", os.path.join(self.tmp, "o"), "--no-plots",
+                          "--compare-precision", self.runs16])
+        self.assertEqual(rc, 1)
+        self.assertIn("no runs under", err.getvalue())
+
+
 class PlotTest(TempDirTest):
     def test_png_is_written(self):
         import matplotlib
