@@ -413,6 +413,12 @@ def parse_args(argv):
         args.threads = 1 if args.jobs > 1 else 2
     if args.threads < 1:
         p.error("--threads must be at least 1")
+    # Checked here, before any run folder is made: opac_train would refuse
+    # them only once started.
+    for name, given, known in (("task", args.tasks, DEFAULT_TASKS), ("preset", args.presets, DEFAULT_PRESETS)):
+        unknown = [x for x in given if x not in known]
+        if unknown:
+            p.error("unknown %s %s (known: %s)" % (name, ", ".join(repr(x) for x in unknown), ", ".join(known)))
     try:
         check_extra(extra)
     except ValueError as e:

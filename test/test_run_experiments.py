@@ -247,6 +247,16 @@ class ArgsTest(unittest.TestCase):
         self.assertEqual(rx.parse_args(["--jobs", "1"]).threads, 2)
         self.assertEqual(rx.parse_args(["--jobs", "3", "--threads", "2"]).threads, 2)
 
+    def test_unknown_tasks_and_presets_are_refused_before_anything_starts(self):
+        for args, word in ((["--tasks", "hopper", "halfcheetah"], "unknown task 'halfcheetah'"),
+                           (["--presets", "opac", "sac"], "unknown preset 'opac'")):
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err), self.assertRaises(SystemExit) as exit_:
+                rx.parse_args(args)
+            self.assertEqual(exit_.exception.code, 2)
+            self.assertIn(word, err.getvalue())
+            self.assertIn("half_cheetah" if "task" in word else "opac_mean", err.getvalue())  # the known names
+
     def test_pass_through(self):
         a = rx.parse_args(["--seeds", "0", "1", "--", "--random-steps", "500", "--eval-episodes", "2"])
         self.assertEqual(a.seeds, [0, 1])
