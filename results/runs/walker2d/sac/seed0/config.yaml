@@ -1,5 +1,5 @@
 # opac run configuration
-code_version: d2b8c74-dirty
+code_version: d8e50c3-dirty
 trainer:
   task: walker2d
   total_steps: 300000
@@ -11,9 +11,10 @@ trainer:
   value_horizon: 300
   checkpoint_interval: 25000
   checkpoint_replay_buffer: true
+  checkpoint_keep: 3
   replay_capacity: 1000000
   seed: 0
-  output_dir: "/work/main/results/runs/walker2d/sac/seed0"
+  output_dir: "results/runs/walker2d/sac/seed0"
   progress_interval_s: 5
 learner:
   preset: sac
@@ -43,5 +44,6 @@ learner:
   target_entropy: -6
   log_std_min: -5
   log_std_max: 2
+  precision: fp32
   seed: 0
   threads: 1
