@@ -396,14 +396,17 @@ class ExecuteTest(TempDirTest):
 
     def test_ctrl_c_reaches_each_run_once(self):
         # A Ctrl-C at a terminal is a SIGINT to the whole foreground process
-        # group: the driver's, here a session of its own.
+        # group: the driver's, here a session of its own. As in a terminal's
+        # foreground, SIGINT is not ignored (a test run in the background, as
+        # CI may be, inherits it ignored, and Python then keeps ignoring it).
         import signal
         import subprocess
         import time
         cmd = [sys.executable, os.path.join(SCRIPTS, "run_experiments.py"), "--tasks", "hopper", "--presets", "sac",
                "--seeds", "99", "--steps", "3000", "--out", self.out, "--trainer", self.trainer]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True,
-                                env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"), start_new_session=True)
+                                env=dict(os.environ, PYTHONDONTWRITEBYTECODE="1"), start_new_session=True,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         pid_file = os.path.join(self.run_path(seed=99), "pid")
         deadline = time.time() + 20
         while not os.path.exists(pid_file) and time.time() < deadline:
