@@ -928,7 +928,7 @@ def write_precision_comparison(args, runs32, tasks, presets):
         print("plot_results: no runs under %s" % args.compare_precision, file=sys.stderr)
         return 1
     pairs, walls = {}, {}
-    for task in ordered(set(tasks) | set(runs16), TASK_ORDER):
+    for task in (args.tasks or ordered(set(tasks) | set(runs16), TASK_ORDER)):
         for preset in presets:
             dirs32, dirs16 = runs32.get(task, {}).get(preset), runs16.get(task, {}).get(preset)
             if not dirs32 or not dirs16:
