@@ -715,8 +715,8 @@ def precision_markdown(pairs, tasks, presets, walls, figures=False):
                     c["n_steps"]))
     lines += [""] + verdicts + ([""] if verdicts else [])
     if figures:
-        lines += ["Figures: `<task>_precision.png` (fp32 solid, bf16 dashed, each with a band of one std; "
-                  "the fp32 seeds' range shaded grey).", ""]
+        lines += ["Figures: `<task>_precision.png` (fp32 solid, bf16 dashed and blue, each with a band of one "
+                  "std; the fp32 seeds' range dotted).", ""]
     return lines
 
 
@@ -824,18 +824,20 @@ def plot_bias(task, values, presets, path):
 
 def plot_precision(task, preset, fp32, bf16, comparison, path):
     """One task's precision figure: the fp32 and bf16 across-seed means of
-    `preset` with a band of one std, and the fp32 seeds' range in grey."""
+    `preset` with a band of one std, and the fp32 seeds' range dotted."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(7.0, 4.6))
     color = PRESET_COLORS.get(preset, "tab:red")
     last = 0
-    if len(comparison["steps"]) and comparison["within"] is not None:
-        ax.fill_between(comparison["steps"], comparison["low"], comparison["high"], color="gray", alpha=0.2,
-                        linewidth=0, label="fp32 seeds' range")
     if len(fp32["steps"]):
         last = max(last, plot_band(ax, fp32, color, "fp32, " + curve_label(preset, fp32["n_seeds"])))
+    if len(comparison["steps"]) and comparison["within"] is not None:
+        # The range as thin dotted bounds: with two seeds it is the band itself.
+        ax.plot(comparison["steps"], comparison["low"], color=color, linewidth=0.8, linestyle=":",
+                label="fp32 seeds' range (min, max)")
+        ax.plot(comparison["steps"], comparison["high"], color=color, linewidth=0.8, linestyle=":")
     if len(bf16["steps"]):
-        last = max(last, plot_band(ax, bf16, "black", "bf16, " + curve_label(preset, bf16["n_seeds"]),
+        last = max(last, plot_band(ax, bf16, "tab:blue", "bf16, " + curve_label(preset, bf16["n_seeds"]),
                                    linestyle="--"))
     ax.set_title("%s: fp32 and bf16" % task_title(task))
     ax.set_xlabel("time steps")
