@@ -18,6 +18,7 @@
 #include <std_msgs/Float64MultiArray.h>
 #include <tf2/LinearMath/Quaternion.h>
 #include <tf2/LinearMath/Vector3.h>
+#include <tf2_msgs/TFMessage.h>
 #include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_listener.h>
 #include <unistd.h>
@@ -280,6 +281,11 @@ TEST_F(SimNode, JointStatesMatchTaskInfo) {
 
 TEST_F(SimNode, TfHasAFrameForEveryBody) {
   const mjModel* m = walker_model();
+  // The listener's /tf connection must be up before the reset publishes: a
+  // subscription of this process to /tf shares it, so wait on that.
+  ros::Subscriber tf_probe = ros::NodeHandle().subscribe<tf2_msgs::TFMessage>(
+      "/tf", 1, boost::function<void(const tf2_msgs::TFMessage::ConstPtr&)>([](const tf2_msgs::TFMessage::ConstPtr&) {}));
+  ASSERT_TRUE(wait_for([&] { return tf_probe.getNumPublishers() > 0; }, kTimeout)) << "nobody publishes /tf";
   const opac::Observation first = g_sim->reset(3);
   const ros::Time stamp = first.header.stamp;  // a reset always publishes tf
   for (int b = 1; b < m->nbody; ++b) {
