@@ -24,17 +24,13 @@ void Adam<T>::step(Eigen::Ref<VectorT<T>> params, const Eigen::Ref<const VectorT
   if (params.size() != m_.size() || grads.size() != m_.size()) {
     throw std::invalid_argument("Adam::step: parameter count differs from the optimiser's");
   }
-  ++t_;
+  begin_step();
   const T b1 = static_cast<T>(config_.beta1);
   const T b2 = static_cast<T>(config_.beta2);
-  const double bias1 = 1.0 - std::pow(config_.beta1, static_cast<double>(t_));
-  const double bias2 = 1.0 - std::pow(config_.beta2, static_cast<double>(t_));
-  const T step_size = static_cast<T>(config_.learning_rate / bias1);
-  const T inv_sqrt_bias2 = static_cast<T>(1.0 / std::sqrt(bias2));
   const T eps = static_cast<T>(config_.epsilon);
   m_ = b1 * m_ + (T(1) - b1) * grads;
   v_ = b2 * v_ + (T(1) - b2) * grads.cwiseAbs2();
-  params.array() -= step_size * m_.array() / (v_.array().sqrt() * inv_sqrt_bias2 + eps);
+  params.array() -= step_size_ * m_.array() / (v_.array().sqrt() * inv_sqrt_bias2_ + eps);
 }
 
 template <typename T>
