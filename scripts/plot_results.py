@@ -3,7 +3,7 @@
 
 usage: plot_results.py [--runs results/runs] [--out results] [--td3-curves DIR]
                        [--tasks T ...] [--presets P ...] [--finished-only]
-                       [--compare-precision BF16_RUNS]
+                       [--compare-precision BF16_RUNS] [--compare-ablations ABLATIONS]
 
 Reads <runs>/<task>/<preset>/seed<seed>/eval.csv (the files opac_train
 writes: step,mean,std,min,max,wall_s; "mean" is the mean return of one
@@ -39,6 +39,16 @@ fp32 runs of the bf16 runs' seeds), each precision's Table 1 statistic,
 final return and wall time, and at how many common evaluation steps the
 bf16 across-seed mean lies within the fp32 seeds' range; and
 <out>/<task>_precision.png, both curves and that range.
+
+With --compare-ablations ABLATIONS (a folder of ablation trees,
+ABLATIONS/<name>/<task>/<preset>/seed<N>, each the runs of one variant of
+a preset made with opac_train --set), it also writes <out>/ablations.md: per
+task and preset, the paper's default (the --runs cells, only the seeds the
+ablations ran) and each variant, with the learner settings in which the
+variant's config.yaml differs from the default's, each seed's final return,
+the Table 1 statistic, the final return, the mean bias over the last 10
+evaluations and that bias as a share of the return, and the wall time; and
+<out>/<task>_<preset>_ablations.png, each variant's return curve and its bias curve.
 
 Statistics follow the paper's definition (reference/anchors.md): for every
 evaluation point the mean over the seeds, then the maximum over the run; the
@@ -720,6 +730,102 @@ def precision_markdown(pairs, tasks, presets, walls, figures=False):
     return lines
 
 
+def read_learner_settings(run_dir):
+    """{key: value text} of the learner section of a run's config.yaml (the
+    "learner:" block opac_train writes, keys indented by two spaces); {}
+    without the file or the section."""
+    settings = {}
+    try:
+        with open(os.path.join(run_dir, "config.yaml")) as f:
+            lines = f.read().splitlines()
+    except OSError:
+        return settings
+    inside = False
+    for line in lines:
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        if not line.startswith(" "):
+            inside = line.strip() == "learner:"
+            continue
+        if inside and ":" in line:
+            key, _, value = line.strip().partition(":")
+            settings[key.strip()] = value.strip()
+    return settings
+
+
+# Learner settings that differ between runs of one variant and say nothing of it.
+PER_RUN_SETTINGS = ("seed", "threads")
+
+
+def setting_changes(default, variant):
+    """["key=value"] of the variant's learner settings that differ from the
+    default's (keys in either; a key missing on one side shows as "-"), in
+    key order, leaving out PER_RUN_SETTINGS."""
+    changes = []
+    for key in sorted(set(default) | set(variant)):
+        if key in PER_RUN_SETTINGS or default.get(key) == variant.get(key):
+            continue
+        changes.append("%s=%s" % (key, variant.get(key, "-")))
+    return changes
+
+
+def bias_shares(values, window=BIAS_WINDOW):
+    """Each seed's mean bias over the last `window` common evaluations divided
+    by its mean return there, as summarize_values' seeds; [] without a common
+    step. values = summarize_values(...)."""
+    if values["final_step"] is None:
+        return []
+    bias = values["bias"]["values"][:, -window:].mean(axis=1)
+    ret = values["return"]["values"][:, -window:].mean(axis=1)
+    return [float(b / r) if r != 0 else float("nan") for b, r in zip(bias, ret)]
+
+
+def seed_finals(curves):
+    """"seed: final return" of each seed with evaluations, in seed order."""
+    return ", ".join("%d: %.0f" % (seed, means[-1]) for seed, (steps, means) in sorted(curves.items()) if len(steps))
+
+
+def ablation_markdown(groups, tasks, presets, figures=False):
+    """The ablation comparison's lines. groups = {(task, preset): [variant]},
+    the default first, variant = dict(name, changes, curves, summary,
+    values (summarize_values() or None), walls)."""
+    lines = ["# Ablations", "",
+             "Each table: one task and preset; the paper's default (the main results' runs of the seeds the "
+             "ablations ran) and each variant (opac_train --set). Changed: the learner settings in which the "
+             "variant's config.yaml differs from the default's. Table 1: the maximum over evaluation points "
+             "of the across-seed mean, +- the across-seed std there; final: the same at the last common step. "
+             "Bias, last %d: each seed's mean (estimate - return) over its last %d common evaluations, mean "
+             "+- std over seeds; share: that bias over the mean return there." % (BIAS_WINDOW, BIAS_WINDOW), ""]
+    cols = ["variant", "changed", "seeds", "final per seed", "Table 1", "final", "bias, last %d" % BIAS_WINDOW,
+            "bias / return", "wall time per run"]
+    for task in tasks:
+        for preset in presets:
+            if (task, preset) not in groups:
+                continue
+            lines += ["## %s, %s" % (task_title(task), preset_title(preset)), ""]
+            if figures:
+                lines += ["Figure: `%s_%s_ablations.png` (return above, bias below; one colour per variant)." % (task, preset),
+                          ""]
+            lines += ["| " + " | ".join(cols) + " |", "|---" * len(cols) + "|"]
+            for v in groups[(task, preset)]:
+                s, values = v["summary"], v["values"]
+                best = MISSING if s["best_mean"] is None else "%s (at %d)" % (
+                    fmt_pm(s["best_mean"], s["best_std"]), s["best_step"])
+                final = MISSING if s["final_mean"] is None else "%s (at %d)" % (
+                    fmt_pm(s["final_mean"], s["final_std"]), s["final_step"])
+                bias = share = MISSING
+                if values is not None and values["final_step"] is not None:
+                    bias = fmt_pm(values["recent_mean"], values["recent_std"])
+                    shares = np.array(bias_shares(values))
+                    share = "%+.0f%% +- %.0f%%" % (100 * shares.mean(), 100 * shares.std())
+                row = [v["name"], ", ".join("`%s`" % c for c in v["changes"]) or MISSING,
+                       ", ".join(str(x) for x in s["seeds"]), seed_finals(v["curves"]) or MISSING, best, final,
+                       bias, share, fmt_walls(v["walls"])]
+                lines.append("| " + " | ".join(row) + " |")
+            lines.append("")
+    return lines
+
+
 # ---------------------------------------------------------------------------
 # Plotting
 # ---------------------------------------------------------------------------
@@ -845,6 +951,30 @@ def plot_precision(task, preset, fp32, bf16, comparison, path):
     save_figure(plt, fig, path)
 
 
+def plot_ablations(task, preset, variants, path):
+    """One task's ablation figure: above, each variant's across-seed mean
+    return with a band of one std; below, its mean bias (estimate - return)
+    with a band, and a zero line. variants: ablation_markdown's list, the
+    default first (drawn in the preset's colour)."""
+    plt = pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7.0, 7.6), sharex=True)
+    cycle = [c for c in plt.rcParams["axes.prop_cycle"].by_key()["color"] if c != PRESET_COLORS.get(preset)]
+    colors = [PRESET_COLORS.get(preset, "tab:red")] + cycle
+    last = 0
+    for v, color in zip(variants, colors):
+        label = "%s (%d seed%s)" % (v["name"], v["summary"]["n_seeds"], "" if v["summary"]["n_seeds"] == 1 else "s")
+        if len(v["summary"]["steps"]):
+            last = max(last, plot_band(top, v["summary"], color, label))
+        if v["values"] is not None and len(v["values"]["steps"]):
+            last = max(last, plot_band(bottom, v["values"]["bias"], color, label))
+    bottom.axhline(0.0, color="black", linewidth=0.8)
+    top.set_title("%s, %s: ablations" % (task_title(task), preset))
+    finish_axes(top, "average return", last)
+    bottom.set_xlabel("time steps")
+    finish_axes(bottom, "value bias (estimate - return)", last)
+    save_figure(plt, fig, path)
+
+
 # ---------------------------------------------------------------------------
 # Command line
 # ---------------------------------------------------------------------------
@@ -864,6 +994,9 @@ def parse_args(argv):
     p.add_argument("--compare-precision", metavar="BF16_RUNS",
                    help="a second results tree of bf16 runs (opac_train --set precision=bf16): write "
                         "precision.md and <task>_precision.png comparing them with --runs (fp32)")
+    p.add_argument("--compare-ablations", metavar="ABLATIONS",
+                   help="a folder of ablation trees <name>/<task>/<preset>/seed<N> (opac_train --set): write "
+                        "ablations.md and <task>_<preset>_ablations.png comparing each with the --runs default")
     return p.parse_args(argv)
 
 
@@ -917,9 +1050,12 @@ def main(argv=None):
             plot_bias(task, cells, presets, path)
             print("plot_results: wrote %s" % path, file=sys.stderr)
     print("plot_results: wrote %s" % os.path.join(args.out, "summary.md"), file=sys.stderr)
+    rc = 0
     if args.compare_precision:
-        return write_precision_comparison(args, runs, tasks, presets)
-    return 0
+        rc = write_precision_comparison(args, runs, tasks, presets)
+    if args.compare_ablations:
+        rc = write_ablation_comparison(args, runs, tasks, presets) or rc
+    return rc
 
 
 def write_precision_comparison(args, runs32, tasks, presets):
@@ -957,6 +1093,63 @@ def write_precision_comparison(args, runs32, tasks, presets):
         for (task, preset), (s32, s16, c) in sorted(pairs.items()):
             figure = os.path.join(args.out, "%s_precision.png" % task)
             plot_precision(task, preset, s32, s16, c, figure)
+            print("plot_results: wrote %s" % figure, file=sys.stderr)
+    print("plot_results: wrote %s" % path, file=sys.stderr)
+    return 0
+
+
+def load_variant(name, seed_dirs, default_settings, finished_only):
+    """One row of the ablation comparison: ablation_markdown's dict for the
+    runs `seed_dirs` ({seed: run_dir}) of the variant `name`."""
+    curves, walls, _ = load_cell(seed_dirs, finished_only)
+    cell_values, _ = load_values_cell(seed_dirs, finished_only)
+    settings = read_learner_settings(seed_dirs[min(seed_dirs)])
+    return {"name": name, "changes": setting_changes(default_settings, settings) if default_settings else [],
+            "curves": curves, "summary": summarize(curves), "walls": walls,
+            "values": summarize_values(cell_values) if cell_values else None}
+
+
+def write_ablation_comparison(args, runs, tasks, presets):
+    """ablations.md and the <task>_<preset>_ablations.png figures: every ablation
+    tree under args.compare_ablations against the --runs default of the same
+    task, preset and seeds."""
+    root = args.compare_ablations
+    names = sorted(n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n))) if os.path.isdir(root) else []
+    trees = {name: find_runs(os.path.join(root, name)) for name in names}
+    trees = {name: tree for name, tree in trees.items() if tree}
+    if not trees:
+        print("plot_results: no ablation runs under %s (expected <name>/<task>/<preset>/seed<N>)" % root,
+              file=sys.stderr)
+        return 1
+    groups = {}
+    all_tasks = args.tasks or ordered(set(tasks) | {t for tree in trees.values() for t in tree}, TASK_ORDER)
+    all_presets = args.presets or ordered(set(presets) | {p for tree in trees.values() for t in tree.values()
+                                                          for p in t}, PRESET_ORDER)
+    for task in all_tasks:
+        for preset in all_presets:
+            cells = {name: tree[task][preset] for name, tree in trees.items() if preset in tree.get(task, {})}
+            if not cells:
+                continue
+            seeds = set().union(*cells.values())
+            default_dirs = {seed: d for seed, d in runs.get(task, {}).get(preset, {}).items() if seed in seeds}
+            default_settings = read_learner_settings(default_dirs[min(default_dirs)]) if default_dirs else {}
+            group = []
+            if default_dirs:
+                group.append(load_variant("default", default_dirs, {}, args.finished_only))
+            group += [load_variant(name, cells[name], default_settings, args.finished_only) for name in sorted(cells)]
+            groups[(task, preset)] = group
+    if not groups:
+        print("plot_results: no ablation runs of the tasks and presets asked for under %s" % root, file=sys.stderr)
+        return 1
+    text = "\n".join(ablation_markdown(groups, all_tasks, all_presets, figures=not args.no_plots))
+    path = os.path.join(args.out, "ablations.md")
+    with open(path, "w") as f:
+        f.write(text)
+    print(text, end="")
+    if not args.no_plots:
+        for (task, preset), group in sorted(groups.items()):
+            figure = os.path.join(args.out, "%s_%s_ablations.png" % (task, preset))
+            plot_ablations(task, preset, group, figure)
             print("plot_results: wrote %s" % figure, file=sys.stderr)
     print("plot_results: wrote %s" % path, file=sys.stderr)
     return 0

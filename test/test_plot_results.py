@@ -470,6 +470,80 @@ class PrecisionTest(TempDirTest):
         self.assertIn("no runs under", err.getvalue())
 
 
+def write_config(run_dir, **learner):
+    """A config.yaml as opac_train writes it, with the learner settings
+    `learner` (values written as given) after a trainer section."""
+    with open(os.path.join(run_dir, "config.yaml"), "w") as f:
+        f.write("# opac run configuration\ncode_version: abc\ntrainer:\n  task: hopper\n  seed: 0\nlearner:\n")
+        for key, value in learner.items():
+            f.write("  %s: %s\n" % (key, value))
+
+
+class AblationTest(TempDirTest):
+    def setUp(self):
+        super().setUp()
+        self.ablations = os.path.join(self.tmp, "ablations")
+
+    def test_learner_settings_and_their_changes(self):
+        d = write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 1)])
+        write_config(d, preset="opac_mean", actor_target="true", hidden="[256, 256]", seed=0)
+        settings = pr.read_learner_settings(d)
+        self.assertEqual(settings, {"preset": "opac_mean", "actor_target": "true", "hidden": "[256, 256]",
+                                    "seed": "0"})  # the trainer's seed and task are not the learner's
+        self.assertEqual(pr.read_learner_settings(os.path.join(self.tmp, "none")), {})
+        variant = dict(settings, actor_target="false", seed="200", threads="1", policy_delay="1")
+        del variant["hidden"]
+        self.assertEqual(pr.setting_changes(settings, variant),
+                         ["actor_target=false", "hidden=-", "policy_delay=1"])
+
+    def test_bias_share_per_seed_over_the_last_evaluations(self):
+        # seed 0: 12 evaluations; the last 10 have bias -10 and return 100 -> -0.1
+        write_values(self.runs, "hopper", "opac_mean", 0,
+                     [(1000 * i, 0.0 if i <= 2 else 90.0, 50.0 if i <= 2 else 100.0) for i in range(1, 13)])
+        # seed 1: bias +30 on return 60 -> +0.5
+        write_values(self.runs, "hopper", "opac_mean", 1, [(1000 * i, 90.0, 60.0) for i in range(1, 13)])
+        values, _ = pr.load_values_cell(pr.find_runs(self.runs)["hopper"]["opac_mean"])
+        shares = pr.bias_shares(pr.summarize_values(values))
+        self.assertAlmostEqual(shares[0], -0.1)
+        self.assertAlmostEqual(shares[1], 0.5)
+
+    def test_ablations_md_and_figure(self):
+        for seed, final in ((0, 300), (200, 500), (872, 900)):
+            d = write_eval(self.runs, "hopper", "opac_mean", seed, [(1000, 100), (2000, final)])
+            write_values(self.runs, "hopper", "opac_mean", seed, [(1000, 50, 100), (2000, 80, 100)])
+            write_config(d, preset="opac_mean", actor_target="true", policy_delay=2, seed=seed)
+        for seed, final in ((0, 700), (200, 1100)):
+            d = write_eval(os.path.join(self.ablations, "actor_target_false"), "hopper", "opac_mean", seed,
+                           [(1000, 200), (2000, final)])
+            write_values(os.path.join(self.ablations, "actor_target_false"), "hopper", "opac_mean", seed,
+                         [(1000, 100, 100), (2000, 110, 100)])
+            write_config(d, preset="opac_mean", actor_target="false", policy_delay=2, seed=seed)
+        out = os.path.join(self.tmp, "plots")
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            rc = pr.main(["--runs", self.runs, "--out", out, "--compare-ablations", self.ablations])
+        self.assertEqual(rc, 0)
+        with open(os.path.join(out, "ablations.md")) as f:
+            text = f.read()
+        self.assertIn("## Hopper, OPAC mean of smaller 2 (`opac_mean`)", text)
+        # the default: only the ablation's seeds (0, 200), not 872
+        self.assertIn("| default | — | 0, 200 | 0: 300, 200: 500 | 400.00 +- 100.00 (at 2000) | "
+                      "400.00 +- 100.00 (at 2000) | -35.00 +- 0.00 | -35% +- 0% |", text)
+        self.assertIn("| actor_target_false | `actor_target=false` | 0, 200 | 0: 700, 200: 1100 | "
+                      "900.00 +- 200.00 (at 2000) | 900.00 +- 200.00 (at 2000) | 5.00 +- 0.00 | +5% +- 0% |", text)
+        png = os.path.join(out, "hopper_opac_mean_ablations.png")
+        with open(png, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+
+    def test_no_ablation_runs_is_an_error(self):
+        write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 10)])
+        os.makedirs(os.path.join(self.ablations, "empty"))
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
+            rc = pr.main(["--runs", self.runs, "--out", os.path.join(self.tmp, "o"), "--no-plots",
+                          "--compare-ablations", self.ablations])
+        self.assertEqual(rc, 1)
+        self.assertIn("no ablation runs under", err.getvalue())
+
+
 class PlotTest(TempDirTest):
     def test_png_is_written(self):
         import matplotlib
