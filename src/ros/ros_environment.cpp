@@ -20,6 +20,27 @@ bool all_finite(const std::vector<double>& v) {
   return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
 }
 
+// Calls the sim's service `name` through `client` until a call goes through
+// or `deadline` passes; false then. A sim that has just come back can still
+// be registered under the one that left: a sim nodelet reloaded into the same
+// manager has the same address, so waitForService's probe succeeds while the
+// call reaches no service. Each retry waits for the service again and makes
+// a new client (persistent or not, as `persistent`).
+template <class Service>
+bool call_until(ros::NodeHandle& nh, ros::ServiceClient& client, const std::string& name, bool persistent,
+                Service& srv, ros::WallTime deadline) {
+  constexpr double kRetryS = 0.05;
+  while (!client.call(srv)) {
+    const double left = (deadline - ros::WallTime::now()).toSec();
+    if (left <= 0.0 || !ros::ok()) return false;
+    ros::WallDuration(std::min(kRetryS, left)).sleep();
+    const double wait = std::max(0.0, (deadline - ros::WallTime::now()).toSec());
+    ros::service::waitForService(nh.resolveName(name), ros::Duration(wait));
+    client = nh.serviceClient<Service>(name, persistent);
+  }
+  return true;
+}
+
 }  // namespace
 
 RosEnvironment::RosEnvironment(const ros::NodeHandle& parent, const std::string& sim_namespace, double timeout_s)
@@ -63,13 +84,14 @@ RosEnvironment::~RosEnvironment() {
 }
 
 void RosEnvironment::read_task_info(double timeout_s) {
+  const ros::WallTime deadline = ros::WallTime::now() + ros::WallDuration(timeout_s);
   if (!ros::service::waitForService(nh_.resolveName("get_task_info"), ros::Duration(timeout_s)) ||
       !ros::service::waitForService(nh_.resolveName("reset"), ros::Duration(timeout_s))) {
     throw std::runtime_error("no mujoco_sim answers in namespace '" + nh_.getNamespace() + "' within " +
                              std::to_string(timeout_s) + " s");
   }
   opac::GetTaskInfo srv;
-  if (!info_client_.call(srv) || !srv.response.success) {
+  if (!call_until(nh_, info_client_, "get_task_info", false, srv, deadline) || !srv.response.success) {
     throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' did not give its task info");
   }
   const auto& r = srv.response;
@@ -199,11 +221,10 @@ const std::vector<double>& RosEnvironment::reset(uint64_t seed) {
   }
   opac::Reset srv;
   srv.request.seed = seed;
-  if (!reset_client_.call(srv)) {
-    // A persistent connection may have dropped: retry once on a new one.
-    ros::service::waitForService(nh_.resolveName("reset"), ros::Duration(timeout_s_));
-    reset_client_ = nh_.serviceClient<opac::Reset>("reset", true);
-    if (!reset_client_.call(srv)) throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' did not reset");
+  // A persistent connection may have dropped: call_until retries on new ones.
+  if (!call_until(nh_, reset_client_, "reset", true, srv, ros::WallTime::now() + ros::WallDuration(timeout_s_))) {
+    throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' did not reset within " +
+                             std::to_string(timeout_s_) + " s");
   }
   if (!srv.response.success) {
     throw std::runtime_error("the sim in '" + nh_.getNamespace() + "' refused reset: " +
