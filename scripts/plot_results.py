@@ -45,7 +45,7 @@ ABLATIONS/<name>/<task>/<preset>/seed<N>, each the runs of one variant of
 a preset made with opac_train --set), it also writes <out>/ablations.md: per
 task and preset, the paper's default (the --runs cells, only the seeds the
 ablations ran) and each variant, with the learner settings in which the
-variant's config.yaml differs from the default's, each seed's final return,
+variant's config.yaml differs from the default's (of the settings both list), each seed's final return,
 the Table 1 statistic, the final return, the mean bias over the last 10
 evaluations and that bias as a share of the return, and the wall time; and
 <out>/<task>_<preset>_ablations.png, each variant's return curve and its bias curve.
@@ -759,14 +759,11 @@ PER_RUN_SETTINGS = ("seed", "threads")
 
 def setting_changes(default, variant):
     """["key=value"] of the variant's learner settings that differ from the
-    default's (keys in either; a key missing on one side shows as "-"), in
-    key order, leaving out PER_RUN_SETTINGS."""
-    changes = []
-    for key in sorted(set(default) | set(variant)):
-        if key in PER_RUN_SETTINGS or default.get(key) == variant.get(key):
-            continue
-        changes.append("%s=%s" % (key, variant.get(key, "-")))
-    return changes
+    default's, in key order, leaving out PER_RUN_SETTINGS. Only keys that
+    both configs have are compared: a key that one lacks was added by a later
+    version of opac_train (which writes every setting), not set by a run."""
+    return ["%s=%s" % (key, variant[key]) for key in sorted(set(default) & set(variant))
+            if key not in PER_RUN_SETTINGS and default[key] != variant[key]]
 
 
 def bias_shares(values, window=BIAS_WINDOW):
@@ -792,7 +789,7 @@ def ablation_markdown(groups, tasks, presets, figures=False):
     lines = ["# Ablations", "",
              "Each table: one task and preset; the paper's default (the main results' runs of the seeds the "
              "ablations ran) and each variant (opac_train --set). Changed: the learner settings in which the "
-             "variant's config.yaml differs from the default's. Table 1: the maximum over evaluation points "
+             "variant's config.yaml differs from the default's (of the settings both list). Table 1: the maximum over evaluation points "
              "of the across-seed mean, +- the across-seed std there; final: the same at the last common step. "
              "Bias, last %d: each seed's mean (estimate - return) over its last %d common evaluations, mean "
              "+- std over seeds; share: that bias over the mean return there." % (BIAS_WINDOW, BIAS_WINDOW), ""]

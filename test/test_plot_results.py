@@ -493,8 +493,9 @@ class AblationTest(TempDirTest):
         self.assertEqual(pr.read_learner_settings(os.path.join(self.tmp, "none")), {})
         variant = dict(settings, actor_target="false", seed="200", threads="1", policy_delay="1")
         del variant["hidden"]
-        self.assertEqual(pr.setting_changes(settings, variant),
-                         ["actor_target=false", "hidden=-", "policy_delay=1"])
+        # hidden is missing from the variant, policy_delay from the default (a
+        # later opac_train): neither is compared
+        self.assertEqual(pr.setting_changes(settings, variant), ["actor_target=false"])
 
     def test_bias_share_per_seed_over_the_last_evaluations(self):
         # seed 0: 12 evaluations; the last 10 have bias -10 and return 100 -> -0.1
