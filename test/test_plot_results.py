@@ -58,6 +58,13 @@ class TempDirTest(unittest.TestCase):
     def tearDown(self):
         shutil.rmtree(self.tmp, ignore_errors=True)
 
+    def main_output(self, args):
+        """plot_results.main(args) with its output captured: (exit code,
+        what it printed, what it wrote to stderr)."""
+        with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()) as err:
+            rc = pr.main(args)
+        return rc, printed.getvalue(), err.getvalue()
+
     def cell(self, task="hopper", preset="sac"):
         runs = pr.find_runs(self.runs)
         curves, _, notes = pr.load_cell(runs[task][preset])
@@ -267,8 +274,8 @@ class ValueBiasTest(TempDirTest):
 
     def run_main(self, *extra):
         out = os.path.join(self.tmp, "out")
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            self.assertEqual(pr.main(["--runs", self.runs, "--out", out] + list(extra)), 0)
+        rc, _, _ = self.main_output(["--runs", self.runs, "--out", out] + list(extra))
+        self.assertEqual(rc, 0)
         with open(os.path.join(out, "summary.md")) as f:
             return out, f.read()
 
@@ -305,12 +312,11 @@ class MarkdownTest(TempDirTest):
         write_eval(self.runs, "hopper", "sac", 1, [(1, 3), (2, 5), (3, 0)])
         write_eval(self.runs, "walker2d", "td3", 0, [(1, 10), (2, 20)])
         out = os.path.join(self.tmp, "out")
-        with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()):
-            rc = pr.main(["--runs", self.runs, "--out", out, "--no-plots"])
+        rc, printed, _ = self.main_output(["--runs", self.runs, "--out", out, "--no-plots"])
         self.assertEqual(rc, 0)
         with open(os.path.join(out, "summary.md")) as f:
             text = f.read()
-        self.assertEqual(printed.getvalue(), text)
+        self.assertEqual(printed, text)
         lines = text.splitlines()
         table1 = lines[lines.index("## Maximum average return (the paper's Table 1)") + 2:]
         self.assertEqual(table1[0], "| task | SAC (`sac`) | TD3 (`td3`) |")
@@ -332,8 +338,8 @@ class MarkdownTest(TempDirTest):
         _, walls, _ = pr.load_cell(runs["hopper"]["sac"])
         self.assertEqual(walls, {0: 360.0, 1: 720.0})
         out = os.path.join(self.tmp, "out")
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            self.assertEqual(pr.main(["--runs", self.runs, "--out", out, "--no-plots"]), 0)
+        rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--no-plots"])
+        self.assertEqual(rc, 0)
         with open(os.path.join(out, "summary.md")) as f:
             text = f.read()
         self.assertIn("| 9.0 min (6.0 min to 12.0 min, 2 runs) |", text)
@@ -445,8 +451,7 @@ class PrecisionTest(TempDirTest):
         write_eval(self.runs, "hopper", "opac_mean", 872, [(1000, 99), (2000, 99)])  # no bf16 twin: left out
         write_eval(self.runs, "walker2d", "opac_mean", 0, [(1000, 1)])  # fp32 only: no row
         out = os.path.join(self.tmp, "plots")
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            rc = pr.main(["--runs", self.runs, "--out", out, "--compare-precision", self.runs16])
+        rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--compare-precision", self.runs16])
         self.assertEqual(rc, 0)
         with open(os.path.join(out, "precision.md")) as f:
             text = f.read()
@@ -463,11 +468,10 @@ class PrecisionTest(TempDirTest):
 
     def test_no_bf16_runs_is_an_error(self):
         write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 10)])
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
-            rc = pr.main(["--runs", self.runs, "--out", os.path.join(self.tmp, "o"), "--no-plots",
-                          "--compare-precision", self.runs16])
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", os.path.join(self.tmp, "o"), "--no-plots",
+                                       "--compare-precision", self.runs16])
         self.assertEqual(rc, 1)
-        self.assertIn("no runs under", err.getvalue())
+        self.assertIn("no runs under", err)
 
 
 def write_config(run_dir, **learner):
@@ -520,8 +524,7 @@ class AblationTest(TempDirTest):
                          [(1000, 100, 100), (2000, 110, 100)])
             write_config(d, preset="opac_mean", actor_target="false", policy_delay=2, seed=seed)
         out = os.path.join(self.tmp, "plots")
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            rc = pr.main(["--runs", self.runs, "--out", out, "--compare-ablations", self.ablations])
+        rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--compare-ablations", self.ablations])
         self.assertEqual(rc, 0)
         with open(os.path.join(out, "ablations.md")) as f:
             text = f.read()
@@ -538,11 +541,10 @@ class AblationTest(TempDirTest):
     def test_no_ablation_runs_is_an_error(self):
         write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 10)])
         os.makedirs(os.path.join(self.ablations, "empty"))
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
-            rc = pr.main(["--runs", self.runs, "--out", os.path.join(self.tmp, "o"), "--no-plots",
-                          "--compare-ablations", self.ablations])
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", os.path.join(self.tmp, "o"), "--no-plots",
+                                       "--compare-ablations", self.ablations])
         self.assertEqual(rc, 1)
-        self.assertIn("no ablation runs under", err.getvalue())
+        self.assertIn("no ablation runs under", err)
 
 
 class PlotTest(TempDirTest):
@@ -558,8 +560,7 @@ class PlotTest(TempDirTest):
         for seed in range(2):
             np.save(os.path.join(td3, "TD3_Hopper-v1_%d.npy" % seed), np.arange(201, dtype=np.float64) + seed)
         out = os.path.join(self.tmp, "plots")
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-            rc = pr.main(["--runs", self.runs, "--out", out, "--td3-curves", td3])
+        rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--td3-curves", td3])
         self.assertEqual(rc, 0)
         png = os.path.join(out, "hopper.png")
         self.assertTrue(os.path.exists(png))
@@ -579,14 +580,14 @@ class PlotTest(TempDirTest):
         write_eval(self.runs, "ant", "sac", 0, [(1000, 1)])
         write_values(self.runs, "ant", "sac", 0, [], tail="1000,5,4,")  # only a cut row
         out = os.path.join(self.tmp, "plots")
-        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()) as err:
-            self.assertEqual(pr.main(["--runs", self.runs, "--out", out]), 0)
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", out])
+        self.assertEqual(rc, 0)
         png = os.path.join(out, "hopper_bias.png")
         self.assertTrue(os.path.exists(png))
         with open(png, "rb") as f:
             self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
         self.assertGreater(os.path.getsize(png), 5000)
-        self.assertIn("wrote %s" % png, err.getvalue())
+        self.assertIn("wrote %s" % png, err)
         self.assertTrue(os.path.exists(os.path.join(out, "walker2d.png")))
         self.assertFalse(os.path.exists(os.path.join(out, "walker2d_bias.png")))
         self.assertTrue(os.path.exists(os.path.join(out, "ant.png")))
