@@ -74,6 +74,8 @@ import sys
 
 import numpy as np
 
+import run_statistics as rs
+
 # The six tasks in the paper's Table 1 order, and their Gym names.
 PAPER_NAMES = {
     "ant": "Ant",
@@ -93,22 +95,24 @@ PRESET_LABELS = {
 }
 PRESET_COLORS = {"opac_mean": "tab:red", "opac_median": "tab:purple", "sac": "tab:blue", "td3": "tab:green"}
 
-# The OPAC paper's Table 1 ("maximum average return over 5 trials"), (mean, std);
-# std None where the paper gives none. Budgets: the paper's run lengths.
-PAPER_TABLE1 = {
-    "ant": {"sac": (5384.97, 874.90), "td3": (5547.66, 176.95),
-            "opac_mean": (7008.67, 120.36), "opac_median": (5123.39, 1465.11)},
-    "half_cheetah": {"sac": (14469.51, 215.49), "td3": (11752.63, 292.57),
-                     "opac_mean": (15185.85, 83.23), "opac_median": (15731.22, 73.33)},
-    "hopper": {"sac": (3200.85, 373.81), "td3": (2716.47, 16.74),
-               "opac_mean": (3375.73, 18.58), "opac_median": (3278.37, 572.98)},
-    "humanoid": {"sac": (8676.14, 60.60), "td3": (153.37, 6.45),
-                 "opac_mean": (6925.78, 41.42), "opac_median": (9072.19, 95.62)},
-    "inverted_pendulum": {"sac": (1000.0, None), "td3": (1000.0, None),
-                          "opac_mean": (1000.0, None), "opac_median": (1000.0, None)},
-    "walker2d": {"sac": (5969.10, 49.72), "td3": (5482.32, 58.08),
-                 "opac_mean": (5752.21, 38.10), "opac_median": (5228.85, 1518.96)},
-}
+REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DATA_DIR = os.path.join(REPO_ROOT, "data")
+TD3_CURVES_DIR = os.path.join(DATA_DIR, "td3_paper_curves")
+
+
+def load_paper_table1(path=os.path.join(DATA_DIR, "opac_paper_table1.csv")):
+    """The OPAC paper's Table 1 ("maximum average return over 5 trials"):
+    {task: {preset: (mean, std)}}, std None where the paper gives none."""
+    table = {}
+    with open(path, newline="") as f:
+        for row in csv.DictReader(f):
+            table.setdefault(row["task"], {})[row["preset"]] = (
+                float(row["mean"]), float(row["std"]) if row["std"] else None)
+    return table
+
+
+PAPER_TABLE1 = load_paper_table1()
+# The paper's run lengths.
 PAPER_BUDGET = {"ant": 3000000, "half_cheetah": 3000000, "hopper": 1000000, "humanoid": 10000000,
                 "inverted_pendulum": 1000000, "walker2d": 3000000}
 
@@ -317,17 +321,13 @@ def load_values_cell(seed_dirs, finished_only=False):
 
 def load_td3_curves(directory, task):
     """The TD3 paper's curves of one task: (steps, returns[seed, point]) from
-    <directory>/TD3_<Task>-v1_<seed>.npy, or None if there are none."""
-    name = PAPER_NAMES.get(task, task)
-    pattern = re.compile(r"^TD3_%s-v1_(\d+)\.npy$" % re.escape(name))
-    files = sorted((int(m.group(1)), f) for f in os.listdir(directory) for m in [pattern.match(f)] if m)
-    if not files:
+    <directory>/<task>.csv (data/td3_paper_curves: a step column, then one
+    column per seed), or None if there is none."""
+    path = os.path.join(directory, "%s.csv" % task)
+    if not os.path.exists(path):
         return None
-    arrays = [np.asarray(np.load(os.path.join(directory, f)), dtype=np.float64).ravel() for _, f in files]
-    n = min(len(a) for a in arrays)
-    returns = np.stack([a[:n] for a in arrays])
-    steps = np.arange(n, dtype=np.int64) * TD3_EVAL_INTERVAL
-    return steps, returns
+    table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return table[:, 0].astype(np.int64), np.ascontiguousarray(table[:, 1:].T)
 
 
 # ---------------------------------------------------------------------------
@@ -986,19 +986,44 @@ def parse_args(argv):
                    help="results tree <runs>/<task>/<preset>/seed<seed>/eval.csv (default results/runs)")
     p.add_argument("--out", default="results",
                    help="folder for <task>.png, <task>_bias.png and summary.md (default results)")
-    p.add_argument("--td3-curves", metavar="DIR",
-                   help="folder of the TD3 paper's curves, TD3_<Task>-v1_<seed>.npy")
+    p.add_argument("--td3-curves", metavar="DIR", default=TD3_CURVES_DIR,
+                   help="folder of the TD3 paper's curves, <task>.csv (default data/td3_paper_curves; "
+                        "'' for none)")
     p.add_argument("--tasks", nargs="+", help="tasks to report (default: every task found)")
     p.add_argument("--presets", nargs="+", help="presets to report (default: every preset found)")
     p.add_argument("--finished-only", action="store_true", help="leave out seeds without a DONE file")
     p.add_argument("--no-plots", action="store_true", help="write summary.md only")
     p.add_argument("--compare-precision", metavar="BF16_RUNS",
                    help="a second results tree of bf16 runs (opac_train --set precision=bf16): write "
-                        "precision.md and <task>_precision.png comparing them with --runs (fp32)")
+                        "precision.md and <task>_precision.png comparing them with --runs (fp32) "
+                        "(default: <runs>_bf16 when it exists; '' for none)")
     p.add_argument("--compare-ablations", metavar="ABLATIONS",
                    help="a folder of ablation trees <name>/<task>/<preset>/seed<N> (opac_train --set): write "
-                        "ablations.md and <task>_<preset>_ablations.png comparing each with the --runs default")
-    return p.parse_args(argv)
+                        "ablations.md and <task>_<preset>_ablations.png comparing each with the --runs default "
+                        "(default: ablations/ beside <runs> when it exists; '' for none)")
+    p.add_argument("--study", metavar="TREE", nargs="*",
+                   help="results trees whose Walker2d and Hopper runs make the settings study: write study.md and "
+                        "<task>_study.png (default: <runs> and every ablation tree; none given: no study)")
+    p.add_argument("--headline-into", metavar="MARKDOWN",
+                   help="also write the headline table between the results-headline markers of this file "
+                        "(default: the repository's README.md when --out is the repository's results/)")
+    args = p.parse_args(argv)
+    parent = os.path.dirname(os.path.normpath(args.runs))
+    if args.compare_precision is None:
+        candidate = os.path.normpath(args.runs) + "_bf16"
+        args.compare_precision = candidate if os.path.isdir(candidate) else ""
+    if args.compare_ablations is None:
+        candidate = os.path.join(parent, "ablations")
+        args.compare_ablations = candidate if os.path.isdir(candidate) else ""
+    if args.study is None:
+        ablations = [os.path.join(args.compare_ablations, n) for n in sorted(os.listdir(args.compare_ablations))
+                     if os.path.isdir(os.path.join(args.compare_ablations, n))] if args.compare_ablations else []
+        args.study = [args.runs] + ablations
+    if args.headline_into is None:
+        default_out = os.path.join(REPO_ROOT, "results")
+        args.headline_into = (os.path.join(REPO_ROOT, "README.md")
+                              if os.path.abspath(args.out) == default_out else "")
+    return args
 
 
 def main(argv=None):
@@ -1027,10 +1052,18 @@ def main(argv=None):
         if not os.path.isdir(args.td3_curves):
             print("plot_results: --td3-curves %s is not a folder" % args.td3_curves, file=sys.stderr)
             return 1
-        td3 = {task: load_td3_curves(args.td3_curves, task) for task in tasks}
+        td3 = {task: load_td3_curves(args.td3_curves, task) for task in TASK_ORDER}
+    task_thresholds = rs.thresholds(td3)
+    statistics = {}
+    for (task, preset) in summaries:
+        stats_runs = [r for seed, d, _ in cell_seeds(runs[task][preset], args.finished_only, [])
+                      for r in [rs.read_run(sys.modules[__name__], seed, d, task_thresholds.get(task))] if r]
+        if stats_runs:
+            statistics[(task, preset)] = rs.cell_statistics(stats_runs)
     os.makedirs(args.out, exist_ok=True)
     text = summary_markdown(summaries, tasks, presets, td3, notes, source=args.runs, walls=walls, values=values,
                             bias_figures=not args.no_plots)
+    text += "\n".join(statistics_markdown(statistics, tasks, presets, task_thresholds, td3)) + "\n"
     with open(os.path.join(args.out, "summary.md"), "w") as f:
         f.write(text)
     print(text, end="")
@@ -1056,7 +1089,110 @@ def main(argv=None):
         rc = write_precision_comparison(args, runs, tasks, presets)
     if args.compare_ablations:
         rc = write_ablation_comparison(args, runs, tasks, presets) or rc
+    if args.study:
+        write_study(args, td3, task_thresholds)
+    headline = headline_markdown(statistics, tasks, presets, task_thresholds, args.runs)
+    write_results_index(args, headline, tasks)
+    if args.headline_into:
+        rc = write_headline_into(args.headline_into, headline) or rc
     return rc
+
+
+def statistics_markdown(statistics, tasks, presets, task_thresholds, td3):
+    """The summary's statistics section: the IQM table and the thresholds."""
+    return ["", "## Statistics that carry: IQM, bootstrap intervals, time to threshold", "",
+            "Score of a run: its mean evaluation return over its last 50,000 steps. IQM: the interquartile "
+            "mean of the scores of a cell's runs; [95%% CI]: a stratified bootstrap interval over %d resamples "
+            "with a fixed seed (scripts/rl_statistics.py). Time to threshold: the first evaluation at or above "
+            "the task's threshold; the median over runs counts a run that never reached it as the latest, and is "
+            "— when half the runs or more never did. Wall times are the runs' own (one learner thread, two "
+            "runs at a time on a 2-core machine)." % rs.st.BOOTSTRAP_RESAMPLES, ""] + \
+        rs.statistics_table(statistics, tasks, presets, task_thresholds, task_title) + \
+        ["", "### Thresholds", "",
+         "One rule for every task: the TD3 paper's mean curve (data/td3_paper_curves) at %d steps, our budget, "
+         "rounded down to a multiple of %d: a level a good run of any of the algorithms reaches within our "
+         "budget, and for Walker2d the 3000 of a walker that walks." % (rs.THRESHOLD_STEP, rs.THRESHOLD_UNIT), ""] + \
+        rs.threshold_lines(task_thresholds, td3, ordered(set(tasks) | set(task_thresholds), TASK_ORDER), task_title)
+
+
+HEADLINE_BEGIN, HEADLINE_END = "<!-- results-headline:begin -->", "<!-- results-headline:end -->"
+
+
+def headline_markdown(statistics, tasks, presets, task_thresholds, source):
+    """The headline table (results/README.md and the front README): per
+    task and preset, the IQM of the scores with its interval and the median
+    wall time to the threshold."""
+    return ["Generated by `./opac plot` from the runs under `%s` (each run: 300,000 steps or as noted in "
+            "results/summary.md)." % source, ""] + \
+        rs.statistics_table(statistics, tasks, presets, task_thresholds, task_title)
+
+
+def write_study(args, td3, task_thresholds):
+    """study.md and <task>_study.png of the settings study."""
+    me = sys.modules[__name__]
+    study = rs.collect_study(me, args.study, task_thresholds)
+    if not study:
+        print("plot_results: no finished study runs under %s" % ", ".join(args.study), file=sys.stderr)
+        return
+    figures = []
+    if not args.no_plots:
+        for task in rs.STUDY_TASKS:
+            if any(k[0] == task for k in study):
+                name = "%s_study.png" % task
+                rs.plot_study(me, task, study, os.path.join(args.out, name), task_title)
+                figures.append(name)
+    lines = rs.study_markdown(me, study, td3 or {}, task_thresholds, task_title, figures)
+    lines.insert(2, "Runs: %s." % ", ".join("`%s`" % t for t in args.study))
+    lines.insert(3, "")
+    write_text(os.path.join(args.out, "study.md"), "\n".join(lines) + "\n")
+
+
+def write_text(path, text):
+    with open(path, "w") as f:
+        f.write(text)
+    print("plot_results: wrote %s" % path, file=sys.stderr)
+
+
+def write_results_index(args, headline, tasks):
+    """<out>/README.md: the headline table and every report and figure there."""
+    reports = [("summary.md", "the paper's Table 1 statistic, final returns, the published numbers, the value "
+                "bias, and the statistics that carry (IQM, intervals, time to threshold) with the thresholds"),
+               ("study.md", "the settings study: opac_mean's network and optimizer, and the default it decides"),
+               ("ablations.md", "the ablations: one change to a preset at a time"),
+               ("precision.md", "bf16 against fp32")]
+    lines = ["# Results", "",
+             "Every table and figure of this folder is written by `./opac plot` from the committed runs; a "
+             "test (test/test_plot_results.py) fails when a committed table differs from what the script "
+             "makes of them. The runs are opac_train's run folders: `runs/<task>/<preset>/seed<N>/` at each "
+             "preset's settings, `ablations/<name>/...` with one change each (the change is in each run's "
+             "config.yaml), `runs_bf16/` in bf16.", "", "## Headline", ""] + headline + ["", "## Reports", ""]
+    for name, what in reports:
+        if os.path.exists(os.path.join(args.out, name)):
+            lines.append("- [%s](%s): %s." % (name, name, what))
+    figures = sorted(f for f in os.listdir(args.out) if f.endswith(".png"))
+    if figures:
+        lines += ["", "## Figures", ""]
+        lines += ["- [%s](%s)" % (f, f) for f in figures]
+    write_text(os.path.join(args.out, "README.md"), "\n".join(lines) + "\n")
+
+
+def write_headline_into(path, headline):
+    """Replaces what stands between the headline markers of `path`."""
+    try:
+        with open(path) as f:
+            text = f.read()
+    except OSError as e:
+        print("plot_results: %s: %s" % (path, e.strerror), file=sys.stderr)
+        return 1
+    begin, end = text.find(HEADLINE_BEGIN), text.find(HEADLINE_END)
+    if begin < 0 or end < begin:
+        print("plot_results: %s has no %s ... %s markers; headline not written" % (path, HEADLINE_BEGIN, HEADLINE_END),
+              file=sys.stderr)
+        return 0
+    new = text[:begin + len(HEADLINE_BEGIN)] + "\n" + "\n".join(headline) + "\n" + text[end:]
+    if new != text:
+        write_text(path, new)
+    return 0
 
 
 def write_precision_comparison(args, runs32, tasks, presets):

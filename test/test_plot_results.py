@@ -6,6 +6,7 @@ import contextlib
 import io
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import unittest
@@ -18,7 +19,8 @@ import numpy as np  # noqa: E402
 
 import plot_results as pr  # noqa: E402
 
-REFERENCE_CURVES = "/work/shared/reference/td3-paper-curves"
+REPO = os.path.dirname(SCRIPTS)
+REFERENCE_CURVES = os.path.join(REPO, "data", "td3_paper_curves")
 
 
 def write_eval(root, task, preset, seed, rows, done=True, wall_per_step=0.5):
@@ -358,8 +360,11 @@ class Td3CurveTest(TempDirTest):
     def write_curves(self, task_name, per_seed):
         d = os.path.join(self.tmp, "td3")
         os.makedirs(d, exist_ok=True)
-        for seed, values in enumerate(per_seed):
-            np.save(os.path.join(d, "TD3_%s-v1_%d.npy" % (task_name, seed)), np.array(values, dtype=np.float64))
+        task = {"Hopper": "hopper", "Walker2d": "walker2d"}[task_name]
+        with open(os.path.join(d, "%s.csv" % task), "w") as f:
+            f.write("step," + ",".join("seed%d" % i for i in range(len(per_seed))) + "\n")
+            for i in range(len(per_seed[0])):
+                f.write("%d,%s\n" % (i * 5000, ",".join(repr(float(v[i])) for v in per_seed)))
         return d
 
     def test_value_at_a_step(self):
@@ -398,9 +403,8 @@ class Td3CurveTest(TempDirTest):
         text = pr.summary_markdown({("hopper", "sac"): s}, ["hopper"], ["sac"], td3={"hopper": pr.load_td3_curves(d, "hopper")})
         self.assertIn("40.00 +- 10.00 at step 10000, last curve point <= 12000 | 40.00 (at 10000) |", text)
 
-    @unittest.skipUnless(os.path.isdir(REFERENCE_CURVES), "no reference TD3 curves")
-    def test_reference_curves_match_the_anchors(self):
-        # reference/anchors.md: Hopper mean 659 at 100k, 3391 at 1M, max of the mean curve 3564
+    def test_the_published_curves_match_the_papers_figures(self):
+        # The TD3 paper's Hopper curve: mean 659 at 100k, 3391 at 1M, max of the mean curve 3564
         steps, returns = pr.load_td3_curves(REFERENCE_CURVES, "hopper")
         self.assertEqual(returns.shape, (10, 201))
         self.assertEqual(int(steps[-1]), 1000000)
@@ -648,6 +652,123 @@ class PlotTest(TempDirTest):
         with contextlib.redirect_stderr(io.StringIO()):
             self.assertEqual(pr.main(["--runs", self.runs, "--out", os.path.join(self.tmp, "o")]), 1)
 
+
+
+def write_study_config(run_dir, hidden, lr, batch, precision="fp32", actor_target="true"):
+    """A config.yaml with the learner block the study reads."""
+    with open(os.path.join(run_dir, "config.yaml"), "w") as f:
+        f.write("learner:\n  preset: opac_mean\n  obs_dim: 17\n  act_dim: 6\n  hidden: %s\n  num_critics: 3\n"
+                "  actor_kind: gaussian\n  actor_target: %s\n  critic_lr: %s\n  actor_lr: %s\n  batch_size: %d\n"
+                "  precision: %s\n" % (hidden, actor_target, lr, lr, batch, precision))
+
+
+SAC_SETTING = ("[256, 256]", "0.00029999999999999997", 256)
+TD3_SETTING = ("[400, 300]", "0.001", 100)
+
+
+class StudyTest(TempDirTest):
+    """The settings study on synthetic runs: each run's return is flat at a
+    level, so each score is that level and the IQMs are known."""
+
+    def write_setting(self, tree, task, setting, levels, wall_per_step=0.004, actor_target="true"):
+        for seed, level in zip((0, 200, 872, 2359, 6574), levels):
+            d = write_eval(tree, task, "opac_mean", seed, [(s, level) for s in range(5000, 300001, 5000)],
+                           wall_per_step=wall_per_step)
+            write_study_config(d, *setting, actor_target=actor_target)
+
+    def study_text(self, *trees):
+        out = os.path.join(self.tmp, "out")
+        rc, _, err = self.main_output(["--runs", trees[0], "--out", out, "--no-plots", "--td3-curves", REFERENCE_CURVES,
+                                       "--compare-ablations", "", "--compare-precision", "", "--study"] + list(trees))
+        self.assertEqual(rc, 0, err)
+        with open(os.path.join(out, "study.md")) as f:
+            return f.read()
+
+    def test_the_higher_iqm_wins_when_the_intervals_are_apart(self):
+        ablation = os.path.join(self.tmp, "ablations", "net")
+        for task in ("walker2d", "hopper"):
+            self.write_setting(self.runs, task, SAC_SETTING, [1000, 1010, 1020, 1030, 1040])
+            self.write_setting(ablation, task, TD3_SETTING, [3000, 3010, 3020, 3030, 3040])
+        text = self.study_text(self.runs, ablation)
+        self.assertIn("**By the rule: TD3 paper (400-300, 1e-3, batch 100)**, because its IQM is higher and the "
+                      "intervals do not overlap.", text)
+        self.assertNotIn("not complete", text)
+        # Walker2d's scores are the levels: the IQM of five (trim 1 at each end) is the middle three's mean.
+        self.assertIn("| Walker2d | opac_mean | TD3 paper (400-300, 1e-3, batch 100) | 0, 200, 872, 2359, 6574 | "
+                      "3020 [", text)
+        self.assertIn("5 of 5 (3000) | 5k |", text)  # every run is at 3000 from its first evaluation
+        # every TD3-setting run is above every SAC-setting run on both tasks
+        self.assertIn("averaged over the tasks: 1.00 [1.00, 1.00]", text)
+
+    def test_overlapping_intervals_choose_the_cheaper_setting(self):
+        ablation = os.path.join(self.tmp, "ablations", "net")
+        for task in ("walker2d", "hopper"):
+            self.write_setting(self.runs, task, SAC_SETTING, [900, 2000, 3000, 2500, 1500])
+            self.write_setting(ablation, task, TD3_SETTING, [1000, 2100, 2900, 2400, 1400])
+        text = self.study_text(self.runs, ablation)
+        # 100 x (3 x (23.400 + 400.300 + 300.1) + 17.400 + 400.300 + 300.12) = 51.89M against
+        # 256 x (3 x (23.256 + 256.256 + 256.1) + 17.256 + 256.256 + 256.12) = 73.73M
+        self.assertIn("**By the rule: TD3 paper (400-300, 1e-3, batch 100)**, because the intervals overlap, so the "
+                      "cheaper setting wins (51.9M against 73.7M multiply-adds an update).", text)
+
+    def test_an_incomplete_study_says_so_and_other_changes_do_not_count(self):
+        ablation = os.path.join(self.tmp, "ablations", "net")
+        other = os.path.join(self.tmp, "ablations", "no_target")
+        for task in ("walker2d", "hopper"):
+            self.write_setting(self.runs, task, SAC_SETTING, [1000, 1010, 1020])
+            self.write_setting(ablation, task, TD3_SETTING, [3000, 3010])
+            # an ablation with another change: not part of the study, whatever its setting
+            self.write_setting(other, task, SAC_SETTING, [5000, 5000, 5000, 5000, 5000], actor_target="false")
+        text = self.study_text(self.runs, ablation, other)
+        self.assertIn("The study is not complete", text)
+        self.assertIn("| Walker2d | opac_mean | SAC paper (256-256, 3e-4, batch 256) | 0, 200, 872 | 1010 [", text)
+        self.assertNotIn("5000 [", text)
+
+    def test_update_cost_counts_the_forward_multiply_adds(self):
+        settings = {"hidden": "[4, 3]", "obs_dim": "2", "act_dim": "1", "batch_size": "10", "num_critics": "2",
+                    "actor_kind": "deterministic"}
+        # critic: 3.4 + 4.3 + 3.1 = 27, twice; actor: 2.4 + 4.3 + 3.1 = 23; times the batch
+        self.assertAlmostEqual(pr.rs.update_cost(settings), 10 * (2 * 27 + 23) / 1e6)
+        self.assertIsNone(pr.rs.update_cost({"hidden": "[4]"}))
+
+
+class CommittedResultsTest(unittest.TestCase):
+    """The committed tables are what the plot script makes of the committed
+    runs: results/*.md and the front README's headline, regenerated in a
+    copy of the committed files of results/ and data/."""
+
+    def committed_copy(self, root):
+        listed = subprocess.run(["git", "-C", REPO, "ls-files", "-z", "results", "data", "README.md"],
+                                stdout=subprocess.PIPE, check=True).stdout.decode().split("\0")
+        files = [f for f in listed if f]
+        self.assertTrue(any(f.startswith("results/runs/") for f in files), "no committed runs")
+        for f in files:
+            os.makedirs(os.path.join(root, os.path.dirname(f)), exist_ok=True)
+            shutil.copyfile(os.path.join(REPO, f), os.path.join(root, f))
+        return files
+
+    def test_committed_tables_are_generated(self):
+        tmp = tempfile.mkdtemp(prefix="test_committed_results_")
+        cwd = os.getcwd()
+        try:
+            files = self.committed_copy(tmp)
+            out = os.path.join(tmp, "results")  # written over the copies, then compared with the originals
+            os.chdir(tmp)
+            with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+                rc = pr.main(["--out", out, "--headline-into", os.path.join(tmp, "README.md"),
+                              "--td3-curves", os.path.join(tmp, "data", "td3_paper_curves")])
+            self.assertEqual(rc, 0)
+            tables = [f for f in files if f.startswith("results/") and f.endswith(".md") and f.count("/") == 1]
+            self.assertIn("results/README.md", tables)
+            for f in tables:
+                with open(os.path.join(REPO, f)) as committed, open(os.path.join(out, os.path.basename(f))) as made:
+                    self.assertEqual(committed.read(), made.read(),
+                                     "%s differs from what ./opac plot makes of the committed runs" % f)
+            with open(os.path.join(REPO, "README.md")) as committed, open(os.path.join(tmp, "README.md")) as made:
+                self.assertEqual(committed.read(), made.read(), "README.md's headline table is not the generated one")
+        finally:
+            os.chdir(cwd)
+            shutil.rmtree(tmp, ignore_errors=True)
 
 if __name__ == "__main__":
     unittest.main()

@@ -1,0 +1,321 @@
+#!/usr/bin/python3
+"""The statistics of the results report, per cell of runs and for the
+settings study (see rl_statistics.py for the methods).
+
+  cell statistics     per (task, preset): each run's score (the mean return
+                      over its last 50,000 steps), the IQM of the scores with
+                      its 95% stratified bootstrap interval, and the steps and
+                      wall time to the task's threshold (each run's, and the
+                      median over runs)
+  thresholds          one per task, by one rule: the TD3 paper's mean curve
+                      at THRESHOLD_STEP (300,000, our budget), rounded down to
+                      a multiple of THRESHOLD_UNIT (500). Walker2d: 3335 -> 3000.
+                      A task without a published TD3 curve has none.
+  the settings study  opac_mean (and the baselines) under each learner setting
+                      found in the runs' config.yaml, on the study's tasks:
+                      IQM per task, the IQM of the scores normalised by the
+                      TD3 paper's curve over both tasks, the probability of
+                      improvement of one setting over the other, times to
+                      threshold, and the decision by the rule fixed before the
+                      runs (the higher aggregate IQM; where the intervals
+                      overlap, the cheaper setting)
+
+Reads the runs through plot_results' readers; pure apart from reading.
+"""
+import collections
+import os
+
+import numpy as np
+
+import rl_statistics as st
+
+THRESHOLD_STEP = 300000
+THRESHOLD_UNIT = 500
+
+# The settings that tell the study's configurations apart, as config.yaml
+# writes them, and the short names of the two settings the study compares.
+SETTING_KEYS = ("hidden", "critic_lr", "actor_lr", "batch_size")
+SETTING_NAMES = {
+    ("[256, 256]", "0.00029999999999999997", "0.00029999999999999997", "256"): "SAC paper (256-256, 3e-4, batch 256)",
+    ("[400, 300]", "0.001", "0.001", "100"): "TD3 paper (400-300, 1e-3, batch 100)",
+}
+STUDY_TASKS = ("walker2d", "hopper")
+STUDY_PRESET = "opac_mean"
+STUDY_SEEDS = (0, 200, 872, 2359, 6574)
+
+RunStats = collections.namedtuple("RunStats", "seed dir steps means walls score reach_step reach_wall done")
+
+
+def thresholds(td3_curves):
+    """{task: threshold} for the tasks with a TD3 paper curve reaching
+    THRESHOLD_STEP. td3_curves = {task: (steps, returns) or None}."""
+    out = {}
+    for task, curve in (td3_curves or {}).items():
+        if curve is None:
+            continue
+        steps, returns = curve
+        idx = int(np.searchsorted(steps, THRESHOLD_STEP, side="right")) - 1
+        if idx >= 0 and steps[idx] == THRESHOLD_STEP:
+            out[task] = st.round_down(float(returns.mean(axis=0)[idx]), THRESHOLD_UNIT)
+    return out
+
+
+def read_run(pr, seed, run_dir, threshold):
+    """RunStats of one run folder (plot_results `pr`'s readers); None
+    without evaluations."""
+    path = os.path.join(run_dir, "eval.csv")
+    if not os.path.exists(path):
+        return None
+    steps, means, info = pr.read_eval_csv(path)
+    if not steps:
+        return None
+    walls = [info["wall_s"].get(s, float("nan")) for s in steps]
+    step, wall = (None, None) if threshold is None else st.first_reach(steps, means, threshold, walls)
+    return RunStats(seed, run_dir, np.array(steps), np.array(means), np.array(walls), st.run_score(steps, means), step, wall,
+                    os.path.exists(os.path.join(run_dir, "DONE")))
+
+
+def cell_statistics(runs):
+    """Statistics of one cell: runs = [RunStats]. Returns a dict: n, seeds,
+    scores, iqm, interval, reached (runs at the threshold), median_step,
+    median_wall (None: half the runs or more never reached it), last_step
+    (the shortest run's last step)."""
+    scores = [r.score for r in runs]
+    point, interval = st.iqm_with_interval([scores])
+    return {"n": len(runs), "seeds": [r.seed for r in runs], "scores": scores, "iqm": point, "interval": interval,
+            "reached": sum(r.reach_step is not None for r in runs),
+            "median_step": st.median_reach([r.reach_step for r in runs]),
+            "median_wall": st.median_reach([r.reach_wall for r in runs]),
+            "last_step": min(int(r.steps[-1]) for r in runs)}
+
+
+def fmt_interval(point, interval, digits=0):
+    return "%.*f [%.*f, %.*f]" % (digits, point, digits, interval[0], digits, interval[1])
+
+
+def fmt_minutes(seconds):
+    return "—" if seconds is None else "%.1f min" % (seconds / 60.0)
+
+
+def fmt_step(step):
+    return "—" if step is None else "%dk" % round(step / 1000.0)
+
+
+def statistics_table(cells, tasks, presets, task_thresholds, title_of):
+    """Markdown lines: per task and preset with runs, the IQM of the scores
+    [95% interval], the runs that reach the threshold, and the median steps
+    and wall time to it. cells = {(task, preset): cell_statistics()}."""
+    lines = ["| task | preset | runs | IQM of the last 50k steps [95% CI] | threshold | reached | "
+             "median steps to it | median wall time to it |",
+             "|---|---|---|---|---|---|---|---|"]
+    for task in tasks:
+        for preset in presets:
+            c = cells.get((task, preset))
+            if c is None:
+                continue
+            threshold = task_thresholds.get(task)
+            lines.append("| %s | %s | %d | %s | %s | %s | %s | %s |" % (
+                title_of(task), preset, c["n"], fmt_interval(c["iqm"], c["interval"]),
+                "—" if threshold is None else "%d" % threshold,
+                "—" if threshold is None else "%d of %d" % (c["reached"], c["n"]),
+                fmt_step(c["median_step"]), fmt_minutes(c["median_wall"])))
+    return lines
+
+
+def threshold_lines(task_thresholds, td3_curves, tasks, title_of):
+    """The table of thresholds and the rule that made them."""
+    lines = ["| task | TD3 paper mean at %dk | threshold |" % (THRESHOLD_STEP // 1000), "|---|---|---|"]
+    for task in tasks:
+        curve = (td3_curves or {}).get(task)
+        if curve is None:
+            lines.append("| %s | no published curve | — |" % title_of(task))
+            continue
+        steps, returns = curve
+        idx = int(np.searchsorted(steps, THRESHOLD_STEP, side="right")) - 1
+        lines.append("| %s | %.0f | %s |" % (title_of(task), returns.mean(axis=0)[idx],
+                                              "%d" % task_thresholds[task] if task in task_thresholds else "—"))
+    return lines
+
+
+# ---------------------------------------------------------------------------
+# The settings study
+# ---------------------------------------------------------------------------
+def setting_of(pr, run_dir):
+    """The study's name of a run's learner setting (SETTING_NAMES), or the
+    key=value list of it when it is neither of the two."""
+    settings = pr.read_learner_settings(run_dir)
+    key = tuple(settings.get(k, "?") for k in SETTING_KEYS)
+    return SETTING_NAMES.get(key, ", ".join("%s=%s" % kv for kv in zip(SETTING_KEYS, key)))
+
+
+def collect_study(pr, trees, task_thresholds, tasks=STUDY_TASKS):
+    """{(task, preset, setting): [RunStats]} of the finished 300,000-step
+    runs of `trees` (folders <task>/<preset>/seed<N>) on the study's tasks
+    that differ from the first tree's runs of their task and preset in
+    SETTING_KEYS only (so not in precision, nor in an ablation's change); a
+    seed found twice in one setting counts once (the first tree's)."""
+    found, reference = {}, {}
+    for tree in trees:
+        for task, presets in pr.find_runs(tree).items():
+            if task not in tasks:
+                continue
+            for preset, seeds in presets.items():
+                for seed, run_dir in sorted(seeds.items()):
+                    settings = pr.read_learner_settings(run_dir)
+                    base = reference.setdefault((task, preset), settings)
+                    if [c for c in pr.setting_changes(base, settings) if c.partition("=")[0] not in SETTING_KEYS]:
+                        continue
+                    run = read_run(pr, seed, run_dir, task_thresholds.get(task))
+                    if run is None or not run.done or run.steps[-1] < THRESHOLD_STEP:
+                        continue
+                    cell = found.setdefault((task, preset, setting_of(pr, run_dir)), {})
+                    cell.setdefault(seed, run)
+    return {key: [cell[s] for s in sorted(cell)] for key, cell in found.items()}
+
+
+def normalised_scores(runs, td3_curve):
+    """Each run's score divided by the TD3 paper curve's mean over the same
+    steps; None without a curve."""
+    if td3_curve is None:
+        return None
+    out = []
+    for r in runs:
+        norm = st.normaliser(td3_curve[0], td3_curve[1], st.score_steps(r.steps))
+        if norm is None:
+            return None
+        out.append(r.score / norm)
+    return out
+
+
+def median_run_minutes(runs):
+    return float(np.median([r.walls[-1] for r in runs])) / 60.0
+
+
+def update_cost(settings):
+    """Multiply-adds of the forward passes of one update, in millions: the
+    batch through every critic (observation and action in, one value out)
+    and the actor (a mean, and a log-std for a gaussian actor). The
+    backward passes cost about twice as much again in both settings, so this
+    orders settings as the time of an update does, without the load of the
+    machine that the runs' wall times carry. None when config.yaml lacks a
+    figure."""
+    try:
+        hidden = [int(h) for h in settings["hidden"].strip("[]").split(",")]
+        obs, act, batch = int(settings["obs_dim"]), int(settings["act_dim"]), int(settings["batch_size"])
+        critics = int(settings["num_critics"])
+    except (KeyError, ValueError):
+        return None
+    heads = act * (2 if settings.get("actor_kind") == "gaussian" else 1)
+
+    def macs(inputs, outputs):
+        sizes = [inputs] + hidden + [outputs]
+        return sum(a * b for a, b in zip(sizes, sizes[1:]))
+
+    return batch * (critics * macs(obs + act, 1) + macs(obs, heads)) / 1e6
+
+
+def decide(a, b):
+    """The rule fixed before the runs, for two settings' aggregate results
+    a and b (dicts with iqm, interval, cost, name): the higher IQM wins;
+    where the intervals overlap, the cheaper (fewer multiply-adds an update)."""
+    overlap = a["interval"][0] <= b["interval"][1] and b["interval"][0] <= a["interval"][1]
+    if overlap:
+        winner = a if a["cost"] <= b["cost"] else b
+        return winner, "the intervals overlap, so the cheaper setting wins (%.1fM against %.1fM multiply-adds " \
+            "an update)" % (winner["cost"], (b if winner is a else a)["cost"])
+    winner = a if a["iqm"] > b["iqm"] else b
+    return winner, "its IQM is higher and the intervals do not overlap"
+
+
+def study_markdown(pr, study, td3_curves, task_thresholds, title_of, figures=()):
+    """The study's report lines. study = collect_study()."""
+    lines = ["# The settings study: opac_mean's network and optimizer", "",
+             "Which learner setting `opac_mean` trains with by default. The two candidates are the SAC "
+             "paper's (256-256 networks, learning rate 3e-4, batch 256) and the TD3 paper's (400-300, 1e-3, "
+             "batch 100), on Walker2d and Hopper, seeds %s, 300,000 steps, fp32, one learner thread. The "
+             "baselines are shown at their own papers' settings and at the other one where it ran. Only "
+             "finished 300,000-step runs count." % ", ".join(str(s) for s in STUDY_SEEDS), "",
+             "The rule, fixed before the runs: the default is the setting whose IQM (of the scores normalised "
+             "by the TD3 paper's curve, over both tasks) is higher; where the 95% intervals overlap, the "
+             "cheaper setting wins. `opac_median` follows `opac_mean`'s choice.", ""]
+    lines += ["## Per task", "",
+              "| task | preset | setting | seeds | IQM of the last 50k steps [95% CI] | Table 1 statistic | "
+              "reached threshold | median steps to it | median wall time to it | median minutes a run |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for key in sorted(study, key=lambda k: (STUDY_TASKS.index(k[0]), k[1], k[2])):
+        task, preset, setting = key
+        runs = study[key]
+        c = cell_statistics(runs)
+        mean_curve = np.mean([r.means[:min(len(x.means) for x in runs)] for r in runs], axis=0)
+        lines.append("| %s | %s | %s | %s | %s | %.0f | %d of %d (%s) | %s | %s | %.1f |" % (
+            title_of(task), preset, setting, ", ".join(str(r.seed) for r in runs), fmt_interval(c["iqm"], c["interval"]),
+            float(mean_curve.max()), c["reached"], c["n"], "%d" % task_thresholds[task] if task in task_thresholds
+            else "—", fmt_step(c["median_step"]), fmt_minutes(c["median_wall"]), median_run_minutes(runs)))
+    lines.append("")
+    settings = sorted({s for (t, p, s) in study if p == STUDY_PRESET and s in SETTING_NAMES.values()})
+    aggregate = {}
+    for setting in settings:
+        per_task = [study.get((t, STUDY_PRESET, setting)) for t in STUDY_TASKS]
+        if any(r is None for r in per_task):
+            continue
+        normed = [normalised_scores(r, td3_curves.get(t)) for t, r in zip(STUDY_TASKS, per_task)]
+        if any(n is None for n in normed):
+            continue
+        point, interval = st.iqm_with_interval(normed)
+        aggregate[setting] = {"name": setting, "iqm": point, "interval": interval, "normed": normed,
+                              "minutes": median_run_minutes([r for runs in per_task for r in runs]),
+                              "cost": update_cost(pr.read_learner_settings(per_task[0][0].dir)),
+                              "seeds": [len(r) for r in per_task]}
+    lines += ["## Over both tasks (%s), normalised by the TD3 paper's curve" % " and ".join(
+        title_of(t) for t in STUDY_TASKS), ""]
+    if len(aggregate) < 2:
+        lines += ["Not both settings have finished runs on every study task yet.", ""]
+        return lines
+    lines += ["| setting | seeds per task | normalised IQM [95% CI] | multiply-adds an update (Walker2d) | "
+              "median minutes a run |", "|---|---|---|---|---|"]
+    for a in aggregate.values():
+        lines.append("| %s | %s | %s | %.1fM | %.1f |" % (a["name"], " / ".join(str(n) for n in a["seeds"]),
+                                                         fmt_interval(a["iqm"], a["interval"], 2), a["cost"],
+                                                         a["minutes"]))
+    a, b = list(aggregate.values())[:2]
+    p, interval = st.probability_of_improvement(b["normed"], a["normed"])
+    lines += ["", "Probability that a run with the %s setting scores above one with the %s setting, averaged over "
+              "the tasks: %s." % (b["name"], a["name"], fmt_interval(p, interval, 2)), ""]
+    per_task = []
+    for i, t in enumerate(STUDY_TASKS):
+        pt, it = st.probability_of_improvement([b["normed"][i]], [a["normed"][i]])
+        per_task.append("%s %s" % (title_of(t), fmt_interval(pt, it, 2)))
+    lines += ["Per task: %s." % "; ".join(per_task), ""]
+    winner, why = decide(a, b)
+    complete = all(n >= len(STUDY_SEEDS) for x in (a, b) for n in x["seeds"])
+    lines += ["**By the rule: %s**, because %s.%s" % (
+        winner["name"], why, "" if complete else " The study is not complete (fewer than %d seeds in a cell): "
+        "this is the rule applied to the runs so far, not the decision." % len(STUDY_SEEDS)), ""]
+    for figure in figures:
+        lines += ["![%s](%s)" % (os.path.splitext(figure)[0], figure), ""]
+    return lines
+
+
+def plot_study(pr, task, study, path, title_of):
+    """One task's study figure: each configuration's mean return over its
+    seeds against steps (left) and against the mean wall time (right)."""
+    plt = pr.pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 4.4), sharey=True)
+    cells = sorted(k for k in study if k[0] == task)
+    for i, key in enumerate(cells):
+        runs = study[key]
+        n = min(len(r.means) for r in runs)
+        mean = np.mean([r.means[:n] for r in runs], axis=0)
+        wall = np.nanmean([r.walls[:n] for r in runs], axis=0) / 60.0
+        label = "%s, %s (%d)" % (key[1], key[2], len(runs))
+        style = "-" if key[1] == STUDY_PRESET else "--"
+        left.plot(runs[0].steps[:n], mean, style, label=label, color="C%d" % i)
+        right.plot(wall, mean, style, label=label, color="C%d" % i)
+    left.set_xlabel("time steps")
+    right.set_xlabel("wall time (minutes, one learner thread, two runs at a time)")
+    left.set_ylabel("average return (mean over seeds)")
+    for ax in (left, right):
+        ax.grid(True, alpha=0.3)
+    left.legend(loc="best", fontsize="x-small")
+    fig.suptitle("%s: the settings study" % title_of(task))
+    pr.save_figure(plt, fig, path)
