@@ -1,12 +1,16 @@
 #!/usr/bin/python3
 """rostest: the nodes' log lines reach a pipe as they are written (test/log_lines.test).
 
-Written into a pipe, stdout is block-buffered unless the node says
-otherwise: a line would wait there for kilobytes more. The test starts the
-nodes with their stdout on pipes and expects each line while the node is
+Written into a pipe, stdout is block-buffered unless the process says
+otherwise: a line would wait there for kilobytes more. The tests start the
+nodes with their stdout on pipes and expect each line while the node is
 still running:
-  the sims' start-up lines, the agent's start-up line, and the agent's
-  progress lines of a short training run.
+  - the node executables: the sims' start-up lines, the agent's start-up
+    line, and the agent's progress lines of a short training run;
+  - the training launch, as `./opac train ... | tee` runs it, once with the
+    sims and the agent as nodelets in `nodelet`'s own manager executable
+    (the default) and once as processes: a progress line arrives through
+    the pipe while the launch runs.
 """
 import os
 import selectors
@@ -32,12 +36,11 @@ def node_binary(name):
     return found[0]
 
 
-class PipedNode:
-    """A node started with its stdout (and stderr) on a pipe, read line by line."""
+class PipedProcess:
+    """A command started with its stdout (and stderr) on a pipe, read line by line."""
 
-    def __init__(self, binary, *args):
-        self.process = subprocess.Popen([node_binary(binary)] + list(args), stdout=subprocess.PIPE,
-                                        stderr=subprocess.STDOUT, bufsize=0)
+    def __init__(self, command):
+        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, bufsize=0)
         self.selector = selectors.DefaultSelector()
         self.selector.register(self.process.stdout, selectors.EVENT_READ)
         self.pending = b""
@@ -74,6 +77,11 @@ class PipedNode:
         self.process.stdout.close()
 
 
+def PipedNode(binary, *args):
+    """One of the package's node executables on a pipe."""
+    return PipedProcess([node_binary(binary)] + list(args))
+
+
 class LogLinesTest(unittest.TestCase):
     def test_sim_and_agent_lines_arrive_through_a_pipe_while_they_run(self):
         nodes = []
@@ -108,6 +116,35 @@ class LogLinesTest(unittest.TestCase):
             shutil.rmtree(log_dir, ignore_errors=True)
 
 
+class LaunchThroughAPipeTest(unittest.TestCase):
+    """train.launch on InvertedPendulum with its output on a pipe: the
+    agent's first progress line (written every progress_interval_s, 5 s)
+    must come through while the launch still runs."""
+
+    def progress_line_through_a_pipe(self, nodelets):
+        log_dir = "/tmp/opac_test_launch_pipe_%d_%s" % (os.getpid(), nodelets)
+        launch = PipedProcess(["roslaunch", "opac", "train.launch", "task:=inverted_pendulum",
+                               "nodelets:=%s" % nodelets, "log_dir:=" + log_dir])
+        try:
+            line = launch.wait_for_line(" steps/s | ")
+            self.assertIsNotNone(line, "no progress line came through the pipe (nodelets:=%s): %r"
+                                 % (nodelets, launch.lines[-20:]))
+            self.assertIsNone(launch.process.poll(), "the launch ended before its progress line came")
+        finally:
+            launch.stop()
+            shutil.rmtree(log_dir, ignore_errors=True)
+
+    def test_nodelets_progress_line_arrives_while_the_launch_runs(self):
+        self.progress_line_through_a_pipe("true")
+
+    def test_processes_progress_line_arrives_while_the_launch_runs(self):
+        self.progress_line_through_a_pipe("false")
+
+
+class AllLogLinesTests(LogLinesTest, LaunchThroughAPipeTest):
+    """Both classes' tests in one rostest run (one result file)."""
+
+
 if __name__ == "__main__":
     rospy.init_node("test_log_lines")
-    rostest.rosrun("opac", "log_lines", LogLinesTest)
+    rostest.rosrun("opac", "log_lines", AllLogLinesTests)

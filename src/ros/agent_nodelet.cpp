@@ -23,6 +23,7 @@
 
 #include "opac/ros/agent_node.hpp"
 #include "opac/ros/nodelet_threads.hpp"
+#include "opac/util/line_buffered_stdio.hpp"
 
 namespace opac {
 
@@ -40,6 +41,9 @@ class AgentNodelet : public nodelet::Nodelet {
 
  private:
   void onInit() override {
+    // The manager is nodelet's own executable, which leaves stdout
+    // block-buffered on a pipe: our log lines would wait there until exit.
+    line_buffer_stdio();
     const ros::NodeHandle nh = threads_.on_queue(getNodeHandle()), pnh = threads_.on_queue(getPrivateNodeHandle());
     threads_.start(AgentNode::kServiceThreads);
     starter_ = std::thread([this, nh, pnh] {

@@ -20,6 +20,7 @@
 
 #include "opac/ros/mujoco_sim_node.hpp"
 #include "opac/ros/nodelet_threads.hpp"
+#include "opac/util/line_buffered_stdio.hpp"
 
 namespace opac {
 
@@ -32,6 +33,9 @@ class MujocoSimNodelet : public nodelet::Nodelet {
 
  private:
   void onInit() override {
+    // The manager is nodelet's own executable, which leaves stdout
+    // block-buffered on a pipe: our log lines would wait there until exit.
+    line_buffer_stdio();
     try {
       node_ = std::make_unique<MujocoSimNode>(threads_.on_queue(getNodeHandle()),
                                               threads_.on_queue(getPrivateNodeHandle()));
