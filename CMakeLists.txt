@@ -127,9 +127,12 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_inline_callback_queue test/test_inline_callback_queue.cpp)
   target_link_libraries(test_inline_callback_queue opac_ros gtest_main)
 
-  # Python: the results summariser and the multi-run driver.
+  # Python: the results summariser and its statistics, the multi-run driver,
+  # and the repository's own checks (no path outside it, no broken link).
   catkin_add_nosetests(test/test_plot_results.py)
+  catkin_add_nosetests(test/test_rl_statistics.py)
   catkin_add_nosetests(test/test_run_experiments.py)
+  catkin_add_nosetests(test/test_repository.py)
 
   # rostest: the nodes, each .test file starting the nodes and a gtest node.
   find_package(rostest REQUIRED)

@@ -5,11 +5,16 @@
 # random control sequence (max |qpos| and |qvel| differences at steps 1, 10,
 # 100 and N). Exit status 0 when every model passes.
 #
-# usage: scripts/compare_models.sh [REFERENCE_DIR] [STEPS]
-#   REFERENCE_DIR defaults to ../shared/reference/gym-v2-models
+# usage: scripts/compare_models.sh REFERENCE_DIR [STEPS]
+#   REFERENCE_DIR: a folder with Gym's -v2 MuJoCo models (walker2d.xml,
+#   hopper.xml, half_cheetah.xml, ant.xml, humanoid.xml,
+#   inverted_pendulum.xml), which we cannot ship: get them from the openai/gym
+#   repository, gym/envs/mujoco/assets/ of a 0.x release (the -v2 tasks' files,
+#   MIT licence). See docs/tasks.md.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-REF="${1:-$ROOT/../shared/reference/gym-v2-models}"
+[[ $# -ge 1 ]] || { echo "usage: scripts/compare_models.sh REFERENCE_DIR [STEPS] (Gym's -v2 models: see docs/tasks.md)" >&2; exit 2; }
+REF="$1"
 STEPS="${2:-1000}"
 TOOL="$ROOT/.ws/devel/lib/opac/opac_compare_models"
 [[ -x "$TOOL" ]] || { echo "build first: ./opac setup" >&2; exit 1; }

@@ -53,7 +53,7 @@ Mat concat_rows(const Mat& top, const Mat& bottom) {
 
 
 // ---------------------------------------------------------------------------
-// Naive reference computations, written from DESIGN.md, not from the code.
+// Naive reference computations, written from docs/design.md, not from the code.
 // ---------------------------------------------------------------------------
 
 struct NaivePolicy {
@@ -125,7 +125,7 @@ Mat naive_critic_values(const BasicLearner<double>& learner, int count, const Ma
   return q;
 }
 
-// DESIGN.md: OPAC mean(alpha log pi - Q_1), SAC mean(alpha log pi - min_i Q_i),
+// docs/design.md: OPAC mean(alpha log pi - Q_1), SAC mean(alpha log pi - min_i Q_i),
 // TD3 -mean Q_1(s, mu(s)).
 double naive_actor_loss(const BasicLearner<double>& learner, const Mat& obs, const Mat& noise) {
   Row log_prob;
@@ -615,7 +615,7 @@ class ComputeTarget : public ::testing::Test {
         -4.0, 0.3, 4.0, -1.0, 0.1;
   }
 
-  // a' as DESIGN.md defines it, from the learner's networks.
+  // a' as docs/design.md defines it, from the learner's networks.
   Mat expected_target_actions(Row* log_prob) {
     const LearnerConfig& c = learner->config();
     const Mlp<double>& policy = c.actor_target ? *learner->actor_target_network() : learner->actor_network();

@@ -10,8 +10,8 @@
 //            and qvel finite, and MuJoCo never has to reset the simulation.
 //
 // The figures were printed from the REFERENCE models
-// (../shared/reference/gym-v2-models/*.xml) loaded in MuJoCo 2.2.2 and pasted
-// here as literals; frame skips are from ../shared/reference/tasks.md. The
+// (Gym's -v2 model files) loaded in MuJoCo 2.2.2 and pasted here as
+// literals; frame skips are the tasks' (docs/tasks.md). The
 // full comparison (inertias, joints, geoms, actuators, trajectories) is the
 // developer tool opac_compare_models.
 //

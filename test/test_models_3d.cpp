@@ -72,7 +72,7 @@ struct ModelFigures {
 
 // ---------------------------------------------------------------------------
 // Gym -v2 reference figures, recorded from the reference models
-// (/work/shared/reference/gym-v2-models/{ant,humanoid}.xml, openai/gym
+// (Gym's -v2 ant.xml and humanoid.xml, openai/gym
 // gym/envs/mujoco/assets) as compiled by MuJoCo 2.2.2 (printed with %.17g).
 // ---------------------------------------------------------------------------
 const ModelFigures kAntFigures = {

@@ -1,5 +1,5 @@
 // The six benchmark tasks (src/sim) against the task definitions of
-// shared/reference/tasks.md (Gym -v2; Ant and Humanoid observations include
+// docs/tasks.md (Gym -v2; Ant and Humanoid observations include
 // the world body's rows of cinert / cvel / cfrc_ext, as Gym -v2 does).
 //
 // Everything the tests expect is recomputed here, independently of

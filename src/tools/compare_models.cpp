@@ -1,5 +1,5 @@
 // opac_compare_models: checks one of our MJCF models against a reference MJCF
-// model (the Gym -v2 files in ../shared/reference/gym-v2-models/).
+// model (Gym's -v2 files, given by path: see scripts/compare_models.sh).
 //
 //   opac_compare_models OURS.xml REFERENCE.xml [--steps N] [--frame-skip K] [--seed S]
 //

@@ -1,5 +1,5 @@
 // The learner: OPAC (Algorithm 1 of the paper) and its two baselines, SAC and
-// TD3, as presets of one update rule (see LearnerConfig and DESIGN.md).
+// TD3, as presets of one update rule (see LearnerConfig and docs/design.md).
 //
 // update() reads top to bottom like Algorithm 1:
 //   1. target action a' and log pi'(a'|s') from the target policy (with

@@ -1,5 +1,5 @@
 // The six benchmark tasks of the paper, as Gym -v2 defines them
-// (shared/reference/tasks.md): observation, reward, termination, reset noise.
+// (docs/tasks.md): observation, reward, termination, reset noise.
 // `ctrl` below is the control in the actuators' units (the action mapped
 // onto each control range); for every task but Humanoid that is the action.
 #pragma once
