@@ -61,6 +61,7 @@ add_library(opac_ros
   src/ros/ros_environment.cpp
   src/ros/config_params.cpp
   src/ros/agent_node.cpp
+  src/ros/settings_docs.cpp
 )
 target_include_directories(opac_ros PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(opac_ros PUBLIC opac_core ${catkin_LIBRARIES})
@@ -91,6 +92,10 @@ install(PROGRAMS scripts/opac_cli DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # (masses, inertias, joints, actuators, and trajectories under one control
 # sequence), see README "Checking the models against the reference".
 # ---------------------------------------------------------------------------
+# The docs' tables of settings, from the settings' one description.
+add_executable(opac_settings_docs src/tools/opac_settings_docs.cpp)
+target_link_libraries(opac_settings_docs opac_ros)
+
 add_executable(opac_compare_models src/tools/compare_models.cpp)
 target_link_libraries(opac_compare_models mujoco::mujoco)
 
@@ -106,7 +111,7 @@ target_include_directories(opac_bench_ros PRIVATE ${nodelet_INCLUDE_DIRS})
 target_link_libraries(opac_bench_ros opac_ros ${nodelet_LIBRARIES})
 add_dependencies(opac_bench_ros opac_nodelets)  # the plugin it loads
 
-install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models
+install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models opac_settings_docs
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -126,6 +131,9 @@ if(CATKIN_ENABLE_TESTING)
   # The ROS library's own pieces that need no master.
   catkin_add_gtest(test_inline_callback_queue test/test_inline_callback_queue.cpp)
   target_link_libraries(test_inline_callback_queue opac_ros gtest_main)
+  catkin_add_gtest(test_settings_docs test/test_settings_docs.cpp)
+  target_link_libraries(test_settings_docs opac_ros gtest_main)
+  target_compile_definitions(test_settings_docs PRIVATE OPAC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
   # Python: the results summariser and its statistics, the multi-run driver,
   # and the repository's own checks (no path outside it, no broken link).

@@ -10,6 +10,7 @@ set(OPAC_CORE_SOURCES
   src/util/printable.cpp
   src/util/stop_signals.cpp
   src/util/line_buffered_stdio.cpp
+  src/util/settings.cpp
   src/nn/mlp.cpp
   src/nn/adam.cpp
   src/nn/precision.cpp

@@ -225,7 +225,7 @@ TEST(ConfigTrainer, SetRefusesUnknownKeysAndBadValuesChangingNothing) {
       {"total_steps", "10x"},      {"total_steps", "1.5"},       {"random_steps", "-1"},
       {"updates_per_step", "0"},   {"eval_interval", "-3"},      {"eval_episodes", "0"},
       {"eval_episodes", "two"},    {"checkpoint_interval", "-1"}, {"checkpoint_replay_buffer", "maybe"},
-      {"checkpoint_replay_buffer", "1"}, {"checkpoint_keep", "0"}, {"checkpoint_keep", "1001"},
+      {"checkpoint_replay_buffer", "2"}, {"checkpoint_keep", "0"}, {"checkpoint_keep", "1001"},
       {"checkpoint_keep", "2.5"},  {"replay_capacity", "0"}, {"seed", "-1"},
       {"seed", "x"},               {"progress_interval_s", "0"}, {"progress_interval_s", "-1"},
       {"progress_interval_s", "abc"}, {"progress_interval_s", "1s"},
@@ -240,6 +240,29 @@ TEST(ConfigTrainer, SetRefusesUnknownKeysAndBadValuesChangingNothing) {
   expect_throw_with<std::invalid_argument>([&] { c.set("nope", "1"); }, {"nope"});
   expect_throw_with<std::invalid_argument>([&] { c.set("batch_size", "32"); }, {"batch_size"});  // a learner field
   EXPECT_EQ(c.to_yaml(), before.to_yaml());
+}
+
+// One parser of booleans for every setting: the trainer's and the
+// learner's fields take the same spellings.
+TEST(ConfigTrainer, BooleansReadAsTheLearnersDo) {
+  for (const char* yes : {"true", "True", "yes", "1"}) {
+    TrainerConfig t = small_config();
+    LearnerConfig l = LearnerConfig::preset_config("opac_mean", 4, 1);
+    t.set("checkpoint_replay_buffer", yes);
+    l.set("entropy", "false");
+    l.set("entropy", yes);
+    EXPECT_TRUE(t.checkpoint_replay_buffer) << yes;
+    EXPECT_TRUE(l.entropy) << yes;
+  }
+  for (const char* no : {"false", "False", "no", "0"}) {
+    TrainerConfig t = small_config();
+    LearnerConfig l = LearnerConfig::preset_config("opac_mean", 4, 1);
+    t.set("checkpoint_replay_buffer", "true");
+    t.set("checkpoint_replay_buffer", no);
+    l.set("entropy", no);
+    EXPECT_FALSE(t.checkpoint_replay_buffer) << no;
+    EXPECT_FALSE(l.entropy) << no;
+  }
 }
 
 // The int fields must not wrap: 2^32 + 1 is not a valid eval_episodes (it

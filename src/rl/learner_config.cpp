@@ -1,10 +1,10 @@
 #include "opac/rl/learner_config.hpp"
 
 #include <climits>
-#include <cmath>
-#include <cstdint>
 #include <sstream>
 #include <stdexcept>
+
+#include "opac/util/settings.hpp"
 
 namespace opac {
 namespace {
@@ -13,47 +13,80 @@ void require(bool ok, const std::string& field, const std::string& why) {
   if (!ok) throw std::invalid_argument("learner config: " + field + " " + why);
 }
 
-bool finite(double x) { return std::isfinite(x); }
-
 }  // namespace
 
 std::string to_string(ActorKind kind) { return kind == ActorKind::kGaussian ? "gaussian" : "deterministic"; }
 std::string to_string(PolicyCritics critics) { return critics == PolicyCritics::kFirst ? "first" : "min"; }
 
+const SettingTable<LearnerConfig>& LearnerConfig::settings() {
+  using C = LearnerConfig;
+  const auto any = NumberRange::any();
+  const auto nonneg = NumberRange::at_least(0);
+  const auto positive = NumberRange::positive();
+  static const SettingTable<C> table(
+      "learner config", 17,
+      {
+          integer_list_setting("hidden", &C::hidden, 1, "widths of the hidden layers of every network (ReLU)"),
+          integer_setting("num_critics", &C::num_critics, 1, 3, "preset: critics in the ensemble"),
+          choice_setting("target_rule", &C::target_rule,
+                         {{"min", TargetRule::kMin}, {"mean_of_smaller_two", TargetRule::kMeanOfSmallerTwo},
+                          {"median", TargetRule::kMedian}},
+                         "preset: how the target combines the critics' values (mean_of_smaller_two and median need "
+                         "3 critics)"),
+          choice_setting("actor_kind", &C::actor_kind,
+                         {{"gaussian", ActorKind::kGaussian}, {"deterministic", ActorKind::kDeterministic}},
+                         "preset: tanh-squashed Gaussian, or tanh(network) with exploration noise"),
+          bool_setting("actor_target", &C::actor_target, "preset: keep a Polyak copy of the actor for the target"),
+          number_setting("target_noise", &C::target_noise, nonneg,
+                         "preset: std of the target policy smoothing noise (0: none)"),
+          number_setting("target_noise_clip", &C::target_noise_clip, nonneg, "preset: that noise clipped to +-c"),
+          integer_setting("policy_delay", &C::policy_delay, 1, LLONG_MAX,
+                          "preset: critic steps per actor, temperature and target step"),
+          bool_setting("entropy", &C::entropy,
+                       "preset: the entropy term and a learned temperature (needs the gaussian actor)"),
+          choice_setting("policy_critics", &C::policy_critics,
+                         {{"first", PolicyCritics::kFirst}, {"min", PolicyCritics::kMin}},
+                         "preset: the actor's loss on Q_1, or on the minimum over the critics"),
+          number_setting("exploration_noise", &C::exploration_noise, nonneg,
+                         "std of the noise added to a deterministic actor's action when collecting data"),
+          number_setting("gamma", &C::gamma, NumberRange::closed(0, 1), "discount"),
+          number_setting("tau", &C::tau, NumberRange::open_closed(0, 1), "Polyak rate of the target networks"),
+          number_setting("critic_lr", &C::critic_lr, positive, "Adam learning rate of the critics"),
+          number_setting("actor_lr", &C::actor_lr, positive, "Adam learning rate of the actor"),
+          number_setting("alpha_lr", &C::alpha_lr, positive, "Adam learning rate of the log-temperature"),
+          number_setting("adam_beta1", &C::adam_beta1, NumberRange::half_open(0, 1), "Adam's beta1"),
+          number_setting("adam_beta2", &C::adam_beta2, NumberRange::half_open(0, 1), "Adam's beta2"),
+          number_setting("adam_epsilon", &C::adam_epsilon, positive, "Adam's epsilon"),
+          integer_setting("batch_size", &C::batch_size, 1, LLONG_MAX, "transitions of one gradient step"),
+          number_setting("initial_log_alpha", &C::initial_log_alpha, any, "log-temperature at the start"),
+          number_setting("target_entropy", &C::target_entropy, any,
+                         "the temperature's entropy target (the presets set -act_dim)"),
+          number_setting("log_std_min", &C::log_std_min, any,
+                         "the gaussian actor's log-std is squashed into [log_std_min, log_std_max]"),
+          number_setting("log_std_max", &C::log_std_max, any, "see log_std_min"),
+          choice_setting("precision", &C::precision, {{"fp32", Precision::kFp32}, {"bf16", Precision::kBf16}},
+                         "products of the networks: fp32, or bf16 inputs with float sums (needs AVX512-BF16)"),
+          integer_setting("seed", &C::seed, 0, LLONG_MAX, "seed of the networks' initialisation and the noise"),
+          integer_setting("threads", &C::threads, 1, 64,
+                          "threads of one update (another count sums the gradients in another order)"),
+      });
+  return table;
+}
+
 void LearnerConfig::validate() const {
   require(obs_dim > 0, "obs_dim", "must be positive, got " + std::to_string(obs_dim));
   require(act_dim > 0, "act_dim", "must be positive, got " + std::to_string(act_dim));
-  require(!hidden.empty(), "hidden", "needs at least one hidden layer");
-  for (size_t i = 0; i < hidden.size(); ++i) {
-    require(hidden[i] > 0, "hidden[" + std::to_string(i) + "]", "must be positive, got " + std::to_string(hidden[i]));
-  }
-  require(num_critics >= 1 && num_critics <= 3, "num_critics", "must be 1, 2 or 3, got " + std::to_string(num_critics));
+  settings().validate(*this);
+  // The rules across settings.
   try {
     check_target_rule(target_rule, num_critics);
   } catch (const std::invalid_argument& e) {
     throw std::invalid_argument(std::string("learner config: ") + e.what());
   }
-  require(finite(target_noise) && target_noise >= 0, "target_noise", "must be >= 0");
-  require(finite(target_noise_clip) && target_noise_clip >= 0, "target_noise_clip", "must be >= 0");
-  require(policy_delay >= 1, "policy_delay", "must be at least 1, got " + std::to_string(policy_delay));
   require(!(entropy && actor_kind == ActorKind::kDeterministic), "entropy",
           "needs the gaussian actor (a deterministic actor has no log-probability)");
-  require(finite(exploration_noise) && exploration_noise >= 0, "exploration_noise", "must be >= 0");
-  require(finite(gamma) && gamma >= 0 && gamma <= 1, "gamma", "must be in [0, 1]");
-  require(finite(tau) && tau > 0 && tau <= 1, "tau", "must be in (0, 1]");
-  require(finite(critic_lr) && critic_lr > 0, "critic_lr", "must be positive");
-  require(finite(actor_lr) && actor_lr > 0, "actor_lr", "must be positive");
-  require(finite(alpha_lr) && alpha_lr > 0, "alpha_lr", "must be positive");
-  require(finite(adam_beta1) && adam_beta1 >= 0 && adam_beta1 < 1, "adam_beta1", "must be in [0, 1)");
-  require(finite(adam_beta2) && adam_beta2 >= 0 && adam_beta2 < 1, "adam_beta2", "must be in [0, 1)");
-  require(finite(adam_epsilon) && adam_epsilon > 0, "adam_epsilon", "must be positive");
-  require(batch_size > 0, "batch_size", "must be positive, got " + std::to_string(batch_size));
-  require(finite(initial_log_alpha), "initial_log_alpha", "must be finite");
-  require(finite(target_entropy), "target_entropy", "must be finite");
-  require(threads >= 1 && threads <= 64, "threads", "must be in [1, 64], got " + std::to_string(threads));
   require(threads <= batch_size, "threads", "must not exceed batch_size");
-  require(finite(log_std_min) && finite(log_std_max) && log_std_min < log_std_max, "log_std_min",
-          "must be finite and below log_std_max");
+  require(log_std_min < log_std_max, "log_std_min", "must be below log_std_max");
 }
 
 std::vector<std::string> LearnerConfig::preset_names() { return {"opac_mean", "opac_median", "sac", "td3"}; }
@@ -102,184 +135,14 @@ LearnerConfig LearnerConfig::preset_config(const std::string& name, int obs_dim,
 
 std::string LearnerConfig::to_yaml() const {
   std::ostringstream o;
-  o.precision(17);
   o << "preset: " << preset << "\n";
   o << "obs_dim: " << obs_dim << "\n";
   o << "act_dim: " << act_dim << "\n";
-  o << "hidden: [";
-  for (size_t i = 0; i < hidden.size(); ++i) o << (i ? ", " : "") << hidden[i];
-  o << "]\n";
-  o << "num_critics: " << num_critics << "\n";
-  o << "target_rule: " << to_string(target_rule) << "\n";
-  o << "actor_kind: " << to_string(actor_kind) << "\n";
-  o << "actor_target: " << (actor_target ? "true" : "false") << "\n";
-  o << "target_noise: " << target_noise << "\n";
-  o << "target_noise_clip: " << target_noise_clip << "\n";
-  o << "policy_delay: " << policy_delay << "\n";
-  o << "entropy: " << (entropy ? "true" : "false") << "\n";
-  o << "policy_critics: " << to_string(policy_critics) << "\n";
-  o << "exploration_noise: " << exploration_noise << "\n";
-  o << "gamma: " << gamma << "\n";
-  o << "tau: " << tau << "\n";
-  o << "critic_lr: " << critic_lr << "\n";
-  o << "actor_lr: " << actor_lr << "\n";
-  o << "alpha_lr: " << alpha_lr << "\n";
-  o << "adam_beta1: " << adam_beta1 << "\n";
-  o << "adam_beta2: " << adam_beta2 << "\n";
-  o << "adam_epsilon: " << adam_epsilon << "\n";
-  o << "batch_size: " << batch_size << "\n";
-  o << "initial_log_alpha: " << initial_log_alpha << "\n";
-  o << "target_entropy: " << target_entropy << "\n";
-  o << "log_std_min: " << log_std_min << "\n";
-  o << "log_std_max: " << log_std_max << "\n";
-  o << "precision: " << to_string(precision) << "\n";
-  o << "seed: " << seed << "\n";
-  o << "threads: " << threads << "\n";
-  return o.str();
+  return o.str() + settings().to_yaml(*this);
 }
 
-}  // namespace opac
+std::vector<std::string> LearnerConfig::field_names() { return settings().names(); }
 
-namespace opac {
-namespace {
-
-[[noreturn]] void bad_value(const std::string& key, const std::string& value, const std::string& expected) {
-  throw std::invalid_argument("learner config: " + key + " = '" + value + "' is not " + expected);
-}
-
-std::string trimmed(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t\"'");
-  const auto e = s.find_last_not_of(" \t\"'");
-  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
-}
-
-double parse_double(const std::string& key, const std::string& text) {
-  const std::string v = trimmed(text);
-  size_t used = 0;
-  double x = 0;
-  try {
-    x = std::stod(v, &used);
-  } catch (const std::exception&) {
-    bad_value(key, text, "a number");
-  }
-  if (used != v.size()) bad_value(key, text, "a number");
-  return x;
-}
-
-long long parse_integer(const std::string& key, const std::string& text) {
-  const std::string v = trimmed(text);
-  size_t used = 0;
-  long long x = 0;
-  try {
-    x = std::stoll(v, &used);
-  } catch (const std::exception&) {
-    bad_value(key, text, "an integer");
-  }
-  if (used != v.size()) bad_value(key, text, "an integer");
-  return x;
-}
-
-int parse_int(const std::string& key, const std::string& text) {
-  const long long x = parse_integer(key, text);
-  if (x < INT32_MIN || x > INT32_MAX) bad_value(key, text, "a 32-bit integer");
-  return static_cast<int>(x);
-}
-
-bool parse_bool(const std::string& key, const std::string& text) {
-  const std::string v = trimmed(text);
-  if (v == "true" || v == "True" || v == "1" || v == "yes") return true;
-  if (v == "false" || v == "False" || v == "0" || v == "no") return false;
-  bad_value(key, text, "true or false");
-}
-
-std::vector<int> parse_sizes(const std::string& key, const std::string& text) {
-  std::string v = trimmed(text);
-  if (!v.empty() && v.front() == '[') v.erase(0, 1);
-  if (!v.empty() && v.back() == ']') v.pop_back();
-  std::vector<int> sizes;
-  std::stringstream in(v);
-  std::string item;
-  while (std::getline(in, item, ',')) sizes.push_back(parse_int(key, item));
-  if (sizes.empty()) bad_value(key, text, "a list of layer sizes");
-  return sizes;
-}
-
-}  // namespace
-
-std::vector<std::string> LearnerConfig::field_names() {
-  return {"hidden",     "num_critics", "target_rule",  "actor_kind",    "actor_target",   "target_noise",
-          "target_noise_clip", "policy_delay", "entropy", "policy_critics", "exploration_noise", "gamma",
-          "tau",        "critic_lr",   "actor_lr",     "alpha_lr",      "adam_beta1",     "adam_beta2",
-          "adam_epsilon", "batch_size", "initial_log_alpha", "target_entropy", "log_std_min", "log_std_max",
-          "precision",  "seed",        "threads"};
-}
-
-void LearnerConfig::set(const std::string& key, const std::string& value) {
-  if (key == "hidden") {
-    hidden = parse_sizes(key, value);
-  } else if (key == "num_critics") {
-    num_critics = parse_int(key, value);
-  } else if (key == "target_rule") {
-    target_rule = target_rule_from_string(trimmed(value));
-  } else if (key == "actor_kind") {
-    const std::string v = trimmed(value);
-    if (v != "gaussian" && v != "deterministic") bad_value(key, value, "gaussian or deterministic");
-    actor_kind = v == "gaussian" ? ActorKind::kGaussian : ActorKind::kDeterministic;
-  } else if (key == "actor_target") {
-    actor_target = parse_bool(key, value);
-  } else if (key == "target_noise") {
-    target_noise = parse_double(key, value);
-  } else if (key == "target_noise_clip") {
-    target_noise_clip = parse_double(key, value);
-  } else if (key == "policy_delay") {
-    policy_delay = parse_int(key, value);
-  } else if (key == "entropy") {
-    entropy = parse_bool(key, value);
-  } else if (key == "policy_critics") {
-    const std::string v = trimmed(value);
-    if (v != "first" && v != "min") bad_value(key, value, "first or min");
-    policy_critics = v == "first" ? PolicyCritics::kFirst : PolicyCritics::kMin;
-  } else if (key == "exploration_noise") {
-    exploration_noise = parse_double(key, value);
-  } else if (key == "gamma") {
-    gamma = parse_double(key, value);
-  } else if (key == "tau") {
-    tau = parse_double(key, value);
-  } else if (key == "critic_lr") {
-    critic_lr = parse_double(key, value);
-  } else if (key == "actor_lr") {
-    actor_lr = parse_double(key, value);
-  } else if (key == "alpha_lr") {
-    alpha_lr = parse_double(key, value);
-  } else if (key == "adam_beta1") {
-    adam_beta1 = parse_double(key, value);
-  } else if (key == "adam_beta2") {
-    adam_beta2 = parse_double(key, value);
-  } else if (key == "adam_epsilon") {
-    adam_epsilon = parse_double(key, value);
-  } else if (key == "batch_size") {
-    batch_size = parse_int(key, value);
-  } else if (key == "initial_log_alpha") {
-    initial_log_alpha = parse_double(key, value);
-  } else if (key == "target_entropy") {
-    target_entropy = parse_double(key, value);
-  } else if (key == "log_std_min") {
-    log_std_min = parse_double(key, value);
-  } else if (key == "log_std_max") {
-    log_std_max = parse_double(key, value);
-  } else if (key == "precision") {
-    const std::string v = trimmed(value);
-    if (v != "fp32" && v != "bf16") bad_value(key, value, "fp32 or bf16");
-    precision = precision_from_string(v);
-  } else if (key == "seed") {
-    const long long s = parse_integer(key, value);
-    if (s < 0) bad_value(key, value, "a non-negative integer");
-    seed = static_cast<uint64_t>(s);
-  } else if (key == "threads") {
-    threads = parse_int(key, value);
-  } else {
-    throw std::invalid_argument("learner config: unknown field '" + key + "'");
-  }
-}
+void LearnerConfig::set(const std::string& key, const std::string& value) { settings().set(*this, key, value); }
 
 }  // namespace opac

@@ -4,10 +4,8 @@
 #include <stdexcept>
 
 namespace opac {
-namespace {
 
-// The text form of a parameter value, as LearnerConfig::set reads it.
-std::string to_text(XmlRpc::XmlRpcValue& v, const std::string& name) {
+std::string param_text(XmlRpc::XmlRpcValue& v, const std::string& name) {
   std::ostringstream o;
   o.precision(17);
   switch (v.getType()) {
@@ -23,13 +21,15 @@ std::string to_text(XmlRpc::XmlRpcValue& v, const std::string& name) {
     case XmlRpc::XmlRpcValue::TypeArray:
       for (int i = 0; i < v.size(); ++i) {
         if (i) o << ",";
-        o << to_text(v[i], name);
+        o << param_text(v[i], name);
       }
       return o.str();
     default:
       throw std::invalid_argument("parameter " + name + " has a type opac cannot read");
   }
 }
+
+namespace {
 
 template <typename Config>
 void apply(const ros::NodeHandle& nh, const std::string& group, Config& config) {
@@ -39,7 +39,7 @@ void apply(const ros::NodeHandle& nh, const std::string& group, Config& config) 
   if (values.getType() != XmlRpc::XmlRpcValue::TypeStruct) {
     throw std::invalid_argument("parameter " + where + " must be a dictionary of fields");
   }
-  for (auto& [key, value] : values) config.set(key, to_text(value, where + "/" + key));
+  for (auto& [key, value] : values) config.set(key, param_text(value, where + "/" + key));
 }
 
 }  // namespace

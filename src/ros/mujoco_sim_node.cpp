@@ -1,41 +1,7 @@
 // mujoco_sim: one MuJoCo task (opac::MujocoTask) as a ROS node.
 //
-// Parameters (private, ~name; every one optional):
-//
-//   name             default     meaning
-//   ---------------  ----------  ------------------------------------------------
-//   task             walker2d    walker2d, hopper, half_cheetah, ant, humanoid or
-//                                inverted_pendulum
-//   model_path       ""          MJCF file of the robot; "" = the task's shipped
-//                                model (models/<task>.xml)
-//   mode             lockstep    lockstep: each valid command is exactly one
-//                                control step, nothing moves without one
-//                                (training; deterministic per seed).
-//                                realtime: a wall-clock timer steps the physics
-//                                at realtime_factor, holding the last command
-//                                (zeros until the first one) (viewing)
-//   realtime_factor  1.0         realtime: simulated seconds per wall second (> 0)
-//   seed             0           seed of the first episode's reset noise (an
-//                                integer >= 0); realtime auto-resets start
-//                                episode k with seed + k - 1
-//   episode_limit    1000        control steps before an episode is truncated (> 0)
-//   publish_clock    false       publish rosgraph_msgs/Clock on /clock: the
-//                                simulated time, strictly increasing across
-//                                episodes (only one node of a graph may do this)
-//   publish_tf       true        publish one transform per body on /tf
-//   publish_markers  true        publish the geoms as a MarkerArray on `markers`
-//   visual_rate      50.0        Hz of simulated time (> 0): joint_states and tf
-//                                at most this often, and always at a reset and
-//                                at the end of an episode
-//   marker_rate      2.0         Hz of simulated time (> 0): markers at most this
-//                                often, and always at a reset
-//   frame_prefix     ""          prefix of the body frames (e.g. "eval/" for a
-//                                second sim publishing tf)
-//   world_frame      world       parent frame of every body transform; the frame
-//                                of the world body's geoms
-//   auto_reset       true        realtime: start the next episode (seed + k - 1)
-//                                as soon as one ends; false: stay at the end
-//                                until `reset` is called. Ignored in lockstep.
+// Parameters (private, ~name; every one optional): SimNodeConfig::settings()
+// below describes each, once; docs/ros_api.md's table is generated from it.
 //
 // An invalid parameter (wrong type, unknown task or mode, a rate, factor or
 // limit <= 0, a negative seed, an empty world_frame, a frame starting with
@@ -80,11 +46,13 @@
 #include <boost/make_shared.hpp>
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "opac/ros/config_params.hpp"
 #include "opac/ros/inline_callback_queue.hpp"
 #include "opac/ros/scene_messages.hpp"
 #include "opac/sim/task_registry.hpp"
@@ -97,31 +65,15 @@ namespace {
 constexpr int kMaxRealtimeStepsPerTick = 1000;
 constexpr double kMinRealtimeTick = 0.001;
 
-const std::vector<std::string>& parameter_names() {
-  static const std::vector<std::string> names = {
-      "task",        "model_path",  "mode",         "realtime_factor", "seed",        "episode_limit",
-      "publish_clock", "publish_tf", "publish_markers", "visual_rate",  "marker_rate", "frame_prefix",
-      "world_frame", "auto_reset"};
-  return names;
-}
-
 [[noreturn]] void bad_parameter(const std::string& name, const std::string& what) {
   throw std::invalid_argument("parameter ~" + name + " " + what);
-}
-
-template <typename T>
-T read_param(const ros::NodeHandle& nh, const std::string& name, const T& fallback, const char* type) {
-  if (!nh.hasParam(name)) return fallback;
-  T value{};
-  if (!nh.getParam(name, value)) bad_parameter(name, std::string("must be ") + type);
-  return value;
 }
 
 void warn_unknown_parameters(const ros::NodeHandle& private_nh) {
   std::vector<std::string> all;
   if (!ros::param::getParamNames(all)) return;
   const std::string prefix = private_nh.getNamespace() + "/";
-  const std::vector<std::string>& known = parameter_names();
+  const std::vector<std::string> known = SimNodeConfig::settings().names();
   std::set<std::string> unknown;
   for (const std::string& full : all) {
     if (full.compare(0, prefix.size(), prefix) != 0) continue;
@@ -137,54 +89,62 @@ void warn_unknown_parameters(const ros::NodeHandle& private_nh) {
 
 const char* to_string(SimMode mode) { return mode == SimMode::kLockstep ? "lockstep" : "realtime"; }
 
+const SettingTable<SimNodeConfig>& SimNodeConfig::settings() {
+  using C = SimNodeConfig;
+  static const SettingTable<C> table(
+      "mujoco_sim", 6,
+      {
+          text_setting("task", &C::task, false,
+                       "walker2d, hopper, half_cheetah, ant, humanoid or inverted_pendulum"),
+          text_setting("model_path", &C::model_path, true,
+                       "MJCF file of the robot; \"\" = the task's shipped model (models/TASK.xml)"),
+          choice_setting("mode", &C::mode, {{"lockstep", SimMode::kLockstep}, {"realtime", SimMode::kRealtime}},
+                         "lockstep: each valid command is exactly one control step, nothing moves without one "
+                         "(training; deterministic per seed). realtime: a wall-clock timer steps the physics at "
+                         "realtime_factor, holding the last command (zeros until the first one) (viewing)"),
+          number_setting("realtime_factor", &C::realtime_factor, NumberRange::positive(),
+                         "realtime: simulated seconds per wall second"),
+          integer_setting("seed", &C::seed, 0, LLONG_MAX,
+                          "seed of the first episode's reset noise; realtime auto-resets start episode k with "
+                          "seed + k - 1"),
+          integer_setting("episode_limit", &C::episode_limit, 1, LLONG_MAX,
+                          "control steps before an episode is truncated"),
+          bool_setting("publish_clock", &C::publish_clock,
+                       "publish rosgraph_msgs/Clock on /clock: the simulated time, strictly increasing across "
+                       "episodes (only one node of a graph may do this)"),
+          bool_setting("publish_tf", &C::publish_tf, "publish one transform per body on /tf"),
+          bool_setting("publish_markers", &C::publish_markers, "publish the geoms as a MarkerArray on `markers`"),
+          number_setting("visual_rate", &C::visual_rate, NumberRange::positive(),
+                         "Hz of simulated time: joint_states and tf at most this often, and always at a reset and "
+                         "at the end of an episode"),
+          number_setting("marker_rate", &C::marker_rate, NumberRange::positive(),
+                         "Hz of simulated time: markers at most this often, and always at a reset"),
+          text_setting("frame_prefix", &C::frame_prefix, true,
+                       "prefix of the body frames (e.g. \"eval/\" for a second sim publishing tf)"),
+          text_setting("world_frame", &C::world_frame, false,
+                       "parent frame of every body transform; the frame of the world body's geoms"),
+          bool_setting("auto_reset", &C::auto_reset,
+                       "realtime: start the next episode (seed + k - 1) as soon as one ends; false: stay at the "
+                       "end until `reset` is called. Ignored in lockstep"),
+      },
+      "~");
+  return table;
+}
+
 SimNodeConfig read_sim_node_config(const ros::NodeHandle& pnh) {
   SimNodeConfig c;
-  c.task = read_param<std::string>(pnh, "task", c.task, "a string");
-  c.model_path = read_param<std::string>(pnh, "model_path", c.model_path, "a string");
-  const std::string mode = read_param<std::string>(pnh, "mode", to_string(c.mode), "a string");
-  if (mode == "lockstep") {
-    c.mode = SimMode::kLockstep;
-  } else if (mode == "realtime") {
-    c.mode = SimMode::kRealtime;
-  } else {
-    bad_parameter("mode", "is '" + mode + "'; it must be lockstep or realtime");
-  }
-  c.realtime_factor = read_param<double>(pnh, "realtime_factor", c.realtime_factor, "a number");
-  const int seed = read_param<int>(pnh, "seed", static_cast<int>(c.seed), "an integer");
-  if (seed < 0) bad_parameter("seed", "is " + std::to_string(seed) + "; it must be >= 0");
-  c.seed = static_cast<uint64_t>(seed);
-  c.episode_limit = read_param<int>(pnh, "episode_limit", c.episode_limit, "an integer");
-  c.publish_clock = read_param<bool>(pnh, "publish_clock", c.publish_clock, "true or false");
-  c.publish_tf = read_param<bool>(pnh, "publish_tf", c.publish_tf, "true or false");
-  c.publish_markers = read_param<bool>(pnh, "publish_markers", c.publish_markers, "true or false");
-  c.visual_rate = read_param<double>(pnh, "visual_rate", c.visual_rate, "a number");
-  c.marker_rate = read_param<double>(pnh, "marker_rate", c.marker_rate, "a number");
-  c.frame_prefix = read_param<std::string>(pnh, "frame_prefix", c.frame_prefix, "a string");
-  c.world_frame = read_param<std::string>(pnh, "world_frame", c.world_frame, "a string");
-  c.auto_reset = read_param<bool>(pnh, "auto_reset", c.auto_reset, "true or false");
+  apply_setting_params(pnh, SimNodeConfig::settings(), c);
   validate_sim_node_config(c);
   return c;
 }
 
 void validate_sim_node_config(const SimNodeConfig& c) {
+  SimNodeConfig::settings().validate(c);
   const std::vector<std::string> tasks = task_names();
   if (std::find(tasks.begin(), tasks.end(), c.task) == tasks.end()) {
     std::string known;
     for (const std::string& t : tasks) known += (known.empty() ? "" : ", ") + t;
     bad_parameter("task", "is '" + c.task + "'; known tasks: " + known);
-  }
-  const auto positive = [](const std::string& name, double v) {
-    if (!(v > 0) || !std::isfinite(v)) {
-      std::ostringstream s;
-      s << "is " << v << "; it must be a finite number > 0";
-      bad_parameter(name, s.str());
-    }
-  };
-  positive("realtime_factor", c.realtime_factor);
-  positive("visual_rate", c.visual_rate);
-  positive("marker_rate", c.marker_rate);
-  if (c.episode_limit <= 0) {
-    bad_parameter("episode_limit", "is " + std::to_string(c.episode_limit) + "; it must be an integer > 0");
   }
   if (c.world_frame.empty()) bad_parameter("world_frame", "is empty; it must name a frame");
   if (c.world_frame[0] == '/') bad_parameter("world_frame", "is '" + c.world_frame + "'; tf2 frames do not start with '/'");

@@ -8,6 +8,7 @@
 
 #include "opac/nn/precision.hpp"
 #include "opac/rl/critic_ensemble.hpp"
+#include "opac/util/settings.hpp"
 
 namespace opac {
 
@@ -81,6 +82,11 @@ struct LearnerConfig {
   // unknown key or a value that does not parse, naming both.
   void set(const std::string& key, const std::string& value);
   static std::vector<std::string> field_names();
+
+  // The one description of every settable field (name, member, parser,
+  // range, help): set, validate, to_yaml, field_names and the docs' table
+  // all read it.
+  static const SettingTable<LearnerConfig>& settings();
 };
 
 }  // namespace opac

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "opac/rl/replay_buffer.hpp"
+#include "opac/util/settings.hpp"
 
 namespace opac {
 
@@ -35,6 +36,10 @@ struct TrainerConfig {
   // Sets a field from its text form; throws std::invalid_argument on an
   // unknown key or a bad value.
   void set(const std::string& key, const std::string& value);
+
+  // The one description of every field (name, member, parser, range,
+  // help): set, validate, to_yaml and the docs' table all read it.
+  static const SettingTable<TrainerConfig>& settings();
 };
 
 }  // namespace opac

@@ -8,10 +8,26 @@
 
 #include <ros/ros.h>
 
+#include <string>
+
 #include "opac/rl/learner_config.hpp"
 #include "opac/rl/trainer.hpp"
+#include "opac/util/settings.hpp"
 
 namespace opac {
+
+// The text form of a parameter's value, as the settings' parser reads it
+// (a list as "a,b,c"); throws std::invalid_argument for a dictionary.
+std::string param_text(XmlRpc::XmlRpcValue& value, const std::string& name);
+
+// Every setting of `table` that `nh` has a parameter for, set from it.
+template <typename Config>
+void apply_setting_params(const ros::NodeHandle& nh, const SettingTable<Config>& table, Config& config) {
+  for (const auto& s : table.settings()) {
+    XmlRpc::XmlRpcValue value;
+    if (nh.getParam(s.name, value)) table.set(config, s.name, param_text(value, nh.resolveName(s.name)));
+  }
+}
 
 void apply_learner_params(const ros::NodeHandle& nh, LearnerConfig& config);
 void apply_trainer_params(const ros::NodeHandle& nh, TrainerConfig& config);

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "opac/sim/mujoco_task.hpp"
+#include "opac/util/settings.hpp"
 
 namespace opac {
 
@@ -44,6 +45,11 @@ struct SimNodeConfig {
   std::string frame_prefix;
   std::string world_frame = "world";
   bool auto_reset = true;  // realtime only
+
+  // The one description of every parameter (name, member, parser, range,
+  // help): reading, validation, the warning about unknown ones and the docs'
+  // table all come from it.
+  static const SettingTable<SimNodeConfig>& settings();
 };
 
 // Reads the private parameters (missing ones take their defaults) and

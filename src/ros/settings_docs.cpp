@@ -1,0 +1,41 @@
+#include "opac/ros/settings_docs.hpp"
+
+#include <stdexcept>
+#include <utility>
+
+#include "opac/ros/mujoco_sim_node.hpp"
+#include "opac/rl/learner_config.hpp"
+#include "opac/rl/trainer_config.hpp"
+
+namespace opac {
+
+const std::vector<SettingsDoc>& settings_docs() {
+  static const std::vector<SettingsDoc> docs = {
+      {"learner", "docs/trainer.md"}, {"trainer", "docs/trainer.md"}, {"sim", "docs/ros_api.md"}};
+  return docs;
+}
+
+std::string settings_markdown(const std::string& name) {
+  if (name == "learner") {
+    // Each preset's values, for Walker2d's sizes (17 observations, 6 actions).
+    std::vector<std::pair<std::string, LearnerConfig>> presets;
+    for (const auto& p : LearnerConfig::preset_names()) presets.emplace_back(p, LearnerConfig::preset_config(p, 17, 6));
+    return "Each preset's value of every field (for Walker2d: `target_entropy` is -act_dim).\n\n" +
+           settings_markdown(LearnerConfig::settings(), presets);
+  }
+  if (name == "trainer") return settings_markdown(TrainerConfig::settings(), {{"default", TrainerConfig{}}});
+  if (name == "sim") return settings_markdown(SimNodeConfig::settings(), {{"default", SimNodeConfig{}}});
+  throw std::invalid_argument("no settings table '" + name + "' (learner, trainer, sim)");
+}
+
+std::string with_settings_table(const std::string& text, const std::string& name, const std::string& table) {
+  const std::string begin = "<!-- settings:" + name + ":begin -->", end = "<!-- settings:" + name + ":end -->";
+  const auto b = text.find(begin);
+  const auto e = text.find(end);
+  if (b == std::string::npos || e == std::string::npos || e < b) {
+    throw std::invalid_argument("no " + begin + " ... " + end + " markers");
+  }
+  return text.substr(0, b + begin.size()) + "\n" + table + text.substr(e);
+}
+
+}  // namespace opac
