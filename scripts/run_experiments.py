@@ -36,13 +36,12 @@ interrupted by Ctrl-C, SIGTERM or SIGHUP, which stop the running runs first).
 """
 import argparse
 import collections
+import json
 import os
 import signal
-import struct
 import subprocess
 import sys
 import time
-import zlib
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_TRAINER = os.path.join(REPO_ROOT, ".ws", "devel", "lib", "opac", "opac_train")
@@ -56,9 +55,6 @@ DRIVER_OPTIONS = {"--task", "--preset", "--seed", "--steps", "--output", "--resu
 
 # The CSV logs opac_train appends to, each with the step as its first column.
 LOG_FILES = ("eval.csv", "episodes.csv", "values.csv")
-
-CHECKPOINT_MAGIC = b"OPACCKPT"
-CHECKPOINT_VERSION = 1
 
 RunSpec = collections.namedtuple("RunSpec", "task preset seed steps dir")
 # done_steps: the step in DONE (None: no DONE or an unreadable one);
@@ -77,37 +73,37 @@ def run_dir(out, task, preset, seed):
     return os.path.join(out, task, preset, "seed%d" % seed)
 
 
-def checkpoint_step(path):
-    """The training step stored in an opac checkpoint (the format of
-    src/io/checkpoint_file.cpp and Trainer::serialize). Raises ValueError for
-    a file that is not a whole, intact checkpoint."""
-    with open(path, "rb") as f:
-        data = f.read()
-    header = len(CHECKPOINT_MAGIC) + 4 + 8
-    if len(data) < header + 4 or data[:len(CHECKPOINT_MAGIC)] != CHECKPOINT_MAGIC:
-        raise ValueError("not an opac checkpoint")
-    version, size = struct.unpack_from("<IQ", data, len(CHECKPOINT_MAGIC))
-    if version != CHECKPOINT_VERSION:
-        raise ValueError("checkpoint format version %d, this script reads %d" % (version, CHECKPOINT_VERSION))
-    if size != len(data) - header - 4:
-        raise ValueError("truncated or with trailing bytes")
-    if zlib.crc32(data[:-4]) & 0xFFFFFFFF != struct.unpack_from("<I", data, len(data) - 4)[0]:
-        raise ValueError("checksum mismatch")
-    pos = header
-    # section name, task, preset, learner yaml (strings), learner state (byte array), then int64 step
-    for _ in range(5):
-        (n,) = struct.unpack_from("<Q", data, pos)
-        pos += 8 + n
-        if pos > len(data) - 4:
-            raise ValueError("truncated payload")
-    (step,) = struct.unpack_from("<q", data, pos)
-    if step < 0:
-        raise ValueError("negative step")
+def describe_checkpoint(path, trainer=DEFAULT_TRAINER):
+    """What a checkpoint holds, as `opac_train --describe` prints it (a dict:
+    task, preset, step, evaluations, ...): the trainer reads its own format,
+    so this script copies none of it. Raises ValueError for a file that is
+    not a whole, intact checkpoint (the trainer's reason) or when the trainer
+    cannot be run."""
+    try:
+        proc = subprocess.run([trainer, "--describe", path], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              timeout=60)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        raise ValueError("cannot run %s --describe: %s" % (trainer, e))
+    if proc.returncode != 0:
+        lines = proc.stderr.decode(errors="replace").strip().splitlines()
+        raise ValueError(lines[-1] if lines else "%s --describe exited %d" % (trainer, proc.returncode))
+    try:
+        return json.loads(proc.stdout.decode())
+    except ValueError as e:
+        raise ValueError("%s --describe printed no JSON (%s)" % (trainer, e))
+
+
+def checkpoint_step(path, trainer=DEFAULT_TRAINER):
+    """The training step stored in a checkpoint (describe_checkpoint's)."""
+    step = describe_checkpoint(path, trainer).get("step")
+    if not isinstance(step, int) or step < 0:
+        raise ValueError("no valid step in the checkpoint's description")
     return step
 
 
-def inspect_run(directory):
-    """The state of one run folder, read from its DONE and checkpoint.bin."""
+def inspect_run(directory, trainer=DEFAULT_TRAINER):
+    """The state of one run folder, read from its DONE and checkpoint.bin
+    (described by `trainer`)."""
     exists = os.path.isdir(directory)
     done_steps = done_error = ckpt_step = ckpt_error = None
     has_logs = False
@@ -122,8 +118,8 @@ def inspect_run(directory):
         ckpt = os.path.join(directory, "checkpoint.bin")
         if os.path.exists(ckpt):
             try:
-                ckpt_step = checkpoint_step(ckpt)
-            except (OSError, ValueError, struct.error) as e:
+                ckpt_step = checkpoint_step(ckpt, trainer)
+            except ValueError as e:
                 ckpt_error = "checkpoint.bin unreadable (%s)" % e
         has_logs = any(os.path.exists(os.path.join(directory, n)) for n in LOG_FILES)
     return RunState(exists, done_steps, done_error, ckpt_step, ckpt_error, has_logs)
@@ -175,9 +171,9 @@ def run_specs(out, tasks, presets, seeds, steps=None):
     return specs
 
 
-def plan_runs(out, tasks, presets, seeds, steps=None):
+def plan_runs(out, tasks, presets, seeds, steps=None, trainer=DEFAULT_TRAINER):
     """Reads the run folders under `out` (changing nothing) and plans every run."""
-    return plan([(spec, inspect_run(spec.dir)) for spec in run_specs(out, tasks, presets, seeds, steps)])
+    return plan([(spec, inspect_run(spec.dir, trainer)) for spec in run_specs(out, tasks, presets, seeds, steps)])
 
 
 def build_command(trainer, planned, threads, extra):
@@ -344,7 +340,7 @@ def execute(planned_runs, trainer, jobs, threads, extra, out=sys.stdout, poll_s=
                 i, p, log, t0 = running.pop(proc)
                 log.write("=== exit status %d after %s\n" % (proc.returncode, fmt_seconds(time.time() - t0)))
                 log.close()
-                state = inspect_run(p.spec.dir)
+                state = inspect_run(p.spec.dir, trainer)
                 if proc.returncode == 0 and state.done_steps is not None and state.done_steps >= p.spec.steps:
                     counts["finished"] += 1
                     say(i, "finished", "%s in %s (step %d)" % (run_name(p.spec), fmt_seconds(time.time() - t0),
@@ -430,7 +426,7 @@ def parse_args(argv):
 def main(argv=None, out=sys.stdout):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        planned = plan_runs(args.out, args.tasks, args.presets, args.seeds, args.steps)
+        planned = plan_runs(args.out, args.tasks, args.presets, args.seeds, args.steps, args.trainer)
     except ValueError as e:
         print("run_experiments: %s" % e, file=sys.stderr)
         return 2

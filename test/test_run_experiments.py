@@ -9,11 +9,11 @@ import io
 import os
 import shutil
 import stat
-import struct
+import json
+import subprocess
 import sys
 import tempfile
 import unittest
-import zlib
 
 sys.dont_write_bytecode = True  # leave no __pycache__ in scripts/
 SCRIPTS = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts")
@@ -22,16 +22,34 @@ sys.path.insert(0, SCRIPTS)
 import run_experiments as rx  # noqa: E402
 
 
+# The fake trainer's checkpoints: JSON that its --describe prints back (the
+# driver reads checkpoints only through `<trainer> --describe`; the real
+# opac_train's format is tested in RealTrainerDescribeTest).
+FAKE_DESCRIBER = r'''#!/usr/bin/python3
+import json, sys
+if sys.argv[1:2] == ["--describe"]:
+    try:
+        d = json.load(open(sys.argv[2]))
+        assert isinstance(d.get("step"), int)
+    except Exception:
+        print("opac_train: error: '%s' is not an opac checkpoint" % sys.argv[2], file=sys.stderr)
+        sys.exit(1)
+    print(json.dumps(d))
+    sys.exit(0)
+'''
+
+
 def checkpoint_bytes(step, task="hopper", preset="sac"):
-    """A file in the layout of write_checkpoint_file around Trainer::serialize
-    (header, the payload's first fields, CRC-32); the rest of the payload is
-    filler, which the driver does not read."""
-    def string(b):
-        return struct.pack("<Q", len(b)) + b
-    payload = (string(b"opac-trainer") + string(task.encode()) + string(preset.encode()) + string(b"yaml: 1\n")
-               + string(b"\x01" * 64) + struct.pack("<qq", step, 7) + b"\x00" * 32)
-    data = b"OPACCKPT" + struct.pack("<IQ", 1, len(payload)) + payload
-    return data + struct.pack("<I", zlib.crc32(data) & 0xFFFFFFFF)
+    """A checkpoint as the fake trainer writes and describes it."""
+    return json.dumps({"task": task, "preset": preset, "step": step}).encode()
+
+
+def write_describer(directory):
+    path = os.path.join(directory, "describe_only")
+    with open(path, "w") as f:
+        f.write(FAKE_DESCRIBER + "sys.exit(2)\n")
+    os.chmod(path, os.stat(path).st_mode | stat.S_IXUSR)
+    return path
 
 
 def make_run(directory, done=None, checkpoint=None, logs=False, raw_checkpoint=None, raw_done=None):
@@ -51,6 +69,7 @@ class TempDirTest(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="test_run_experiments_")
         self.out = os.path.join(self.tmp, "runs")
+        self.describer = write_describer(self.tmp)
 
     def tearDown(self):
         shutil.rmtree(self.tmp, ignore_errors=True)
@@ -62,26 +81,27 @@ class TempDirTest(unittest.TestCase):
 class CheckpointTest(TempDirTest):
     def test_reads_the_step(self):
         make_run(self.tmp, checkpoint=123456)
-        self.assertEqual(rx.checkpoint_step(os.path.join(self.tmp, "checkpoint.bin")), 123456)
+        self.assertEqual(rx.checkpoint_step(os.path.join(self.tmp, "checkpoint.bin"), self.describer), 123456)
 
     def test_refuses_damaged_files(self):
         good = checkpoint_bytes(5000)
         path = os.path.join(self.tmp, "checkpoint.bin")
-        for bad in (b"", b"not a checkpoint at all", good[:-10], good[:40] + b"\xff" + good[41:],
-                    good.replace(struct.pack("<I", 1), struct.pack("<I", 9), 1)):
+        for bad in (b"", b"not a checkpoint at all", good[:-10]):
             with open(path, "wb") as f:
                 f.write(bad)
-            with self.assertRaises((ValueError, struct.error)):
-                rx.checkpoint_step(path)
+            with self.assertRaisesRegex(ValueError, "is not an opac checkpoint"):
+                rx.checkpoint_step(path, self.describer)
+        with self.assertRaisesRegex(ValueError, "cannot run"):
+            rx.checkpoint_step(path, os.path.join(self.tmp, "no_such_trainer"))
 
 
 class DecideTest(TempDirTest):
     def decide(self, steps=3000, **files):
         make_run(self.tmp, **files)
-        return rx.decide(rx.inspect_run(self.tmp), steps)
+        return rx.decide(rx.inspect_run(self.tmp, self.describer), steps)
 
     def test_no_folder_starts(self):
-        action, reason = rx.decide(rx.inspect_run(os.path.join(self.tmp, "absent")), 3000)
+        action, reason = rx.decide(rx.inspect_run(os.path.join(self.tmp, "absent"), self.describer), 3000)
         self.assertEqual(action, rx.START)
         self.assertEqual(reason, "new run (3000 steps)")
 
@@ -136,7 +156,7 @@ class PlanTest(TempDirTest):
         make_run(self.run_path(seed=2), done=2000, checkpoint=2000, logs=True)   # extend
         make_run(self.run_path(preset="td3", seed=0), logs=True)                 # restart
         before = sorted(os.walk(self.out))
-        planned = rx.plan_runs(self.out, ["hopper"], ["sac", "td3"], [0, 1, 2], 3000)
+        planned = rx.plan_runs(self.out, ["hopper"], ["sac", "td3"], [0, 1, 2], 3000, self.describer)
         self.assertEqual(sorted(os.walk(self.out)), before)  # planning changes nothing
         got = [(p.spec.preset, p.spec.seed, p.action) for p in planned]
         self.assertEqual(got, [("sac", 0, rx.SKIP), ("sac", 1, rx.RESUME), ("sac", 2, rx.EXTEND),
@@ -153,7 +173,7 @@ class PlanTest(TempDirTest):
 
     def test_commands(self):
         start, resume = rx.plan([
-            (rx.RunSpec("hopper", "sac", 0, 3000, "/r/a"), rx.inspect_run(os.path.join(self.tmp, "absent"))),
+            (rx.RunSpec("hopper", "sac", 0, 3000, "/r/a"), rx.inspect_run(os.path.join(self.tmp, "absent"), self.describer)),
             (rx.RunSpec("hopper", "td3", 5, 9000, "/r/b"),
              rx.RunState(True, None, None, 1000, None, True)),
         ])
@@ -180,7 +200,7 @@ class PrepareTest(TempDirTest):
         make_run(d, checkpoint=1000, logs=True)
         with open(os.path.join(d, "eval.csv"), "a") as f:
             f.write("2000,2,0,2,2,2\n")
-        (planned,) = rx.plan_runs(self.out, ["hopper"], ["sac"], [0], 3000)
+        (planned,) = rx.plan_runs(self.out, ["hopper"], ["sac"], [0], 3000, self.describer)
         note = rx.prepare(planned)
         self.assertIn("1 row(s) after step 1000 dropped from eval.csv", note)
         with open(os.path.join(d, "eval.csv")) as f:
@@ -203,7 +223,7 @@ class PrepareTest(TempDirTest):
         with open(os.path.join(d, "values.csv"), "w") as f:
             f.write("step,estimate,return,bias,critic_std,alpha,entropy\n"
                     "1000,5,4,1,0.5,0.2,-3\n2000,nan,nan,nan,nan,0.1,nan\n3000,6,4,2,0.5,0.1,-3\n")
-        (planned,) = rx.plan_runs(self.out, ["hopper"], ["sac"], [0], 3000)
+        (planned,) = rx.plan_runs(self.out, ["hopper"], ["sac"], [0], 3000, self.describer)
         note = rx.prepare(planned)
         self.assertIn("2 row(s) after step 1000 dropped from values.csv", note)
         self.assertNotIn("eval.csv", note)  # its one row is at the checkpoint's step
@@ -216,7 +236,7 @@ class PrepareTest(TempDirTest):
         os.makedirs(d)
         with open(os.path.join(d, "values.csv"), "w") as f:
             f.write("step,estimate,return,bias,critic_std,alpha,entropy\n1000,5,4,1,0.5,0.2,-3\n")
-        (planned,) = rx.plan_runs(self.out, ["hopper"], ["sac"], [0], 3000)
+        (planned,) = rx.plan_runs(self.out, ["hopper"], ["sac"], [0], 3000, self.describer)
         self.assertEqual(planned.action, rx.START)
         self.assertIn("before its first checkpoint", planned.reason)
         self.assertIn("values.csv moved to values.csv.old", rx.prepare(planned))
@@ -226,7 +246,7 @@ class PrepareTest(TempDirTest):
     def test_restart_moves_old_logs_and_extend_removes_done(self):
         make_run(self.run_path(seed=0), logs=True)
         make_run(self.run_path(seed=1), done=1000, checkpoint=1000)
-        restart, extend = rx.plan_runs(self.out, ["hopper"], ["sac"], [0, 1], 3000)
+        restart, extend = rx.plan_runs(self.out, ["hopper"], ["sac"], [0, 1], 3000, self.describer)
         rx.prepare(restart)
         self.assertFalse(os.path.exists(os.path.join(restart.spec.dir, "eval.csv")))
         self.assertTrue(os.path.exists(os.path.join(restart.spec.dir, "eval.csv.old")))
@@ -267,10 +287,10 @@ class ArgsTest(unittest.TestCase):
                     rx.parse_args(bad)
 
 
-FAKE_TRAINER = r'''#!/usr/bin/python3
+FAKE_TRAINER = FAKE_DESCRIBER + r'''
 # Fake opac_train: writes eval.csv, a checkpoint and DONE; seed 13 fails,
 # seed 99 runs for a minute. Logs its calls and start/end times next to the runs tree.
-import os, struct, sys, time, zlib
+import os, time
 a = dict(zip(sys.argv[1::2], sys.argv[2::2]))
 out, steps, seed = a["--output"], int(a["--steps"]), int(a["--seed"])
 top = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(out))))
@@ -303,10 +323,7 @@ if seed == 13:
     sys.exit(1)
 with open(os.path.join(out, "eval.csv"), "a") as f:
     f.write("%d,1,0,1,1,1\n" % steps)
-def s(b): return struct.pack("<Q", len(b)) + b
-p = s(b"opac-trainer") + s(b"t") + s(b"p") + s(b"y") + s(b"l") + struct.pack("<q", steps)
-d = b"OPACCKPT" + struct.pack("<IQ", 1, len(p)) + p
-open(os.path.join(out, "checkpoint.bin"), "wb").write(d + struct.pack("<I", zlib.crc32(d) & 0xFFFFFFFF))
+json.dump({"task": "t", "preset": "p", "step": steps}, open(os.path.join(out, "checkpoint.bin"), "w"))
 open(os.path.join(out, "DONE"), "w").write("%d\n" % steps)
 '''
 
@@ -432,6 +449,34 @@ class ExecuteTest(TempDirTest):
             rc = rx.main(["--tasks", "hopper", "--presets", "sac", "--seeds", "0", "--out", self.out,
                           "--trainer", os.path.join(self.tmp, "absent")], out=io.StringIO())
         self.assertEqual(rc, 2)
+
+
+class RealTrainerDescribeTest(TempDirTest):
+    """The driver reads a real checkpoint through the real opac_train."""
+
+    def test_the_step_and_state_of_a_real_checkpoint(self):
+        self.assertTrue(os.access(rx.DEFAULT_TRAINER, os.X_OK), "%s is not built" % rx.DEFAULT_TRAINER)
+        run = os.path.join(self.tmp, "run")
+        subprocess.run([rx.DEFAULT_TRAINER, "--task", "inverted_pendulum", "--steps", "400", "--random-steps", "100",
+                        "--eval-interval", "200", "--eval-episodes", "2", "--value-episodes", "0", "--threads", "1",
+                        "--output", run, "--checkpoint-buffer", "--set", "hidden=8,8", "--set", "batch_size=8"],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        path = os.path.join(run, "checkpoint.bin")
+        self.assertEqual(rx.checkpoint_step(path), 400)
+        d = rx.describe_checkpoint(path)
+        self.assertEqual((d["task"], d["preset"], d["learner"]["hidden"]), ("inverted_pendulum", "opac_mean", "[8, 8]"))
+        self.assertEqual([e["step"] for e in d["evaluations"]], [200, 400])
+        self.assertEqual((d["replay_buffer"]["obs_dim"], d["replay_buffer"]["size"]), (4, 400))
+        state = rx.inspect_run(run)
+        self.assertEqual((state.done_steps, state.checkpoint_step), (400, 400))
+        # A damaged copy is refused with the trainer's reason.
+        with open(path, "rb") as f:
+            data = bytearray(f.read())
+        data[len(data) // 2] ^= 0xFF
+        with open(path, "wb") as f:
+            f.write(bytes(data))
+        with self.assertRaisesRegex(ValueError, "checksum|corrupt|CRC"):
+            rx.checkpoint_step(path)
 
 
 if __name__ == "__main__":

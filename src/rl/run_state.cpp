@@ -74,9 +74,10 @@ std::vector<uint8_t> encode_run_state(const RunState& s) {
   return out.take();
 }
 
-RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int act_dim, size_t replay_capacity) {
-  ByteReader in(payload);
-  RunState s;
+namespace {
+
+// The fields before the replay buffer flag.
+void decode_until_replay(ByteReader& in, RunState& s) {
   if (in.get_string(64) != kSectionName) throw std::runtime_error("it holds no trainer state");
   s.task = in.get_string(256);
   s.preset = in.get_string(256);
@@ -96,6 +97,21 @@ RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int 
   const auto n_evals = in.get<uint64_t>();
   if (n_evals > in.remaining()) throw std::runtime_error("the evaluation history is truncated");
   for (uint64_t i = 0; i < n_evals; ++i) s.evaluations.push_back(get_evaluation(in));
+}
+
+void check_counters(const RunState& s) {
+  if (s.step < 0 || s.episodes < 0 || s.episodes > s.step || s.learning_starts < 0 || s.updates < 0 ||
+      s.last_episode_length < 0 || !std::isfinite(s.last_episode_return) || !std::isfinite(s.wall_s) || s.wall_s < 0) {
+    throw std::runtime_error("its counters are invalid");
+  }
+}
+
+}  // namespace
+
+RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int act_dim, size_t replay_capacity) {
+  ByteReader in(payload);
+  RunState s;
+  decode_until_replay(in, s);
   const auto buffer_flag = in.get<uint8_t>();
   if (buffer_flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
   if (buffer_flag == 1) {
@@ -103,14 +119,30 @@ RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int 
     s.replay_buffer->load(in);
   }
   if (in.remaining() != 0) throw std::runtime_error("it has trailing bytes");
-  if (s.step < 0 || s.episodes < 0 || s.episodes > s.step || s.learning_starts < 0 || s.updates < 0 ||
-      s.last_episode_length < 0 || !std::isfinite(s.last_episode_return) || !std::isfinite(s.wall_s) || s.wall_s < 0) {
-    throw std::runtime_error("its counters are invalid");
-  }
+  check_counters(s);
   if (s.replay_buffer && s.replay_buffer->size() > static_cast<uint64_t>(s.step)) {
     throw std::runtime_error("its replay buffer holds more transitions than steps were taken");
   }
   return s;
+}
+
+RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload) {
+  ByteReader in(payload);
+  RunStateSummary out;
+  decode_until_replay(in, out.state);
+  check_counters(out.state);
+  const auto buffer_flag = in.get<uint8_t>();
+  if (buffer_flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
+  out.has_replay_buffer = buffer_flag == 1;
+  if (out.has_replay_buffer) {
+    // The buffer's own header (ReplayBuffer::save): obs_dim, act_dim,
+    // capacity, size; its data is not read.
+    out.replay_obs_dim = in.get<int32_t>();
+    out.replay_act_dim = in.get<int32_t>();
+    out.replay_capacity = in.get<uint64_t>();
+    out.replay_size = in.get<uint64_t>();
+  }
+  return out;
 }
 
 }  // namespace opac

@@ -7,6 +7,11 @@
 //          [--threads 2] [--output DIR] [--checkpoint-interval N]
 //          [--checkpoint-buffer] [--checkpoint-keep K] [--resume CHECKPOINT]
 //          [--model PATH] [--set learner_field=value ...] [--progress-interval S]
+//        opac_train --describe CHECKPOINT
+//
+// --describe prints what a checkpoint holds as JSON (its container, task,
+// preset, learner settings, counters, evaluations and replay buffer) and
+// exits: 0, or 1 for a file that is not a whole, intact checkpoint.
 //
 // SIGINT and SIGTERM: the step in progress finishes, a final checkpoint is
 // written (with the replay buffer under --checkpoint-buffer), and it exits 0;
@@ -24,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "opac/rl/checkpoint_description.hpp"
 #include "opac/rl/progress_line.hpp"
 #include "opac/rl/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
@@ -38,7 +44,7 @@ struct Options {
   std::string resume;
   opac::TrainerConfig trainer;
   std::vector<std::pair<std::string, std::string>> learner_fields;
-  int threads = 2;
+  std::string threads = "2";
 };
 
 // A bad command line: main() prints it with the usage and exits 2.
@@ -55,7 +61,8 @@ void print_usage(const std::string& error) {
                "         [--value-episodes N] [--value-horizon N]\n"
                "         [--output DIR] [--checkpoint-interval N] [--checkpoint-buffer] [--checkpoint-keep K]\n"
                "         [--resume FILE]\n"
-               "         [--model FILE] [--set learner_field=value ...] [--progress-interval S]\n";
+               "         [--model FILE] [--set learner_field=value ...] [--progress-interval S]\n"
+               "       opac_train --describe CHECKPOINT\n";
 }
 
 Options parse(int argc, char** argv) {
@@ -83,7 +90,7 @@ Options parse(int argc, char** argv) {
     else if (a == "--checkpoint-buffer") o.trainer.checkpoint_replay_buffer = true;
     else if (a == "--checkpoint-keep") o.trainer.set("checkpoint_keep", value(i));
     else if (a == "--progress-interval") o.trainer.set("progress_interval_s", value(i));
-    else if (a == "--threads") o.threads = std::atoi(value(i).c_str());
+    else if (a == "--threads") o.threads = value(i);
     else if (a == "--set") {
       const std::string kv = value(i);
       const auto eq = kv.find('=');
@@ -114,6 +121,19 @@ void resume(opac::Trainer& trainer, const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc >= 2 && std::string(argv[1]) == "--describe") {
+    if (argc != 3) {
+      print_usage("--describe takes one checkpoint file");
+      return 2;
+    }
+    try {
+      std::cout << opac::describe_checkpoint_json(argv[2]);
+      return 0;
+    } catch (const std::exception& e) {
+      std::cerr << "opac_train: error: " << e.what() << "\n";
+      return 1;
+    }
+  }
   try {
     // First, so that no signal of this run goes unhandled.
     opac::StopSignals signals("opac_train");
@@ -122,7 +142,7 @@ int main(int argc, char** argv) {
     auto eval_env = opac::make_task(o.task, o.model);
     opac::LearnerConfig learner = opac::LearnerConfig::preset_config(o.preset, train_env->info().obs_dim,
                                                                      train_env->info().act_dim);
-    learner.threads = o.threads;
+    learner.set("threads", o.threads);
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
     o.trainer.task = o.task;
     opac::Trainer trainer(o.trainer, learner, *train_env, *eval_env);

@@ -51,4 +51,18 @@ std::vector<uint8_t> encode_run_state(const RunState& state);
 // here (BasicLearner::load_state checks them).
 RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int act_dim, size_t replay_capacity);
 
+// What a payload holds, for describing a checkpoint without the task it was
+// made for: every field of the state but the replay buffer, of which only
+// its header (shape and size) is read. Throws std::runtime_error as
+// decode_run_state does for what it reads.
+struct RunStateSummary {
+  RunState state;  // replay_buffer stays null
+  bool has_replay_buffer = false;
+  int replay_obs_dim = 0;
+  int replay_act_dim = 0;
+  uint64_t replay_capacity = 0;
+  uint64_t replay_size = 0;
+};
+RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload);
+
 }  // namespace opac
