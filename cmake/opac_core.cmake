@@ -26,6 +26,7 @@ set(OPAC_CORE_SOURCES
   src/rl/trainer_config.cpp
   src/rl/evaluation.cpp
   src/rl/run_state.cpp
+  src/rl/run_defaults.cpp
   src/rl/checkpoint_description.cpp
   src/rl/training_state.cpp
   src/rl/trainer.cpp

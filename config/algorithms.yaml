@@ -1,36 +1,21 @@
-# Hyperparameters shared by every algorithm (the paper's defaults), loaded
-# into the opac_agent node's private namespace by the launch files. Each key
-# is a field of opac::LearnerConfig (learner/) or opac::TrainerConfig
-# (trainer/). The preset (~preset: opac_mean, opac_median, sac, td3) sets
-# the fields that make the algorithm (critics, target rule, actor kind,
-# actor target, smoothing noise, policy delay, entropy, policy critics);
-# anything set here overrides the preset.
-learner:
-  hidden: [256, 256]
-  gamma: 0.99
-  tau: 0.005
-  critic_lr: 0.0003
-  actor_lr: 0.0003
-  alpha_lr: 0.0003
-  adam_beta1: 0.9
-  adam_beta2: 0.999
-  adam_epsilon: 1.0e-8
-  batch_size: 256
-  initial_log_alpha: 0.0
-  log_std_min: -5.0
-  log_std_max: 2.0
-  exploration_noise: 0.1    # td3's data collection noise
-  threads: 2                # threads of one gradient update (same rule; another count sums in another order)
-  precision: fp32           # fp32, or bf16: every network product with bf16 inputs and float sums (needs AVX512-BF16)
-trainer:
-  random_steps: 10000       # uniform random actions before learning
-  updates_per_step: 1
-  eval_interval: 5000       # the paper's protocol: every 5000 steps ...
-  eval_episodes: 20         # ... 20 deterministic episodes
-  value_episodes: 5         # value-bias rollouts at each evaluation (values.csv; 0 = none)
-  value_horizon: 300        # truncated rollouts: only states this many steps before the cut
-  checkpoint_interval: 50000
-  checkpoint_replay_buffer: false
-  checkpoint_keep: 3        # checkpoint.bin and the generations before it, checkpoint.bin.1 and .2
-  replay_capacity: 1000000
-  progress_interval_s: 5.0
+# Overrides of the learner's and the trainer's settings, loaded into the
+# opac_agent node's private namespace by the launch files (learner/<field>,
+# trainer/<field>).
+#
+# It is empty on purpose. Every setting already has its value in one place,
+# the code, which the agent node and the headless trainer opac_train both
+# start from (include/opac/rl/run_defaults.hpp), so that the two can never
+# train different things:
+#   - the learner's settings belong to the preset (opac_mean, opac_median,
+#     sac, td3): LearnerConfig::preset_config, each baseline with its own
+#     paper's network, learning rates and batch; 2 update threads;
+#   - the trainer's: TrainerConfig's defaults (the paper's protocol: 10,000
+#     random steps, an evaluation of 20 episodes every 5,000 steps), the
+#     task's paper budget, a checkpoint every 50,000 steps.
+# Every field, each preset's value and what it accepts: docs/trainer.md.
+#
+# Anything set here overrides the code's value for every launch, e.g.
+#   learner: {threads: 1, precision: bf16}
+#   trainer: {eval_episodes: 10}
+learner: {}
+trainer: {}

@@ -1,6 +1,7 @@
 <!-- Trains a controller: a training sim (namespace train), an evaluation sim
-     (namespace eval) and the opac_agent node, configured from
-     config/algorithms.yaml and config/<task>.yaml.
+     (namespace eval) and the opac_agent node, with the preset's settings and
+     the task's paper budget (the same defaults as opac_train's), overridden
+     by config/algorithms.yaml.
        roslaunch opac train.launch task:=hopper algorithm:=sac seed:=200
      By default the three run as nodelets in one manager, /opac_manager, and
      pass commands and observations as pointers; nodelets:=false runs them as
@@ -50,7 +51,6 @@
 
   <group ns="opac_agent">   <!-- the agent's private parameters -->
     <rosparam file="$(find opac)/config/algorithms.yaml" command="load"/>
-    <rosparam file="$(find opac)/config/$(arg task).yaml" command="load"/>
     <param name="task" value="$(arg task)"/>
     <param name="preset" value="$(arg algorithm)"/>
     <param name="seed" value="$(arg seed)"/>

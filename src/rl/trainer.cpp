@@ -1,5 +1,7 @@
 #include "opac/rl/trainer.hpp"
 
+#include "opac/rl/run_defaults.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -21,23 +23,6 @@ uint64_t mix(uint64_t a, uint64_t b) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
   return z ^ (z >> 31);
-}
-
-// The learner configuration with the task's sizes and the run's seed.
-LearnerConfig fitted(LearnerConfig c, const Environment& env, const TrainerConfig& t) {
-  const EnvironmentInfo& info = env.info();
-  if (c.obs_dim != 0 && c.obs_dim != info.obs_dim) {
-    throw std::invalid_argument("learner config: obs_dim " + std::to_string(c.obs_dim) + " does not fit task " +
-                                info.name + " (" + std::to_string(info.obs_dim) + ")");
-  }
-  if (c.act_dim != 0 && c.act_dim != info.act_dim) {
-    throw std::invalid_argument("learner config: act_dim " + std::to_string(c.act_dim) + " does not fit task " +
-                                info.name + " (" + std::to_string(info.act_dim) + ")");
-  }
-  c.obs_dim = info.obs_dim;
-  c.act_dim = info.act_dim;
-  c.seed = t.seed;
-  return c;
 }
 
 const TrainerConfig& validated(const TrainerConfig& c) {
@@ -81,7 +66,7 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
     : config_(validated(config)),
       train_env_(train_env),
       eval_env_(eval_env),
-      learner_(fitted(learner_config, train_env, config)),
+      learner_(fit_learner_config(learner_config, train_env.info(), config)),
       buffer_(std::make_shared<ReplayBuffer>(train_env.info().obs_dim, train_env.info().act_dim,
                                              config.replay_capacity, mix(config.seed, 2))),
       rng_(mix(config.seed, 1)) {
@@ -447,12 +432,8 @@ void Trainer::open_logs() {
   std::filesystem::create_directories(config_.output_dir);
   {
     std::ofstream yaml(config_.output_dir + "/config.yaml");
-    yaml << "# opac run configuration\ncode_version: " << code_version() << "\ntrainer:\n";
-    std::istringstream t(config_.to_yaml());
-    for (std::string line; std::getline(t, line);) yaml << "  " << line << "\n";
-    yaml << "learner:\n";
-    std::istringstream l(learner_.config().to_yaml());
-    for (std::string line; std::getline(l, line);) yaml << "  " << line << "\n";
+    yaml << "# opac run configuration\ncode_version: " << code_version() << "\n"
+         << run_config_yaml(config_, learner_.config());
   }
   auto open_csv = [](std::ofstream& f, const std::string& path, const char* header) {
     const bool fresh = !std::filesystem::exists(path) || std::filesystem::file_size(path) == 0;

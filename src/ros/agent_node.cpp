@@ -20,7 +20,7 @@
 //   sim_timeout       [30.0]    seconds to wait for a sim (start-up and each step)
 //   status_rate       [1.0]     Hz of /opac/status
 //   learner/<field>             any LearnerConfig field (config/algorithms.yaml)
-//   trainer/<field>             any TrainerConfig field (config/<task>.yaml)
+//   trainer/<field>             any TrainerConfig field (over run_trainer_config)
 #include "opac/ros/agent_node.hpp"
 
 #include <chrono>
@@ -32,6 +32,7 @@
 #include "opac/rl/progress_line.hpp"
 #include "opac/rl/training_state.hpp"
 #include "opac/ros/config_params.hpp"
+#include "opac/rl/run_defaults.hpp"
 #include "opac/util/printable.hpp"
 #include "opac/sim/task_registry.hpp"
 
@@ -90,14 +91,12 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
                                 eval_env_->info().name);
   }
 
-  LearnerConfig learner = LearnerConfig::preset_config(preset_, train_env_->info().obs_dim, train_env_->info().act_dim);
-  learner.threads = 2;
+  // The same defaults as opac_train's (run_defaults.hpp), then the parameters.
+  LearnerConfig learner = run_learner_config(preset_, train_env_->info().obs_dim, train_env_->info().act_dim);
   apply_learner_params(pnh_, learner);
-  TrainerConfig trainer;
-  trainer.task = task_;
+  TrainerConfig trainer = run_trainer_config(task_);
   trainer.seed = static_cast<uint64_t>(seed);
   trainer.output_dir = log_dir_;
-  trainer.checkpoint_interval = 50000;
   apply_trainer_params(pnh_, trainer);
   trainer_ = std::make_unique<Trainer>(trainer, learner, *train_env_, *eval_env_);
   if (!checkpoint.empty()) {

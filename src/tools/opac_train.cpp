@@ -7,7 +7,13 @@
 //          [--threads 2] [--output DIR] [--checkpoint-interval N]
 //          [--checkpoint-buffer] [--checkpoint-keep K] [--resume CHECKPOINT]
 //          [--model PATH] [--set learner_field=value ...] [--progress-interval S]
+//          [--print-config]
 //        opac_train --describe CHECKPOINT
+//
+// Defaults: the preset's learner settings with 2 threads, the task's paper
+// budget (--steps), a checkpoint every 50,000 steps: the same as the agent
+// node's (opac/rl/run_defaults.hpp). --print-config prints the trainer and
+// learner sections of the config.yaml the run would write, and exits.
 //
 // --describe prints what a checkpoint holds as JSON (its container, task,
 // preset, learner settings, counters, evaluations and replay buffer) and
@@ -31,6 +37,7 @@
 
 #include "opac/rl/checkpoint_description.hpp"
 #include "opac/rl/progress_line.hpp"
+#include "opac/rl/run_defaults.hpp"
 #include "opac/rl/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/stop_signals.hpp"
@@ -42,9 +49,10 @@ struct Options {
   std::string preset = "opac_mean";
   std::string model;
   std::string resume;
-  opac::TrainerConfig trainer;
-  std::vector<std::pair<std::string, std::string>> learner_fields;
-  std::string threads = "2";
+  std::vector<std::pair<std::string, std::string>> trainer_fields;  // over run_trainer_config(task)
+  std::vector<std::pair<std::string, std::string>> learner_fields;  // over run_learner_config(preset)
+  bool print_config = false;
+  std::string threads;  // "": the run default (kRunLearnerThreads)
 };
 
 // A bad command line: main() prints it with the usage and exits 2.
@@ -61,13 +69,12 @@ void print_usage(const std::string& error) {
                "         [--value-episodes N] [--value-horizon N]\n"
                "         [--output DIR] [--checkpoint-interval N] [--checkpoint-buffer] [--checkpoint-keep K]\n"
                "         [--resume FILE]\n"
-               "         [--model FILE] [--set learner_field=value ...] [--progress-interval S]\n"
+               "         [--model FILE] [--set learner_field=value ...] [--progress-interval S] [--print-config]\n"
                "       opac_train --describe CHECKPOINT\n";
 }
 
 Options parse(int argc, char** argv) {
   Options o;
-  o.trainer.checkpoint_interval = 100000;
   auto value = [&](int& i) -> std::string {
     if (i + 1 >= argc) usage(std::string(argv[i]) + " needs a value");
     return argv[++i];
@@ -78,18 +85,19 @@ Options parse(int argc, char** argv) {
     else if (a == "--preset") o.preset = value(i);
     else if (a == "--model") o.model = value(i);
     else if (a == "--resume") o.resume = value(i);
-    else if (a == "--seed") o.trainer.set("seed", value(i));
-    else if (a == "--steps") o.trainer.set("total_steps", value(i));
-    else if (a == "--random-steps") o.trainer.set("random_steps", value(i));
-    else if (a == "--eval-interval") o.trainer.set("eval_interval", value(i));
-    else if (a == "--eval-episodes") o.trainer.set("eval_episodes", value(i));
-    else if (a == "--value-episodes") o.trainer.set("value_episodes", value(i));
-    else if (a == "--value-horizon") o.trainer.set("value_horizon", value(i));
-    else if (a == "--output") o.trainer.set("output_dir", value(i));
-    else if (a == "--checkpoint-interval") o.trainer.set("checkpoint_interval", value(i));
-    else if (a == "--checkpoint-buffer") o.trainer.checkpoint_replay_buffer = true;
-    else if (a == "--checkpoint-keep") o.trainer.set("checkpoint_keep", value(i));
-    else if (a == "--progress-interval") o.trainer.set("progress_interval_s", value(i));
+    else if (a == "--seed") o.trainer_fields.emplace_back("seed", value(i));
+    else if (a == "--steps") o.trainer_fields.emplace_back("total_steps", value(i));
+    else if (a == "--random-steps") o.trainer_fields.emplace_back("random_steps", value(i));
+    else if (a == "--eval-interval") o.trainer_fields.emplace_back("eval_interval", value(i));
+    else if (a == "--eval-episodes") o.trainer_fields.emplace_back("eval_episodes", value(i));
+    else if (a == "--value-episodes") o.trainer_fields.emplace_back("value_episodes", value(i));
+    else if (a == "--value-horizon") o.trainer_fields.emplace_back("value_horizon", value(i));
+    else if (a == "--output") o.trainer_fields.emplace_back("output_dir", value(i));
+    else if (a == "--checkpoint-interval") o.trainer_fields.emplace_back("checkpoint_interval", value(i));
+    else if (a == "--checkpoint-buffer") o.trainer_fields.emplace_back("checkpoint_replay_buffer", "true");
+    else if (a == "--print-config") o.print_config = true;
+    else if (a == "--checkpoint-keep") o.trainer_fields.emplace_back("checkpoint_keep", value(i));
+    else if (a == "--progress-interval") o.trainer_fields.emplace_back("progress_interval_s", value(i));
     else if (a == "--threads") o.threads = value(i);
     else if (a == "--set") {
       const std::string kv = value(i);
@@ -140,12 +148,19 @@ int main(int argc, char** argv) {
     Options o = parse(argc, argv);
     auto train_env = opac::make_task(o.task, o.model);
     auto eval_env = opac::make_task(o.task, o.model);
-    opac::LearnerConfig learner = opac::LearnerConfig::preset_config(o.preset, train_env->info().obs_dim,
-                                                                     train_env->info().act_dim);
-    learner.set("threads", o.threads);
+    // The same defaults as the agent node's (run_defaults.hpp), then the options.
+    opac::LearnerConfig learner = opac::run_learner_config(o.preset, train_env->info().obs_dim, train_env->info().act_dim);
+    if (!o.threads.empty()) learner.set("threads", o.threads);
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
-    o.trainer.task = o.task;
-    opac::Trainer trainer(o.trainer, learner, *train_env, *eval_env);
+    opac::TrainerConfig config = opac::run_trainer_config(o.task);
+    for (const auto& [key, val] : o.trainer_fields) config.set(key, val);
+    if (o.print_config) {
+      learner.validate();
+      config.validate();
+      std::cout << opac::run_config_yaml(config, opac::fit_learner_config(learner, train_env->info(), config));
+      return 0;
+    }
+    opac::Trainer trainer(config, learner, *train_env, *eval_env);
     if (!o.resume.empty()) resume(trainer, o.resume);
     const bool terminal = isatty(fileno(stderr)) != 0;
     opac::ProgressLine line(std::cerr, terminal);
@@ -162,7 +177,7 @@ int main(int argc, char** argv) {
       std::cerr << "opac_train: checkpoint at step " << r.step << " failed, training goes on and tries again at the "
                 << "next interval: " << r.error << "\n";
     });
-    if (trainer.step() < o.trainer.total_steps) trainer.train(0);
+    if (trainer.step() < config.total_steps) trainer.train(0);
     line.finish();
     const opac::TrainerProgress p = trainer.progress();
     if (p.diverged) {
@@ -172,18 +187,18 @@ int main(int argc, char** argv) {
                 << "\n";
       return kDiverged;
     }
-    if (!o.trainer.output_dir.empty()) {
+    if (!config.output_dir.empty()) {
       // The final checkpoint, unless the last periodic one is of this step.
       if (p.last_checkpoint_step != trainer.step() || !p.last_checkpoint_error.empty()) trainer.save_run_checkpoint();
-      if (trainer.step() >= o.trainer.total_steps) {
-        std::ofstream done(o.trainer.output_dir + "/DONE");
+      if (trainer.step() >= config.total_steps) {
+        std::ofstream done(config.output_dir + "/DONE");
         done << trainer.step() << "\n";
-        if (!done.flush()) throw std::runtime_error("cannot write " + o.trainer.output_dir + "/DONE");
+        if (!done.flush()) throw std::runtime_error("cannot write " + config.output_dir + "/DONE");
       }
     }
     if (signals.received() != 0) {
       std::cerr << "opac_train: stopped by " << opac::signal_name(signals.received()) << " at step " << trainer.step()
-                << (o.trainer.output_dir.empty() ? std::string(" (no --output, no checkpoint)")
+                << (config.output_dir.empty() ? std::string(" (no --output, no checkpoint)")
                                                  : "; final checkpoint " + trainer.default_checkpoint_path())
                 << "\n";
     }

@@ -1,3 +1,0 @@
-# Task settings for inverted_pendulum: the paper's training budget.
-trainer:
-  total_steps: 1000000

@@ -1,0 +1,42 @@
+// What a run trains with unless it is told otherwise: the one place the
+// agent node (and so every launch file) and the headless trainer opac_train
+// both start from, so that the two can never train different things. The
+// learner's settings belong to its preset (LearnerConfig::preset_config);
+// config/algorithms.yaml and --set only override them.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "opac/rl/learner_config.hpp"
+#include "opac/rl/trainer_config.hpp"
+#include "opac/sim/environment.hpp"
+
+namespace opac {
+
+// Threads of one update in a run: a training run alone uses both cores of
+// the machine it was measured on.
+constexpr int kRunLearnerThreads = 2;
+// Steps between the periodic checkpoints of a run.
+constexpr int64_t kRunCheckpointInterval = 50000;
+
+// The paper's training budget of a task (Hopper and InvertedPendulum 1M,
+// Ant, HalfCheetah and Walker2d 3M, Humanoid 10M); 1M for another task.
+int64_t paper_budget(const std::string& task);
+
+// The preset's settings with kRunLearnerThreads.
+LearnerConfig run_learner_config(const std::string& preset, int obs_dim, int act_dim);
+// TrainerConfig's defaults with the task, its paper budget and
+// kRunCheckpointInterval.
+TrainerConfig run_trainer_config(const std::string& task);
+
+// The learner configuration a Trainer runs: `learner` with the task's sizes
+// and the run's seed (the trainer's). Throws std::invalid_argument when
+// `learner` names other sizes than the task's.
+LearnerConfig fit_learner_config(LearnerConfig learner, const EnvironmentInfo& task, const TrainerConfig& trainer);
+
+// The "trainer:" and "learner:" sections of a run's config.yaml, each
+// setting on a line of its own indented by two spaces.
+std::string run_config_yaml(const TrainerConfig& trainer, const LearnerConfig& learner);
+
+}  // namespace opac

@@ -1,0 +1,96 @@
+#!/usr/bin/python3
+"""rostest: train.launch and opac_train train the same thing (test/launch_config.test).
+
+The learner's settings belong to the preset and the trainer's to the code
+(include/opac/rl/run_defaults.hpp); config/algorithms.yaml and the launch
+files only override them. For each preset the test launches the training of
+InvertedPendulum and waits for the agent's config.yaml (written when
+training starts), then asks opac_train --print-config for the same task,
+preset, seed and folder: the two must be the same, setting for setting.
+"""
+import os
+import shutil
+import signal
+import subprocess
+import time
+import unittest
+
+import rospy
+import rostest
+from catkin.find_in_workspaces import find_in_workspaces
+
+TIMEOUT = 60.0
+
+
+def binary(name):
+    found = find_in_workspaces(["libexec"], project="opac", path=name, first_match_only=True)
+    if not found:
+        raise AssertionError("%s was not built" % name)
+    return found[0]
+
+
+def run_sections(text):
+    """The trainer: and learner: sections of a config.yaml (without its
+    comment and code_version lines)."""
+    lines = text.splitlines()
+    start = lines.index("trainer:")
+    return "\n".join(lines[start:]) + "\n"
+
+
+def complete_config(path):
+    """config.yaml's text once both sections are whole (its last setting is
+    the learner's threads), else None."""
+    try:
+        with open(path) as f:
+            text = f.read()
+    except OSError:
+        return None
+    return text if "\nlearner:\n" in text and text.rstrip("\n").splitlines()[-1].startswith("  threads:") else None
+
+
+class LaunchConfigTest(unittest.TestCase):
+    def launch_config(self, preset, log_dir):
+        launch = subprocess.Popen(["roslaunch", "opac", "train.launch", "task:=inverted_pendulum",
+                                   "algorithm:=" + preset, "seed:=3", "nodelets:=false", "log_dir:=" + log_dir],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            deadline = time.monotonic() + TIMEOUT
+            text = None
+            while text is None and time.monotonic() < deadline and launch.poll() is None:
+                text = complete_config(os.path.join(log_dir, "config.yaml"))
+                if text is None:
+                    time.sleep(0.1)  # a file, not a topic: nothing to wait on but its content
+            self.assertIsNotNone(text, "train.launch (%s) wrote no config.yaml in %s" % (preset, log_dir))
+            return run_sections(text)
+        finally:
+            if launch.poll() is None:
+                launch.send_signal(signal.SIGINT)
+                try:
+                    launch.wait(timeout=TIMEOUT)
+                except subprocess.TimeoutExpired:
+                    launch.kill()
+                    launch.wait()
+
+    def check_preset(self, preset):
+        log_dir = "/tmp/opac_test_launch_config_%d_%s" % (os.getpid(), preset)
+        try:
+            launched = self.launch_config(preset, log_dir)
+            printed = subprocess.run([binary("opac_train"), "--task", "inverted_pendulum", "--preset", preset,
+                                      "--seed", "3", "--output", log_dir, "--print-config"],
+                                     stdout=subprocess.PIPE, check=True, timeout=TIMEOUT).stdout.decode()
+            self.assertEqual(launched, printed)
+            self.assertIn("  preset: %s\n" % preset, printed)
+            self.assertIn("  total_steps: 1000000\n", printed)  # InvertedPendulum's paper budget
+        finally:
+            shutil.rmtree(log_dir, ignore_errors=True)
+
+    def test_opac_mean_is_the_same_from_the_launch_file_and_opac_train(self):
+        self.check_preset("opac_mean")
+
+    def test_td3_is_the_same_from_the_launch_file_and_opac_train(self):
+        self.check_preset("td3")
+
+
+if __name__ == "__main__":
+    rospy.init_node("test_launch_config")
+    rostest.rosrun("opac", "launch_config", LaunchConfigTest)
