@@ -339,22 +339,30 @@ TEST(LearnerConfig, Td3Preset) {
   EXPECT_FALSE(c.entropy);
   EXPECT_EQ(c.policy_critics, PolicyCritics::kFirst);
   EXPECT_DOUBLE_EQ(c.exploration_noise, 0.1);
+  // The TD3 paper's network and optimizer.
+  EXPECT_EQ(c.hidden, (std::vector<int>{400, 300}));
+  EXPECT_DOUBLE_EQ(c.actor_lr, 1e-3);
+  EXPECT_DOUBLE_EQ(c.critic_lr, 1e-3);
+  EXPECT_EQ(c.batch_size, 100);
   EXPECT_NO_THROW(c.validate());
 }
 
 TEST_P(PerPreset, SharedDefaults) {
+  const bool td3 = GetParam() == "td3";  // the TD3 paper's network and optimizer (Td3Preset)
   for (int act_dim : {1, 6}) {
     const LearnerConfig c = LearnerConfig::preset_config(GetParam(), 17, act_dim);
-    EXPECT_EQ(c.hidden, (std::vector<int>{256, 256}));
+    if (!td3) {
+      EXPECT_EQ(c.hidden, (std::vector<int>{256, 256}));
+      EXPECT_DOUBLE_EQ(c.critic_lr, 3e-4);
+      EXPECT_DOUBLE_EQ(c.actor_lr, 3e-4);
+      EXPECT_EQ(c.batch_size, 256);
+    }
     EXPECT_DOUBLE_EQ(c.gamma, 0.99);
     EXPECT_DOUBLE_EQ(c.tau, 0.005);
-    EXPECT_DOUBLE_EQ(c.critic_lr, 3e-4);
-    EXPECT_DOUBLE_EQ(c.actor_lr, 3e-4);
     EXPECT_DOUBLE_EQ(c.alpha_lr, 3e-4);
     EXPECT_DOUBLE_EQ(c.adam_beta1, 0.9);
     EXPECT_DOUBLE_EQ(c.adam_beta2, 0.999);
     EXPECT_DOUBLE_EQ(c.adam_epsilon, 1e-8);
-    EXPECT_EQ(c.batch_size, 256);
     EXPECT_DOUBLE_EQ(c.target_entropy, -static_cast<double>(act_dim));
     EXPECT_DOUBLE_EQ(c.initial_log_alpha, 0.0);
   }

@@ -127,6 +127,12 @@ LearnerConfig LearnerConfig::preset_config(const std::string& name, int obs_dim,
     c.policy_delay = 2;
     c.entropy = false;
     c.policy_critics = PolicyCritics::kFirst;
+    // The TD3 paper's own network and optimizer (Fujimoto et al. 2018):
+    // 400-300 networks, Adam at 1e-3 for actor and critics, batches of 100.
+    c.hidden = {400, 300};
+    c.actor_lr = 1e-3;
+    c.critic_lr = 1e-3;
+    c.batch_size = 100;
   } else {
     throw std::invalid_argument("learner config: preset '" + name + "' is unknown (opac_mean, opac_median, sac, td3)");
   }

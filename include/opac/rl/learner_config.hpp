@@ -1,5 +1,8 @@
 // Every hyperparameter of the learner, with the paper's defaults, and the
-// four presets. The presets differ only in the fields marked "preset".
+// four presets. The presets differ in the fields marked "preset", and td3
+// also in its network and optimizer (hidden, actor_lr, critic_lr,
+// batch_size): each baseline has its own paper's settings, the defaults
+// below are the SAC paper's.
 #pragma once
 
 #include <cstdint>
