@@ -13,14 +13,14 @@ trainer:
   checkpoint_replay_buffer: true
   checkpoint_keep: 3
   replay_capacity: 1000000
-  seed: 872
-  output_dir: "results/ablations/td3_paper_network/walker2d/td3/seed872"
+  seed: 0
+  output_dir: "results/runs/walker2d/td3/seed0"
   progress_interval_s: 5
 learner:
   preset: td3
   obs_dim: 17
   act_dim: 6
-  hidden: [400, 300]
+  hidden: [256, 256]
   num_critics: 2
   target_rule: min
   actor_kind: deterministic
@@ -33,17 +33,17 @@ learner:
   exploration_noise: 0.10000000000000001
   gamma: 0.98999999999999999
   tau: 0.0050000000000000001
-  critic_lr: 0.001
-  actor_lr: 0.001
+  critic_lr: 0.00029999999999999997
+  actor_lr: 0.00029999999999999997
   alpha_lr: 0.00029999999999999997
   adam_beta1: 0.90000000000000002
   adam_beta2: 0.999
   adam_epsilon: 1e-08
-  batch_size: 100
+  batch_size: 256
   initial_log_alpha: 0
   target_entropy: -6
   log_std_min: -5
   log_std_max: 2
   precision: fp32
-  seed: 872
+  seed: 0
   threads: 1
