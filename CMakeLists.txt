@@ -140,6 +140,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_nosetests(test/test_plot_results.py)
   catkin_add_nosetests(test/test_rl_statistics.py)
   catkin_add_nosetests(test/test_run_experiments.py)
+  # The driver's SLURM sweeps on a real single-node SLURM the test starts.
+  catkin_add_nosetests(test/test_slurm_sweep.py DEPENDENCIES opac_train)
   catkin_add_nosetests(test/test_repository.py)
 
   # rostest: the nodes, each .test file starting the nodes and a gtest node.

@@ -3,7 +3,16 @@
 
 usage: run_experiments.py [--tasks T ...] [--presets P ...] [--seeds S ...]
                           [--steps N] [--jobs J] [--threads K] [--out DIR]
-                          [--trainer PATH] [--dry-run] [-- OPAC_TRAIN_OPTIONS ...]
+                          [--trainer PATH] [--dry-run] [--status]
+                          [--slurm [--parallel K] [--cpus-per-task C] [--mem M]
+                           [--time T] [--partition P] [--account A]
+                           [--signal-seconds S] [--sbatch-line OPTION ...]]
+                          [-- OPAC_TRAIN_OPTIONS ...]
+
+--status prints one line per run (state, step, last evaluation, SLURM job
+and array index) and runs nothing. --slurm submits the runs that are not
+done as one SLURM job array instead of running them here (sweep_slurm.py;
+--dry-run prints the sbatch script and submits nothing).
 
 Each run lives in <out>/<task>/<preset>/seed<seed>/ (opac_train's --output:
 config.yaml, eval.csv, episodes.csv, values.csv, checkpoint.bin, DONE) and
@@ -38,10 +47,13 @@ import argparse
 import collections
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
 import time
+
+import sweep_slurm
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_TRAINER = os.path.join(REPO_ROOT, ".ws", "devel", "lib", "opac", "opac_train")
@@ -381,6 +393,149 @@ def _raise_interrupted(signum, frame):
     raise Interrupted(signum)
 
 
+# ---------------------------------------------------------------------------
+# Status (reading only)
+# ---------------------------------------------------------------------------
+SLURM_RUNNING = {"RUNNING", "COMPLETING", "CONFIGURING", "RESIZING", "SIGNALING", "STAGE_OUT"}
+
+
+def last_csv_row(path):
+    """The last complete row of a step-first CSV as a list of strings, or None."""
+    line = last_line(path)
+    if not line or line.startswith("step"):
+        return None
+    row = line.split(",")
+    try:
+        int(float(row[0]))
+        return row
+    except (ValueError, IndexError):
+        return None
+
+
+def log_state(directory):
+    """What log.txt says of the last attempt: running (started, no end yet),
+    failed (a non-zero exit status), stopped (interrupted), ended (exit
+    status 0), or None without a log."""
+    try:
+        with open(os.path.join(directory, "log.txt"), errors="replace") as f:
+            marks = [line for line in f if line.startswith("=== ")]
+    except OSError:
+        return None
+    if not marks:
+        return None
+    last = marks[-1]
+    if re.match(r"=== \S+ \S+ (%s|%s|%s): " % (START, RESUME, EXTEND), last) or last.startswith("=== /"):
+        return "running"
+    if "interrupted" in last:
+        return "stopped"
+    if "exit status 0 " in last:
+        return "ended"
+    return "failed"
+
+
+def run_status(spec, queue, submitted):
+    """One run's status: a dict with state (queued, running, done, failed,
+    stopped, not started), step, last evaluation (step, mean) and the SLURM
+    job and array index where there is one. queue = sweep_slurm.queue_states()
+    (None: no SLURM to ask); submitted = sweep_slurm.submitted_tasks()."""
+    d = spec.dir
+    status = {"run": run_name(spec), "state": "not started", "step": None, "eval": None, "slurm": None}
+    episode = last_csv_row(os.path.join(d, "episodes.csv"))
+    if episode:
+        status["step"] = int(float(episode[0]))
+    evaluation = last_csv_row(os.path.join(d, "eval.csv"))
+    if evaluation and len(evaluation) > 1:
+        status["eval"] = (int(float(evaluation[0])), float(evaluation[1]))
+    task = sweep_slurm.run_slurm_task(d) or submitted.get(os.path.abspath(d))
+    status["slurm"] = task
+    try:
+        with open(os.path.join(d, "DONE")) as f:
+            done_steps = int(f.read().strip())
+    except (OSError, ValueError):
+        done_steps = None
+    in_queue = queue.get(task) if (task and queue is not None) else None
+    if status["eval"] and (status["step"] is None or status["eval"][0] > status["step"]):
+        status["step"] = status["eval"][0]
+    if done_steps is not None:
+        status["step"] = done_steps
+    if done_steps is not None and done_steps >= spec.steps:
+        status["state"] = "done"
+    elif done_steps is not None and not in_queue:
+        status["state"] = "done at %d of %d steps" % (done_steps, spec.steps)
+    elif in_queue:
+        status["state"] = "running" if in_queue in SLURM_RUNNING else "queued" if in_queue == "PENDING" \
+            else in_queue.lower()
+    else:
+        logged = log_state(d)
+        if task is not None and logged in (None, "running", "ended"):
+            # SLURM no longer has it and it is not done: it died (a killed node, a time limit without requeue).
+            status["state"] = "failed"
+        elif logged == "ended":
+            status["state"] = "failed"  # exited 0 short of its steps
+        elif logged:
+            status["state"] = logged
+    return status
+
+
+def format_status(status):
+    parts = [status["state"]]
+    parts.append("step %d" % status["step"] if status["step"] is not None else "no step yet")
+    if status["eval"]:
+        parts.append("last evaluation %.1f @ %d" % (status["eval"][1], status["eval"][0]))
+    if status["slurm"]:
+        parts.append("SLURM job %s array index %d" % status["slurm"])
+    return "%s: %s" % (status["run"], ", ".join(parts))
+
+
+def print_status(args, out):
+    specs = run_specs(args.out, args.tasks, args.presets, args.seeds, args.steps)
+    submitted = sweep_slurm.submitted_tasks(args.out)
+    queue = sweep_slurm.queue_states(args.squeue) if submitted or any(
+        sweep_slurm.run_slurm_task(s.dir) for s in specs) else {}
+    counts = collections.Counter()
+    for spec in specs:
+        status = run_status(spec, queue if queue is not None else {}, submitted)
+        counts[status["state"]] += 1
+        print(format_status(status), file=out)
+    print("run_experiments: %d runs under %s: %s%s" % (
+        len(specs), args.out, ", ".join("%d %s" % (n, s) for s, n in sorted(counts.items())),
+        "" if queue is not None else " (squeue could not be asked: SLURM states unknown)"), file=out)
+    return 0
+
+
+def submit_to_slurm(args, planned, out):
+    """--slurm: the array of the runs not done, as one sbatch script."""
+    todo = [p.spec for p in planned if p.action in (START, RESUME, EXTEND)]
+    errors = [p for p in planned if p.action == ERROR]
+    for p in errors:
+        print("  error   %s: %s" % (run_name(p.spec), p.reason), file=out)
+    if not todo:
+        print("run_experiments: nothing to submit: every run is done%s" % (" or in error" if errors else ""), file=out)
+        return 1 if errors else 0
+    options = {"parallel": args.parallel or len(todo), "cpus_per_task": args.cpus_per_task, "mem": args.mem,
+               "time": args.time, "partition": args.partition, "account": args.account,
+               "signal_seconds": args.signal_seconds, "sbatch_lines": args.sbatch_line, "python": sys.executable}
+    script = sweep_slurm.sbatch_script(todo, os.path.abspath(__file__), args.trainer, args.out, args.extra, options)
+    if args.dry_run:
+        print(script, end="", file=out)
+        return 0
+    if not os.access(args.trainer, os.X_OK):
+        print("run_experiments: trainer %s is not an executable (build it on the login node, or give --trainer)"
+              % args.trainer, file=sys.stderr)
+        return 2
+    try:
+        job, path = sweep_slurm.submit(script, todo, args.out, args.sbatch)
+    except RuntimeError as e:
+        print("run_experiments: %s" % e, file=sys.stderr)
+        return 1
+    print("run_experiments: submitted job %s: %d array task(s), at most %d at once (script %s); logs: each run's "
+          "log.txt, and %s/%s_<index>.out" % (job, len(todo), min(options["parallel"], len(todo)), path,
+                                             sweep_slurm.sweep_dir(os.path.abspath(args.out)), job), file=out)
+    print("run_experiments: follow it with: ./opac experiment --status (the same --tasks, --presets, --seeds, --out)",
+          file=out)
+    return 0
+
+
 def parse_args(argv):
     if "--" in argv:
         k = argv.index("--")
@@ -399,8 +554,33 @@ def parse_args(argv):
     p.add_argument("--threads", type=int, help="--threads of each run (default 1 when --jobs > 1, else 2)")
     p.add_argument("--out", default=os.path.join("results", "runs"), help="results tree (default results/runs)")
     p.add_argument("--trainer", default=DEFAULT_TRAINER, help="opac_train binary (default %(default)s)")
-    p.add_argument("--dry-run", action="store_true", help="print the plan only")
+    p.add_argument("--dry-run", action="store_true", help="print the plan only (with --slurm: the sbatch script)")
+    p.add_argument("--status", action="store_true",
+                   help="one line per run: state, step, last evaluation, SLURM job and array index; runs nothing")
+    slurm = p.add_argument_group("SLURM (--slurm: submit the runs not done as one job array; see docs/cluster.md)")
+    slurm.add_argument("--slurm", action="store_true", help="submit to SLURM instead of running here")
+    slurm.add_argument("--parallel", type=int, help="array tasks at once, the array's %%K (default: all)")
+    slurm.add_argument("--cpus-per-task", type=int, default=1,
+                       help="CPUs of each array task; its run gets as many learner threads (default 1)")
+    slurm.add_argument("--mem", default="2G", help="memory of each array task (default 2G)")
+    slurm.add_argument("--time", default="02:00:00", help="time limit of each array task (default 02:00:00)")
+    slurm.add_argument("--partition", help="partition")
+    slurm.add_argument("--account", help="account")
+    slurm.add_argument("--signal-seconds", type=int, default=sweep_slurm.SIGNAL_SECONDS,
+                       help="SIGTERM this many seconds before the time limit (default %(default)s)")
+    slurm.add_argument("--sbatch-line", action="append", default=[], metavar="OPTION",
+                       help="another #SBATCH option, e.g. --sbatch-line=--qos=low (repeatable)")
+    slurm.add_argument("--sbatch", default="sbatch", help=argparse.SUPPRESS)
+    slurm.add_argument("--squeue", default="squeue", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args.slurm and args.status:
+        p.error("--slurm submits, --status reports: give one")
+    if args.parallel is not None and args.parallel < 1:
+        p.error("--parallel must be at least 1")
+    if args.cpus_per_task < 1:
+        p.error("--cpus-per-task must be at least 1")
+    if args.signal_seconds < 1:
+        p.error("--signal-seconds must be positive")
     if args.jobs < 1:
         p.error("--jobs must be at least 1")
     if args.steps is not None and args.steps < 1:
@@ -426,10 +606,14 @@ def parse_args(argv):
 def main(argv=None, out=sys.stdout):
     args = parse_args(sys.argv[1:] if argv is None else argv)
     try:
+        if args.status:
+            return print_status(args, out)
         planned = plan_runs(args.out, args.tasks, args.presets, args.seeds, args.steps, args.trainer)
     except ValueError as e:
         print("run_experiments: %s" % e, file=sys.stderr)
         return 2
+    if args.slurm:
+        return submit_to_slurm(args, planned, out)
     actions = collections.Counter(p.action for p in planned)
     print("run_experiments: %d runs (%s) under %s, %d at once, %d thread(s) each%s" % (
         len(planned), ", ".join("%d %s" % (n, a) for a, n in sorted(actions.items())), args.out, args.jobs,

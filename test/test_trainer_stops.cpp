@@ -22,6 +22,7 @@
 #include <utility>
 #include <vector>
 
+#include "opac/rl/run_state.hpp"
 #include "opac/rl/trainer.hpp"
 #include "opac/sim/environment.hpp"
 #include "opac/sim/task_registry.hpp"
@@ -115,6 +116,61 @@ TEST(StopRequests, AStopDuringAPeriodicEvaluationAbandonsItAndTheResumedRunRunsI
   EXPECT_EQ(evals[0].step, 200);
   EXPECT_EQ(evals[1].step, 400);
   EXPECT_EQ(opac_test::read_bytes(dir.file("resumed/eval.csv")).empty(), false);
+}
+
+// A stop at the end of the episode in progress (what opac_train does on
+// SIGTERM): the checkpoint written then, with the replay buffer, resumes to
+// the same learner, buffer, evaluations and episodes as a run that never
+// stopped. A stop after the current step (mid-episode) does not: the resumed
+// run starts a new episode where the other goes on.
+TEST(StopRequests, AStopAtTheEpisodeEndResumesExactlyAndAMidEpisodeStopDoesNot) {
+  TempDir dir;
+  TrainerConfig config = small_config(11);
+  config.total_steps = 700;
+  config.checkpoint_replay_buffer = true;
+  Rig whole(config, small_learner());
+  whole->train(0);
+
+  for (const bool at_episode_end : {true, false}) {
+    SCOPED_TRACE(at_episode_end ? "at the episode end" : "after the step");
+    config.output_dir = dir.file(at_episode_end ? "end" : "step");
+    Trainer* trainer = nullptr;
+    // The request comes at step 333, inside an episode.
+    auto train = std::make_unique<WatchedTask>([&](int64_t step, StepResult& r) {
+      if (step == 333) {
+        EXPECT_FALSE(r.terminal || r.truncated) << "step 333 ends an episode: pick another";
+        if (at_episode_end) {
+          trainer->request_stop_at_episode_end();
+        } else {
+          trainer->request_stop();
+        }
+      }
+    });
+    Rig stopped(config, small_learner(), std::move(train), plain_task());
+    trainer = stopped.trainer.get();
+    const int64_t taken = stopped->train(0);
+    EXPECT_EQ(stopped->progress().stop_reason, StopReason::kStopRequested);
+    if (at_episode_end) {
+      EXPECT_GT(taken, 333);  // the episode went on to its end
+    } else {
+      EXPECT_EQ(taken, 333);
+    }
+    stopped->save_run_checkpoint();
+
+    config.output_dir = dir.file(at_episode_end ? "end_resumed" : "step_resumed");
+    Rig resumed(config, small_learner());
+    resumed->load_checkpoint(stopped->default_checkpoint_path());
+    resumed->train(0);
+    RunState a = resumed->run_state(true), b = whole->run_state(true);
+    a.wall_s = b.wall_s = 0;
+    for (auto& e : a.evaluations) e.wall_s = 0;
+    for (auto& e : b.evaluations) e.wall_s = 0;
+    if (at_episode_end) {
+      EXPECT_EQ(encode_run_state(a), encode_run_state(b));
+    } else {
+      EXPECT_NE(encode_run_state(a), encode_run_state(b));
+    }
+  }
 }
 
 // ---------------------------------------------------------------------------

@@ -141,11 +141,13 @@ int64_t Trainer::train(int64_t steps) {
   struct Done {
     std::atomic<bool>& training;
     std::atomic<bool>& stop;
+    std::atomic<bool>& stop_at_episode_end;
     ~Done() {
       training.store(false);
       stop.store(false);
+      stop_at_episode_end.store(false);
     }
-  } done{training_, stop_};
+  } done{training_, stop_, stop_at_episode_end_};
   open_logs();
   // A run resumed from a checkpoint taken before its step's evaluation
   // (a stop during it) evaluates first.
@@ -156,7 +158,7 @@ int64_t Trainer::train(int64_t steps) {
     {
       std::lock_guard<std::mutex> lock(state_mutex_);
       if (diverged_) break;  // in the evaluation a resumed run made first
-      if (stop_.load()) {
+      if (stop_.load() || (stop_at_episode_end_.load() && !episode_open_)) {
         stop_reason_ = StopReason::kStopRequested;
         break;
       }

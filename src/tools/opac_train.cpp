@@ -19,11 +19,12 @@
 // preset, learner settings, counters, evaluations and replay buffer) and
 // exits: 0, or 1 for a file that is not a whole, intact checkpoint.
 //
-// SIGINT and SIGTERM: the step in progress finishes, a final checkpoint is
-// written (with the replay buffer under --checkpoint-buffer), and it exits 0;
-// a second signal exits at once with 128 + the signal. Exit status 1: an
-// error; 2: bad arguments; 3: training diverged (the last good checkpoint is
-// kept).
+// SIGINT and SIGTERM: the training episode in progress finishes (at most the
+// task's episode limit of steps), a final checkpoint is written (with the
+// replay buffer under --checkpoint-buffer: then --resume continues exactly
+// as if the run had not stopped), and it exits 0; a second signal exits at
+// once with 128 + the signal. Exit status 1: an error; 2: bad arguments;
+// 3: training diverged (the last good checkpoint is kept).
 #include <unistd.h>
 
 #include <cstdio>
@@ -166,8 +167,9 @@ int main(int argc, char** argv) {
     opac::ProgressLine line(std::cerr, terminal);
     signals.on_stop([&](int signal) {
       std::cerr << (terminal ? "\n" : "") << "opac_train: " << opac::signal_name(signal)
-                << ": stopping after this step, then a final checkpoint (a second signal exits at once)\n";
-      trainer.request_stop();
+                << ": stopping at the end of this episode, then a final checkpoint that resumes exactly (a second "
+                   "signal exits at once)\n";
+      trainer.request_stop_at_episode_end();
     });
     trainer.set_progress_callback([&](const opac::TrainerProgress& p) { line.show(p); });
     trainer.set_evaluation_callback([&](const opac::EvaluationResult& e) { line.evaluation(e); });

@@ -124,6 +124,13 @@ class Trainer {
   // request ends one call. Safe from any thread and from a signal-waiting
   // thread (it only sets a flag).
   void request_stop() { stop_.store(true); }
+  // Asks the current train() call to return at the end of the training
+  // episode in progress (at once between episodes), so that a checkpoint
+  // written then resumes exactly: a checkpoint holds no environment state,
+  // and a run resumed from one taken mid-episode starts a new episode where
+  // the uninterrupted run would have gone on. request_stop() still stops
+  // after the current step. Safe from any thread, as request_stop().
+  void request_stop_at_episode_end() { stop_at_episode_end_.store(true); }
   bool training() const { return training_.load(); }
   bool diverged() const;
 
@@ -221,6 +228,7 @@ class Trainer {
   mutable std::mutex state_mutex_;  // everything below, between training steps
   std::mutex eval_mutex_;           // the evaluation environment
   std::atomic<bool> stop_{false};
+  std::atomic<bool> stop_at_episode_end_{false};
   std::atomic<bool> training_{false};
 
   int64_t step_ = 0;
