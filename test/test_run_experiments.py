@@ -451,6 +451,69 @@ class ExecuteTest(TempDirTest):
         self.assertEqual(rc, 2)
 
 
+class StatusTest(TempDirTest):
+    """--status from what a run folder holds (no SLURM here)."""
+
+    def status(self, queue=None, submitted=None, steps=3000):
+        spec = rx.RunSpec("hopper", "sac", 0, steps, self.run_path())
+        return rx.run_status(spec, queue or {}, submitted or {})
+
+    def write_log(self, *marks):
+        os.makedirs(self.run_path(), exist_ok=True)
+        with open(os.path.join(self.run_path(), "log.txt"), "w") as f:
+            f.write("".join(m + "\n" for m in marks))
+
+    def test_states_from_the_log_and_done(self):
+        self.assertEqual(self.status()["state"], "not started")
+        self.write_log("=== 2026-12-16 09:00:00 start: new run (3000 steps)", "=== /x/opac_train --task hopper")
+        self.assertEqual(self.status()["state"], "running")
+        self.write_log("=== 2026-12-16 09:00:00 start: new run (3000 steps)", "=== /x/opac_train", "=== interrupted")
+        self.assertEqual(self.status()["state"], "stopped")
+        self.write_log("=== 2026-12-16 09:00:00 resume: interrupted", "=== /x/opac_train", "=== exit status 1 after 3s")
+        self.assertEqual(self.status()["state"], "failed")
+        make_run(self.run_path(), done=3000, logs=True)
+        st = self.status()
+        self.assertEqual((st["state"], st["step"], st["eval"]), ("done", 3000, (1000, 1.0)))
+        self.assertEqual(self.status(steps=6000)["state"], "done at 3000 of 6000 steps")
+
+    def test_slurm_states(self):
+        self.write_log("=== 2026-12-16 09:00:00 start: new run (3000 steps)", "=== /x/opac_train")
+        submitted = {os.path.abspath(self.run_path()): ("41", 2)}
+        self.assertEqual(self.status({("41", 2): "PENDING"}, submitted)["state"], "queued")
+        self.assertEqual(self.status({("41", 2): "RUNNING"}, submitted)["state"], "running")
+        st = self.status({}, submitted)  # SLURM no longer has it, and it is not done
+        self.assertEqual((st["state"], st["slurm"]), ("failed", ("41", 2)))
+        self.assertIn("SLURM job 41 array index 2", rx.format_status(st))
+
+
+class SbatchScriptTest(TempDirTest):
+    def test_the_script_carries_every_option(self):
+        import sweep_slurm
+        runs = [rx.RunSpec("hopper", "sac", s, 3000, self.run_path(seed=s)) for s in (0, 1, 2)]
+        text = sweep_slurm.sbatch_script(runs, "/r/scripts/run_experiments.py", "/r/opac_train", self.out,
+                                         ["--set", "precision=bf16"],
+                                         {"parallel": 2, "cpus_per_task": 4, "mem": "1G", "time": "01:00:00",
+                                          "partition": "cpu", "account": "lab", "signal_seconds": 120,
+                                          "sbatch_lines": ["--qos=low"]})
+        for line in ("#SBATCH --array=0-2%2", "#SBATCH --cpus-per-task=4", "#SBATCH --mem=1G",
+                     "#SBATCH --time=01:00:00", "#SBATCH --partition=cpu", "#SBATCH --account=lab",
+                     "#SBATCH --signal=B:TERM@120", "#SBATCH --requeue", "#SBATCH --qos=low",
+                     "  'hopper sac 2 3000'", '--threads "${SLURM_CPUS_PER_TASK:-1}"', "-- --set precision=bf16"):
+            self.assertIn(line, text)
+        with self.assertRaises(ValueError):
+            sweep_slurm.sbatch_script([], "d", "t", self.out, [], {})
+
+    def test_dry_run_prints_the_script_and_submits_nothing(self):
+        out = io.StringIO()
+        with contextlib.redirect_stderr(io.StringIO()):
+            rc = rx.main(["--slurm", "--dry-run", "--tasks", "hopper", "--presets", "sac", "--seeds", "0", "1",
+                          "--steps", "3000", "--out", self.out, "--trainer", self.describer,
+                          "--sbatch", os.path.join(self.tmp, "no_sbatch")], out=out)
+        self.assertEqual(rc, 0)
+        self.assertIn("#SBATCH --array=0-1%2", out.getvalue())
+        self.assertFalse(os.path.exists(os.path.join(self.out, ".slurm")))
+
+
 class RealTrainerDescribeTest(TempDirTest):
     """The driver reads a real checkpoint through the real opac_train."""
 
