@@ -982,9 +982,11 @@ def plot_ablations(task, preset, variants, path):
 def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--runs", default=os.path.join("results", "runs"),
+    # The repository's results by default, from wherever it is run (named
+    # relative to the current folder, as the reports quote them).
+    p.add_argument("--runs", default=os.path.relpath(os.path.join(REPO_ROOT, "results", "runs")),
                    help="results tree <runs>/<task>/<preset>/seed<seed>/eval.csv (default results/runs)")
-    p.add_argument("--out", default="results",
+    p.add_argument("--out", default=os.path.relpath(os.path.join(REPO_ROOT, "results")),
                    help="folder for <task>.png, <task>_bias.png and summary.md (default results)")
     p.add_argument("--td3-curves", metavar="DIR", default=TD3_CURVES_DIR,
                    help="folder of the TD3 paper's curves, <task>.csv (default data/td3_paper_curves; "
