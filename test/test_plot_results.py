@@ -755,7 +755,8 @@ class CommittedResultsTest(unittest.TestCase):
             out = os.path.join(tmp, "results")  # written over the copies, then compared with the originals
             os.chdir(tmp)
             with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
-                rc = pr.main(["--out", out, "--headline-into", os.path.join(tmp, "README.md"),
+                rc = pr.main(["--runs", os.path.join("results", "runs"), "--out", out,
+                              "--headline-into", os.path.join(tmp, "README.md"),
                               "--td3-curves", os.path.join(tmp, "data", "td3_paper_curves")])
             self.assertEqual(rc, 0)
             tables = [f for f in files if f.startswith("results/") and f.endswith(".md") and f.count("/") == 1]
