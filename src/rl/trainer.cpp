@@ -89,9 +89,18 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
 
 Trainer::~Trainer() = default;
 
-uint64_t Trainer::train_episode_seed(int64_t k) const { return mix(config_.seed, 0x7472616eULL + 2 * static_cast<uint64_t>(k)); }
-uint64_t Trainer::eval_episode_seed(int i) const { return mix(config_.seed ^ 0x6576616cULL, static_cast<uint64_t>(i)); }
-uint64_t Trainer::value_episode_seed(int i) const { return mix(config_.seed ^ 0x76616c75ULL, static_cast<uint64_t>(i)); }
+// The episodes' seeds: the run's seed mixed with a tag of its own for each
+// stream (the ASCII of its name, so that each stream has its own): "tran"
+// (0x7472616e, training episodes, k-th at tag + 2k), "eval" (0x6576616c,
+// the i-th episode of every evaluation) and "valu" (0x76616c75, the
+// value-bias rollouts; their probes at step s start at 2^32 + s).
+constexpr uint64_t kTrainTag = 0x7472616eULL;  // "tran"
+constexpr uint64_t kEvalTag = 0x6576616cULL;   // "eval"
+constexpr uint64_t kValueTag = 0x76616c75ULL;  // "valu"
+
+uint64_t Trainer::train_episode_seed(int64_t k) const { return mix(config_.seed, kTrainTag + 2 * static_cast<uint64_t>(k)); }
+uint64_t Trainer::eval_episode_seed(int i) const { return mix(config_.seed ^ kEvalTag, static_cast<uint64_t>(i)); }
+uint64_t Trainer::value_episode_seed(int i) const { return mix(config_.seed ^ kValueTag, static_cast<uint64_t>(i)); }
 
 double Trainer::wall_seconds() const {
   return wall_offset_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - session_start_).count();
@@ -406,7 +415,7 @@ ValueRow Trainer::measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t s
   for (int i = 0; i < config_.value_episodes; ++i) seeds.push_back(value_episode_seed(i));
   // The policy's noise comes from a generator of its own, seeded by the step,
   // so the diagnostics never change the training run.
-  const Random start(mix(config_.seed ^ 0x76616c75ULL, static_cast<uint64_t>(step) + 0x100000000ULL));
+  const Random start(mix(config_.seed ^ kValueTag, static_cast<uint64_t>(step) + 0x100000000ULL));
   std::lock_guard<std::mutex> lock(eval_mutex_);
   return retry_interrupted([&] {
     Random rng = start;
