@@ -805,6 +805,105 @@ TEST_P(PerPreset, LoadStateRefusesNonFiniteValuesNamingTheNetwork) {
   }
 }
 
+// Format 1 ("OPACLRN1": no precision byte) is what the builds before commit
+// 0b159ef wrote: the builds of 30 of the 58 runs under results/runs (their
+// config.yaml name 5d43594, e8fdb57, 4e524cb, 3c5a160 or d2b8c74), whose
+// checkpoints (results/**/checkpoint.bin, kept out of git) scripts/
+// run_experiments.py resumes. It loads as fp32.
+// test/data/learner_state_v1_opac_mean.bin (3320 bytes) is the state the
+// learner of commit d2b8c74 (the last to write format 1) wrote, built from
+// `git archive d2b8c74` with this program:
+//   LearnerConfig c = LearnerConfig::preset_config("opac_mean", 3, 2);
+//   c.hidden = {4, 3}; c.batch_size = 4; c.seed = 11;
+//   Learner learner(c);
+//   Random r(5);
+//   Batch<float> b;  // obs, action, next_obs: 4 columns of r.uniform(-1, 1), column by column
+//   for (int k = 0; k < 3; ++k) {
+//     fill(b.obs, 3); fill(b.action, 2); fill(b.next_obs, 3);
+//     for (int j = 0; j < 4; ++j) { b.reward(j) = r.uniform(-1, 1); b.done(j) = j == 3; }
+//     learner.update(b);
+//   }
+//   write learner.save_state() to the file
+// It printed: updates 3, log_alpha -0x1.33ae96p-11, actor parameter 0
+// -0x1.a948cap-3, critic 1 parameter 0 0x1.48ec26p-2.
+LearnerConfig format1_fixture_config() {
+  LearnerConfig c = LearnerConfig::preset_config("opac_mean", 3, 2);
+  c.hidden = {4, 3};
+  c.batch_size = 4;
+  c.seed = 99;  // not the fixture's 11, so that the load has to replace every network
+  return c;
+}
+
+std::vector<uint8_t> format1_fixture() {
+  const std::string path = std::string(OPAC_TEST_DATA_DIR) + "/learner_state_v1_opac_mean.bin";
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) {
+    ADD_FAILURE() << "cannot open " << path;
+    return {};
+  }
+  std::vector<uint8_t> bytes;
+  uint8_t chunk[4096];
+  size_t n;
+  while ((n = std::fread(chunk, 1, sizeof(chunk), f)) > 0) bytes.insert(bytes.end(), chunk, chunk + n);
+  std::fclose(f);
+  return bytes;
+}
+
+TEST(LearnerStateFormat1, LoadsAsFp32WithEveryFieldAsWritten) {
+  const std::vector<uint8_t> v1 = format1_fixture();
+  ASSERT_EQ(v1.size(), 3320u);
+  ASSERT_EQ(std::string(v1.begin(), v1.begin() + 8), "OPACLRN1");
+  Learner learner(format1_fixture_config());
+  learner.load_state(v1);
+  EXPECT_EQ(learner.load_note(), "");
+  EXPECT_EQ(learner.num_updates(), 3);
+  EXPECT_EQ(learner.log_alpha(), -0x1.33ae96p-11f);
+  EXPECT_EQ(learner.actor_network().parameters()(0), -0x1.a948cap-3f);
+  EXPECT_EQ(learner.critics().critic(0).parameters()(0), 0x1.48ec26p-2f);
+  // Format 2 is format 1 with its own magic and the precision byte (0: fp32)
+  // after the scalar size, so saving it again gives every byte back.
+  std::vector<uint8_t> v2 = v1;
+  std::memcpy(v2.data(), "OPACLRN2", 8);
+  v2.insert(v2.begin() + 12, uint8_t{0});
+  EXPECT_EQ(learner.save_state(), v2);
+  // And it trains on from there as the same state written in format 2 does.
+  Learner again(format1_fixture_config());
+  again.load_state(v2);
+  ReplayBuffer buf = make_buffer(3, 3, 2, 50);
+  Batch<float> batch;
+  for (int k = 0; k < 3; ++k) {
+    buf.sample(4, batch);
+    learner.update(batch);
+    again.update(batch);
+  }
+  EXPECT_EQ(learner.save_state(), again.save_state());
+}
+
+TEST(LearnerStateFormat1, LoadsIntoABf16LearnerWithANote) {
+  if (!bf16::support().ok) GTEST_SKIP() << bf16::support().reason;
+  LearnerConfig config = format1_fixture_config();
+  config.precision = Precision::kBf16;
+  Learner learner(config);
+  learner.load_state(format1_fixture());
+  EXPECT_EQ(learner.num_updates(), 3);
+  EXPECT_NE(learner.load_note().find("trained in fp32 and continues in bf16"), std::string::npos) << learner.load_note();
+}
+
+TEST(LearnerStateFormat1, IsCheckedAsFormat2Is) {
+  const std::vector<uint8_t> v1 = format1_fixture();
+  ASSERT_FALSE(v1.empty());
+  Learner learner(format1_fixture_config());
+  expect_load_refused(learner, std::vector<uint8_t>(v1.begin(), v1.end() - 1), "format 1, its last byte cut off");
+  std::vector<uint8_t> trailing = v1;
+  trailing.push_back(0);
+  expect_load_refused(learner, trailing, "format 1 and a byte more", {"trailing bytes"});
+  LearnerConfig sac = LearnerConfig::preset_config("sac", 3, 2);
+  sac.hidden = {4, 3};
+  sac.batch_size = 4;
+  Learner other(sac);
+  expect_load_refused(other, v1, "format 1 of opac_mean into sac", {"opac_mean", "sac"});
+}
+
 // ---------------------------------------------------------------------------
 // (d2) Divergence: a step that meets a NaN or an infinity is not taken.
 // ---------------------------------------------------------------------------
