@@ -245,10 +245,10 @@ void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
   T q_sum = 0;
   for (int i = 0; i < used; ++i) {
     for (Eigen::Index b = 0; b < n; ++b) {
-      Eigen::Index best;
-      s.policy_q.col(b).minCoeff(&best);
-      s.d_q(b) = best == i ? -scale : T(0);
-      if (best == i) q_sum += s.policy_q(i, b);
+      Eigen::Index argmin;  // the critic with the lowest Q(s_b, a~_b)
+      s.policy_q.col(b).minCoeff(&argmin);
+      s.d_q(b) = argmin == i ? -scale : T(0);
+      if (argmin == i) q_sum += s.policy_q(i, b);
     }
     critics_.add_action_gradient(s.critics, i, s.d_q, s.d_action);
   }

@@ -23,6 +23,20 @@ uint64_t mix(uint64_t a, uint64_t b) {
   return z ^ (z >> 31);
 }
 
+// The seed tags: every stream of seeds taken from the run's seed is mixed
+// with a tag of its own, so that the streams differ. The word tags are four
+// ASCII letters read as one big-endian number.
+constexpr uint64_t kTrainerRngTag = 1;    // the trainer's generator (its uniform random actions)
+constexpr uint64_t kReplayBufferTag = 2;  // the replay buffer's sampling generator
+// "tran": training episode k is (seed, tag + 2k); the stride 2 is as the
+// first trainer had it, kept so that runs repeat.
+constexpr uint64_t kTrainEpisodeTag = 0x7472616eULL;
+constexpr uint64_t kEvalEpisodeTag = 0x6576616cULL;   // "eval": evaluation episode i (seed ^ tag, i)
+constexpr uint64_t kValueEpisodeTag = 0x76616c75ULL;  // "valu": value-diagnostic episode i (seed ^ tag, i)
+// The value diagnostics' policy noise at step n: (seed ^ "valu", n + 2^32),
+// above every value-episode index.
+constexpr uint64_t kValueNoiseOffset = 0x100000000ULL;
+
 // The learner configuration with the task's sizes and the run's seed.
 LearnerConfig fitted(LearnerConfig c, const Environment& env, const TrainerConfig& t) {
   const EnvironmentInfo& info = env.info();
@@ -83,8 +97,8 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
       eval_env_(eval_env),
       learner_(fitted(learner_config, train_env, config)),
       buffer_(std::make_shared<ReplayBuffer>(train_env.info().obs_dim, train_env.info().act_dim,
-                                             config.replay_capacity, mix(config.seed, 2))),
-      rng_(mix(config.seed, 1)) {
+                                             config.replay_capacity, mix(config.seed, kReplayBufferTag))),
+      rng_(mix(config.seed, kTrainerRngTag)) {
   if (&train_env == &eval_env) throw std::invalid_argument("Trainer: training and evaluation need two environments");
   const EnvironmentInfo& a = train_env.info();
   const EnvironmentInfo& b = eval_env.info();
@@ -104,9 +118,11 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
 
 Trainer::~Trainer() = default;
 
-uint64_t Trainer::train_episode_seed(int64_t k) const { return mix(config_.seed, 0x7472616eULL + 2 * static_cast<uint64_t>(k)); }
-uint64_t Trainer::eval_episode_seed(int i) const { return mix(config_.seed ^ 0x6576616cULL, static_cast<uint64_t>(i)); }
-uint64_t Trainer::value_episode_seed(int i) const { return mix(config_.seed ^ 0x76616c75ULL, static_cast<uint64_t>(i)); }
+uint64_t Trainer::train_episode_seed(int64_t k) const {
+  return mix(config_.seed, kTrainEpisodeTag + 2 * static_cast<uint64_t>(k));
+}
+uint64_t Trainer::eval_episode_seed(int i) const { return mix(config_.seed ^ kEvalEpisodeTag, static_cast<uint64_t>(i)); }
+uint64_t Trainer::value_episode_seed(int i) const { return mix(config_.seed ^ kValueEpisodeTag, static_cast<uint64_t>(i)); }
 
 double Trainer::wall_seconds() const {
   return wall_offset_s_ + std::chrono::duration<double>(std::chrono::steady_clock::now() - session_start_).count();
@@ -419,7 +435,7 @@ ValueRow Trainer::measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t s
   for (int i = 0; i < config_.value_episodes; ++i) seeds.push_back(value_episode_seed(i));
   // The policy's noise comes from a generator of its own, seeded by the step,
   // so the diagnostics never change the training run.
-  const Random start(mix(config_.seed ^ 0x76616c75ULL, static_cast<uint64_t>(step) + 0x100000000ULL));
+  const Random start(mix(config_.seed ^ kValueEpisodeTag, static_cast<uint64_t>(step) + kValueNoiseOffset));
   std::lock_guard<std::mutex> lock(eval_mutex_);
   return retry_interrupted([&] {
     Random rng = start;
@@ -617,7 +633,7 @@ std::string Trainer::load_checkpoint(const std::string& path) {
   const bool has_buffer = s.replay_buffer != nullptr;
   buffer_ = has_buffer ? std::move(s.replay_buffer)
                        : std::make_shared<ReplayBuffer>(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,
-                                                        mix(config_.seed, 2));
+                                                        mix(config_.seed, kReplayBufferTag));
   step_ = s.step;
   episodes_ = s.episodes;
   learning_starts_ = has_buffer ? s.learning_starts : s.step + config_.random_steps;
