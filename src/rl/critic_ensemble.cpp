@@ -162,11 +162,6 @@ void CriticEnsemble<T>::add_action_gradient(int i, const RowVectorT<T>& d_q, Mat
   add_action_gradient(own_, i, d_q, d_action);
 }
 
-template <typename T>
-void CriticEnsemble<T>::update_targets(T tau) {
-  for (int i = 0; i < size(); ++i) polyak_average(targets_[i], critics_[i], tau);
-}
-
 template void combine_target_values<float>(TargetRule, const MatrixT<float>&, RowVectorT<float>&);
 template void combine_target_values<double>(TargetRule, const MatrixT<double>&, RowVectorT<double>&);
 template class CriticEnsemble<float>;

@@ -81,9 +81,6 @@ class CriticEnsemble {
   void evaluate_for_policy(int count, const MatrixT<T>& obs, const MatrixT<T>& act, MatrixT<T>& q);
   void add_action_gradient(int i, const RowVectorT<T>& d_q, MatrixT<T>& d_action);
 
-  // Q'_i <- tau Q_i + (1 - tau) Q'_i for every i.
-  void update_targets(T tau);
-
  private:
   void fill_input(MlpTape<T>& tape, const MatrixT<T>& obs, const MatrixT<T>& act) const;
 
