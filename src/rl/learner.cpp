@@ -7,7 +7,6 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
-#include "opac/nn/update_kernels.hpp"
 #include "opac/util/blas_threads.hpp"
 #include "opac/util/finite.hpp"
 #include "opac/util/printable.hpp"
@@ -40,6 +39,53 @@ const LearnerConfig& validated(const LearnerConfig& c) {
   }
   return c;
 }
+
+// The gradient steps of the configuration's precision (bf16: float only,
+// refused before by validated()).
+template <typename T>
+std::unique_ptr<GradientSteps<T>> make_gradient_steps(const LearnerConfig& c, ForkJoin& team) {
+  if constexpr (std::is_same<T, float>::value) {
+    if (c.precision == Precision::kBf16) return make_bf16_gradient_steps(team, c.threads);
+  }
+  return make_fp32_gradient_steps<T>(c.threads);
+}
+
+// The critics and the actor as the gradient steps see them: each network,
+// the slices' gradients of it, its optimiser and its name.
+template <typename T>
+class CriticNetworks final : public SteppedNetworks<T> {
+ public:
+  CriticNetworks(CriticEnsemble<T>& critics, std::vector<Adam<T>>& optimizers,
+                 const std::vector<LearnerSlice<T>>& slices)
+      : critics_(critics), optimizers_(optimizers), slices_(slices) {}
+  int count() const override { return critics_.size(); }
+  Mlp<T>& network(int i) const override { return critics_.critic(i); }
+  const VectorT<T>& slice_gradient(int k, int i) const override { return slices_[k].critics.gradients[i]; }
+  Adam<T>& optimizer(int i) const override { return optimizers_[i]; }
+  std::string name(int i) const override { return "critic " + std::to_string(i + 1); }
+
+ private:
+  CriticEnsemble<T>& critics_;
+  std::vector<Adam<T>>& optimizers_;
+  const std::vector<LearnerSlice<T>>& slices_;
+};
+
+template <typename T>
+class ActorNetwork final : public SteppedNetworks<T> {
+ public:
+  ActorNetwork(Mlp<T>& actor, Adam<T>& optimizer, const std::vector<LearnerSlice<T>>& slices)
+      : actor_(actor), optimizer_(optimizer), slices_(slices) {}
+  int count() const override { return 1; }
+  Mlp<T>& network(int) const override { return actor_; }
+  const VectorT<T>& slice_gradient(int k, int) const override { return slices_[k].actor_gradients; }
+  Adam<T>& optimizer(int) const override { return optimizer_; }
+  std::string name(int) const override { return "actor"; }
+
+ private:
+  Mlp<T>& actor_;
+  Adam<T>& optimizer_;
+  const std::vector<LearnerSlice<T>>& slices_;
+};
 
 Eigen::Index actor_param_count(const LearnerConfig& c) {
   std::vector<int> sizes{c.obs_dim};
@@ -81,6 +127,7 @@ BasicLearner<T>::BasicLearner(const LearnerConfig& config)
   // faster, and its threaded driver allocates on every call.
   set_blas_threads(1);
   team_ = std::make_unique<ForkJoin>(config_.threads);
+  gradient_steps_ = make_gradient_steps<T>(config_, *team_);
   for (int i = 0; i < config_.threads; ++i) {
     LearnerSlice<T> s;
     s.critics = critics_.make_workspace();
@@ -265,23 +312,6 @@ void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
 }
 
 template <typename T>
-template <typename F>
-void BasicLearner<T>::for_each_network(int count, F& f) {
-  // In bf16 the products are fast enough that these serial steps (sums,
-  // Adam, Polyak, the weights' rounding) weigh; the networks are
-  // independent, so the team shares them, with the same result.
-  if (config_.precision == Precision::kBf16 && team_->size() > 1) {
-    const int members = team_->size();
-    auto share = [&f, count, members](int member) {
-      for (int i = member; i < count; i += members) f(i);
-    };
-    team_->run(share);
-  } else {
-    for (int i = 0; i < count; ++i) f(i);
-  }
-}
-
-template <typename T>
 void BasicLearner<T>::check_critic_pass() const {
   const T alpha_value = alpha();
   for (const auto& s : slices_) {
@@ -324,82 +354,8 @@ void BasicLearner<T>::check_actor_pass() const {
 }
 
 template <typename T>
-bool BasicLearner<T>::shares_gradient_steps() const {
-  return std::is_same<T, float>::value && config_.precision == Precision::kBf16;
-}
-
-template <typename T>
-template <typename Net, typename Grad, typename Opt, typename Name>
-void BasicLearner<T>::shared_gradient_steps(int count, Net net, Grad grad, Opt opt, Name name) {
-  if constexpr (std::is_same<T, float>::value) {
-    const int members = team_->size();
-    const int parts = static_cast<int>(slices_.size());
-    partial_norms_.resize(static_cast<size_t>(members) * count);
-    gradient_parts_.resize(static_cast<size_t>(members) * parts);
-    step_params_.resize(count);
-    step_grads_.resize(count);
-    for (int i = 0; i < count; ++i) {
-      step_params_[i] = net(i).parameters().data();  // also marks its bf16 copies stale
-      step_grads_[i] = net(i).gradients().data();
-    }
-    // Member `member`'s part of n parameters, in whole 16-float blocks.
-    auto part_of = [members](Eigen::Index n, int member) {
-      const Eigen::Index blocks = (n + 15) / 16;
-      const Eigen::Index begin = std::min<Eigen::Index>(n, blocks * member / members * 16);
-      const Eigen::Index end = std::min<Eigen::Index>(n, blocks * (member + 1) / members * 16);
-      return std::make_pair(begin, end);
-    };
-    auto sum = [&](int member) {
-      const T** p = gradient_parts_.data() + static_cast<size_t>(member) * parts;
-      for (int i = 0; i < count; ++i) {
-        const auto [begin, end] = part_of(net(i).gradients().size(), member);
-        for (int k = 0; k < parts; ++k) p[k] = grad(k, i).data() + begin;
-        partial_norms_[static_cast<size_t>(member) * count + i] =
-            avx512::sum_and_square_norm(step_grads_[i] + begin, p, parts, end - begin);
-      }
-    };
-    team_->run(sum);
-    for (int i = 0; i < count; ++i) {
-      T norm = 0;
-      for (int member = 0; member < members; ++member) norm += partial_norms_[static_cast<size_t>(member) * count + i];
-      if (!std::isfinite(norm)) throw DivergenceError(name(i), "its gradient is not finite");
-    }
-    for (int i = 0; i < count; ++i) opt(i).begin_step();
-    auto step = [&](int member) {
-      for (int i = 0; i < count; ++i) {
-        const auto [begin, end] = part_of(net(i).gradients().size(), member);
-        opt(i).step_range(begin, end, step_params_[i], step_grads_[i]);
-      }
-    };
-    team_->run(step);
-    auto sync = [&](int i) { net(i).sync_low_precision(); };
-    for_each_network(count, sync);
-  }
-}
-
-template <typename T>
 void BasicLearner<T>::critic_step() {
-  if (shares_gradient_steps()) {
-    shared_gradient_steps(
-        critics_.size(), [this](int i) -> Mlp<T>& { return critics_.critic(i); },
-        [this](int k, int i) -> const VectorT<T>& { return slices_[k].critics.gradients[i]; },
-        [this](int i) -> Adam<T>& { return critic_optimizers_[i]; },
-        [](int i) { return "critic " + std::to_string(i + 1); });
-    return;
-  }
-  auto step = [this](int i) {
-    VectorT<T>& g = critics_.critic(i).gradients();
-    g = slices_[0].critics.gradients[i];
-    for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].critics.gradients[i];
-    // A finite squared norm: every gradient is finite and so is Adam's
-    // second moment of it.
-    if (!std::isfinite(g.squaredNorm())) {
-      throw DivergenceError("critic " + std::to_string(i + 1), "its gradient is not finite");
-    }
-    critic_optimizers_[i].step(critics_.critic(i).parameters(), g);
-    critics_.critic(i).sync_low_precision();
-  };
-  for_each_network(critics_.size(), step);
+  gradient_steps_->step(CriticNetworks<T>(critics_, critic_optimizers_, slices_));
 }
 
 template <typename T>
@@ -411,19 +367,7 @@ void BasicLearner<T>::actor_step() {
     log_prob_.middleCols(slice.begin, slice.log_prob.cols()) = slice.log_prob;
   }
   last_mean_log_prob_ = log_prob_.mean();
-  if (shares_gradient_steps()) {
-    shared_gradient_steps(
-        1, [this](int) -> Mlp<T>& { return actor_network(); },
-        [this](int k, int) -> const VectorT<T>& { return slices_[k].actor_gradients; },
-        [this](int) -> Adam<T>& { return actor_optimizer_; }, [](int) { return std::string("actor"); });
-    return;
-  }
-  VectorT<T>& g = actor_network().gradients();
-  g = slices_[0].actor_gradients;
-  for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].actor_gradients;
-  if (!std::isfinite(g.squaredNorm())) throw DivergenceError("actor", "its gradient is not finite");
-  actor_optimizer_.step(actor_network().parameters(), g);
-  actor_network().sync_low_precision();
+  gradient_steps_->step(ActorNetwork<T>(actor_network(), actor_optimizer_, slices_));
 }
 
 template <typename T>
@@ -446,7 +390,7 @@ void BasicLearner<T>::update_target_networks() {
     polyak_average(target, i < critics_.size() ? critics_.critic(i) : actor_network(), tau);
     target.sync_low_precision();
   };
-  for_each_network(critics_.size() + (actor_target ? 1 : 0), average);
+  gradient_steps_->for_each_network(critics_.size() + (actor_target ? 1 : 0), average);
 }
 
 template <typename T>

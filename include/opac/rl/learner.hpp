@@ -42,6 +42,7 @@
 #include "opac/nn/adam.hpp"
 #include "opac/rl/actors.hpp"
 #include "opac/rl/critic_ensemble.hpp"
+#include "opac/rl/gradient_steps.hpp"
 #include "opac/rl/learner_config.hpp"
 #include "opac/rl/policy.hpp"
 #include "opac/rl/replay_buffer.hpp"
@@ -195,20 +196,6 @@ class BasicLearner {
   // have changed (nothing to do in fp32).
   void sync_low_precision();
   void set_network_precision();
-  // f(i) for every i in [0, count): on the team in bf16, in order in fp32.
-  template <typename F>
-  void for_each_network(int count, F& f);
-  // Whether the gradient steps take the fused, shared path (bf16; fp32
-  // keeps its Eigen path unchanged).
-  bool shares_gradient_steps() const;
-  // The gradient steps of `count` networks, shared by the team, each member
-  // a contiguous part of every network's parameters: the slices' gradient
-  // sum into net(i).gradients() (one fused pass, with its squared norm),
-  // the finiteness check (DivergenceError naming name(i), nothing changed),
-  // Adam (one fused pass), then the bf16 weight copies. grad(k, i) is slice
-  // k's gradient of network i. The same numbers for any team size.
-  template <typename Net, typename Grad, typename Opt, typename Name>
-  void shared_gradient_steps(int count, Net net, Grad grad, Opt opt, Name name);
   // A learner of this configuration holding the state read from `in`.
   BasicLearner<T> read_staged(ByteReader& in) const;
   // Moves `other`'s state in, keeping this learner's threads and work space.
@@ -234,10 +221,8 @@ class BasicLearner {
   // Threads and work space, shaped on the first update and reused after.
   std::unique_ptr<ForkJoin> team_;
   std::vector<LearnerSlice<T>> slices_;
-  // Work space of shared_gradient_steps (sized once, then reused).
-  std::vector<T> partial_norms_;            // [member][network]
-  std::vector<const T*> gradient_parts_;    // [member][slice]
-  std::vector<T*> step_params_, step_grads_;  // [network]
+  // The gradient steps of config.precision, on team_.
+  std::unique_ptr<GradientSteps<T>> gradient_steps_;
   LearnerSlice<T> probe_;  // the whole batch, for the public part-functions
   MatrixT<T> policy_noise_, smoothing_noise_, actor_noise_;
   RowVectorT<T> log_prob_;
