@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """PyTorch reference of our learner's update, for `./opac bench learner`.
 
-This is the update of src/rl/learner.cpp (BasicLearner::update), one preset
+This is the update of src/rl/update_rule.cpp (BasicLearner::update), one preset
 at a time, written in plain PyTorch (CPU, float32, autograd, torch.optim.Adam)
 so that the speed ratio `./opac bench learner` prints compares like with
 like: the same networks, the same batch, the same random draws, the same

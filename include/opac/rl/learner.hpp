@@ -1,13 +1,14 @@
 // The learner: OPAC (Algorithm 1 of the paper) and its two baselines, SAC and
 // TD3, as presets of one update rule (see LearnerConfig and docs/design.md).
 //
-// update() reads top to bottom like Algorithm 1:
-//   1. target action a' and log pi'(a'|s') from the target policy (with
+// update() (src/rl/update_rule.cpp) reads top to bottom like Algorithm 1,
+// numbered as in docs/algorithm.md (line 1, the batch, is the caller's):
+//   2. target action a' and log pi'(a'|s') from the target policy (with
 //      target smoothing noise where configured),
-//   2. combined target value of the target critics by the preset's rule,
-//   3. y = r + gamma (1 - d) (combined - alpha log pi'),
-//   4. one Adam step on every critic for sum_i mean (Q_i(s,a) - y)^2,
-//   5. every policy_delay-th step: the actor step, the temperature step and
+//   3. combined target value of the target critics by the preset's rule,
+//   4. y = r + gamma (1 - d) (combined - alpha log pi'),
+//   5. one Adam step on every critic for sum_i mean (Q_i(s,a) - y)^2,
+//   6. every policy_delay-th step: the actor step, the temperature step and
 //      Polyak averaging of every target network.
 //
 // Open point of the paper, settled here: the entropy term of the target is
