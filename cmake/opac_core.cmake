@@ -22,6 +22,9 @@ set(OPAC_CORE_SOURCES
   src/rl/replay_buffer.cpp
   src/rl/learner_config.cpp
   src/rl/learner.cpp
+  src/rl/update_rule.cpp
+  src/rl/gradient_steps_fp32.cpp
+  src/rl/gradient_steps_bf16.cpp
   src/rl/policy.cpp
   src/rl/trainer_config.cpp
   src/rl/evaluation.cpp
@@ -114,6 +117,7 @@ endfunction()
 function(opac_configure_core_test name)
   target_link_libraries(${name} opac_core gtest_main)
   target_include_directories(${name} PRIVATE ${OPAC_ROOT}/test)
+  target_compile_definitions(${name} PRIVATE OPAC_TEST_DATA_DIR="${OPAC_ROOT}/test/data")
   if(name MATCHES "^test_models")
     target_link_libraries(${name} mujoco::mujoco)
     target_compile_definitions(${name} PRIVATE OPAC_MODEL_DIR="${OPAC_ROOT}/models")

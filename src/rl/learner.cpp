@@ -1,3 +1,8 @@
+// The learner around its update rule: construction and initialisation, the
+// batch cut into one slice per thread (scatter), the divergence diagnostics,
+// the parts of update() on a whole batch for the tests, act(), and the
+// networks. The update rule itself (Algorithm 1) is update_rule.cpp, the
+// gradient steps gradient_steps_fp32.cpp and gradient_steps_bf16.cpp.
 #include "opac/rl/learner.hpp"
 
 #include <cmath>
@@ -7,7 +12,6 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
-#include "opac/nn/update_kernels.hpp"
 #include "opac/util/blas_threads.hpp"
 #include "opac/util/finite.hpp"
 #include "opac/util/printable.hpp"
@@ -39,6 +43,16 @@ const LearnerConfig& validated(const LearnerConfig& c) {
     bf16::require_support();
   }
   return c;
+}
+
+// The gradient steps of the configuration's precision (bf16: float only,
+// refused before by validated()).
+template <typename T>
+std::unique_ptr<GradientSteps<T>> make_gradient_steps(const LearnerConfig& c, ForkJoin& team) {
+  if constexpr (std::is_same<T, float>::value) {
+    if (c.precision == Precision::kBf16) return make_bf16_gradient_steps(team, c.threads);
+  }
+  return make_fp32_gradient_steps<T>(c.threads);
 }
 
 Eigen::Index actor_param_count(const LearnerConfig& c) {
@@ -81,6 +95,7 @@ BasicLearner<T>::BasicLearner(const LearnerConfig& config)
   // faster, and its threaded driver allocates on every call.
   set_blas_threads(1);
   team_ = std::make_unique<ForkJoin>(config_.threads);
+  gradient_steps_ = make_gradient_steps<T>(config_, *team_);
   for (int i = 0; i < config_.threads; ++i) {
     LearnerSlice<T> s;
     s.critics = critics_.make_workspace();
@@ -109,54 +124,6 @@ void BasicLearner<T>::fill_normal(MatrixT<T>& m, Eigen::Index rows, Eigen::Index
 }
 
 template <typename T>
-UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
-  const Eigen::Index n = batch.size();
-  if (n != config_.batch_size) {
-    throw std::invalid_argument("Learner::update: batch has " + std::to_string(n) + " transitions, batch_size is " +
-                                std::to_string(config_.batch_size));
-  }
-  const bool policy_step = updates_ % config_.policy_delay == 0;
-  sync_low_precision();
-  UpdateStats<T> stats;
-  stats.alpha = alpha();
-  // Every random draw of the step, in a fixed order, before the slices run.
-  if (gaussian()) fill_normal(policy_noise_, config_.act_dim, n);
-  if (config_.target_noise > 0) fill_normal(smoothing_noise_, config_.act_dim, n);
-  if (policy_step && gaussian()) fill_normal(actor_noise_, config_.act_dim, n);
-  scatter(batch);
-  const T scale = T(1) / T(n);
-
-  // Lines 1-4: y = r + gamma (1 - d) (combine_i Q'_i(s', a') - alpha log pi'(a'|s')),
-  // then the critic loss, on every slice at once, and one Adam step.
-  auto critic_pass = [this, scale](int i) {
-    slice_target(slices_[i]);
-    slice_critic_loss(slices_[i], scale);
-  };
-  team_->run(critic_pass);
-  check_critic_pass();
-  critic_step();
-  for (const auto& s : slices_) {
-    stats.critic_loss += s.critic_loss;
-    stats.mean_target += s.y.sum() * scale;
-  }
-
-  // Line 5, every policy_delay steps: actor, temperature, target networks.
-  if (policy_step) {
-    auto actor_pass = [this, scale](int i) { slice_actor_loss(slices_[i], scale); };
-    team_->run(actor_pass);
-    check_actor_pass();
-    actor_step();
-    if (config_.entropy) temperature_step();
-    update_target_networks();
-    stats.policy_updated = true;
-  }
-  stats.actor_loss = last_actor_loss_;
-  stats.mean_log_prob = last_mean_log_prob_;
-  ++updates_;
-  return stats;
-}
-
-template <typename T>
 void BasicLearner<T>::scatter(const Batch<T>& batch) {
   const Eigen::Index n = batch.size();
   const Eigen::Index parts = static_cast<Eigen::Index>(slices_.size());
@@ -175,109 +142,6 @@ void BasicLearner<T>::scatter(const Batch<T>& batch) {
       if (updates_ % config_.policy_delay == 0) s.policy_sample.noise = actor_noise_.middleCols(begin, cols);
     }
     if (config_.target_noise > 0) s.smoothing_noise = smoothing_noise_.middleCols(begin, cols);
-  }
-}
-
-template <typename T>
-void BasicLearner<T>::slice_target(LearnerSlice<T>& s) const {
-  const Eigen::Index n = s.batch.size();
-  // a' and log pi'(a'|s') from the target policy, or from pi without one.
-  if (gaussian()) {
-    const GaussianActor<T>& policy = config_.actor_target ? *gaussian_target_ : *gaussian_;
-    s.target_sample.tape.input() = s.batch.next_obs;
-    policy.sample(s.target_sample);
-    s.target_action = s.target_sample.action;
-    s.target_log_prob = s.target_sample.log_prob;
-  } else {
-    const DeterministicActor<T>& policy = config_.actor_target ? *deterministic_target_ : *deterministic_;
-    s.target_tape.input() = s.batch.next_obs;
-    policy.forward(s.target_tape, s.target_action);
-    ensure_shape(s.target_log_prob, 1, n);
-    s.target_log_prob.setZero();
-  }
-  // Target policy smoothing: a' = clip(a' + clip(sigma eps, -c, c), -1, 1).
-  if (config_.target_noise > 0) {
-    const T sigma = static_cast<T>(config_.target_noise);
-    const T c = static_cast<T>(config_.target_noise_clip);
-    s.target_action = (s.target_action.array() + (sigma * s.smoothing_noise.array()).cwiseMax(-c).cwiseMin(c))
-                          .cwiseMax(T(-1))
-                          .cwiseMin(T(1))
-                          .matrix();
-  }
-  critics_.evaluate_targets(s.critics, s.batch.next_obs, s.target_action, s.target_q);
-  combine_target_values(config_.target_rule, s.target_q, s.combined);
-  const T gamma = static_cast<T>(config_.gamma);
-  ensure_shape(s.y, 1, n);
-  s.y = s.batch.reward.array() +
-        gamma * (T(1) - s.batch.done.array()) * (s.combined.array() - alpha() * s.target_log_prob.array());
-}
-
-template <typename T>
-void BasicLearner<T>::slice_critic_loss(LearnerSlice<T>& s, T scale) const {
-  s.critic_loss = critics_.loss_and_gradients(s.critics, s.batch.obs, s.batch.action, s.y, scale);
-}
-
-template <typename T>
-void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
-  const Eigen::Index n = s.batch.size();
-  const MatrixT<T>& obs = s.batch.obs;
-  const T alpha_value = alpha();
-  // a~ = pi(s) (reparameterised sample, or mu(s)) and the critics' Q of it.
-  if (gaussian()) {
-    s.policy_sample.tape.input() = obs;
-    gaussian_->sample(s.policy_sample);
-    s.policy_action = s.policy_sample.action;
-    s.log_prob = s.policy_sample.log_prob;
-  } else {
-    s.policy_tape.input() = obs;
-    deterministic_->forward(s.policy_tape, s.policy_action);
-    ensure_shape(s.log_prob, 1, n);
-    s.log_prob.setZero();
-  }
-  const int used = policy_critic_count();
-  critics_.evaluate_for_policy(s.critics, used, obs, s.policy_action, s.policy_q);
-
-  // loss = mean_b(alpha log pi(a~_b|s_b) - Q(s_b, a~_b)) with Q = Q_1 or
-  // min_i Q_i; dL/dQ goes to the critic that gives the minimum.
-  ensure_shape(s.d_action, config_.act_dim, n);
-  ensure_shape(s.d_q, 1, n);
-  s.d_action.setZero();
-  T q_sum = 0;
-  for (int i = 0; i < used; ++i) {
-    for (Eigen::Index b = 0; b < n; ++b) {
-      Eigen::Index best;
-      s.policy_q.col(b).minCoeff(&best);
-      s.d_q(b) = best == i ? -scale : T(0);
-      if (best == i) q_sum += s.policy_q(i, b);
-    }
-    critics_.add_action_gradient(s.critics, i, s.d_q, s.d_action);
-  }
-  s.actor_loss = scale * (alpha_value * s.log_prob.sum() - q_sum);
-
-  if (gaussian()) {
-    ensure_shape(s.d_log_prob, 1, n);
-    s.d_log_prob.setConstant(alpha_value * scale);
-    gaussian_->backward_into(s.policy_sample, s.d_action, s.d_log_prob, s.actor_gradients, /*accumulate=*/false);
-  } else {
-    deterministic_->backward_into(s.policy_tape, s.policy_action, s.d_action, s.d_output, s.actor_gradients,
-                                  /*accumulate=*/false);
-  }
-}
-
-template <typename T>
-template <typename F>
-void BasicLearner<T>::for_each_network(int count, F& f) {
-  // In bf16 the products are fast enough that these serial steps (sums,
-  // Adam, Polyak, the weights' rounding) weigh; the networks are
-  // independent, so the team shares them, with the same result.
-  if (config_.precision == Precision::kBf16 && team_->size() > 1) {
-    const int members = team_->size();
-    auto share = [&f, count, members](int member) {
-      for (int i = member; i < count; i += members) f(i);
-    };
-    team_->run(share);
-  } else {
-    for (int i = 0; i < count; ++i) f(i);
   }
 }
 
@@ -321,132 +185,6 @@ void BasicLearner<T>::check_actor_pass() const {
     }
     throw DivergenceError("actor", "its loss is " + non_finite_name(s.actor_loss));
   }
-}
-
-template <typename T>
-bool BasicLearner<T>::shares_gradient_steps() const {
-  return std::is_same<T, float>::value && config_.precision == Precision::kBf16;
-}
-
-template <typename T>
-template <typename Net, typename Grad, typename Opt, typename Name>
-void BasicLearner<T>::shared_gradient_steps(int count, Net net, Grad grad, Opt opt, Name name) {
-  if constexpr (std::is_same<T, float>::value) {
-    const int members = team_->size();
-    const int parts = static_cast<int>(slices_.size());
-    partial_norms_.resize(static_cast<size_t>(members) * count);
-    gradient_parts_.resize(static_cast<size_t>(members) * parts);
-    step_params_.resize(count);
-    step_grads_.resize(count);
-    for (int i = 0; i < count; ++i) {
-      step_params_[i] = net(i).parameters().data();  // also marks its bf16 copies stale
-      step_grads_[i] = net(i).gradients().data();
-    }
-    // Member `member`'s part of n parameters, in whole 16-float blocks.
-    auto part_of = [members](Eigen::Index n, int member) {
-      const Eigen::Index blocks = (n + 15) / 16;
-      const Eigen::Index begin = std::min<Eigen::Index>(n, blocks * member / members * 16);
-      const Eigen::Index end = std::min<Eigen::Index>(n, blocks * (member + 1) / members * 16);
-      return std::make_pair(begin, end);
-    };
-    auto sum = [&](int member) {
-      const T** p = gradient_parts_.data() + static_cast<size_t>(member) * parts;
-      for (int i = 0; i < count; ++i) {
-        const auto [begin, end] = part_of(net(i).gradients().size(), member);
-        for (int k = 0; k < parts; ++k) p[k] = grad(k, i).data() + begin;
-        partial_norms_[static_cast<size_t>(member) * count + i] =
-            avx512::sum_and_square_norm(step_grads_[i] + begin, p, parts, end - begin);
-      }
-    };
-    team_->run(sum);
-    for (int i = 0; i < count; ++i) {
-      T norm = 0;
-      for (int member = 0; member < members; ++member) norm += partial_norms_[static_cast<size_t>(member) * count + i];
-      if (!std::isfinite(norm)) throw DivergenceError(name(i), "its gradient is not finite");
-    }
-    for (int i = 0; i < count; ++i) opt(i).begin_step();
-    auto step = [&](int member) {
-      for (int i = 0; i < count; ++i) {
-        const auto [begin, end] = part_of(net(i).gradients().size(), member);
-        opt(i).step_range(begin, end, step_params_[i], step_grads_[i]);
-      }
-    };
-    team_->run(step);
-    auto sync = [&](int i) { net(i).sync_low_precision(); };
-    for_each_network(count, sync);
-  }
-}
-
-template <typename T>
-void BasicLearner<T>::critic_step() {
-  if (shares_gradient_steps()) {
-    shared_gradient_steps(
-        critics_.size(), [this](int i) -> Mlp<T>& { return critics_.critic(i); },
-        [this](int k, int i) -> const VectorT<T>& { return slices_[k].critics.gradients[i]; },
-        [this](int i) -> Adam<T>& { return critic_optimizers_[i]; },
-        [](int i) { return "critic " + std::to_string(i + 1); });
-    return;
-  }
-  auto step = [this](int i) {
-    VectorT<T>& g = critics_.critic(i).gradients();
-    g = slices_[0].critics.gradients[i];
-    for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].critics.gradients[i];
-    // A finite squared norm: every gradient is finite and so is Adam's
-    // second moment of it.
-    if (!std::isfinite(g.squaredNorm())) {
-      throw DivergenceError("critic " + std::to_string(i + 1), "its gradient is not finite");
-    }
-    critic_optimizers_[i].step(critics_.critic(i).parameters(), g);
-    critics_.critic(i).sync_low_precision();
-  };
-  for_each_network(critics_.size(), step);
-}
-
-template <typename T>
-void BasicLearner<T>::actor_step() {
-  last_actor_loss_ = 0;
-  ensure_shape(log_prob_, 1, config_.batch_size);
-  for (const auto& slice : slices_) {
-    last_actor_loss_ += slice.actor_loss;
-    log_prob_.middleCols(slice.begin, slice.log_prob.cols()) = slice.log_prob;
-  }
-  last_mean_log_prob_ = log_prob_.mean();
-  if (shares_gradient_steps()) {
-    shared_gradient_steps(
-        1, [this](int) -> Mlp<T>& { return actor_network(); },
-        [this](int k, int) -> const VectorT<T>& { return slices_[k].actor_gradients; },
-        [this](int) -> Adam<T>& { return actor_optimizer_; }, [](int) { return std::string("actor"); });
-    return;
-  }
-  VectorT<T>& g = actor_network().gradients();
-  g = slices_[0].actor_gradients;
-  for (size_t k = 1; k < slices_.size(); ++k) g += slices_[k].actor_gradients;
-  if (!std::isfinite(g.squaredNorm())) throw DivergenceError("actor", "its gradient is not finite");
-  actor_optimizer_.step(actor_network().parameters(), g);
-  actor_network().sync_low_precision();
-}
-
-template <typename T>
-void BasicLearner<T>::temperature_step() {
-  temperature_loss_and_gradient(log_prob_, &d_log_alpha_(0));
-  if (!std::isfinite(d_log_alpha_(0))) throw DivergenceError("log_alpha", "its gradient is not finite");
-  alpha_optimizer_.step(log_alpha_, d_log_alpha_);
-  if (!std::isfinite(alpha())) {
-    throw DivergenceError("log_alpha", "it reached " + std::to_string(log_alpha_(0)) + ", a temperature of " +
-                                           non_finite_name(alpha()));
-  }
-}
-
-template <typename T>
-void BasicLearner<T>::update_target_networks() {
-  const T tau = static_cast<T>(config_.tau);
-  Mlp<T>* actor_target = actor_target_network();
-  auto average = [this, tau, actor_target](int i) {
-    Mlp<T>& target = i < critics_.size() ? critics_.target(i) : *actor_target;
-    polyak_average(target, i < critics_.size() ? critics_.critic(i) : actor_network(), tau);
-    target.sync_low_precision();
-  };
-  for_each_network(critics_.size() + (actor_target ? 1 : 0), average);
 }
 
 template <typename T>
@@ -500,13 +238,6 @@ T BasicLearner<T>::actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT
   actor_network().gradients() = probe_.actor_gradients;
   log_prob_ = probe_.log_prob;
   return probe_.actor_loss;
-}
-
-template <typename T>
-T BasicLearner<T>::temperature_loss_and_gradient(const RowVectorT<T>& log_prob, T* d_log_alpha) const {
-  const T mean_term = log_prob.mean() + static_cast<T>(config_.target_entropy);
-  if (d_log_alpha != nullptr) *d_log_alpha = -mean_term;
-  return -log_alpha_(0) * mean_term;
 }
 
 template <typename T>
