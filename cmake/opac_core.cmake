@@ -23,6 +23,7 @@ set(OPAC_CORE_SOURCES
   src/rl/learner_config.cpp
   src/rl/learner.cpp
   src/rl/update_rule.cpp
+  src/rl/learner_state.cpp
   src/rl/gradient_steps_fp32.cpp
   src/rl/gradient_steps_bf16.cpp
   src/rl/policy.cpp

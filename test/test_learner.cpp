@@ -660,6 +660,32 @@ TEST_P(PerPreset, SaveLoadWithinALargerStream) {
   EXPECT_EQ(b.save_state(), a.save_state());
 }
 
+// load_state in its two halves: read_state changes nothing, adopt_state of
+// what it read is load_state; a state of other shapes is not adopted.
+TEST_P(PerPreset, ReadStateThenAdoptStateIsLoadState) {
+  const LearnerConfig config = small_config(GetParam(), 5);
+  Learner source(config);
+  ReplayBuffer buf = make_buffer(8);
+  train(source, buf, 7);
+  const std::vector<uint8_t> bytes = source.save_state();
+  LearnerConfig other_seed = config;
+  other_seed.seed = 6;
+  Learner a(other_seed), b(other_seed);
+  const std::vector<uint8_t> before = a.save_state();
+  LearnerState<float> state = a.read_state(bytes);
+  EXPECT_EQ(a.save_state(), before);
+  a.adopt_state(std::move(state));
+  b.load_state(bytes);
+  EXPECT_EQ(a.save_state(), bytes);
+  EXPECT_EQ(b.save_state(), bytes);
+
+  LearnerConfig wider = config;
+  wider.hidden = {32, 33};
+  Learner c(wider);
+  EXPECT_THROW(a.adopt_state(c.read_state(c.save_state())), std::invalid_argument);
+  EXPECT_EQ(a.save_state(), bytes);
+}
+
 TEST_P(PerPreset, SaveStateIsAFunctionOfTheState) {
   Learner a(small_config(GetParam()));
   EXPECT_EQ(a.save_state(), a.save_state());

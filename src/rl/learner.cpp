@@ -2,7 +2,8 @@
 // batch cut into one slice per thread (scatter), the divergence diagnostics,
 // the parts of update() on a whole batch for the tests, act(), and the
 // networks. The update rule itself (Algorithm 1) is update_rule.cpp, the
-// gradient steps gradient_steps_fp32.cpp and gradient_steps_bf16.cpp.
+// gradient steps gradient_steps_fp32.cpp and gradient_steps_bf16.cpp, the
+// state's bytes learner_state.cpp.
 #include "opac/rl/learner.hpp"
 
 #include <cmath>
@@ -10,28 +11,12 @@
 #include <stdexcept>
 #include <type_traits>
 
-#include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
 #include "opac/util/blas_threads.hpp"
 #include "opac/util/finite.hpp"
-#include "opac/util/printable.hpp"
 
 namespace opac {
 namespace {
-
-// Format 2 records the precision after the scalar size; format 1 (before
-// precision existed) is read as fp32.
-constexpr char kMagic[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '2'};
-constexpr char kMagicV1[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '1'};
-
-AdamConfig adam_config(const LearnerConfig& c, double lr) {
-  AdamConfig a;
-  a.learning_rate = lr;
-  a.beta1 = c.adam_beta1;
-  a.beta2 = c.adam_beta2;
-  a.epsilon = c.adam_epsilon;
-  return a;
-}
 
 template <typename T>
 const LearnerConfig& validated(const LearnerConfig& c) {
@@ -107,8 +92,23 @@ BasicLearner<T>::BasicLearner(const LearnerConfig& config)
 }
 
 template <typename T>
+AdamConfig BasicLearner<T>::adam_config(const LearnerConfig& c, double learning_rate) {
+  AdamConfig a;
+  a.learning_rate = learning_rate;
+  a.beta1 = c.adam_beta1;
+  a.beta2 = c.adam_beta2;
+  a.epsilon = c.adam_epsilon;
+  return a;
+}
+
+template <typename T>
 T BasicLearner<T>::alpha() const {
-  return config_.entropy ? std::exp(log_alpha_(0)) : T(0);
+  return alpha_of(log_alpha_(0));
+}
+
+template <typename T>
+T BasicLearner<T>::alpha_of(T log_alpha) const {
+  return config_.entropy ? std::exp(log_alpha) : T(0);
 }
 
 template <typename T>
@@ -333,150 +333,6 @@ std::string BasicLearner<T>::non_finite_part() const {
     return "log_alpha";
   }
   return "";
-}
-
-template <typename T>
-void BasicLearner<T>::save(ByteWriter& out) const {
-  out.put_bytes(kMagic, sizeof(kMagic));
-  out.put<uint32_t>(sizeof(T));
-  out.put<uint8_t>(static_cast<uint8_t>(config_.precision));
-  out.put_string(config_.preset);
-  out.put<int32_t>(config_.obs_dim);
-  out.put<int32_t>(config_.act_dim);
-  out.put_array(config_.hidden.data(), config_.hidden.size());
-  out.put<int32_t>(config_.num_critics);
-  out.put<uint8_t>(static_cast<uint8_t>(config_.actor_kind));
-  out.put<uint8_t>(config_.actor_target ? 1 : 0);
-  for (const Mlp<T>* net : networks()) net->save(out);
-  for (const auto& opt : critic_optimizers_) opt.save(out);
-  actor_optimizer_.save(out);
-  out.put(log_alpha_(0));
-  alpha_optimizer_.save(out);
-  out.put(updates_);
-  out.put(last_actor_loss_);
-  out.put(last_mean_log_prob_);
-  rng_.save(out);
-}
-
-template <typename T>
-BasicLearner<T> BasicLearner<T>::read_staged(ByteReader& in) const {
-  char magic[sizeof(kMagic)];
-  in.get_bytes(magic, sizeof(magic));
-  const bool v2 = std::memcmp(magic, kMagic, sizeof(kMagic)) == 0;
-  if (!v2 && std::memcmp(magic, kMagicV1, sizeof(kMagicV1)) != 0) {
-    throw std::runtime_error("not a learner state (bad magic)");
-  }
-  const auto scalar = in.get<uint32_t>();
-  if (scalar != sizeof(T)) throw std::runtime_error("learner state was saved with another scalar type");
-  Precision saved_precision = Precision::kFp32;
-  if (v2) {
-    const auto p = in.get<uint8_t>();
-    if (p > static_cast<uint8_t>(Precision::kBf16)) {
-      throw std::runtime_error("learner state has an unknown precision code " + std::to_string(p));
-    }
-    saved_precision = static_cast<Precision>(p);
-  }
-  const std::string preset = in.get_string(256);
-  if (preset != config_.preset) {
-    throw std::runtime_error("learner state is of preset " + printable(preset) + ", this learner is " + config_.preset);
-  }
-  const auto obs_dim = in.get<int32_t>();
-  const auto act_dim = in.get<int32_t>();
-  if (obs_dim != config_.obs_dim || act_dim != config_.act_dim) {
-    throw std::runtime_error("learner state has obs_dim " + std::to_string(obs_dim) + " and act_dim " +
-                             std::to_string(act_dim) + ", this learner " + std::to_string(config_.obs_dim) + " and " +
-                             std::to_string(config_.act_dim));
-  }
-  const uint64_t layers = in.get<uint64_t>();
-  if (layers != config_.hidden.size()) {
-    throw std::runtime_error("learner state has " + std::to_string(layers) + " hidden layers, this learner " +
-                             std::to_string(config_.hidden.size()));
-  }
-  std::vector<int> hidden(layers);
-  in.get_bytes(hidden.data(), sizeof(int) * layers);
-  if (hidden != config_.hidden) throw std::runtime_error("learner state has other hidden layer sizes");
-  const auto num_critics = in.get<int32_t>();
-  const auto actor_kind = in.get<uint8_t>();
-  const auto actor_target = in.get<uint8_t>();
-  if (num_critics != config_.num_critics || actor_kind != static_cast<uint8_t>(config_.actor_kind) ||
-      actor_target != (config_.actor_target ? 1 : 0)) {
-    throw std::runtime_error("learner state has another critic count or actor layout");
-  }
-
-  // Everything is read into a fresh single-threaded learner, so that a
-  // failure changes nothing here.
-  LearnerConfig staged_config = config_;
-  staged_config.threads = 1;
-  BasicLearner<T> staged(staged_config);
-  const std::vector<std::string> names = network_names();
-  std::vector<Mlp<T>*> nets;
-  for (int i = 0; i < staged.critics_.size(); ++i) nets.push_back(&staged.critics_.critic(i));
-  for (int i = 0; i < staged.critics_.size(); ++i) nets.push_back(&staged.critics_.target(i));
-  nets.push_back(&staged.actor_network());
-  if (Mlp<T>* t = staged.actor_target_network()) nets.push_back(t);
-  for (size_t k = 0; k < nets.size(); ++k) nets[k]->load(in, names[k]);
-  for (size_t i = 0; i < staged.critic_optimizers_.size(); ++i) staged.critic_optimizers_[i].load(in, names[i]);
-  staged.actor_optimizer_.load(in, "actor");
-  staged.log_alpha_(0) = in.get<T>();
-  staged.alpha_optimizer_.load(in, "log_alpha");
-  staged.updates_ = in.get<int64_t>();
-  staged.last_actor_loss_ = in.get<T>();
-  staged.last_mean_log_prob_ = in.get<T>();
-  staged.rng_.load(in);
-  if (staged.updates_ < 0) throw std::runtime_error("learner state has a negative update count");
-  if (!std::isfinite(staged.log_alpha_(0)) || !std::isfinite(staged.alpha())) {
-    throw std::runtime_error("learner state has a log_alpha whose temperature is not finite");
-  }
-  if (!std::isfinite(staged.last_actor_loss_) || !std::isfinite(staged.last_mean_log_prob_)) {
-    throw std::runtime_error("learner state has a non-finite last actor loss or log-probability");
-  }
-  staged.load_note_.clear();
-  if (saved_precision != config_.precision) {
-    staged.load_note_ = "the learner state was trained in " + to_string(saved_precision) + " and continues in " +
-                        to_string(config_.precision) +
-                        " (its float weights, Adam moments and counters load as they are; only the rounding of "
-                        "the products changes)";
-  }
-  staged.sync_low_precision();
-  return staged;
-}
-
-template <typename T>
-void BasicLearner<T>::adopt_state(BasicLearner<T>&& other) {
-  rng_ = other.rng_;
-  critics_ = std::move(other.critics_);
-  gaussian_ = std::move(other.gaussian_);
-  gaussian_target_ = std::move(other.gaussian_target_);
-  deterministic_ = std::move(other.deterministic_);
-  deterministic_target_ = std::move(other.deterministic_target_);
-  critic_optimizers_ = std::move(other.critic_optimizers_);
-  actor_optimizer_ = std::move(other.actor_optimizer_);
-  log_alpha_ = other.log_alpha_;
-  alpha_optimizer_ = std::move(other.alpha_optimizer_);
-  updates_ = other.updates_;
-  last_actor_loss_ = other.last_actor_loss_;
-  last_mean_log_prob_ = other.last_mean_log_prob_;
-  load_note_ = std::move(other.load_note_);
-}
-
-template <typename T>
-void BasicLearner<T>::load(ByteReader& in) {
-  adopt_state(read_staged(in));
-}
-
-template <typename T>
-std::vector<uint8_t> BasicLearner<T>::save_state() const {
-  ByteWriter out;
-  save(out);
-  return out.take();
-}
-
-template <typename T>
-void BasicLearner<T>::load_state(const std::vector<uint8_t>& bytes) {
-  ByteReader in(bytes);
-  BasicLearner<T> staged = read_staged(in);
-  if (in.remaining() != 0) throw std::runtime_error("learner state has trailing bytes");
-  adopt_state(std::move(staged));
 }
 
 template class BasicLearner<float>;

@@ -608,6 +608,7 @@ CheckpointChoice Trainer::load_latest_checkpoint(const std::string& path) {
 std::string Trainer::load_checkpoint(const std::string& path) {
   if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
   RunState s;
+  LearnerState<float> learner_state;
   try {
     s = decode_run_state(read_checkpoint_file(path), buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity);
     if (s.task != config_.task) {
@@ -617,11 +618,8 @@ std::string Trainer::load_checkpoint(const std::string& path) {
       throw std::runtime_error("it is for preset " + printable(s.preset) + ", this trainer runs preset " +
                                learner_.config().preset);
     }
-    // Validate on a scratch learner before touching ours.
-    LearnerConfig scratch_config = learner_.config();
-    scratch_config.threads = 1;
-    Learner scratch(scratch_config);
-    scratch.load_state(s.learner);
+    // Read and check the learner's state before touching anything.
+    learner_state = learner_.read_state(s.learner);
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot load checkpoint '" + path + "': " + e.what());
   }
@@ -629,7 +627,7 @@ std::string Trainer::load_checkpoint(const std::string& path) {
   // Everything checked: commit.
   std::lock_guard<std::mutex> lock(state_mutex_);
   if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
-  learner_.load_state(s.learner);
+  learner_.adopt_state(std::move(learner_state));
   const bool has_buffer = s.replay_buffer != nullptr;
   buffer_ = has_buffer ? std::move(s.replay_buffer)
                        : std::make_shared<ReplayBuffer>(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,

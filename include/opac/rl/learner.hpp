@@ -45,6 +45,7 @@
 #include "opac/rl/critic_ensemble.hpp"
 #include "opac/rl/gradient_steps.hpp"
 #include "opac/rl/learner_config.hpp"
+#include "opac/rl/learner_state.hpp"
 #include "opac/rl/policy.hpp"
 #include "opac/rl/replay_buffer.hpp"
 #include "opac/util/fork_join.hpp"
@@ -160,12 +161,19 @@ class BasicLearner {
   std::string non_finite_part() const;
 
   // The whole learner state (networks, optimiser moments and step counts,
-  // log-alpha, update counter, generator) as bytes, and back. load_state
-  // refuses, changing nothing, data of another preset or network size.
+  // log-alpha, update counter, generator) as bytes, and back
+  // (learner_state.hpp has the format). load_state refuses, changing
+  // nothing, data of another preset or network size.
   std::vector<uint8_t> save_state() const;
   void load_state(const std::vector<uint8_t>& bytes);
   void save(ByteWriter& out) const;
   void load(ByteReader& in);
+  // load_state in two halves: read_state reads and checks the state as
+  // load_state does, changing nothing (of this learner it reads only the
+  // configuration and the networks' layer sizes, which never change);
+  // adopt_state applies what read_state gave, and does not fail on it.
+  LearnerState<T> read_state(const std::vector<uint8_t>& bytes) const;
+  void adopt_state(LearnerState<T>&& state);
   // After a load: empty, or a sentence for people when the state was saved
   // in another precision than this learner runs (the load still happened).
   const std::string& load_note() const { return load_note_; }
@@ -197,10 +205,12 @@ class BasicLearner {
   // have changed (nothing to do in fp32).
   void sync_low_precision();
   void set_network_precision();
-  // A learner of this configuration holding the state read from `in`.
-  BasicLearner<T> read_staged(ByteReader& in) const;
-  // Moves `other`'s state in, keeping this learner's threads and work space.
-  void adopt_state(BasicLearner<T>&& other);
+  // read_state from a stream that may go on after the state (as load()).
+  LearnerState<T> read_state(ByteReader& in) const;
+  // The temperature of a log_alpha: exp(log_alpha), 0 without entropy.
+  T alpha_of(T log_alpha) const;
+  // Adam's settings for a network of this configuration.
+  static AdamConfig adam_config(const LearnerConfig& c, double learning_rate);
 
   LearnerConfig config_;
   Random rng_;
