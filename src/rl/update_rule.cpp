@@ -15,7 +15,8 @@
 //      of every critic;
 //   6. every policy_delay-th step:
 //      the actor loss mean_b (alpha log pi(a~_b|s_b) - Q(s_b, a~_b)),
-//        a~ ~ pi(.|s) reparameterised (TD3: mu(s)), Q = Q_1 or min_k Q_k,
+//        a~ ~ pi(.|s) reparameterised (TD3: mu(s), and alpha = 0 without
+//        the entropy term), Q = Q_1 (OPAC, TD3) or min_k Q_k (SAC),
 //        one Adam step of the actor;
 //      the temperature loss -log_alpha mean_b (log pi(a~_b|s_b) + target_entropy),
 //        one Adam step of log_alpha (OPAC, SAC);
