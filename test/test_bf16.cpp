@@ -220,7 +220,7 @@ TEST_P(Bf16Update, GradientsAgreeWithFp32) {
   Learner f(walker_config(GetParam(), Precision::kFp32)), b(walker_config(GetParam(), Precision::kBf16));
   ReplayBuffer buf = make_buffer(17, 6, 2000, 5);
   Batch<float> batch;
-  buf.sample(256, batch);
+  buf.sample(f.config().batch_size, batch);  // the preset's (td3: the TD3 paper's 100)
   const UpdateStats<float> sf = f.update(batch);
   const UpdateStats<float> sb = b.update(batch);
   ASSERT_TRUE(sb.policy_updated);
