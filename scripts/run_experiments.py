@@ -365,14 +365,22 @@ def execute(planned_runs, trainer, jobs, threads, extra, out=sys.stdout, poll_s=
                     failed.append((p, why))
                     say(i, "FAILED", "%s: %s after %s: %s" % (run_name(p.spec), why, fmt_seconds(time.time() - t0),
                                                              detail))
-    except KeyboardInterrupt:
-        for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+    except KeyboardInterrupt as e:
+        for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGUSR1):
             signal.signal(signum, signal.SIG_IGN)  # no second interruption of the clean-up
-        for proc, (i, p, log, t0) in running.items():
-            proc.terminate()
+        # Each run gets exactly one SIGTERM. In a SLURM array task, SLURM's own
+        # SIGTERM (a requeue, a preemption, scancel) reaches the runs as it
+        # reaches the driver: a second one from here would stop them at once,
+        # without their final checkpoint. Its time-limit warning (SIGUSR1,
+        # --signal=B:USR1@...) reaches the driver alone, which passes it on.
+        slurm_signalled_runs = (isinstance(e, Interrupted) and e.signum == signal.SIGTERM
+                                and os.environ.get(SLURM_SIGNALS_RUNS) == "1")
+        if not slurm_signalled_runs:
+            for proc in running:
+                proc.terminate()
         for proc, (i, p, log, t0) in running.items():
             try:
-                proc.wait(timeout=30)
+                proc.wait(timeout=STOP_TIMEOUT_S)
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
@@ -381,6 +389,14 @@ def execute(planned_runs, trainer, jobs, threads, extra, out=sys.stdout, poll_s=
             say(i, "stopped", "%s (resumes from its last checkpoint next time)" % run_name(p.spec))
         raise
     return counts, failed
+
+
+# Set in the environment of the driver by a SLURM sweep's array task: SLURM
+# signals the runs themselves on a requeue or cancel (see execute()).
+SLURM_SIGNALS_RUNS = "OPAC_SWEEP_SLURM"
+# A run stopped by a signal finishes its training episode first (at most the
+# task's 1,000 steps) and writes its final checkpoint; after this long it is killed.
+STOP_TIMEOUT_S = 240
 
 
 class Interrupted(KeyboardInterrupt):
@@ -567,7 +583,7 @@ def parse_args(argv):
     slurm.add_argument("--partition", help="partition")
     slurm.add_argument("--account", help="account")
     slurm.add_argument("--signal-seconds", type=int, default=sweep_slurm.SIGNAL_SECONDS,
-                       help="SIGTERM this many seconds before the time limit (default %(default)s)")
+                       help="the warning (SIGUSR1) this many seconds before the time limit (default %(default)s)")
     slurm.add_argument("--sbatch-line", action="append", default=[], metavar="OPTION",
                        help="another #SBATCH option, e.g. --sbatch-line=--qos=low (repeatable)")
     slurm.add_argument("--sbatch", default="sbatch", help=argparse.SUPPRESS)
@@ -629,7 +645,7 @@ def main(argv=None, out=sys.stdout):
     t0 = time.time()
     # SIGTERM (and SIGHUP) stop the runs as Ctrl-C does, rather than leaving them running unattended.
     previous = {}
-    for signum in (signal.SIGTERM, signal.SIGHUP):
+    for signum in (signal.SIGTERM, signal.SIGHUP, signal.SIGUSR1):
         previous[signum] = signal.signal(signum, _raise_interrupted)
     try:
         counts, failed = execute(planned, args.trainer, args.jobs, args.threads, args.extra, out=out)

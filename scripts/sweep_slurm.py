@@ -6,10 +6,13 @@ Each array task runs the driver itself for its one run (--jobs 1, one
 learner thread per CPU SLURM gives it), in the run's folder on the shared
 filesystem, so that an array task does what a local sweep does for that
 run: a finished run (DONE) is skipped, an interrupted one resumes from its
-newest checkpoint, a new one starts. The script asks SLURM for SIGTERM
-before the time limit (--signal=B:TERM@SECONDS) and is requeueable
-(--requeue): the driver passes the signal on to opac_train, which writes
-its final checkpoint; the requeued array task resumes from it.
+newest checkpoint, a new one starts. The script asks SLURM for SIGUSR1
+before the time limit (--signal=B:USR1@SECONDS, to the batch shell: the
+driver) and is requeueable (--requeue): the driver passes the warning on to
+opac_train as its one SIGTERM; a requeue, a preemption or scancel sends
+SIGTERM to every process of the job, opac_train included, and the driver
+then only waits. Either way opac_train writes its final checkpoint and the
+requeued array task resumes from it.
 
 Files, under <out>/.slurm/:
   sweep-<stamp>.sbatch    the script submitted
@@ -27,7 +30,7 @@ import subprocess
 import time
 
 SLURM_DIR = ".slurm"
-SIGNAL_SECONDS = 300  # SIGTERM this long before the time limit: enough for a final checkpoint with its buffer
+SIGNAL_SECONDS = 300  # the warning this long before the time limit: enough for a final checkpoint with its buffer
 
 
 def sweep_dir(out):
@@ -58,7 +61,7 @@ def sbatch_script(runs, driver, trainer, out, extra, options):
         lines.append("#SBATCH --partition=%s" % options["partition"])
     if options.get("account"):
         lines.append("#SBATCH --account=%s" % options["account"])
-    lines += ["#SBATCH --signal=B:TERM@%d" % options["signal_seconds"],
+    lines += ["#SBATCH --signal=B:USR1@%d" % options["signal_seconds"],
               "#SBATCH --requeue",
               "#SBATCH --open-mode=append",
               "#SBATCH --output=%s/%%A_%%a.out" % logs]
@@ -78,8 +81,10 @@ def sbatch_script(runs, driver, trainer, out, extra, options):
               "echo \"opac sweep: array task $SLURM_ARRAY_TASK_ID of job $SLURM_ARRAY_JOB_ID (restart "
               "${SLURM_RESTART_COUNT:-0}): $TASK/$PRESET/seed$SEED on $(hostname), "
               "${SLURM_CPUS_PER_TASK:-1} CPU(s)\"",
-              "# The driver (not exec'd opac_train) takes SLURM's SIGTERM: it stops the run, which writes its",
-              "# final checkpoint, and a requeued task resumes from there; a finished run is skipped.",
+              "# The driver (not exec'd opac_train) takes SLURM's time-limit warning (SIGUSR1) and passes it on",
+              "# to the run as a SIGTERM; SLURM's own SIGTERM (requeue, preemption) reaches the run directly. The",
+              "# run writes its final checkpoint, a requeued task resumes from it; a finished run is skipped.",
+              "export OPAC_SWEEP_SLURM=1",
               "exec %s %s --tasks \"$TASK\" --presets \"$PRESET\" --seeds \"$SEED\" --steps \"$STEPS\" --jobs 1 "
               "--threads \"${SLURM_CPUS_PER_TASK:-1}\" --out \"$OUT\" --trainer %s%s" % (
                   shlex.quote(options.get("python", "/usr/bin/python3")), shlex.quote(os.path.abspath(driver)),

@@ -497,7 +497,7 @@ class SbatchScriptTest(TempDirTest):
                                           "sbatch_lines": ["--qos=low"]})
         for line in ("#SBATCH --array=0-2%2", "#SBATCH --cpus-per-task=4", "#SBATCH --mem=1G",
                      "#SBATCH --time=01:00:00", "#SBATCH --partition=cpu", "#SBATCH --account=lab",
-                     "#SBATCH --signal=B:TERM@120", "#SBATCH --requeue", "#SBATCH --qos=low",
+                     "#SBATCH --signal=B:USR1@120", "export OPAC_SWEEP_SLURM=1", "#SBATCH --requeue", "#SBATCH --qos=low",
                      "  'hopper sac 2 3000'", '--threads "${SLURM_CPUS_PER_TASK:-1}"', "-- --set precision=bf16"):
             self.assertIn(line, text)
         with self.assertRaises(ValueError):
