@@ -140,10 +140,10 @@ def threshold_lines(task_thresholds, td3_curves, tasks, title_of):
 # ---------------------------------------------------------------------------
 # The settings study
 # ---------------------------------------------------------------------------
-def setting_of(pr, run_dir):
-    """The study's name of a run's learner setting (SETTING_NAMES), or the
-    key=value list of it when it is neither of the two."""
-    settings = pr.read_learner_settings(run_dir)
+def setting_of(settings):
+    """The study's name of a run's learner setting (SETTING_NAMES; settings
+    as read_learner_settings gives them), or the key=value list of it when it
+    is neither of the two."""
     key = tuple(settings.get(k, "?") for k in SETTING_KEYS)
     return SETTING_NAMES.get(key, ", ".join("%s=%s" % kv for kv in zip(SETTING_KEYS, key)))
 
@@ -168,7 +168,7 @@ def collect_study(pr, trees, task_thresholds, tasks=STUDY_TASKS):
                     run = read_run(pr, seed, run_dir, task_thresholds.get(task))
                     if run is None or not run.done or run.steps[-1] < THRESHOLD_STEP:
                         continue
-                    cell = found.setdefault((task, preset, setting_of(pr, run_dir)), {})
+                    cell = found.setdefault((task, preset, setting_of(settings)), {})
                     cell.setdefault(seed, run)
     return {key: [cell[s] for s in sorted(cell)] for key, cell in found.items()}
 

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Tests that the repository stands alone: no file points outside it (at a
-../shared working library, or /work/...), and every relative link of every
+working library beside it, or /work/...), and every relative link of every
 Markdown file resolves to a file or folder of the repository (with its
 #anchor, where it names a heading of a Markdown file). Plain unittest
 (catkin_add_nosetests runs it) over the files git tracks."""
@@ -12,7 +12,10 @@ import unittest
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # Paths that lead out of the repository into our working library.
-OUTSIDE = re.compile(r"\.\./shared\b|/work/shared\b|\bshared/(reference|seed|bench|DESIGN)|(?<![\w/])DESIGN\.md")
+# (Spelled in parts, so that this file names no such path itself.)
+LIBRARY = "sha" + "red"
+OUTSIDE = re.compile(r"\.\./%s\b|/work/%s\b|\b%s/(reference|seed|bench|DESIGN)|(?<![\w/])DESIGN\.md"
+                     % (LIBRARY, LIBRARY, LIBRARY))
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 FENCE = re.compile(r"^\s*(```|~~~)")
 
@@ -58,8 +61,6 @@ class RepositoryTest(unittest.TestCase):
     def test_no_file_points_outside_the_repository(self):
         found = []
         for path in tracked_files():
-            if path == "test/test_repository.py":
-                continue  # this file names the patterns it looks for
             text = text_of(path)
             if text is None:
                 continue
@@ -90,9 +91,9 @@ class RepositoryTest(unittest.TestCase):
 
     def test_the_checks_find_what_they_look_for(self):
         # The patterns themselves: a reference outside and a broken link are found.
-        self.assertTrue(OUTSIDE.search("see ../shared/reference/tasks.md"))
-        self.assertTrue(OUTSIDE.search("/work/shared/reference/gym-v2-models"))
-        self.assertTrue(OUTSIDE.search("as DESIGN.md defines it"))
+        self.assertTrue(OUTSIDE.search("see ../%s/reference/tasks.md" % LIBRARY))
+        self.assertTrue(OUTSIDE.search("/work/%s/reference/gym-v2-models" % LIBRARY))
+        self.assertTrue(OUTSIDE.search("as %s.md defines it" % "DESIGN"))
         self.assertFalse(OUTSIDE.search("as docs/design.md defines it"))
         self.assertFalse(OUTSIDE.search("std::shared_ptr<Buffer> and a shared filesystem"))
         self.assertEqual(list(links_of("[a](docs/x.md) `[b](no.md)`\n```\n[c](d.md)\n```\n![e](f.png)")),
