@@ -61,6 +61,7 @@ add_library(opac_ros
   src/ros/ros_environment.cpp
   src/ros/config_params.cpp
   src/ros/agent_node.cpp
+  src/ros/ros_task.cpp
   src/ros/settings_docs.cpp
 )
 target_include_directories(opac_ros PUBLIC include ${catkin_INCLUDE_DIRS})

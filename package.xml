@@ -29,6 +29,8 @@
   <depend>eigen</depend>
   <depend>mujoco</depend>
   <depend>libopenblas-dev</depend>
+  <depend>yaml-cpp</depend>
+  <depend>tinyxml2</depend>
 
   <build_depend>message_generation</build_depend>
   <exec_depend>message_runtime</exec_depend>

@@ -3,7 +3,8 @@
 # so that both build the same files the same way.
 #
 # Needs Eigen3::Eigen, OPENBLAS_LIBRARY, XSMM_LIBRARY, XSMM_INCLUDE_DIR and
-# mujoco::mujoco found first, and OPAC_ROOT set to the repository root.
+# mujoco::mujoco, yaml-cpp and tinyxml2 found first (opac_find_core_dependencies),
+# and OPAC_ROOT set to the repository root.
 
 set(OPAC_CORE_SOURCES
   src/util/random.cpp
@@ -42,8 +43,11 @@ set(OPAC_CORE_SOURCES
   src/io/checkpoint_sandbox.cpp
   src/util/blas_threads.cpp
   src/util/fork_join.cpp
+  src/sim/task_spec.cpp
+  src/sim/spec_yaml.cpp
+  src/sim/spec_model.cpp
+  src/sim/task_terms.cpp
   src/sim/mujoco_task.cpp
-  src/sim/tasks.cpp
   src/sim/task_registry.cpp
 )
 
@@ -72,21 +76,34 @@ set(OPAC_CORE_TESTS
   test_checkpoint_fuzz
   test_value_diagnostics
   test_tasks
+  test_task_specs
   test_models
   test_models_3d
   test_opac_train
 )
 
+# The task specs' YAML (yaml-cpp) and URDF (tinyxml2) readers.
+macro(opac_find_spec_dependencies)
+  find_package(yaml-cpp REQUIRED)
+  if(NOT YAML_CPP_LIBRARIES)
+    set(YAML_CPP_LIBRARIES yaml-cpp)
+  endif()
+  find_library(TINYXML2_LIBRARY NAMES tinyxml2 REQUIRED)
+  find_path(TINYXML2_INCLUDE_DIR tinyxml2.h REQUIRED)
+endmacro()
+
 # opac_core: the ROS-free learning and simulation library. Eigen's matrix
 # products go to OpenBLAS (EIGEN_USE_BLAS); the definition is PUBLIC because
 # every translation unit including Eigen must agree on it.
 function(opac_add_core_library)
+  opac_find_spec_dependencies()
   list(TRANSFORM OPAC_CORE_SOURCES PREPEND ${OPAC_ROOT}/)
   add_library(opac_core ${OPAC_CORE_SOURCES})
   target_include_directories(opac_core PUBLIC ${OPAC_ROOT}/include)
   target_compile_definitions(opac_core PUBLIC EIGEN_USE_BLAS)
   target_link_libraries(opac_core PUBLIC Eigen3::Eigen ${OPENBLAS_LIBRARY} mujoco::mujoco
-                        PRIVATE ${XSMM_LIBRARY} ${CMAKE_DL_LIBS} rt pthread)
+                        PRIVATE ${XSMM_LIBRARY} ${YAML_CPP_LIBRARIES} ${TINYXML2_LIBRARY} ${CMAKE_DL_LIBS} rt pthread)
+  target_include_directories(opac_core PRIVATE ${YAML_CPP_INCLUDE_DIR} ${TINYXML2_INCLUDE_DIR})
   target_include_directories(opac_core PRIVATE ${XSMM_INCLUDE_DIR})
   # The bf16 kernels of our own use AVX-512 BF16; they only run after the CPU
   # check (bf16::require_support), which lives in a file built without it.
@@ -96,7 +113,8 @@ function(opac_add_core_library)
   # they round as the Eigen expressions they replace (update_kernels.hpp).
   set_source_files_properties(${OPAC_ROOT}/src/nn/update_avx512.cpp PROPERTIES
     COMPILE_OPTIONS "-mavx512f;-ffp-contract=off;-Wno-uninitialized;-Wno-maybe-uninitialized")
-  target_compile_definitions(opac_core PRIVATE OPAC_DEFAULT_MODEL_DIR="${OPAC_ROOT}/models")
+  target_compile_definitions(opac_core PRIVATE OPAC_DEFAULT_MODEL_DIR="${OPAC_ROOT}/models"
+                             OPAC_DEFAULT_TASK_DIR="${OPAC_ROOT}/config/tasks")
   # The code version is taken at every build, not at configure time, so that
   # a run's config.yaml names the commit its binary was built from.
   set(version_cpp ${CMAKE_CURRENT_BINARY_DIR}/code_version.cpp)
@@ -122,6 +140,8 @@ function(opac_configure_core_test name)
   if(name MATCHES "^test_models")
     target_link_libraries(${name} mujoco::mujoco)
     target_compile_definitions(${name} PRIVATE OPAC_MODEL_DIR="${OPAC_ROOT}/models")
+  elseif(name STREQUAL "test_task_specs")
+    target_sources(${name} PRIVATE ${OPAC_ROOT}/test/gym_reference_tasks.cpp)
   elseif(name STREQUAL "test_opac_train")
     target_compile_definitions(${name} PRIVATE OPAC_TRAIN_BINARY="$<TARGET_FILE:opac_train>")
     add_dependencies(${name} opac_train)

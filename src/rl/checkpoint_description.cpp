@@ -63,6 +63,8 @@ std::string describe_checkpoint_json(const std::string& path) {
   o << "{\"file\": " << json_string(path) << ", \"format_version\": " << kCheckpointVersion
     << ", \"payload_bytes\": " << payload.size() << ",\n";
   o << " \"task\": " << json_string(s.task) << ", \"preset\": " << json_string(s.preset) << ",\n";
+  o << " \"task_spec\": {\"hash\": " << json_string(s.spec_hash) << ", \"file\": " << json_string(s.spec_file)
+    << "},\n";
   o << " \"step\": " << s.step << ", \"episodes\": " << s.episodes << ", \"learning_starts\": " << s.learning_starts
     << ", \"updates\": " << s.updates << ",\n";
   o << " \"last_episode_return\": " << json_number(s.last_episode_return)

@@ -11,6 +11,8 @@ namespace opac {
 namespace {
 
 constexpr char kSectionName[] = "opac-trainer";
+// In place of the replay flag: the task spec's section comes first.
+constexpr uint8_t kSpecFollows = 2;
 
 void put_evaluation(ByteWriter& out, const EvaluationResult& e) {
   out.put(e.step);
@@ -69,6 +71,12 @@ std::vector<uint8_t> encode_run_state(const RunState& s) {
   s.rng.save(out);
   out.put<uint64_t>(s.evaluations.size());
   for (const auto& e : s.evaluations) put_evaluation(out, e);
+  if (!s.spec_hash.empty()) {
+    out.put<uint8_t>(kSpecFollows);
+    out.put_string(s.spec_hash);
+    out.put_string(s.spec_file);
+    out.put_string(s.spec_text);
+  }
   out.put<uint8_t>(s.replay_buffer ? 1 : 0);
   if (s.replay_buffer) s.replay_buffer->save(out);
   return out.take();
@@ -99,6 +107,19 @@ void decode_until_replay(ByteReader& in, RunState& s) {
   for (uint64_t i = 0; i < n_evals; ++i) s.evaluations.push_back(get_evaluation(in));
 }
 
+// The task spec's section, where the payload has one, and the replay flag.
+uint8_t decode_spec_and_replay_flag(ByteReader& in, RunState& s) {
+  uint8_t flag = in.get<uint8_t>();
+  if (flag == kSpecFollows) {
+    s.spec_hash = in.get_string(64);
+    s.spec_file = in.get_string(4096);
+    s.spec_text = in.get_string(1 << 20);
+    flag = in.get<uint8_t>();
+  }
+  if (flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
+  return flag;
+}
+
 void check_counters(const RunState& s) {
   if (s.step < 0 || s.episodes < 0 || s.episodes > s.step || s.learning_starts < 0 || s.updates < 0 ||
       s.last_episode_length < 0 || !std::isfinite(s.last_episode_return) || !std::isfinite(s.wall_s) || s.wall_s < 0) {
@@ -112,8 +133,7 @@ RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int 
   ByteReader in(payload);
   RunState s;
   decode_until_replay(in, s);
-  const auto buffer_flag = in.get<uint8_t>();
-  if (buffer_flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
+  const auto buffer_flag = decode_spec_and_replay_flag(in, s);
   if (buffer_flag == 1) {
     s.replay_buffer = std::make_shared<ReplayBuffer>(obs_dim, act_dim, replay_capacity);
     s.replay_buffer->load(in);
@@ -131,8 +151,7 @@ RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload) {
   RunStateSummary out;
   decode_until_replay(in, out.state);
   check_counters(out.state);
-  const auto buffer_flag = in.get<uint8_t>();
-  if (buffer_flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
+  const auto buffer_flag = decode_spec_and_replay_flag(in, out.state);
   out.has_replay_buffer = buffer_flag == 1;
   if (out.has_replay_buffer) {
     // The buffer's own header (ReplayBuffer::save): obs_dim, act_dim,

@@ -92,6 +92,9 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
                                 a.name + ")");
   }
   if (config_.task.empty()) config_.task = a.name;
+  spec_hash_ = a.spec_hash;
+  spec_file_ = a.spec_file;
+  spec_text_ = a.spec_text;
   learning_starts_ = config_.random_steps;
   obs_f_.resize(a.obs_dim);
   next_obs_f_.resize(a.obs_dim);
@@ -529,6 +532,9 @@ RunState Trainer::run_state(bool include_replay_buffer) const {
 RunState Trainer::run_state_locked(bool include_replay_buffer) const {
   RunState s;
   s.task = config_.task;
+  s.spec_hash = spec_hash_;
+  s.spec_file = spec_file_;
+  s.spec_text = spec_text_;
   s.preset = learner_.config().preset;
   s.learner_yaml = learner_.config().to_yaml();
   s.learner = learner_.save_state();
@@ -596,6 +602,11 @@ std::string Trainer::load_checkpoint(const std::string& path) {
     s = decode_run_state(read_checkpoint_file(path), buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity);
     if (s.task != config_.task) {
       throw std::runtime_error("it is for task " + printable(s.task) + ", this trainer runs task " + config_.task);
+    }
+    if (!s.spec_hash.empty() && !spec_hash_.empty() && s.spec_hash != spec_hash_) {
+      throw std::runtime_error("it was trained on another spec of task " + config_.task + " (spec hash " +
+                               printable(s.spec_hash) + ", from " + printable(s.spec_file) + "); this trainer's spec " +
+                               spec_file_ + " has hash " + spec_hash_ + ": the task's terms differ");
     }
     if (s.preset != learner_.config().preset) {
       throw std::runtime_error("it is for preset " + printable(s.preset) + ", this trainer runs preset " +

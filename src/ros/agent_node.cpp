@@ -34,6 +34,7 @@
 #include "opac/ros/config_params.hpp"
 #include "opac/rl/run_defaults.hpp"
 #include "opac/util/printable.hpp"
+#include "opac/ros/ros_task.hpp"
 #include "opac/sim/task_registry.hpp"
 
 namespace opac {
@@ -56,7 +57,9 @@ std::string expand_home(const std::string& path) {
 
 AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
   mode_ = pnh_.param<std::string>("mode", "train");
-  task_ = pnh_.param<std::string>("task", "walker2d");
+  // A task's name or a spec's path; the task is the spec's name.
+  task_spec_ = find_task_spec(pnh_.param<std::string>("task", "walker2d"));
+  task_ = task_spec_.name;
   preset_ = pnh_.param<std::string>("preset", "opac_mean");
   const int seed = pnh_.param("seed", 0);
   if (seed < 0) throw std::invalid_argument("~seed must be >= 0");
@@ -83,8 +86,8 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   } else {
     // Play mode trains nothing: in-process copies of the task give the
     // trainer its shapes, and the sim in play_namespace gets the commands.
-    train_env_ = make_task(task_);
-    eval_env_ = make_task(task_);
+    train_env_ = make_task_of_node(nh_, task_spec_);
+    eval_env_ = make_task_of_node(nh_, task_spec_);
   }
   if (train_env_->info().name != task_ || eval_env_->info().name != task_) {
     throw std::invalid_argument("~task is " + task_ + " but the sims run " + train_env_->info().name + " and " +

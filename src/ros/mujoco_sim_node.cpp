@@ -55,6 +55,7 @@
 #include "opac/ros/config_params.hpp"
 #include "opac/ros/inline_callback_queue.hpp"
 #include "opac/ros/scene_messages.hpp"
+#include "opac/ros/ros_task.hpp"
 #include "opac/sim/task_registry.hpp"
 
 namespace opac {
@@ -95,9 +96,10 @@ const SettingTable<SimNodeConfig>& SimNodeConfig::settings() {
       "mujoco_sim", 6,
       {
           text_setting("task", &C::task, false,
-                       "walker2d, hopper, half_cheetah, ant, humanoid or inverted_pendulum"),
+                       "a task's name (walker2d, hopper, half_cheetah, ant, humanoid, inverted_pendulum, or another "
+                       "spec in config/tasks/) or the path of a task spec file"),
           text_setting("model_path", &C::model_path, true,
-                       "MJCF file of the robot; \"\" = the task's shipped model (models/TASK.xml)"),
+                       "MJCF or URDF file of the robot instead of the spec's model; \"\" = the spec's"),
           choice_setting("mode", &C::mode, {{"lockstep", SimMode::kLockstep}, {"realtime", SimMode::kRealtime}},
                          "lockstep: each valid command is exactly one control step, nothing moves without one "
                          "(training; deterministic per seed). realtime: a wall-clock timer steps the physics at "
@@ -107,8 +109,8 @@ const SettingTable<SimNodeConfig>& SimNodeConfig::settings() {
           integer_setting("seed", &C::seed, 0, LLONG_MAX,
                           "seed of the first episode's reset noise; realtime auto-resets start episode k with "
                           "seed + k - 1"),
-          integer_setting("episode_limit", &C::episode_limit, 1, LLONG_MAX,
-                          "control steps before an episode is truncated"),
+          integer_setting("episode_limit", &C::episode_limit, 0, LLONG_MAX,
+                          "control steps before an episode is truncated; 0 = the task spec's"),
           bool_setting("publish_clock", &C::publish_clock,
                        "publish rosgraph_msgs/Clock on /clock: the simulated time, strictly increasing across "
                        "episodes (only one node of a graph may do this)"),
@@ -141,7 +143,7 @@ SimNodeConfig read_sim_node_config(const ros::NodeHandle& pnh) {
 void validate_sim_node_config(const SimNodeConfig& c) {
   SimNodeConfig::settings().validate(c);
   const std::vector<std::string> tasks = task_names();
-  if (std::find(tasks.begin(), tasks.end(), c.task) == tasks.end()) {
+  if (!is_task_spec_path(c.task) && std::find(tasks.begin(), tasks.end(), c.task) == tasks.end()) {
     std::string known;
     for (const std::string& t : tasks) known += (known.empty() ? "" : ", ") + t;
     bad_parameter("task", "is '" + c.task + "'; known tasks: " + known);
@@ -156,7 +158,7 @@ void validate_sim_node_config(const SimNodeConfig& c) {
 MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
     : config_(read_sim_node_config(private_nh)), nh_(nh) {
   warn_unknown_parameters(private_nh);
-  task_ = make_task(config_.task, config_.model_path, config_.episode_limit);
+  task_ = make_task_of_node(nh_, config_.task, config_.model_path, config_.episode_limit);
   const EnvironmentInfo& info = task_->info();
   const mjModel* m = task_->model();
 
@@ -383,6 +385,9 @@ bool MujocoSimNode::on_get_task_info(opac::GetTaskInfo::Request&, opac::GetTaskI
   res.success = true;
   res.message = "";
   res.task = info.name;
+  res.spec_hash = info.spec_hash;
+  res.spec_file = info.spec_file;
+  res.spec = info.spec_text;
   res.obs_dim = static_cast<uint32_t>(info.obs_dim);
   res.act_dim = static_cast<uint32_t>(info.act_dim);
   res.ctrl_low = info.ctrl_low;

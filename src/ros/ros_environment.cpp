@@ -121,6 +121,9 @@ void RosEnvironment::read_task_info(double timeout_s) {
   info_.actuator_names = r.actuator_names;
   info_.dt = r.dt;
   info_.episode_limit = static_cast<int>(r.episode_limit);
+  info_.spec_hash = r.spec_hash;
+  info_.spec_file = r.spec_file;
+  info_.spec_text = r.spec;
 }
 
 bool RosEnvironment::connected() const {

@@ -1,31 +1,30 @@
 #include "opac/sim/task_registry.hpp"
 
+#include <algorithm>
 #include <cstdlib>
-#include <functional>
-#include <map>
+#include <filesystem>
 #include <stdexcept>
 
 #ifndef OPAC_DEFAULT_MODEL_DIR
 #error "OPAC_DEFAULT_MODEL_DIR must be defined by the build"
 #endif
+#ifndef OPAC_DEFAULT_TASK_DIR
+#error "OPAC_DEFAULT_TASK_DIR must be defined by the build"
+#endif
 
 namespace opac {
 namespace {
 
-using Factory = std::function<std::unique_ptr<MujocoTask>(const std::string&, int)>;
+namespace fs = std::filesystem;
 
-template <typename Task>
-Factory factory() {
-  return [](const std::string& path, int limit) { return std::make_unique<Task>(path, limit); };
+const std::vector<std::string>& paper_tasks() {
+  static const std::vector<std::string> names = {"walker2d", "hopper", "half_cheetah", "ant", "humanoid", "inverted_pendulum"};
+  return names;
 }
 
-const std::map<std::string, Factory>& registry() {
-  static const std::map<std::string, Factory> tasks = {
-      {"walker2d", factory<Walker2dTask>()},       {"hopper", factory<HopperTask>()},
-      {"half_cheetah", factory<HalfCheetahTask>()}, {"ant", factory<AntTask>()},
-      {"humanoid", factory<HumanoidTask>()},       {"inverted_pendulum", factory<InvertedPendulumTask>()},
-  };
-  return tasks;
+std::string from_environment(const char* variable, const char* fallback) {
+  const char* dir = std::getenv(variable);
+  return dir != nullptr && *dir != '\0' ? std::string(dir) : std::string(fallback);
 }
 
 std::string known_names() {
@@ -34,31 +33,53 @@ std::string known_names() {
   return s;
 }
 
-const Factory& lookup(const std::string& name) {
-  const auto it = registry().find(name);
-  if (it == registry().end()) throw std::invalid_argument("unknown task '" + name + "' (known: " + known_names() + ")");
-  return it->second;
+std::string spec_path_of_name(const std::string& name) {
+  const std::string path = task_directory() + "/" + name + ".yaml";
+  if (!fs::exists(path)) {
+    throw std::invalid_argument("unknown task '" + name + "' (known: " + known_names() + "; or give a spec file's path)");
+  }
+  return path;
 }
 
 }  // namespace
 
+std::string task_directory() { return from_environment("OPAC_TASK_DIR", OPAC_DEFAULT_TASK_DIR); }
+std::string model_directory() { return from_environment("OPAC_MODEL_DIR", OPAC_DEFAULT_MODEL_DIR); }
+
 std::vector<std::string> task_names() {
-  return {"walker2d", "hopper", "half_cheetah", "ant", "humanoid", "inverted_pendulum"};
+  std::vector<std::string> names, others;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(task_directory(), ec)) {
+    if (e.path().extension() != ".yaml") continue;
+    const std::string name = e.path().stem().string();
+    if (std::find(paper_tasks().begin(), paper_tasks().end(), name) == paper_tasks().end()) others.push_back(name);
+  }
+  for (const auto& name : paper_tasks())
+    if (fs::exists(task_directory() + "/" + name + ".yaml")) names.push_back(name);
+  std::sort(others.begin(), others.end());
+  names.insert(names.end(), others.begin(), others.end());
+  return names;
 }
 
-std::string model_directory() {
-  const char* dir = std::getenv("OPAC_MODEL_DIR");
-  return dir != nullptr && *dir != '\0' ? std::string(dir) : std::string(OPAC_DEFAULT_MODEL_DIR);
+bool is_task_spec_path(const std::string& task) {
+  const auto ends = [&](const std::string& s) { return task.size() >= s.size() && task.compare(task.size() - s.size(), s.size(), s) == 0; };
+  return task.find('/') != std::string::npos || ends(".yaml") || ends(".yml");
+}
+
+TaskSpec find_task_spec(const std::string& task) {
+  return read_task_spec(is_task_spec_path(task) ? task : spec_path_of_name(task));
 }
 
 std::string default_model_path(const std::string& task) {
-  lookup(task);
+  spec_path_of_name(task);
   return model_directory() + "/" + task + ".xml";
 }
 
-std::unique_ptr<MujocoTask> make_task(const std::string& name, const std::string& model_path, int episode_limit) {
-  const Factory& make = lookup(name);
-  return make(model_path.empty() ? default_model_path(name) : model_path, episode_limit);
+std::unique_ptr<MujocoTask> make_task(const std::string& task, const std::string& model_path, int episode_limit) {
+  TaskOptions options;
+  options.model_path = model_path;
+  options.episode_limit = episode_limit;
+  return std::make_unique<MujocoTask>(find_task_spec(task), options);
 }
 
 }  // namespace opac

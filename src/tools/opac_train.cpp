@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
     opac::LearnerConfig learner = opac::run_learner_config(o.preset, train_env->info().obs_dim, train_env->info().act_dim);
     if (!o.threads.empty()) learner.set("threads", o.threads);
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
-    opac::TrainerConfig config = opac::run_trainer_config(o.task);
+    opac::TrainerConfig config = opac::run_trainer_config(train_env->info().name);
     for (const auto& [key, val] : o.trainer_fields) config.set(key, val);
     if (o.print_config) {
       learner.validate();

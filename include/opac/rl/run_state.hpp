@@ -8,7 +8,9 @@
 //   length, double wall seconds, the generator (Random::save), uint64 n and
 //   n evaluations (int64 step, double mean, std, min, max, wall_s, double
 //   array returns, int32 array lengths), uint8 replay flag (0 or 1) and with
-//   1 the replay buffer (ReplayBuffer::save).
+//   1 the replay buffer (ReplayBuffer::save). Checkpoints written since task
+//   specs put before the replay flag a byte 2, then the spec's hash, file
+//   and YAML as strings (one without them loads on the task's name alone).
 // Strings and arrays are a uint64 count and the elements.
 #pragma once
 
@@ -39,6 +41,9 @@ struct RunState {
   Random rng;                    // the trainer's (random actions)
   std::vector<EvaluationResult> evaluations;
   std::shared_ptr<ReplayBuffer> replay_buffer;  // null: not stored
+  std::string spec_hash;  // the task spec's (""  in older checkpoints)
+  std::string spec_file;
+  std::string spec_text;
 };
 
 std::vector<uint8_t> encode_run_state(const RunState& state);

@@ -219,6 +219,7 @@ class Trainer {
   RunState run_state_locked(bool include_replay_buffer) const;
 
   TrainerConfig config_;
+  std::string spec_hash_, spec_file_, spec_text_;  // the task spec's, from the training environment
   Environment& train_env_;
   Environment& eval_env_;
   Learner learner_;

@@ -23,6 +23,7 @@
 #include "opac/io/checkpoint_sandbox.hpp"
 #include "opac/ros/ros_environment.hpp"
 #include "opac/rl/trainer.hpp"
+#include "opac/sim/task_spec.hpp"
 
 namespace opac {
 
@@ -63,6 +64,7 @@ class AgentNode {
   ros::NodeHandle nh_, pnh_, services_;
   std::string mode_;
   std::string task_;
+  TaskSpec task_spec_;
   std::string preset_;
   std::string log_dir_;
   std::unique_ptr<Environment> train_env_, eval_env_;

@@ -36,7 +36,7 @@ struct SimNodeConfig {
   SimMode mode = SimMode::kLockstep;
   double realtime_factor = 1.0;
   uint64_t seed = 0;
-  int episode_limit = 1000;
+  int episode_limit = 0;
   bool publish_clock = false;
   bool publish_tf = true;
   bool publish_markers = true;

@@ -23,6 +23,9 @@ struct EnvironmentInfo {
   std::vector<std::string> actuator_names;
   double dt = 0;           // seconds of simulated time per control step
   int episode_limit = 0;   // control steps before truncation
+  std::string spec_hash;   // the task spec's hash ("" where unknown)
+  std::string spec_file;   // the task spec's file, absolute ("" where unknown)
+  std::string spec_text;   // the task spec's YAML ("" where unknown)
 };
 
 struct StepResult {

@@ -1,6 +1,7 @@
-// A benchmark task on a MuJoCo model: loading, action scaling, stepping with
-// frame skip, reset noise, episode bookkeeping. The six tasks (tasks.hpp)
-// add their observation, reward, termination and reset noise.
+// A task on a MuJoCo model, defined by a task spec (task_spec.hpp,
+// docs/tasks.md): the spec's observation, reward and termination terms and
+// reset noise, compiled against the model once, then evaluated each step.
+// The six benchmark tasks are specs too (config/tasks/).
 //
 // One control step: ctrl = low + (clip(a, -1, 1) + 1) (high - low) / 2;
 // mj_step frame_skip times; mj_rnePostConstraint so that cfrc_ext holds the
@@ -11,11 +12,13 @@
 
 #include <mujoco/mujoco.h>
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "opac/sim/environment.hpp"
+#include "opac/sim/task_spec.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac {
@@ -30,10 +33,26 @@ struct MjDataDeleter {
 // Loads an MJCF file; throws std::runtime_error with MuJoCo's message.
 std::unique_ptr<mjModel, MjModelDeleter> load_mujoco_model(const std::string& path);
 
+// How to build a task from its spec, beyond the spec itself.
+struct TaskOptions {
+  std::string model_path;  // instead of the spec's model ("" keeps it)
+  std::string model_text;  // the model's text, for a spec whose model is a ROS parameter
+  int episode_limit = 0;   // instead of the spec's (0 keeps it)
+};
+
+// An observation term a robot cannot give (opac_policy refuses the spec).
+struct UnavailableTerm {
+  std::string term;
+  int line = 0;
+  std::string why;
+};
+
 class MujocoTask : public Environment {
  public:
-  MujocoTask(const std::string& name, const std::string& model_path, int frame_skip, int obs_dim,
-             int episode_limit);
+  // Compiles the spec against its model. Throws TaskSpecError (a
+  // std::runtime_error) naming the spec's file and line.
+  explicit MujocoTask(const TaskSpec& spec, const TaskOptions& options = {});
+  ~MujocoTask() override;
 
   const EnvironmentInfo& info() const override { return info_; }
   const std::vector<double>& reset(uint64_t seed) override;
@@ -41,46 +60,46 @@ class MujocoTask : public Environment {
   const std::vector<double>& observation() const override { return obs_; }
   int steps() const override { return steps_; }
 
+  const TaskSpec& spec() const { return spec_; }
   const mjModel* model() const { return model_.get(); }
   const mjData* data() const { return data_.get(); }
   int frame_skip() const { return frame_skip_; }
   bool episode_over() const { return over_; }
+  // The episode's targets (world positions), in the spec's order.
+  const std::vector<std::array<double, 3>>& targets() const { return targets_; }
+  // The spec's base body (its `base:`, else the world's first child).
+  int base_body() const;
 
   // Puts the simulation into state (qpos, qvel), recomputes the kinematics
   // and the observation; the episode goes on (for tests and tools). Throws
   // on wrong lengths.
   void set_state(const std::vector<double>& qpos, const std::vector<double>& qvel);
   // Whether the current state is terminal for this task.
-  virtual bool terminal_state() const = 0;
-  // The coordinate whose velocity the reward pays for (qpos[0], torso x or
-  // centre-of-mass x).
-  virtual double progress_coordinate() const = 0;
-  // The reward of a step that moved the progress coordinate from x_before
-  // to x_after with the current ctrl, contact forces and state.
-  virtual double reward(double x_before, double x_after) const = 0;
+  bool terminal_state() const;
 
- protected:
-  virtual void apply_reset_noise(Random& rng) = 0;
-  virtual void write_observation(std::vector<double>& obs) const = 0;
-
-  mjData* mutable_data() { return data_.get(); }
-  double dt() const { return info_.dt; }
-  // Adds U(-scale, scale) to each of qpos (or qvel), and N(0, scale^2).
-  void add_uniform_noise(mjtNum* values, int n, double scale, Random& rng);
-  void add_normal_noise(mjtNum* values, int n, double scale, Random& rng);
-  // Sum of squares of the current ctrl vector.
-  double control_cost_sum() const;
+  // The observation of another state of this model (a robot's, rebuilt
+  // from its joint states and base pose), with the given previous action
+  // and targets. `d` must have its kinematics computed.
+  void observation_of(const mjData* d, const std::vector<double>& previous_action,
+                      const std::vector<std::array<double, 3>>& targets, std::vector<double>& obs) const;
+  // The observation terms a robot cannot give from JointState and tf.
+  std::vector<UnavailableTerm> terms_a_robot_cannot_give() const;
 
  private:
   void refresh_observation();
-  // MuJoCo's count of bad-position, bad-velocity and bad-acceleration resets.
   int divergence_warnings() const;
+  double reward() const;
 
+  struct Terms;
+  TaskSpec spec_;
   std::unique_ptr<mjModel, MjModelDeleter> model_;
   std::unique_ptr<mjData, MjDataDeleter> data_;
+  std::unique_ptr<Terms> terms_;
   EnvironmentInfo info_;
-  int frame_skip_;
+  int frame_skip_ = 1;
   std::vector<double> obs_;
+  std::vector<double> previous_action_;
+  std::vector<std::array<double, 3>> targets_;
   Random rng_;
   int steps_ = 0;
   bool started_ = false;

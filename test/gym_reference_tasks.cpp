@@ -1,10 +1,135 @@
-#include "opac/sim/tasks.hpp"
+#include "gym_reference_tasks.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
+#include "opac/sim/task_registry.hpp"
+
 namespace opac {
+namespace gym_reference {
+
+
+
+ReferenceTask::ReferenceTask(const std::string& name, const std::string& model_path, int frame_skip, int obs_dim,
+                       int episode_limit)
+    : model_(load_mujoco_model(model_path)), frame_skip_(frame_skip) {
+  if (frame_skip < 1) throw std::invalid_argument("task " + name + ": frame_skip must be at least 1");
+  if (episode_limit < 1) {
+    throw std::invalid_argument("task " + name + ": episode_limit must be at least 1, got " +
+                                std::to_string(episode_limit));
+  }
+  if (model_->nu < 1) throw std::runtime_error("task " + name + ": model '" + model_path + "' has no actuators");
+  data_.reset(mj_makeData(model_.get()));
+  info_.name = name;
+  info_.obs_dim = obs_dim;
+  info_.act_dim = model_->nu;
+  info_.dt = model_->opt.timestep * frame_skip;
+  info_.episode_limit = episode_limit;
+  for (int i = 0; i < model_->nu; ++i) {
+    const bool limited = model_->actuator_ctrllimited[i] != 0;
+    info_.ctrl_low.push_back(limited ? model_->actuator_ctrlrange[2 * i] : -1.0);
+    info_.ctrl_high.push_back(limited ? model_->actuator_ctrlrange[2 * i + 1] : 1.0);
+    // An unnamed actuator is called after the joint it drives.
+    const char* actuator = mj_id2name(model_.get(), mjOBJ_ACTUATOR, i);
+    const char* joint = model_->actuator_trntype[i] == mjTRN_JOINT
+                            ? mj_id2name(model_.get(), mjOBJ_JOINT, model_->actuator_trnid[2 * i])
+                            : nullptr;
+    info_.actuator_names.push_back(actuator != nullptr ? actuator
+                                   : joint != nullptr  ? joint
+                                                       : "actuator" + std::to_string(i));
+  }
+  for (int j = 0; j < model_->njnt; ++j) {
+    const char* joint = mj_id2name(model_.get(), mjOBJ_JOINT, j);
+    info_.joint_names.push_back(joint != nullptr ? joint : "joint" + std::to_string(j));
+  }
+  obs_.assign(obs_dim, 0.0);
+}
+
+const std::vector<double>& ReferenceTask::reset(uint64_t seed) {
+  rng_.seed(seed);
+  mj_resetData(model_.get(), data_.get());
+  apply_reset_noise(rng_);
+  refresh_observation();
+  steps_ = 0;
+  started_ = true;
+  over_ = false;
+  return obs_;
+}
+
+StepResult ReferenceTask::step(const std::vector<double>& action) {
+  if (action.size() != static_cast<size_t>(info_.act_dim)) {
+    throw std::invalid_argument("task " + info_.name + ": action has " + std::to_string(action.size()) +
+                                " values, the task takes " + std::to_string(info_.act_dim));
+  }
+  for (size_t i = 0; i < action.size(); ++i) {
+    if (!std::isfinite(action[i])) {
+      throw std::invalid_argument("task " + info_.name + ": action[" + std::to_string(i) + "] is " +
+                                  (std::isnan(action[i]) ? "NaN" : "infinite"));
+    }
+  }
+  if (!started_) throw std::logic_error("task " + info_.name + ": step before reset");
+  if (over_) throw std::logic_error("task " + info_.name + ": the episode is over; call reset first");
+
+  mjData* d = data_.get();
+  for (int i = 0; i < info_.act_dim; ++i) {
+    const double a = std::min(1.0, std::max(-1.0, action[i]));
+    d->ctrl[i] = info_.ctrl_low[i] + (a + 1.0) * 0.5 * (info_.ctrl_high[i] - info_.ctrl_low[i]);
+  }
+  const double x_before = progress_coordinate();
+  const int warnings_before = divergence_warnings();
+  for (int k = 0; k < frame_skip_; ++k) mj_step(model_.get(), d);
+  mj_rnePostConstraint(model_.get(), d);
+  ++steps_;
+  // mj_step resets a simulation whose state became NaN or blew up (and
+  // warns): the episode ended in a non-finite state, which is terminal.
+  const bool diverged = divergence_warnings() != warnings_before;
+
+  StepResult result;
+  result.reward = reward(x_before, progress_coordinate());
+  result.terminal = diverged || terminal_state();
+  result.truncated = !result.terminal && steps_ >= info_.episode_limit;
+  over_ = result.done();
+  write_observation(obs_);
+  return result;
+}
+
+void ReferenceTask::set_state(const std::vector<double>& qpos, const std::vector<double>& qvel) {
+  if (qpos.size() != static_cast<size_t>(model_->nq) || qvel.size() != static_cast<size_t>(model_->nv)) {
+    throw std::invalid_argument("task " + info_.name + ": set_state needs nq = " + std::to_string(model_->nq) +
+                                " positions and nv = " + std::to_string(model_->nv) + " velocities");
+  }
+  mju_copy(data_->qpos, qpos.data(), model_->nq);
+  mju_copy(data_->qvel, qvel.data(), model_->nv);
+  refresh_observation();
+}
+
+void ReferenceTask::refresh_observation() {
+  mj_forward(model_.get(), data_.get());
+  mj_rnePostConstraint(model_.get(), data_.get());
+  write_observation(obs_);
+}
+
+void ReferenceTask::add_uniform_noise(mjtNum* values, int n, double scale, Random& rng) {
+  for (int i = 0; i < n; ++i) values[i] += rng.uniform(-scale, scale);
+}
+
+void ReferenceTask::add_normal_noise(mjtNum* values, int n, double scale, Random& rng) {
+  for (int i = 0; i < n; ++i) values[i] += scale * rng.normal();
+}
+
+int ReferenceTask::divergence_warnings() const {
+  return data_->warning[mjWARN_BADQPOS].number + data_->warning[mjWARN_BADQVEL].number +
+         data_->warning[mjWARN_BADQACC].number;
+}
+
+double ReferenceTask::control_cost_sum() const {
+  double s = 0;
+  for (int i = 0; i < model_->nu; ++i) s += data_->ctrl[i] * data_->ctrl[i];
+  return s;
+}
+
+
 namespace {
 
 double clip(double x, double lo, double hi) { return std::min(hi, std::max(lo, x)); }
@@ -36,14 +161,14 @@ size_t append(const mjtNum* v, int n, std::vector<double>& obs, size_t k) {
   return k;
 }
 
-void check_size(const MujocoTask& task, size_t written) {
+void check_size(const ReferenceTask& task, size_t written) {
   if (written != static_cast<size_t>(task.info().obs_dim)) {
     throw std::logic_error("task " + task.info().name + ": the model gives " + std::to_string(written) +
                            " observation values, the task defines " + std::to_string(task.info().obs_dim));
   }
 }
 
-void require_model(const MujocoTask& task, int nq, int nv, int nu) {
+void require_model(const ReferenceTask& task, int nq, int nv, int nu) {
   const mjModel* m = task.model();
   if (m->nq != nq || m->nv != nv || m->nu != nu) {
     throw std::runtime_error("task " + task.info().name + ": model has nq " + std::to_string(m->nq) + ", nv " +
@@ -66,7 +191,7 @@ double sum_squares(const mjtNum* v, int n, double lo, double hi) {
 // ---- Hopper and Walker2d ----------------------------------------------------
 PlanarWalkerTask::PlanarWalkerTask(const std::string& name, const std::string& model_path, int obs_dim,
                                    int episode_limit)
-    : MujocoTask(name, model_path, 4, obs_dim, episode_limit) {}
+    : ReferenceTask(name, model_path, 4, obs_dim, episode_limit) {}
 double PlanarWalkerTask::progress_coordinate() const { return data()->qpos[0]; }
 double PlanarWalkerTask::reward(double x_before, double x_after) const {
   return (x_after - x_before) / dt() + 1.0 - 1e-3 * control_cost_sum();
@@ -107,7 +232,7 @@ bool Walker2dTask::terminal_state() const {
 
 // ---- HalfCheetah -----------------------------------------------------------
 HalfCheetahTask::HalfCheetahTask(const std::string& model_path, int episode_limit)
-    : MujocoTask("half_cheetah", model_path, 5, 17, episode_limit) {
+    : ReferenceTask("half_cheetah", model_path, 5, 17, episode_limit) {
   require_model(*this, 9, 9, 6);
 }
 bool HalfCheetahTask::terminal_state() const { return false; }
@@ -125,7 +250,7 @@ void HalfCheetahTask::write_observation(std::vector<double>& obs) const {
 
 // ---- Ant -------------------------------------------------------------------
 AntTask::AntTask(const std::string& model_path, int episode_limit)
-    : MujocoTask("ant", model_path, 5, 111, episode_limit) {
+    : ReferenceTask("ant", model_path, 5, 111, episode_limit) {
   require_model(*this, 15, 14, 8);
   torso_ = mj_name2id(model(), mjOBJ_BODY, "torso");
   if (torso_ < 0) throw std::runtime_error("task ant: the model has no body named torso");
@@ -154,7 +279,7 @@ void AntTask::write_observation(std::vector<double>& obs) const {
 
 // ---- Humanoid --------------------------------------------------------------
 HumanoidTask::HumanoidTask(const std::string& model_path, int episode_limit)
-    : MujocoTask("humanoid", model_path, 5, 376, episode_limit) {
+    : ReferenceTask("humanoid", model_path, 5, 376, episode_limit) {
   require_model(*this, 24, 23, 17);
 }
 bool HumanoidTask::terminal_state() const {
@@ -193,7 +318,7 @@ void HumanoidTask::write_observation(std::vector<double>& obs) const {
 
 // ---- InvertedPendulum ------------------------------------------------------
 InvertedPendulumTask::InvertedPendulumTask(const std::string& model_path, int episode_limit)
-    : MujocoTask("inverted_pendulum", model_path, 2, 4, episode_limit) {
+    : ReferenceTask("inverted_pendulum", model_path, 2, 4, episode_limit) {
   require_model(*this, 2, 2, 1);
 }
 bool InvertedPendulumTask::terminal_state() const {
@@ -210,4 +335,17 @@ void InvertedPendulumTask::write_observation(std::vector<double>& obs) const {
   check_size(*this, write_positions_and_velocities(model(), data(), 0, 0.0, obs));
 }
 
+
+std::unique_ptr<ReferenceTask> make_reference_task(const std::string& name) {
+  const std::string path = model_directory() + "/" + name + ".xml";
+  if (name == "walker2d") return std::make_unique<Walker2dTask>(path);
+  if (name == "hopper") return std::make_unique<HopperTask>(path);
+  if (name == "half_cheetah") return std::make_unique<HalfCheetahTask>(path);
+  if (name == "ant") return std::make_unique<AntTask>(path);
+  if (name == "humanoid") return std::make_unique<HumanoidTask>(path);
+  if (name == "inverted_pendulum") return std::make_unique<InvertedPendulumTask>(path);
+  throw std::invalid_argument("no reference task " + name);
+}
+
+}  // namespace gym_reference
 }  // namespace opac

@@ -1,0 +1,248 @@
+#include "spec_model.hpp"
+
+#include <tinyxml2.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "opac/sim/task_registry.hpp"
+
+namespace opac {
+namespace spec {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A file in the temporary folder, removed with the object.
+class TempFile {
+ public:
+  explicit TempFile(const std::string& suffix) {
+    const char* tmp = std::getenv("TMPDIR");
+    std::string tmpl = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/opac_model_XXXXXX" + suffix;
+    const int fd = mkstemps(&tmpl[0], static_cast<int>(suffix.size()));
+    if (fd < 0) throw TaskSpecError("cannot create a temporary file for the model in " + tmpl);
+    close(fd);
+    path_ = tmpl;
+  }
+  ~TempFile() { std::remove(path_.c_str()); }
+  const std::string& path() const { return path_; }
+  void write(const std::string& text) const {
+    std::ofstream out(path_, std::ios::binary);
+    out << text;
+    if (!out) throw TaskSpecError("cannot write the temporary model file " + path_);
+  }
+
+ private:
+  std::string path_;
+};
+
+std::unique_ptr<mjModel, MjModelDeleter> load_xml(const std::string& path, const std::string& what) {
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
+  if (m == nullptr) throw TaskSpecError("cannot load " + what + ": " + error);
+  return std::unique_ptr<mjModel, MjModelDeleter>(m);
+}
+
+std::string xml_text(tinyxml2::XMLDocument& doc) {
+  tinyxml2::XMLPrinter printer;
+  doc.Print(&printer);
+  return printer.CStr();
+}
+
+std::string number(double x) {
+  std::ostringstream s;
+  s.precision(17);
+  s << x;
+  return s.str();
+}
+
+struct UrdfActuator {
+  std::string joint;
+  double gear = 1;
+  double low = 0, high = 0;
+};
+
+// The URDF's joints that can move (not fixed), with their effort limits.
+std::map<std::string, double> urdf_joints(tinyxml2::XMLElement* robot) {
+  std::map<std::string, double> out;
+  for (auto* j = robot->FirstChildElement("joint"); j != nullptr; j = j->NextSiblingElement("joint")) {
+    const char* name = j->Attribute("name");
+    const char* type = j->Attribute("type");
+    if (name == nullptr || (type != nullptr && std::string(type) == "fixed")) continue;
+    double effort = 0;
+    if (auto* limit = j->FirstChildElement("limit")) limit->QueryDoubleAttribute("effort", &effort);
+    out[name] = effort;
+  }
+  return out;
+}
+
+std::vector<UrdfActuator> urdf_actuators(const Node& urdf, const std::map<std::string, double>& joints) {
+  const Node list = require(urdf, "actuators");
+  if (!list.is_sequence() || list.size() == 0) fail(list, "'urdf: actuators' must list the actuated joints");
+  std::vector<std::string> names;
+  for (const auto& kv : joints) names.push_back(kv.first);
+  std::vector<UrdfActuator> out;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const Node a = list.at(i);
+    check_keys(a, {"joint", "gear", "ctrl_range"}, "an actuator");
+    UrdfActuator act;
+    act.joint = get_string(a, "joint");
+    const auto it = joints.find(act.joint);
+    if (it == joints.end()) {
+      fail(a["joint"], "unknown joint '" + act.joint + "' in the URDF (its movable joints: " + join(names) + ")");
+    }
+    act.gear = get_number(a, "gear", 1.0);
+    if (!(act.gear > 0)) fail(a, "an actuator's gear must be positive");
+    if (a.has("ctrl_range")) {
+      const auto r = get_numbers(a, "ctrl_range", 2);
+      act.low = r[0];
+      act.high = r[1];
+    } else if (it->second > 0) {
+      // The URDF's effort limit is the joint's torque (force) limit; the
+      // motor's control times its gear is the torque.
+      act.high = it->second / act.gear;
+      act.low = -act.high;
+    } else {
+      fail(a, "joint '" + act.joint + "' has no effort limit in the URDF: give the actuator a ctrl_range");
+    }
+    if (!(act.low < act.high)) fail(a, "an actuator's ctrl_range must be [low, high] with low < high");
+    out.push_back(act);
+  }
+  return out;
+}
+
+// URDF -> MJCF: the compiler keeps every body, the spec's actuators are
+// motors on their joints, a free base gets a free joint, and a floor and a
+// light are added when asked for.
+std::unique_ptr<mjModel, MjModelDeleter> load_urdf(const Node& root, const ModelReference& ref, const std::string& text) {
+  const Node urdf = require(root, "urdf");
+  check_keys(urdf, {"actuators", "base", "floor"}, "'urdf'");
+  const std::string base = get_string(urdf, "base", "fixed");
+  if (base != "fixed" && base != "free") fail(urdf["base"], "'base' must be fixed or free");
+  const bool floor = get_bool(urdf, "floor", base == "free");
+  const std::string what = ref.parameter.empty() ? "URDF '" + ref.path + "'" : "the URDF of parameter " + ref.parameter;
+
+  tinyxml2::XMLDocument doc;
+  if (doc.Parse(text.c_str()) != tinyxml2::XML_SUCCESS) throw TaskSpecError("cannot parse " + what + ": " + doc.ErrorStr());
+  tinyxml2::XMLElement* robot = doc.FirstChildElement("robot");
+  if (robot == nullptr) throw TaskSpecError(what + " has no <robot> element");
+  const std::vector<UrdfActuator> actuators = urdf_actuators(urdf, urdf_joints(robot));
+
+  // MuJoCo's URDF extension: keep static bodies and visual geoms; meshes
+  // relative to the URDF's folder.
+  tinyxml2::XMLElement* ext = robot->FirstChildElement("mujoco");
+  if (ext == nullptr) ext = robot->InsertNewChildElement("mujoco");
+  tinyxml2::XMLElement* compiler = ext->FirstChildElement("compiler");
+  if (compiler == nullptr) compiler = ext->InsertNewChildElement("compiler");
+  compiler->SetAttribute("fusestatic", "false");
+  compiler->SetAttribute("discardvisual", "false");
+  if (!ref.path.empty() && compiler->Attribute("meshdir") == nullptr) {
+    compiler->SetAttribute("meshdir", fs::absolute(fs::path(ref.path)).parent_path().string().c_str());
+  }
+  TempFile urdf_file(".urdf");
+  urdf_file.write(xml_text(doc));
+  auto first = load_xml(urdf_file.path(), what);
+
+  TempFile mjcf_file(".xml");
+  char error[1000] = "";
+  if (mj_saveLastXML(mjcf_file.path().c_str(), first.get(), error, sizeof(error)) == 0) {
+    throw TaskSpecError("cannot convert " + what + " to MJCF: " + error);
+  }
+  tinyxml2::XMLDocument mjcf;
+  if (mjcf.LoadFile(mjcf_file.path().c_str()) != tinyxml2::XML_SUCCESS) throw TaskSpecError("cannot read back the MJCF of " + what);
+  tinyxml2::XMLElement* mujoco = mjcf.FirstChildElement("mujoco");
+  tinyxml2::XMLElement* world = mujoco != nullptr ? mujoco->FirstChildElement("worldbody") : nullptr;
+  if (world == nullptr) throw TaskSpecError("the MJCF of " + what + " has no worldbody");
+  if (base == "free") {
+    tinyxml2::XMLElement* body = world->FirstChildElement("body");
+    if (body == nullptr) throw TaskSpecError(what + ": a free base needs a root link with children");
+    tinyxml2::XMLElement* free = mjcf.NewElement("freejoint");
+    free->SetAttribute("name", "base");
+    body->InsertFirstChild(free);
+  }
+  if (floor) {
+    tinyxml2::XMLElement* plane = mjcf.NewElement("geom");
+    plane->SetAttribute("name", "floor");
+    plane->SetAttribute("type", "plane");
+    plane->SetAttribute("size", "0 0 0.1");
+    plane->SetAttribute("rgba", "0.8 0.8 0.8 1");
+    world->InsertFirstChild(plane);
+  }
+  tinyxml2::XMLElement* light = mjcf.NewElement("light");
+  light->SetAttribute("directional", "true");
+  light->SetAttribute("pos", "0 0 4");
+  light->SetAttribute("dir", "0 0 -1");
+  world->InsertFirstChild(light);
+  tinyxml2::XMLElement* act = mujoco->FirstChildElement("actuator");
+  if (act == nullptr) act = mujoco->InsertNewChildElement("actuator");
+  for (const auto& a : actuators) {
+    tinyxml2::XMLElement* motor = act->InsertNewChildElement("motor");
+    motor->SetAttribute("name", a.joint.c_str());
+    motor->SetAttribute("joint", a.joint.c_str());
+    motor->SetAttribute("gear", number(a.gear).c_str());
+    motor->SetAttribute("ctrllimited", "true");
+    motor->SetAttribute("ctrlrange", (number(a.low) + " " + number(a.high)).c_str());
+  }
+  TempFile final_file(".xml");
+  final_file.write(xml_text(mjcf));
+  return load_xml(final_file.path(), what + " with the spec's actuators");
+}
+
+}  // namespace
+
+ModelReference resolve_model(const Node& root, const std::string& spec_file, const std::string& override_path) {
+  ModelReference ref;
+  const std::string model = override_path.empty() ? get_string(root, "model") : override_path;
+  if (override_path.empty() && model.rfind("param:", 0) == 0) {
+    ref.parameter = model.substr(6);
+    if (ref.parameter.empty()) fail(root["model"], "'model: param:' needs a parameter name");
+    ref.urdf = true;
+    return ref;
+  }
+  fs::path p(model);
+  if (p.is_relative() && override_path.empty()) {
+    const fs::path beside = fs::path(spec_file).parent_path() / p;
+    const fs::path shipped = fs::path(model_directory()) / p;
+    p = fs::exists(beside) || !fs::exists(shipped) ? beside : shipped;
+  }
+  ref.path = p.lexically_normal().string();
+  if (!fs::exists(ref.path)) {
+    if (!override_path.empty()) throw TaskSpecError("cannot load MuJoCo model '" + ref.path + "': no such file");
+    fail(root["model"], "cannot load MuJoCo model '" + ref.path + "': no such file (a relative path is relative to the spec's "
+                        "folder, then to the model directory " + model_directory() + ")");
+  }
+  const std::string ext = p.extension().string();
+  ref.urdf = ext == ".urdf" || ext == ".URDF";
+  return ref;
+}
+
+std::unique_ptr<mjModel, MjModelDeleter> load_model(const Node& root, const ModelReference& ref, const std::string& text) {
+  if (!ref.parameter.empty() && text.empty()) {
+    fail(root["model"], "the model is the ROS parameter " + ref.parameter +
+                            ", which only the ROS nodes read; give a model file instead (opac_train --model FILE)");
+  }
+  if (ref.urdf) return load_urdf(root, ref, text.empty() ? read_text(ref.path) : text);
+  if (root.has("urdf")) fail(root["urdf"], "'urdf' is for a URDF model; '" + ref.path + "' is MJCF");
+  if (!text.empty()) {
+    TempFile f(".xml");
+    f.write(text);
+    return load_xml(f.path(), "the MJCF model text");
+  }
+  return load_xml(ref.path, "MuJoCo model '" + ref.path + "'");
+}
+
+}  // namespace spec
+}  // namespace opac

@@ -1,0 +1,110 @@
+#include "spec_yaml.hpp"
+
+#include <algorithm>
+
+namespace opac {
+namespace spec {
+
+void fail(const Node& at, const std::string& message) {
+  std::string where = at.file != nullptr && !at.file->empty() ? *at.file : std::string("<task spec>");
+  if (at.line() > 0) where += ":" + std::to_string(at.line());
+  throw TaskSpecError(where + ": " + message);
+}
+
+Node require(const Node& map, const std::string& key) {
+  if (!map.is_map()) fail(map, "expected a map with '" + key + "'");
+  if (!map.has(key)) fail(map, "'" + key + "' is missing");
+  return map[key];
+}
+
+std::string as_string(const Node& value, const std::string& what) {
+  if (!value.is_scalar()) fail(value, what + " must be a string");
+  return value.yaml.as<std::string>();
+}
+
+double as_number(const Node& value, const std::string& what) {
+  if (!value.is_scalar()) fail(value, what + " must be a number");
+  try {
+    return value.yaml.as<double>();
+  } catch (const YAML::Exception&) {
+    fail(value, what + " must be a number, got '" + value.yaml.as<std::string>() + "'");
+  }
+}
+
+std::string get_string(const Node& map, const std::string& key) { return as_string(require(map, key), "'" + key + "'"); }
+std::string get_string(const Node& map, const std::string& key, const std::string& fallback) {
+  return map.has(key) ? get_string(map, key) : fallback;
+}
+double get_number(const Node& map, const std::string& key) { return as_number(require(map, key), "'" + key + "'"); }
+double get_number(const Node& map, const std::string& key, double fallback) {
+  return map.has(key) ? get_number(map, key) : fallback;
+}
+int get_int(const Node& map, const std::string& key, int fallback) {
+  if (!map.has(key)) return fallback;
+  const Node v = map[key];
+  try {
+    return v.yaml.as<int>();
+  } catch (const YAML::Exception&) {
+    fail(v, "'" + key + "' must be an integer");
+  }
+}
+bool get_bool(const Node& map, const std::string& key, bool fallback) {
+  if (!map.has(key)) return fallback;
+  const Node v = map[key];
+  try {
+    return v.yaml.as<bool>();
+  } catch (const YAML::Exception&) {
+    fail(v, "'" + key + "' must be true or false");
+  }
+}
+
+std::vector<double> get_numbers(const Node& map, const std::string& key, size_t n) {
+  const Node v = require(map, key);
+  if (!v.is_sequence() || (n > 0 && v.size() != n)) {
+    fail(v, "'" + key + "' must be a list of " + (n > 0 ? std::to_string(n) + " " : std::string()) + "numbers");
+  }
+  std::vector<double> out;
+  for (size_t i = 0; i < v.size(); ++i) out.push_back(as_number(v.at(i), "'" + key + "'[" + std::to_string(i) + "]"));
+  return out;
+}
+
+NameList get_names(const Node& map, const std::string& key) {
+  const Node v = require(map, key);
+  NameList out;
+  if (v.is_scalar()) {
+    const std::string s = v.yaml.as<std::string>();
+    if (s == "all") {
+      out.all = true;
+    } else {
+      out.names.push_back(s);
+      out.lines.push_back(v.line());
+    }
+    return out;
+  }
+  if (!v.is_sequence() || v.size() == 0) fail(v, "'" + key + "' must be all, a name, or a list of names");
+  for (size_t i = 0; i < v.size(); ++i) {
+    out.names.push_back(as_string(v.at(i), "'" + key + "'[" + std::to_string(i) + "]"));
+    out.lines.push_back(v.at(i).line());
+  }
+  return out;
+}
+
+void check_keys(const Node& map, const std::vector<std::string>& known, const std::string& what) {
+  if (!map.is_map()) fail(map, what + " must be a map");
+  for (const auto& kv : map.yaml) {
+    const std::string key = kv.first.as<std::string>();
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      fail(Node{kv.first, map.file}, "unknown key '" + key + "' in " + what + " (keys: " + join(known) + ")");
+    }
+  }
+}
+
+std::string join(const std::vector<std::string>& names, size_t limit) {
+  std::string s;
+  for (size_t i = 0; i < names.size() && i < limit; ++i) s += (i == 0 ? "" : ", ") + names[i];
+  if (names.size() > limit) s += ", ... (" + std::to_string(names.size()) + " in all)";
+  return s.empty() ? "none" : s;
+}
+
+}  // namespace spec
+}  // namespace opac
