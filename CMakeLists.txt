@@ -10,7 +10,7 @@ add_compile_options(-Wall -Wextra)
 
 find_package(catkin REQUIRED COMPONENTS
   roscpp rospy std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs
-  rosgraph_msgs tf2 tf2_ros tf2_msgs message_generation)
+  rosgraph_msgs tf2 tf2_ros tf2_msgs diagnostic_msgs message_generation)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_library(OPENBLAS_LIBRARY NAMES openblas REQUIRED)
 # libxsmm (Debian's libxsmm-dev, static only): the bf16 products.
@@ -39,7 +39,7 @@ catkin_package(
   INCLUDE_DIRS include
   LIBRARIES opac_core opac_ros
   CATKIN_DEPENDS roscpp std_msgs std_srvs sensor_msgs geometry_msgs visualization_msgs
-                 rosgraph_msgs tf2 tf2_ros tf2_msgs message_runtime
+                 rosgraph_msgs tf2 tf2_ros tf2_msgs diagnostic_msgs message_runtime
 )
 
 # ---------------------------------------------------------------------------
@@ -62,6 +62,7 @@ add_library(opac_ros
   src/ros/config_params.cpp
   src/ros/agent_node.cpp
   src/ros/ros_task.cpp
+  src/ros/policy_node.cpp
   src/ros/settings_docs.cpp
 )
 target_include_directories(opac_ros PUBLIC include ${catkin_INCLUDE_DIRS})
@@ -72,6 +73,7 @@ add_dependencies(opac_ros ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_
 add_library(opac_nodelets SHARED
   src/ros/mujoco_sim_nodelet.cpp
   src/ros/agent_nodelet.cpp
+  src/ros/policy_nodelet.cpp
 )
 target_include_directories(opac_nodelets PRIVATE ${nodelet_INCLUDE_DIRS}
   ${PLUGINLIB_INCLUDE_DIR} ${CLASS_LOADER_INCLUDE_DIR} ${RCPPUTILS_INCLUDE_DIR} ${RCUTILS_INCLUDE_DIR})
@@ -81,6 +83,8 @@ add_executable(mujoco_sim src/ros/mujoco_sim_main.cpp)
 target_link_libraries(mujoco_sim opac_ros)
 add_executable(opac_agent src/ros/opac_agent_main.cpp)
 target_link_libraries(opac_agent opac_ros)
+add_executable(opac_policy src/ros/policy_main.cpp)
+target_link_libraries(opac_policy opac_ros)
 
 # The command line client of the agent (python/opac/cli.py). In the devel
 # space rosrun runs scripts/opac_cli itself: a catkin relay script beside it
@@ -112,7 +116,7 @@ target_include_directories(opac_bench_ros PRIVATE ${nodelet_INCLUDE_DIRS})
 target_link_libraries(opac_bench_ros opac_ros ${nodelet_LIBRARIES})
 add_dependencies(opac_bench_ros opac_nodelets)  # the plugin it loads
 
-install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models opac_settings_docs
+install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_policy opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_compare_models opac_settings_docs
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

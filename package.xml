@@ -24,6 +24,7 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_msgs</depend>
+  <depend>diagnostic_msgs</depend>
   <depend>nodelet</depend>
   <depend>pluginlib</depend>
   <depend>eigen</depend>

@@ -28,6 +28,7 @@ set(OPAC_CORE_SOURCES
   src/rl/gradient_steps_fp32.cpp
   src/rl/gradient_steps_bf16.cpp
   src/rl/policy.cpp
+  src/rl/policy_controller.cpp
   src/rl/trainer_config.cpp
   src/rl/evaluation.cpp
   src/rl/run_state.cpp
@@ -42,6 +43,7 @@ set(OPAC_CORE_SOURCES
   src/io/checkpoint_file.cpp
   src/io/checkpoint_sandbox.cpp
   src/util/blas_threads.cpp
+  src/util/state_watchdog.cpp
   src/util/fork_join.cpp
   src/sim/task_spec.cpp
   src/sim/spec_yaml.cpp
@@ -77,6 +79,7 @@ set(OPAC_CORE_TESTS
   test_value_diagnostics
   test_tasks
   test_task_specs
+  test_policy_controller
   test_models
   test_models_3d
   test_opac_train

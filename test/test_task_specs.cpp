@@ -13,6 +13,8 @@
 //   Urdf            a URDF with the spec's actuators (ranges from its effort
 //                   limits), a free base, every link kept as a body; a
 //                   misspelt joint is an error listing the URDF's joints
+//   ExampleArm      examples/reacher_arm (a URDF and its spec) learns: the
+//                   evaluation return rises over 12,000 steps
 //   Registry        names, spec paths, hashes
 //   Checkpoints     carry the spec (hash, file, text); a checkpoint of
 //                   another spec of the same task is refused, saying why,
@@ -358,6 +360,28 @@ TEST_F(SpecFolder, UrdfGetsTheSpecsActuatorsAndKeepsEveryLink) {
   EXPECT_EQ(free->model()->jnt_type[0], mjJNT_FREE);
   EXPECT_EQ(free->info().obs_dim, 7 + 2);
   EXPECT_GE(mj_name2id(free->model(), mjOBJ_GEOM, "floor"), 0);
+}
+
+TEST(ExampleArm, LearnsToReach) {
+  const std::string spec = std::string(OPAC_TEST_DATA_DIR) + "/../../examples/reacher_arm/reach.yaml";
+  opac::TrainerConfig config = opac_test::small_config(3);
+  config.total_steps = 12000;
+  config.random_steps = 2000;
+  config.eval_interval = 2000;
+  config.eval_episodes = 5;
+  config.value_episodes = 0;
+  opac::LearnerConfig learner = opac_test::small_learner(spec, "sac", {64, 64});
+  learner.batch_size = 256;
+  opac_test::Rig rig(config, learner, make_task(spec), make_task(spec));
+  EXPECT_EQ(rig.train_env->info().act_dim, 2);
+  rig->train(0);
+  const auto& evals = rig->evaluations();
+  ASSERT_GE(evals.size(), 6u);
+  // Measured: -84.9 at step 2,000 (no learning yet), -45.5 or -53.5 at
+  // 12,000 (OpenBLAS's kernels differ by CPU, and so do the runs).
+  EXPECT_GT(evals.back().mean, evals.front().mean + 20) << evals.front().mean << " -> " << evals.back().mean;
+  RecordProperty("first_eval", std::to_string(evals.front().mean));
+  RecordProperty("last_eval", std::to_string(evals.back().mean));
 }
 
 TEST(Registry, NamesAndPathsLoadTheSameSpec) {

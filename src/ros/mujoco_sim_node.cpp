@@ -15,7 +15,8 @@
 //                 (from 1), step (0 after a reset), observation, reward of the
 //                 step that led here, terminal, truncated, rejected_commands.
 //   joint_states  sensor_msgs/JointState of the hinge and slide joints: qpos,
-//                 qvel, effort = qfrc_actuator (free and ball joints: see tf).
+//                 qvel, effort = qfrc_actuator (free and ball joints: see tf);
+//                 in realtime at every control step, with tf.
 //   markers       visualization_msgs/MarkerArray (latched), namespace "geoms",
 //                 each geom frame-locked to its body frame; capsules are a
 //                 cylinder and two spheres.
@@ -24,6 +25,9 @@
 //   /clock        when publish_clock, at every reset and control step.
 //   command       (subscribed, tcpNoDelay) std_msgs/Float64MultiArray, one
 //                 value per actuator in [-1, 1] (values outside are clipped).
+//   effort_command (subscribed) the same in the actuators' own units, as
+//                 ros_control's JointGroupEffortController takes them and
+//                 opac_policy sends them (clipped to the control ranges).
 //
 // Services: `reset` (opac/Reset: seed -> first observation, also published)
 // and `get_task_info` (opac/GetTaskInfo: sizes, control ranges, joint and
@@ -188,6 +192,8 @@ MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
   command_options.transport_hints = ros::TransportHints().tcpNoDelay();
   command_options.callback_queue = &InlineCallbackQueue::instance();
   command_sub_ = nh_.subscribe(command_options);
+  effort_command_sub_ = nh_.subscribe("effort_command", 10, &MujocoSimNode::on_effort_command, this,
+                                      ros::TransportHints().tcpNoDelay());
   reset_srv_ = nh_.advertiseService("reset", &MujocoSimNode::on_reset, this);
   info_srv_ = nh_.advertiseService("get_task_info", &MujocoSimNode::on_get_task_info, this);
 
@@ -254,7 +260,9 @@ void MujocoSimNode::step(const std::vector<double>& action) {
 
   publish_observation();  // first: a lockstep client is waiting for it
   publish_clock(stamp);
-  publish_scene(stamp, /*force=*/r.done(), /*force_markers=*/false);
+  // In realtime, joint states and tf of every step: what a controller of the
+  // robot (opac_policy) reads, as from a real robot.
+  publish_scene(stamp, /*force=*/r.done() || config_.mode == SimMode::kRealtime, /*force_markers=*/false);
 
   if (r.done() && config_.mode == SimMode::kRealtime && config_.auto_reset) {
     start_episode(config_.seed + obs_msg_.episode);
@@ -308,11 +316,26 @@ MujocoSimNode::~MujocoSimNode() {
   // First, while everything it uses is still there: shutdown() waits for a
   // command being handled in another thread.
   command_sub_.shutdown();
+  effort_command_sub_.shutdown();
 }
 
-void MujocoSimNode::on_command(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+void MujocoSimNode::on_effort_command(const std_msgs::Float64MultiArray::ConstPtr& msg) {
+  // Actuator units onto [-1, 1]: the inverse of the task's action mapping.
+  const EnvironmentInfo& info = task_->info();
+  std::vector<double> a = msg->data;
+  if (a.size() == static_cast<size_t>(info.act_dim)) {
+    for (size_t i = 0; i < a.size(); ++i) {
+      const double span = info.ctrl_high[i] - info.ctrl_low[i];
+      if (std::isfinite(a[i])) a[i] = std::min(1.0, std::max(-1.0, 2.0 * (a[i] - info.ctrl_low[i]) / span - 1.0));
+    }
+  }
+  handle_command(a);
+}
+
+void MujocoSimNode::on_command(const std_msgs::Float64MultiArray::ConstPtr& msg) { handle_command(msg->data); }
+
+void MujocoSimNode::handle_command(const std::vector<double>& a) {
   std::lock_guard<std::mutex> lock(mutex_);
-  const std::vector<double>& a = msg->data;
   const EnvironmentInfo& info = task_->info();
   if (a.size() != static_cast<size_t>(info.act_dim)) {
     ROS_ERROR_THROTTLE(1.0,

@@ -124,6 +124,12 @@ MujocoTask::~MujocoTask() = default;
 
 int MujocoTask::base_body() const { return terms_->compiled.base_body; }
 
+std::vector<std::string> MujocoTask::target_names() const {
+  std::vector<std::string> names;
+  for (const auto& t : terms_->compiled.targets) names.push_back(t.name);
+  return names;
+}
+
 const std::vector<double>& MujocoTask::reset(uint64_t seed) {
   rng_.seed(seed);
   mj_resetData(model_.get(), data_.get());

@@ -79,6 +79,8 @@ class MujocoSimNode {
 
  private:
   void on_command(const std_msgs::Float64MultiArray::ConstPtr& msg);
+  void on_effort_command(const std_msgs::Float64MultiArray::ConstPtr& msg);
+  void handle_command(const std::vector<double>& action);
   bool on_reset(opac::Reset::Request& req, opac::Reset::Response& res);
   bool on_get_task_info(opac::GetTaskInfo::Request& req, opac::GetTaskInfo::Response& res);
   void on_realtime_timer(const ros::WallTimerEvent& event);
@@ -110,7 +112,7 @@ class MujocoSimNode {
   ros::Publisher tf_pub_;
   ros::Publisher marker_pub_;
   ros::Publisher clock_pub_;
-  ros::Subscriber command_sub_;
+  ros::Subscriber command_sub_, effort_command_sub_;
   ros::ServiceServer reset_srv_;
   ros::ServiceServer info_srv_;
   ros::WallTimer realtime_timer_;

@@ -67,6 +67,7 @@ class MujocoTask : public Environment {
   bool episode_over() const { return over_; }
   // The episode's targets (world positions), in the spec's order.
   const std::vector<std::array<double, 3>>& targets() const { return targets_; }
+  std::vector<std::string> target_names() const;
   // The spec's base body (its `base:`, else the world's first child).
   int base_body() const;
 

@@ -1,0 +1,81 @@
+// A trained policy as a controller of a robot, ROS-free (opac_policy is its
+// node): the checkpoint's policy and the checkpoint's task spec. From a
+// robot's joint states (by joint name), its base pose and the targets it
+// builds the spec's observation, through the same terms as the simulation
+// (the joint state is put into the model and its kinematics computed), and
+// turns the policy's action into a command in the actuators' units,
+// clamped to their control ranges.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "opac/rl/policy.hpp"
+#include "opac/sim/mujoco_task.hpp"
+
+namespace opac {
+
+// A robot's state: joint positions and velocities by name (a JointState),
+// and for a floating base its pose in the world (x y z, qw qx qy qz).
+struct RobotState {
+  std::vector<std::string> names;
+  std::vector<double> position;
+  std::vector<double> velocity;  // empty: all zero
+  bool has_base_pose = false;
+  std::array<double, 7> base_pose{0, 0, 0, 1, 0, 0, 0};
+  std::vector<std::array<double, 3>> targets;  // world positions, in the spec's order
+};
+
+// The policy and the task of a checkpoint.
+struct CheckpointPolicy {
+  TaskSpec spec;                 // rebuilt from the checkpoint's copy
+  std::unique_ptr<Policy> policy;
+  std::string task;
+  std::string preset;
+};
+
+// Reads a checkpoint's policy and spec. Throws std::runtime_error for a
+// file that is not a checkpoint, or one written before checkpoints carried
+// their task spec.
+CheckpointPolicy read_checkpoint_policy(const std::string& path);
+
+class PolicyController {
+ public:
+  // Throws std::invalid_argument when the spec's observation needs terms a
+  // robot cannot give (naming them and their lines) or the policy does not
+  // fit the task.
+  PolicyController(std::unique_ptr<MujocoTask> task, std::unique_ptr<Policy> policy);
+
+  const EnvironmentInfo& info() const { return task_->info(); }
+  const MujocoTask& task() const { return *task_; }
+  // The joints whose positions (and velocities) the observation reads, by name.
+  const std::vector<std::string>& needed_joints() const { return needed_joints_; }
+  // Whether the observation needs the floating base's pose (tf).
+  bool needs_base_pose() const { return free_joint_ >= 0; }
+  // The base body's name (the frame of a floating base).
+  std::string base_body_name() const;
+  std::vector<std::string> target_names() const;
+
+  // The command for a state, in actuator units and clamped to the control
+  // ranges; also remembers the action as the previous one. Throws
+  // std::invalid_argument, changing nothing, when a needed joint is
+  // missing (naming it), a value is not finite, or lengths disagree.
+  const std::vector<double>& command(const RobotState& state);
+  // The observation the last command was computed from.
+  const std::vector<double>& observation() const { return obs_; }
+  // Forget the previous action (a new episode, or after the watchdog).
+  void reset_previous_action();
+
+ private:
+  std::unique_ptr<MujocoTask> task_;
+  std::unique_ptr<Policy> policy_;
+  std::unique_ptr<mjData, MjDataDeleter> data_;
+  std::vector<std::string> needed_joints_;
+  std::vector<int> needed_ids_;  // joint ids of needed_joints_
+  int free_joint_ = -1;
+  std::vector<double> previous_action_, action_, command_, obs_;
+};
+
+}  // namespace opac

@@ -1,0 +1,162 @@
+#include "opac/rl/policy_controller.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "opac/io/checkpoint_file.hpp"
+#include "opac/rl/learner.hpp"
+#include "opac/rl/run_state.hpp"
+
+namespace opac {
+namespace {
+
+// The learner's configuration from the "key: value" lines a checkpoint keeps.
+LearnerConfig learner_config_of(const RunState& s) {
+  std::istringstream lines(s.learner_yaml);
+  std::vector<std::pair<std::string, std::string>> fields;
+  for (std::string line; std::getline(lines, line);) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    std::string key = line.substr(0, colon), value = line.substr(colon + 1);
+    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
+    fields.emplace_back(key, value);
+  }
+  int obs_dim = 0, act_dim = 0;
+  for (const auto& [k, v] : fields) {
+    if (k == "obs_dim") obs_dim = std::stoi(v);
+    if (k == "act_dim") act_dim = std::stoi(v);
+  }
+  LearnerConfig c = LearnerConfig::preset_config(s.preset, obs_dim, act_dim);
+  for (const auto& [k, v] : fields)
+    if (k != "preset" && k != "obs_dim" && k != "act_dim") c.set(k, v);
+  c.threads = 1;
+  return c;
+}
+
+}  // namespace
+
+CheckpointPolicy read_checkpoint_policy(const std::string& path) {
+  try {
+    const RunStateSummary summary = summarize_run_state(read_checkpoint_file(path));
+    const RunState& s = summary.state;
+    if (s.spec_text.empty()) {
+      throw std::runtime_error("it was written before checkpoints carried their task spec; resume it once with this "
+                               "version (opac_train --resume) and use the new checkpoint");
+    }
+    CheckpointPolicy out;
+    out.spec = task_spec_from_text(s.spec_text, s.spec_file);
+    out.task = s.task;
+    out.preset = s.preset;
+    Learner learner(learner_config_of(s));
+    learner.load_state(s.learner);
+    out.policy = std::make_unique<Policy>(learner.policy_snapshot());
+    return out;
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot read the policy of checkpoint '" + path + "': " + e.what());
+  }
+}
+
+PolicyController::PolicyController(std::unique_ptr<MujocoTask> task, std::unique_ptr<Policy> policy)
+    : task_(std::move(task)), policy_(std::move(policy)) {
+  const EnvironmentInfo& info = task_->info();
+  if (policy_->obs_dim() != info.obs_dim || policy_->act_dim() != info.act_dim) {
+    throw std::invalid_argument("the policy takes " + std::to_string(policy_->obs_dim()) + " observations and gives " +
+                                std::to_string(policy_->act_dim()) + " actions; task " + info.name + " has " +
+                                std::to_string(info.obs_dim) + " and " + std::to_string(info.act_dim));
+  }
+  std::string refused;
+  for (const UnavailableTerm& t : task_->terms_a_robot_cannot_give()) {
+    refused += "\n  " + task_->spec().file + ":" + std::to_string(t.line) + ": " + t.term + ": " + t.why;
+  }
+  const mjModel* m = task_->model();
+  for (int j = 0; j < m->njnt; ++j) {
+    const char* name = mj_id2name(m, mjOBJ_JOINT, j);
+    switch (m->jnt_type[j]) {
+      case mjJNT_HINGE:
+      case mjJNT_SLIDE:
+        needed_joints_.push_back(name != nullptr ? name : "");
+        needed_ids_.push_back(j);
+        break;
+      case mjJNT_FREE:
+        if (free_joint_ >= 0 || m->body_parentid[m->jnt_bodyid[j]] != 0) {
+          refused += "\n  the model has a free joint that is not its one floating base";
+        }
+        free_joint_ = j;
+        break;
+      default:
+        refused += std::string("\n  ball joint ") + (name != nullptr ? name : "?") + ": a JointState cannot carry it";
+    }
+  }
+  if (!refused.empty()) {
+    throw std::invalid_argument("task " + info.name + " needs what a robot cannot give from JointState and tf:" + refused);
+  }
+  data_.reset(mj_makeData(m));
+  previous_action_.assign(info.act_dim, 0.0);
+  action_.assign(info.act_dim, 0.0);
+  command_.assign(info.act_dim, 0.0);
+}
+
+std::string PolicyController::base_body_name() const {
+  const char* name = mj_id2name(task_->model(), mjOBJ_BODY, task_->base_body());
+  return name != nullptr ? name : "";
+}
+
+std::vector<std::string> PolicyController::target_names() const { return task_->target_names(); }
+
+void PolicyController::reset_previous_action() { previous_action_.assign(previous_action_.size(), 0.0); }
+
+const std::vector<double>& PolicyController::command(const RobotState& state) {
+  const mjModel* m = task_->model();
+  if (state.position.size() != state.names.size() ||
+      (!state.velocity.empty() && state.velocity.size() != state.names.size())) {
+    throw std::invalid_argument("the joint state has " + std::to_string(state.names.size()) + " names, " +
+                                std::to_string(state.position.size()) + " positions and " +
+                                std::to_string(state.velocity.size()) + " velocities");
+  }
+  if (state.targets.size() != task_->targets().size()) {
+    throw std::invalid_argument("the task has " + std::to_string(task_->targets().size()) + " targets, the state " +
+                                std::to_string(state.targets.size()));
+  }
+  std::unordered_map<std::string, size_t> index;
+  for (size_t i = 0; i < state.names.size(); ++i) index.emplace(state.names[i], i);
+  std::string missing;
+  for (const std::string& name : needed_joints_)
+    if (index.find(name) == index.end()) missing += (missing.empty() ? "" : ", ") + name;
+  if (!missing.empty()) throw std::invalid_argument("the joint state lacks joint(s) " + missing);
+  if (free_joint_ >= 0 && !state.has_base_pose) throw std::invalid_argument("no pose of the floating base");
+
+  mjData* d = data_.get();
+  mj_resetData(m, d);
+  for (size_t k = 0; k < needed_ids_.size(); ++k) {
+    const size_t i = index[needed_joints_[k]];
+    const double q = state.position[i], v = state.velocity.empty() ? 0.0 : state.velocity[i];
+    if (!std::isfinite(q) || !std::isfinite(v)) throw std::invalid_argument("joint " + needed_joints_[k] + " is not finite");
+    d->qpos[m->jnt_qposadr[needed_ids_[k]]] = q;
+    d->qvel[m->jnt_dofadr[needed_ids_[k]]] = v;
+  }
+  if (free_joint_ >= 0) {
+    for (int k = 0; k < 7; ++k) {
+      if (!std::isfinite(state.base_pose[k])) throw std::invalid_argument("the base pose is not finite");
+      d->qpos[m->jnt_qposadr[free_joint_] + k] = state.base_pose[k];
+    }
+  }
+  for (const auto& t : state.targets)
+    for (double x : t)
+      if (!std::isfinite(x)) throw std::invalid_argument("a target is not finite");
+  mj_fwdPosition(m, d);
+  mj_fwdVelocity(m, d);
+  task_->observation_of(d, previous_action_, state.targets, obs_);
+  policy_->act(obs_, action_);
+  const EnvironmentInfo& info = task_->info();
+  for (int i = 0; i < info.act_dim; ++i) {
+    const double a = std::min(1.0, std::max(-1.0, action_[i]));
+    previous_action_[i] = a;
+    const double u = info.ctrl_low[i] + (a + 1.0) * 0.5 * (info.ctrl_high[i] - info.ctrl_low[i]);
+    command_[i] = std::min(info.ctrl_high[i], std::max(info.ctrl_low[i], u));
+  }
+  return command_;
+}
+
+}  // namespace opac

@@ -1,0 +1,23 @@
+// opac_policy: a trained policy as a ROS controller (see
+// src/ros/policy_node.cpp for its parameters and topics).
+#include <ros/ros.h>
+
+#include <cstdlib>
+#include <exception>
+
+#include "opac/ros/policy_node.hpp"
+#include "opac/util/line_buffered_stdio.hpp"
+
+int main(int argc, char** argv) {
+  opac::line_buffer_stdio();
+  ros::init(argc, argv, "opac_policy");
+  try {
+    opac::PolicyNode node{ros::NodeHandle(), ros::NodeHandle("~")};
+    ros::spin();
+  } catch (const std::exception& e) {
+    ROS_FATAL("opac_policy: %s", e.what());
+    ros::shutdown();
+    return EXIT_FAILURE;
+  }
+  return EXIT_SUCCESS;
+}

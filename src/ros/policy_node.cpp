@@ -1,0 +1,216 @@
+// opac_policy: a trained policy as a ROS controller, from a checkpoint's
+// policy and the checkpoint's task spec (opac/rl/policy_controller.hpp).
+//
+// Parameters (private):
+//   checkpoint       (required) a checkpoint file of opac_train or opac_agent
+//   model_path       the robot's model instead of the spec's ("" = the spec's;
+//                    a spec's `model: param:NAME` is read from the server)
+//   stale_periods    joint states older than this many control periods are
+//                    stale (default 3)
+//   safe_command     what is sent while the states are stale or unusable, one
+//                    value per actuator in its units (default all zero)
+//   world_frame      the world's tf frame (default "world")
+//   base_frame       the floating base's tf frame (default the spec's base
+//                    body's name): its pose in world_frame is the free joint's
+//   target_frames    one tf frame per spec target, in the spec's order
+//                    (default the targets' names)
+//
+// Topics (relative: remap them onto a robot's):
+//   joint_states  (subscribed) sensor_msgs/JointState: every hinge and slide
+//                 joint of the model by name, in any order; velocities may
+//                 be left out (taken as zero)
+//   command       std_msgs/Float64MultiArray, one value per actuator in the
+//                 spec's order, in the actuators' units, clamped to their
+//                 control ranges: the message of ros_control's
+//                 JointGroupEffortController (remap to <controller>/command)
+//   /diagnostics  diagnostic_msgs/DiagnosticArray, status "opac_policy:
+//                 <node>": OK while the policy drives, ERROR while the safe
+//                 command is sent and why; once a second and at each change
+//
+// It runs at the spec's control period (a steady-clock timer). At each tick
+// it sends the policy's command for the newest joint state, or the safe
+// command when that state is older than stale_periods periods, has a NaN or
+// infinite value, lacks a joint, or the tf it needs is missing; it resumes
+// by itself when fresh, usable states return (the previous action of the
+// observation starts again from zero).
+#include "opac/ros/policy_node.hpp"
+
+#include <diagnostic_msgs/DiagnosticStatus.h>
+#include <geometry_msgs/TransformStamped.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "opac/ros/ros_task.hpp"
+
+namespace opac {
+namespace {
+
+double steady_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+PolicyNode::PolicyNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
+  if (!pnh_.getParam("checkpoint", checkpoint_) || checkpoint_.empty()) {
+    throw std::invalid_argument("~checkpoint is required: the checkpoint file whose policy to run");
+  }
+  CheckpointPolicy cp = read_checkpoint_policy(checkpoint_);
+  const std::string model_path = pnh_.param<std::string>("model_path", "");
+  auto task = make_task_of_node(nh_, cp.spec, model_path);
+  controller_ = std::make_unique<PolicyController>(std::move(task), std::move(cp.policy));
+  const EnvironmentInfo& info = controller_->info();
+  period_ = info.dt;
+
+  const double stale_periods = pnh_.param("stale_periods", 3.0);
+  watchdog_ = std::make_unique<StateWatchdog>(period_, stale_periods);
+  safe_command_.assign(info.act_dim, 0.0);
+  if (pnh_.hasParam("safe_command")) {
+    std::vector<double> safe;
+    if (!pnh_.getParam("safe_command", safe) || safe.size() != static_cast<size_t>(info.act_dim)) {
+      throw std::invalid_argument("~safe_command must be a list of " + std::to_string(info.act_dim) +
+                                  " numbers (one per actuator)");
+    }
+    for (int i = 0; i < info.act_dim; ++i) {
+      if (!(safe[i] >= info.ctrl_low[i] && safe[i] <= info.ctrl_high[i])) {
+        throw std::invalid_argument("~safe_command[" + std::to_string(i) + "] (" + info.actuator_names[i] +
+                                    ") is outside its control range [" + std::to_string(info.ctrl_low[i]) + ", " +
+                                    std::to_string(info.ctrl_high[i]) + "]");
+      }
+    }
+    safe_command_ = safe;
+  }
+  world_frame_ = pnh_.param<std::string>("world_frame", "world");
+  base_frame_ = pnh_.param<std::string>("base_frame", controller_->base_body_name());
+  target_frames_ = controller_->target_names();
+  if (pnh_.hasParam("target_frames")) {
+    std::vector<std::string> frames;
+    if (!pnh_.getParam("target_frames", frames) || frames.size() != target_frames_.size()) {
+      throw std::invalid_argument("~target_frames must list " + std::to_string(target_frames_.size()) +
+                                  " tf frames, one per target of the spec");
+    }
+    target_frames_ = frames;
+  }
+  if (controller_->needs_base_pose() || !target_frames_.empty()) {
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
+  }
+
+  command_msg_.data.assign(info.act_dim, 0.0);
+  command_pub_ = nh_.advertise<std_msgs::Float64MultiArray>("command", 1);
+  diagnostics_pub_ = nh_.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
+  state_sub_ = nh_.subscribe("joint_states", 1, &PolicyNode::on_joint_state, this, ros::TransportHints().tcpNoDelay());
+  timer_ = nh_.createSteadyTimer(ros::WallDuration(period_), &PolicyNode::on_tick, this);
+  ROS_INFO("opac_policy: %s (%s, trained %s) at %.4f s a step; joints: %zu, actuators: %d, stale after %g periods; "
+           "topics %s, %s",
+           info.name.c_str(), checkpoint_.c_str(), cp.preset.c_str(), period_, controller_->needed_joints().size(),
+           info.act_dim, stale_periods, state_sub_.getTopic().c_str(), command_pub_.getTopic().c_str());
+}
+
+void PolicyNode::on_joint_state(const sensor_msgs::JointState::ConstPtr& msg) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  last_state_ = msg;
+  std::string why;
+  for (size_t i = 0; i < msg->position.size() && why.empty(); ++i)
+    if (!std::isfinite(msg->position[i])) why = "joint " + (i < msg->name.size() ? msg->name[i] : "?") + " position is not finite";
+  for (size_t i = 0; i < msg->velocity.size() && why.empty(); ++i)
+    if (!std::isfinite(msg->velocity[i])) why = "joint " + (i < msg->name.size() ? msg->name[i] : "?") + " velocity is not finite";
+  watchdog_->on_state(steady_now(), why.empty(), why);
+}
+
+std::string PolicyNode::robot_state(RobotState& out) {
+  out.names = last_state_->name;
+  out.position = last_state_->position;
+  out.velocity = last_state_->velocity;
+  try {
+    if (controller_->needs_base_pose()) {
+      const auto t = tf_buffer_->lookupTransform(world_frame_, base_frame_, ros::Time(0));
+      const auto& p = t.transform.translation;
+      const auto& q = t.transform.rotation;
+      out.base_pose = {p.x, p.y, p.z, q.w, q.x, q.y, q.z};
+      out.has_base_pose = true;
+    }
+    out.targets.clear();
+    for (const std::string& frame : target_frames_) {
+      const auto t = tf_buffer_->lookupTransform(world_frame_, frame, ros::Time(0));
+      out.targets.push_back({t.transform.translation.x, t.transform.translation.y, t.transform.translation.z});
+    }
+  } catch (const tf2::TransformException& e) {
+    return std::string("tf: ") + e.what();
+  }
+  return "";
+}
+
+void PolicyNode::on_tick(const ros::SteadyTimerEvent&) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const double now = steady_now();
+  WatchdogState state = watchdog_->check(now);
+  std::string why;
+  if (state == WatchdogState::kOk) {
+    RobotState robot;
+    why = robot_state(robot);
+    if (why.empty()) {
+      try {
+        publish(controller_->command(robot));
+        ++commands_;
+      } catch (const std::invalid_argument& e) {
+        why = e.what();
+      }
+    }
+    if (!why.empty()) {
+      state = WatchdogState::kBadState;
+      watchdog_->on_state(now - watchdog_->age(now), false, why);
+    }
+  }
+  if (state != WatchdogState::kOk) {
+    if (!why.empty()) ROS_ERROR_THROTTLE(2.0, "opac_policy: sending the safe command: %s", why.c_str());
+    controller_->reset_previous_action();
+    publish(safe_command_);
+    ++safe_commands_;
+  }
+  publish_diagnostics(state, now);
+}
+
+void PolicyNode::publish(const std::vector<double>& command) {
+  command_msg_.data = command;
+  command_pub_.publish(command_msg_);
+}
+
+void PolicyNode::publish_diagnostics(WatchdogState state, double now) {
+  const bool changed = !reported_once_ || state != last_reported_;
+  if (!changed && now - last_diagnostics_ < 1.0) return;
+  if (changed && reported_once_) {
+    if (state == WatchdogState::kOk) {
+      ROS_INFO("opac_policy: fresh joint states: the policy drives again");
+    } else {
+      ROS_WARN("opac_policy: %s", watchdog_->describe(now).c_str());
+    }
+  }
+  reported_once_ = true;
+  last_reported_ = state;
+  last_diagnostics_ = now;
+  diagnostic_msgs::DiagnosticArray array;
+  array.header.stamp = ros::Time::now();
+  diagnostic_msgs::DiagnosticStatus s;
+  s.name = "opac_policy: " + ros::this_node::getName();
+  s.hardware_id = controller_->info().name;
+  s.level = state == WatchdogState::kOk ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::ERROR;
+  s.message = watchdog_->describe(now);
+  auto kv = [&](const std::string& k, const std::string& v) {
+    diagnostic_msgs::KeyValue x;
+    x.key = k;
+    x.value = v;
+    s.values.push_back(x);
+  };
+  kv("state", to_string(state));
+  kv("checkpoint", checkpoint_);
+  kv("policy commands", std::to_string(commands_));
+  kv("safe commands", std::to_string(safe_commands_));
+  kv("joint state age (s)", std::to_string(watchdog_->age(now)));
+  array.status.push_back(s);
+  diagnostics_pub_.publish(array);
+}
+
+}  // namespace opac
