@@ -27,12 +27,16 @@
 //                 <node>": OK while the policy drives, ERROR while the safe
 //                 command is sent and why; once a second and at each change
 //
-// It runs at the spec's control period (a steady-clock timer). At each tick
-// it sends the policy's command for the newest joint state, or the safe
-// command when that state is older than stale_periods periods, has a NaN or
-// infinite value, lacks a joint, or the tf it needs is missing; it resumes
-// by itself when fresh, usable states return (the previous action of the
-// observation starts again from zero).
+// It runs at the spec's control period. A joint state is answered at once
+// unless a command went out less than 0.9 periods before (so a faster state
+// stream is decimated to the control period, and a stream at the control
+// period is answered state by state, as lockstep training did); a
+// steady-clock timer at the control period covers the rest. It sends the
+// policy's command for the newest joint state, or the safe command when that
+// state is older than stale_periods periods, has a NaN or infinite value,
+// lacks a joint, or the tf it needs is missing; it resumes by itself when
+// fresh, usable states return (the previous action of the observation
+// starts again from zero).
 #include "opac/ros/policy_node.hpp"
 
 #include <diagnostic_msgs/DiagnosticStatus.h>
@@ -117,7 +121,9 @@ void PolicyNode::on_joint_state(const sensor_msgs::JointState::ConstPtr& msg) {
     if (!std::isfinite(msg->position[i])) why = "joint " + (i < msg->name.size() ? msg->name[i] : "?") + " position is not finite";
   for (size_t i = 0; i < msg->velocity.size() && why.empty(); ++i)
     if (!std::isfinite(msg->velocity[i])) why = "joint " + (i < msg->name.size() ? msg->name[i] : "?") + " velocity is not finite";
-  watchdog_->on_state(steady_now(), why.empty(), why);
+  const double now = steady_now();
+  watchdog_->on_state(now, why.empty(), why);
+  if (now - last_sent_ >= 0.9 * period_) drive(now);
 }
 
 std::string PolicyNode::robot_state(RobotState& out) {
@@ -146,6 +152,11 @@ std::string PolicyNode::robot_state(RobotState& out) {
 void PolicyNode::on_tick(const ros::SteadyTimerEvent&) {
   std::lock_guard<std::mutex> lock(mutex_);
   const double now = steady_now();
+  if (now - last_sent_ >= 0.9 * period_ || watchdog_->check(now) != WatchdogState::kOk) drive(now);
+}
+
+void PolicyNode::drive(double now) {
+  last_sent_ = now;
   WatchdogState state = watchdog_->check(now);
   std::string why;
   if (state == WatchdogState::kOk) {
@@ -170,7 +181,7 @@ void PolicyNode::on_tick(const ros::SteadyTimerEvent&) {
     publish(safe_command_);
     ++safe_commands_;
   }
-  publish_diagnostics(state, now);
+  publish_diagnostics(state, why.empty() && state != WatchdogState::kOk ? watchdog_->reason() : why, now);
 }
 
 void PolicyNode::publish(const std::vector<double>& command) {
@@ -178,8 +189,9 @@ void PolicyNode::publish(const std::vector<double>& command) {
   command_pub_.publish(command_msg_);
 }
 
-void PolicyNode::publish_diagnostics(WatchdogState state, double now) {
-  const bool changed = !reported_once_ || state != last_reported_;
+void PolicyNode::publish_diagnostics(WatchdogState state, const std::string& why, double now) {
+  const bool changed = !reported_once_ || state != last_reported_ || why != last_why_;
+  last_why_ = why;
   if (!changed && now - last_diagnostics_ < 1.0) return;
   if (changed && reported_once_) {
     if (state == WatchdogState::kOk) {

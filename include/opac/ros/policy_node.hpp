@@ -28,10 +28,12 @@ class PolicyNode {
  private:
   void on_joint_state(const sensor_msgs::JointState::ConstPtr& msg);
   void on_tick(const ros::SteadyTimerEvent&);
+  // Sends the policy's command for the newest state, or the safe command.
+  void drive(double now);
   // The robot state from the last joint state and tf; "" or why it cannot.
   std::string robot_state(RobotState& out);
   void publish(const std::vector<double>& command);
-  void publish_diagnostics(WatchdogState state, double now);
+  void publish_diagnostics(WatchdogState state, const std::string& why, double now);
 
   ros::NodeHandle nh_, pnh_;
   std::unique_ptr<PolicyController> controller_;
@@ -46,6 +48,8 @@ class PolicyNode {
   sensor_msgs::JointState::ConstPtr last_state_;
   WatchdogState last_reported_ = WatchdogState::kWaiting;
   bool reported_once_ = false;
+  std::string last_why_;
+  double last_sent_ = -1e9;
   double last_diagnostics_ = -1e9;
   uint64_t commands_ = 0, safe_commands_ = 0;
 

@@ -25,6 +25,8 @@ class StateWatchdog {
   // Words for the diagnostics: the state and why.
   std::string describe(double now) const;
   double age(double now) const { return now - last_; }
+  // Why the last state was bad ("" if it was good).
+  const std::string& reason() const { return why_; }
 
  private:
   double period_, stale_after_;

@@ -1,0 +1,221 @@
+#!/usr/bin/python3
+"""rostest: opac_policy runs a trained policy as a controller (test/policy_node.test).
+
+setUpClass trains InvertedPendulum in lockstep with opac_train (20,000
+steps, small networks) and reads its last evaluation. Then:
+  - PolicyDrivesTheRealtimeSim: opac_policy reads the realtime sim's
+    joint_states and sends effort commands; an episode's return is near
+    the lockstep evaluation (capped at the sim's 300-step episodes) and far
+    above the return under zero commands.
+  - Watchdog: a second opac_policy on the test's own topics. When the joint
+    states stop, zeros come within 3 control periods of the first missing
+    state and /diagnostics reports ERROR; fresh states resume the policy
+    (OK); a NaN state and a state lacking a joint give zeros at once, with
+    the reason on /diagnostics; the same state with its joints in another
+    order gives the same command.
+"""
+import csv
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+from catkin.find_in_workspaces import find_in_workspaces
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from opac.msg import Observation
+from opac.srv import Reset
+
+PERIOD = 0.04       # InvertedPendulum's control period (frame skip 2 x 0.02 s)
+EPISODE_LIMIT = 300  # policy_node.test's
+TIMEOUT = 60.0
+
+
+def binary(name):
+    found = find_in_workspaces(["libexec"], project="opac", path=name, first_match_only=True)
+    if not found:
+        raise AssertionError("%s was not built" % name)
+    return found[0]
+
+
+def wait_until(condition, timeout=TIMEOUT, step=0.005):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not rospy.is_shutdown():
+        if condition():
+            return True
+        time.sleep(step)
+    return condition()
+
+
+class Recorder:
+    """Messages of a topic with their receipt times (monotonic)."""
+
+    def __init__(self, topic, kind):
+        self.lock = threading.Lock()
+        self.items = []
+        self.sub = rospy.Subscriber(topic, kind, self._on, queue_size=1000, tcp_nodelay=True)
+
+    def _on(self, msg):
+        with self.lock:
+            self.items.append((time.monotonic(), msg))
+
+    def since(self, t):
+        with self.lock:
+            return [(s, m) for s, m in self.items if s >= t]
+
+    def last(self):
+        with self.lock:
+            return self.items[-1] if self.items else (None, None)
+
+
+def policy_status(recorder, name):
+    """The newest diagnostic status of opac_policy node `name`."""
+    t, last = None, None
+    with recorder.lock:
+        for s, array in recorder.items:
+            for st in array.status:
+                if st.name == "opac_policy: " + name:
+                    t, last = s, st
+    return t, last
+
+
+class PolicyNodeTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_policy_node")
+        cls.dir = tempfile.mkdtemp(prefix="opac_policy_test_")
+        run = os.path.join(cls.dir, "run")
+        subprocess.run([binary("opac_train"), "--task", "inverted_pendulum", "--preset", "sac", "--seed", "0",
+                        "--steps", "20000", "--random-steps", "1000", "--eval-interval", "5000",
+                        "--eval-episodes", "5", "--value-episodes", "0", "--threads", "1",
+                        "--set", "hidden=64,64", "--output", run],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=240)
+        with open(os.path.join(run, "eval.csv")) as f:
+            cls.lockstep_mean = float(list(csv.DictReader(f))[-1]["mean"])
+        cls.checkpoint = os.path.join(run, "checkpoint.bin")
+        if not os.path.exists(cls.checkpoint):
+            names = sorted(n for n in os.listdir(run) if n.endswith(".bin"))
+            cls.checkpoint = os.path.join(run, names[-1])
+        cls.diagnostics = Recorder("/diagnostics", DiagnosticArray)
+        cls.processes = []
+
+    @classmethod
+    def tearDownClass(cls):
+        for p in cls.processes:
+            if p.poll() is None:
+                p.terminate()
+                p.wait(timeout=20)
+        shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def start_policy(self, name, *remaps):
+        p = subprocess.Popen([binary("opac_policy"), "__name:=" + name, "_checkpoint:=" + self.checkpoint] + list(remaps))
+        self.processes.append(p)
+        return p
+
+    def episode_return(self, seed):
+        """Resets the realtime sim and sums the rewards of that episode."""
+        observations = Recorder("/rt/observation", Observation)
+        rospy.wait_for_service("/rt/reset", timeout=TIMEOUT)
+        start = rospy.ServiceProxy("/rt/reset", Reset)(seed=seed)
+        self.assertTrue(start.success, start.message)
+        episode = start.observation.episode
+
+        def ended():
+            return any(m.episode == episode and (m.terminal or m.truncated) for _, m in observations.since(0))
+
+        self.assertTrue(wait_until(ended, timeout=EPISODE_LIMIT * PERIOD * 3 + 10), "the episode did not end")
+        steps = {m.step: m.reward for _, m in observations.since(0) if m.episode == episode and m.step > 0}
+        observations.sub.unregister()
+        return sum(steps.values()), len(steps)
+
+    def test_policy_drives_the_realtime_sim_near_its_lockstep_return(self):
+        policy = self.start_policy("policy_rt", "joint_states:=/rt/joint_states", "command:=/rt/effort_command")
+        self.assertTrue(wait_until(lambda: policy_status(self.diagnostics, "/policy_rt")[1] is not None),
+                        "no diagnostics from opac_policy")
+        driven, steps = self.episode_return(seed=5)
+        status = policy_status(self.diagnostics, "/policy_rt")[1]
+        self.assertEqual(status.level, DiagnosticStatus.OK, status.message)
+        policy.terminate()
+        policy.wait(timeout=20)
+        # The same episode start with zero commands (the sim holds the last one).
+        zero = rospy.Publisher("/rt/effort_command", Float64MultiArray, queue_size=1, latch=True)
+        self.assertTrue(wait_until(lambda: zero.get_num_connections() > 0))
+        zero.publish(Float64MultiArray(data=[0.0]))
+        unforced, _ = self.episode_return(seed=5)
+        expected = min(float(EPISODE_LIMIT), self.lockstep_mean)
+        print("lockstep evaluation %.1f, realtime with opac_policy %.1f over %d steps, zero commands %.1f"
+              % (self.lockstep_mean, driven, steps, unforced))
+        self.assertGreaterEqual(driven, 0.8 * expected)
+        self.assertGreater(driven, 1.5 * unforced)
+
+    def test_watchdog_reorder_and_errors(self):
+        self.start_policy("policy_wd", "joint_states:=/fake/joint_states", "command:=/fake/command")
+        commands = Recorder("/fake/command", Float64MultiArray)
+        states = rospy.Publisher("/fake/joint_states", JointState, queue_size=10, tcp_nodelay=True)
+        self.assertTrue(wait_until(lambda: states.get_num_connections() > 0 and commands.last()[1] is not None))
+
+        def send(names, position, velocity):
+            states.publish(JointState(name=names, position=position, velocity=velocity))
+
+        def status():
+            return policy_status(self.diagnostics, "/policy_wd")
+
+        # Fresh states at the control period: the policy drives (OK).
+        for k in range(15):
+            send(["slider", "hinge"], [0.01 * k, 0.02], [0.0, 0.1])
+            last_sent = time.monotonic()
+            time.sleep(PERIOD)  # the publisher's rate
+        ok = status()[1]
+        self.assertTrue(ok is not None and ok.level == DiagnosticStatus.OK, ok)
+        # Stopped: zeros within 3 periods of the first missing state (and
+        # 30 ms for delivery and scheduling).
+        first_missing = last_sent + PERIOD
+        self.assertTrue(wait_until(lambda: any(m.data[0] == 0.0 for _, m in commands.since(last_sent))))
+        t_zero = min(t for t, m in commands.since(last_sent) if m.data[0] == 0.0)
+        self.assertLessEqual(t_zero - first_missing, 3 * PERIOD + 0.03)
+        self.assertTrue(wait_until(lambda: status()[1].level == DiagnosticStatus.ERROR))
+        self.assertIn("old", status()[1].message)
+        # Fresh states again: the policy resumes by itself.
+        resumed = time.monotonic()
+        for k in range(5):
+            send(["slider", "hinge"], [0.0, 0.03], [0.0, 0.0])
+            time.sleep(PERIOD)  # the publisher's rate
+        self.assertTrue(wait_until(lambda: status()[1].level == DiagnosticStatus.OK and status()[0] > resumed))
+        self.assertTrue(any(m.data[0] != 0.0 for _, m in commands.since(resumed)))
+
+        # The same state in the other joint order gives the same command.
+        def command_for(names, position, velocity):
+            send(names, position, velocity)
+            t = time.monotonic()
+            self.assertTrue(wait_until(lambda: len(commands.since(t + 0.001)) >= 2))
+            return commands.since(t + 0.001)[1][1].data[0]
+
+        a = command_for(["slider", "hinge"], [0.05, -0.04], [0.2, -0.3])
+        b = command_for(["hinge", "slider"], [-0.04, 0.05], [-0.3, 0.2])
+        self.assertEqual(a, b)
+        self.assertNotEqual(a, 0.0)
+
+        # A NaN, and a state without the hinge: zeros, and why.
+        # A publisher sends them at its rate.
+        for names, position, why in ((["slider", "hinge"], [0.0, float("nan")], "not finite"),
+                                     (["slider"], [0.0], "lacks joint(s) hinge")):
+            t = time.monotonic()
+            reported = False
+            while not reported and time.monotonic() < t + TIMEOUT:
+                send(names, position, [0.0] * len(names))
+                time.sleep(PERIOD)  # the publisher's rate
+                reported = status()[0] > t and status()[1].level == DiagnosticStatus.ERROR and why in status()[1].message
+            self.assertTrue(reported, status()[1].message)
+            self.assertTrue(all(m.data[0] == 0.0 for s, m in commands.since(t + 2 * PERIOD)))
+
+
+if __name__ == "__main__":
+    rostest.rosrun("opac", "policy_node", PolicyNodeTest)
