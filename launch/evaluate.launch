@@ -1,10 +1,11 @@
-<!-- Runs a trained policy from a checkpoint on a realtime sim (namespace
-     play) that publishes /clock, /tf, joint states and markers; optionally
-     records a bag of it and shows it in rviz.
+<!-- Runs a trained policy from a checkpoint as a controller (opac_policy) of
+     a realtime sim (namespace play) that publishes /clock, /tf, joint states
+     and markers; optionally records a bag of it and shows it in rviz. The
+     policy reads the sim's joint_states and sends effort commands, as it
+     would on a real robot (docs/your_robot.md).
        roslaunch opac evaluate.launch task:=walker2d checkpoint:=/path/checkpoint.bin record:=true -->
 <launch>
   <arg name="task" default="walker2d"/>
-  <arg name="algorithm" default="opac_mean"/>
   <arg name="checkpoint"/>
   <arg name="seed" default="0"/>
   <arg name="realtime_factor" default="1.0"/>
@@ -24,16 +25,12 @@
       <param name="publish_tf" value="true"/>
       <param name="publish_markers" value="true"/>
     </node>
+    <node name="policy" pkg="opac" type="opac_policy" output="screen" required="true">
+      <param name="checkpoint" value="$(arg checkpoint)"/>
+      <param name="realtime_factor" value="$(arg realtime_factor)"/>
+      <remap from="command" to="effort_command"/>
+    </node>
   </group>
-
-  <node name="opac_agent" pkg="opac" type="opac_agent" output="screen" required="true">
-    <rosparam file="$(find opac)/config/algorithms.yaml" command="load"/>
-    <param name="mode" value="play"/>
-    <param name="task" value="$(arg task)"/>
-    <param name="preset" value="$(arg algorithm)"/>
-    <param name="checkpoint" value="$(arg checkpoint)"/>
-    <param name="play_namespace" value="play"/>
-  </node>
 
   <include if="$(arg record)" file="$(find opac)/launch/record.launch">
     <arg name="ns" value="play"/>

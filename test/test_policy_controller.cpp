@@ -8,7 +8,8 @@
 //                     changes nothing; tasks with terms a robot cannot give
 //                     (contact forces, a floating base's velocity) are
 //                     refused naming the terms and their lines; a checkpoint
-//                     without its spec is refused
+//                     without its spec (older ones) takes its task's shipped
+//                     spec
 //   StateWatchdog     stale after the given number of periods, bad on a NaN
 //                     state, and fresh states resume it
 #include <gtest/gtest.h>
@@ -136,7 +137,7 @@ TEST(PolicyController, TasksARobotCannotObserveAreRefusedNamingTheTerms) {
   }
 }
 
-TEST(PolicyController, ACheckpointWithoutItsSpecIsRefused) {
+TEST(PolicyController, ACheckpointWithoutItsSpecTakesItsTasksShippedSpec) {
   opac_test::TempDir dir;
   const std::string path = trained_checkpoint(dir);
   // The same checkpoint as written before checkpoints carried their spec.
@@ -146,11 +147,15 @@ TEST(PolicyController, ACheckpointWithoutItsSpecIsRefused) {
   s.state.spec_file.clear();
   const std::string old_path = dir.path() + "/old.ckpt";
   write_checkpoint_file(old_path, encode_run_state(s.state));
+  EXPECT_EQ(read_checkpoint_policy(old_path).spec.hash, make_task("inverted_pendulum")->info().spec_hash);
+  // ... and one of a task that has no shipped spec is refused.
+  s.state.task = "my_robot";
+  write_checkpoint_file(old_path, encode_run_state(s.state));
   try {
     read_checkpoint_policy(old_path);
     ADD_FAILURE() << "read";
   } catch (const std::runtime_error& e) {
-    EXPECT_TRUE(has(e.what(), "before checkpoints carried their task spec")) << e.what();
+    EXPECT_TRUE(has(e.what(), "carries no task spec") && has(e.what(), "my_robot")) << e.what();
   }
   EXPECT_THROW(read_checkpoint_policy(dir.path() + "/none.ckpt"), std::runtime_error);
 }

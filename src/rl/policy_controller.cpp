@@ -8,6 +8,7 @@
 #include "opac/io/checkpoint_file.hpp"
 #include "opac/rl/learner.hpp"
 #include "opac/rl/run_state.hpp"
+#include "opac/sim/task_registry.hpp"
 
 namespace opac {
 namespace {
@@ -41,12 +42,19 @@ CheckpointPolicy read_checkpoint_policy(const std::string& path) {
   try {
     const RunStateSummary summary = summarize_run_state(read_checkpoint_file(path));
     const RunState& s = summary.state;
-    if (s.spec_text.empty()) {
-      throw std::runtime_error("it was written before checkpoints carried their task spec; resume it once with this "
-                               "version (opac_train --resume) and use the new checkpoint");
-    }
     CheckpointPolicy out;
-    out.spec = task_spec_from_text(s.spec_text, s.spec_file);
+    if (!s.spec_text.empty()) {
+      out.spec = task_spec_from_text(s.spec_text, s.spec_file);
+    } else if (!is_task_spec_path(s.task)) {
+      // Written before checkpoints carried their spec: the task's shipped
+      // spec, which gives the task classes of then bit for bit.
+      try {
+        out.spec = find_task_spec(s.task);
+      } catch (const std::exception& e) {
+        throw std::runtime_error("it carries no task spec (it was written before checkpoints did), and " +
+                                 std::string(e.what()));
+      }
+    }
     out.task = s.task;
     out.preset = s.preset;
     Learner learner(learner_config_of(s));

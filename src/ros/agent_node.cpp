@@ -1,12 +1,11 @@
 // opac_agent parameters (private, ~name), defaults in brackets:
-//   mode              [train]   train: the trainer over two lockstep sims;
-//                               play: run a checkpoint's policy on a sim
-//   task              [walker2d] must equal the sims' task
+//   task              [walker2d] a task's name or a spec's path; must equal
+//                               the sims' task (a trained policy runs as a
+//                               controller in opac_policy, not here)
 //   preset            [opac_mean] opac_mean | opac_median | sac | td3
 //   seed              [0]       run seed (environments, exploration, replay)
 //   train_namespace   [train]   namespace of the training sim
 //   eval_namespace    [eval]    namespace of the evaluation sim
-//   play_namespace    [play]    namespace of the sim driven in play mode
 //   service_namespace [/opac]   where train/pause/evaluate/save_checkpoint/
 //                               load_checkpoint and status live
 //   log_dir           [~/.ros/opac/<task>_<preset>_seed<seed>] eval.csv,
@@ -15,7 +14,7 @@
 //                               /opac/load_checkpoint serve: relative paths
 //                               resolve inside it, paths outside, .. escapes
 //                               and symlinks leading out are refused
-//   checkpoint        [""]      a checkpoint to load at start-up (play: required)
+//   checkpoint        [""]      a checkpoint to load at start-up
 //   autostart         [false]   start training to trainer/total_steps at once
 //   sim_timeout       [30.0]    seconds to wait for a sim (start-up and each step)
 //   status_rate       [1.0]     Hz of /opac/status
@@ -56,7 +55,10 @@ std::string expand_home(const std::string& path) {
 }  // namespace
 
 AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
-  mode_ = pnh_.param<std::string>("mode", "train");
+  if (pnh_.hasParam("mode") && pnh_.param<std::string>("mode", "") != "train") {
+    throw std::invalid_argument("~mode: the agent only trains; a checkpoint's policy runs as a controller in "
+                                "opac_policy (rosrun opac opac_policy _checkpoint:=FILE, or evaluate.launch)");
+  }
   // A task's name or a spec's path; the task is the spec's name.
   task_spec_ = find_task_spec(pnh_.param<std::string>("task", "walker2d"));
   task_ = task_spec_.name;
@@ -71,23 +73,17 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   std::string checkpoint_dir = expand_home(pnh_.param<std::string>("checkpoint_dir", ""));
   if (checkpoint_dir.empty()) checkpoint_dir = log_dir_;
   sandbox_ = std::make_unique<CheckpointSandbox>(checkpoint_dir);
-  if (mode_ != "train" && mode_ != "play") throw std::invalid_argument("~mode must be train or play, not " + mode_);
 
   // A child of nh: the services and the status timer run on nh's callback
   // queue (the nodelet gives the agent one of its own).
   services_ = ros::NodeHandle(nh_, pnh_.param<std::string>("service_namespace", "/opac"));
-  if (mode_ == "train") {
+  {
     auto train = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("train_namespace", "train"), timeout);
     auto eval = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("eval_namespace", "eval"), timeout);
     train_sim_ = train.get();
     eval_sim_ = eval.get();
     train_env_ = std::move(train);
     eval_env_ = std::move(eval);
-  } else {
-    // Play mode trains nothing: in-process copies of the task give the
-    // trainer its shapes, and the sim in play_namespace gets the commands.
-    train_env_ = make_task_of_node(nh_, task_spec_);
-    eval_env_ = make_task_of_node(nh_, task_spec_);
   }
   if (train_env_->info().name != task_ || eval_env_->info().name != task_) {
     throw std::invalid_argument("~task is " + task_ + " but the sims run " + train_env_->info().name + " and " +
@@ -128,16 +124,8 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
     publish_status();
   });
 
-  ROS_INFO("opac_agent: %s on %s, %s mode, logs in %s", preset_.c_str(), task_.c_str(), mode_.c_str(),
-           log_dir_.c_str());
-  if (mode_ == "play") {
-    if (checkpoint.empty()) throw std::invalid_argument("~mode play needs ~checkpoint");
-    policy_ = std::make_unique<Policy>(trainer_->learner().policy_snapshot());
-    ros::NodeHandle play(nh_, pnh_.param<std::string>("play_namespace", "play"));
-    play_pub_ = play.advertise<std_msgs::Float64MultiArray>("command", 1);
-    play_sub_ = play.subscribe("observation", 1, &AgentNode::on_play_observation, this,
-                               ros::TransportHints().tcpNoDelay());
-  } else if (pnh_.param("autostart", false)) {
+  ROS_INFO("opac_agent: %s on %s, logs in %s", preset_.c_str(), task_.c_str(), log_dir_.c_str());
+  if (pnh_.param("autostart", false)) {
     std::string message;
     if (!start_training(0, message)) throw std::runtime_error("autostart: " + message);
     ROS_INFO("opac_agent: %s", message.c_str());
@@ -154,7 +142,6 @@ void AgentNode::stop_and_checkpoint() {
     std::unique_lock<std::mutex> lock(worker_mutex_);
     stop_worker(lock);
   }
-  if (mode_ != "train") return;
   const TrainerProgress p = trainer_->progress();
   if (p.diverged) {
     ROS_WARN("opac_agent: %s; no final checkpoint, the last good one is kept", p.divergence.c_str());
@@ -219,21 +206,12 @@ bool AgentNode::start_training(uint64_t steps, std::string& message) {
 }
 
 bool AgentNode::on_train(opac::Train::Request& req, opac::Train::Response& res) {
-  if (mode_ != "train") {
-    res.success = false;
-    res.message = "this agent runs in play mode";
-    return true;
-  }
   res.success = start_training(req.steps, res.message);
   return true;
 }
 
 bool AgentNode::on_pause(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   res.success = false;
-  if (mode_ != "train") {
-    res.message = "this agent runs in play mode";
-    return true;
-  }
   std::unique_lock<std::mutex> lock(worker_mutex_);
   if (!busy_.load()) {
     const TrainerProgress p = trainer_->progress();
@@ -317,14 +295,6 @@ bool AgentNode::on_load(opac::LoadCheckpoint::Request& req, opac::LoadCheckpoint
     res.message = e.what();
   }
   return true;
-}
-
-void AgentNode::on_play_observation(const opac::Observation::ConstPtr& msg) {
-  if (msg->terminal || msg->truncated || msg->observation.size() != static_cast<size_t>(policy_->obs_dim())) return;
-  policy_->act(msg->observation, play_action_);
-  std_msgs::Float64MultiArray command;
-  command.data = play_action_;
-  play_pub_.publish(command);
 }
 
 void AgentNode::publish_status() {

@@ -5,6 +5,9 @@
 //   checkpoint       (required) a checkpoint file of opac_train or opac_agent
 //   model_path       the robot's model instead of the spec's ("" = the spec's;
 //                    a spec's `model: param:NAME` is read from the server)
+//   realtime_factor  simulated seconds per wall second of the robot (default
+//                    1; a sim running faster or slower: its factor): the
+//                    control period in wall time is the spec's over it
 //   stale_periods    joint states older than this many control periods are
 //                    stale (default 3)
 //   safe_command     what is sent while the states are stale or unusable, one
@@ -66,7 +69,9 @@ PolicyNode::PolicyNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(
   auto task = make_task_of_node(nh_, cp.spec, model_path);
   controller_ = std::make_unique<PolicyController>(std::move(task), std::move(cp.policy));
   const EnvironmentInfo& info = controller_->info();
-  period_ = info.dt;
+  const double factor = pnh_.param("realtime_factor", 1.0);
+  if (!(factor > 0) || !std::isfinite(factor)) throw std::invalid_argument("~realtime_factor must be positive");
+  period_ = info.dt / factor;
 
   const double stale_periods = pnh_.param("stale_periods", 3.0);
   watchdog_ = std::make_unique<StateWatchdog>(period_, stale_periods);

@@ -36,9 +36,10 @@ struct CheckpointPolicy {
   std::string preset;
 };
 
-// Reads a checkpoint's policy and spec. Throws std::runtime_error for a
-// file that is not a checkpoint, or one written before checkpoints carried
-// their task spec.
+// Reads a checkpoint's policy and spec (for a checkpoint written before
+// checkpoints carried their spec, the shipped spec of its task's name).
+// Throws std::runtime_error for a file that is not a checkpoint, or an old
+// one of a task with no spec of that name.
 CheckpointPolicy read_checkpoint_policy(const std::string& path);
 
 class PolicyController {

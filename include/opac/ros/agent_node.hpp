@@ -1,8 +1,8 @@
 // The opac_agent node: the core's Trainer driving a training sim and an
 // evaluation sim (each a mujoco_sim node in its own namespace) over topics,
 // with services to train, pause, evaluate, save and load checkpoints, a status
-// topic and progress logging. In `play` mode it instead runs a loaded
-// policy on a (realtime) sim: every observation is answered by a command.
+// topic and progress logging. A trained policy runs as a controller in
+// opac_policy (policy_node.hpp).
 #pragma once
 
 #include <ros/ros.h>
@@ -52,7 +52,6 @@ class AgentNode {
   bool on_evaluate(opac::Evaluate::Request& req, opac::Evaluate::Response& res);
   bool on_save(opac::SaveCheckpoint::Request& req, opac::SaveCheckpoint::Response& res);
   bool on_load(opac::LoadCheckpoint::Request& req, opac::LoadCheckpoint::Response& res);
-  void on_play_observation(const opac::Observation::ConstPtr& msg);
   void publish_status();
   // Starts a training run of `steps` in the worker thread; returns a
   // human-readable answer and whether it started.
@@ -62,13 +61,12 @@ class AgentNode {
   void stop_worker(std::unique_lock<std::mutex>& lock);
 
   ros::NodeHandle nh_, pnh_, services_;
-  std::string mode_;
   std::string task_;
   TaskSpec task_spec_;
   std::string preset_;
   std::string log_dir_;
   std::unique_ptr<Environment> train_env_, eval_env_;
-  RosEnvironment* train_sim_ = nullptr;  // the same objects in train mode (null in play mode)
+  RosEnvironment* train_sim_ = nullptr;  // the same objects as train_env_, eval_env_
   RosEnvironment* eval_sim_ = nullptr;
   std::unique_ptr<Trainer> trainer_;
   std::unique_ptr<CheckpointSandbox> sandbox_;  // where service callers may save and load
@@ -83,11 +81,6 @@ class AgentNode {
   ros::Publisher status_pub_;
   ros::WallTimer status_timer_;
 
-  // play mode
-  std::unique_ptr<Policy> policy_;
-  ros::Subscriber play_sub_;
-  ros::Publisher play_pub_;
-  std::vector<double> play_action_;
 };
 
 }  // namespace opac
