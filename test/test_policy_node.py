@@ -7,6 +7,9 @@ steps, small networks) and reads its last evaluation. Then:
     joint_states and sends effort commands; an episode's return is near
     the lockstep evaluation (capped at the sim's 300-step episodes) and far
     above the return under zero commands.
+  - ModelFromRobotDescription: a sim whose spec's model is
+    `param:robot_description` runs the URDF of that parameter with the
+    spec's actuators.
   - Watchdog: a second opac_policy on the test's own topics. When the joint
     states stop, zeros come within 3 control periods of the first missing
     state and /diagnostics reports ERROR; fresh states resume the policy
@@ -32,7 +35,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from opac.msg import Observation
-from opac.srv import Reset
+from opac.srv import GetTaskInfo, Reset
 
 PERIOD = 0.04       # InvertedPendulum's control period (frame skip 2 x 0.02 s)
 EPISODE_LIMIT = 300  # policy_node.test's
@@ -155,6 +158,17 @@ class PolicyNodeTest(unittest.TestCase):
               % (self.lockstep_mean, driven, steps, unforced))
         self.assertGreaterEqual(driven, 0.8 * expected)
         self.assertGreater(driven, 1.5 * unforced)
+
+    def test_model_from_robot_description(self):
+        rospy.wait_for_service("/arm/get_task_info", timeout=TIMEOUT)
+        info = rospy.ServiceProxy("/arm/get_task_info", GetTaskInfo)()
+        self.assertTrue(info.success)
+        self.assertEqual(info.task, "reach")
+        self.assertEqual(list(info.actuator_names), ["shoulder", "elbow"])
+        # The ranges from the URDF's effort limits (1 and 0.5 N m, gear 1).
+        self.assertEqual(list(info.ctrl_high), [1.0, 0.5])
+        self.assertEqual(info.obs_dim, 2 + 2 + 3 + 3)
+        self.assertEqual(len(info.spec_hash), 16)
 
     def test_watchdog_reorder_and_errors(self):
         self.start_policy("policy_wd", "joint_states:=/fake/joint_states", "command:=/fake/command")

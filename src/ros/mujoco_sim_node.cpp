@@ -212,7 +212,8 @@ MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
   }
   ROS_INFO("mujoco_sim: task %s (%s), %s, obs_dim %d, act_dim %d, dt %g s, episode limit %d, seed %llu; "
            "topics %s/{observation,joint_states,markers,command}%s%s",
-           info.name.c_str(), config_.model_path.empty() ? "shipped model" : config_.model_path.c_str(),
+           info.name.c_str(),
+           (config_.model_path.empty() ? "spec " + info.spec_file : "spec " + info.spec_file + ", model " + config_.model_path).c_str(),
            mode.c_str(), info.obs_dim, info.act_dim, info.dt, info.episode_limit,
            static_cast<unsigned long long>(config_.seed), nh_.getNamespace().c_str(),
            config_.publish_tf ? ", /tf" : "", config_.publish_clock ? ", /clock" : "");
