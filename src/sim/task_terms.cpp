@@ -311,15 +311,6 @@ double optional_clip(const Node& map) {
   return c;
 }
 
-// Copies `values` at `addresses`, clipped to +-c when c > 0.
-std::function<void(const State&, double*)> gather(std::vector<int> addresses, double c,
-                                                  const mjtNum* mjData::*array) {
-  return [addresses, c, array](const State& s, double* out) {
-    const mjtNum* v = s.d->*array;
-    for (size_t i = 0; i < addresses.size(); ++i) out[i] = c > 0 ? clip(v[addresses[i]], -c, c) : v[addresses[i]];
-  };
-}
-
 std::unique_ptr<ObservationTerm> observation_term(const std::string& kind, const Node& t, const mjModel* m,
                                                   const std::vector<Target>& targets) {
   std::unique_ptr<ObservationTerm> out;
