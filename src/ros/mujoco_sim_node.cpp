@@ -21,7 +21,8 @@
 //                 each geom frame-locked to its body frame; capsules are a
 //                 cylinder and two spheres.
 //   /tf           world_frame -> frame_prefix + body name, for every body but
-//                 the world, from MuJoCo's xpos / xquat.
+//                 the world, from MuJoCo's xpos / xquat; and world_frame ->
+//                 frame_prefix + target name for each target of the spec.
 //   /clock        when publish_clock, at every reset and control step.
 //   command       (subscribed, tcpNoDelay) std_msgs/Float64MultiArray, one
 //                 value per actuator in [-1, 1] (values outside are clipped).
@@ -172,6 +173,14 @@ MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
   obs_msg_.observation.assign(info.obs_dim, 0.0);
   scene::init_joint_state(m, joint_msg_);
   scene::init_body_transforms(m, config_.frame_prefix, config_.world_frame, tf_msg_.transforms);
+  // The spec's targets, after the bodies: frame_prefix + the target's name.
+  for (const std::string& name : task_->target_names()) {
+    geometry_msgs::TransformStamped t;
+    t.header.frame_id = config_.world_frame;
+    t.child_frame_id = config_.frame_prefix + name;
+    t.transform.rotation.w = 1.0;
+    tf_msg_.transforms.push_back(t);
+  }
   marker_msg_ = scene::make_geom_markers(m, config_.frame_prefix, config_.world_frame, ros::Time());
   held_action_.assign(info.act_dim, 0.0);
 
@@ -299,6 +308,15 @@ void MujocoSimNode::publish_scene(const ros::Time& stamp, bool force, bool force
     }
     if (config_.publish_tf && tf_pub_.getNumSubscribers() > 0) {
       scene::fill_body_transforms(m, d, stamp, tf_msg_.transforms);
+      const auto& targets = task_->targets();
+      const size_t first = tf_msg_.transforms.size() - targets.size();
+      for (size_t i = 0; i < targets.size(); ++i) {
+        geometry_msgs::TransformStamped& t = tf_msg_.transforms[first + i];
+        t.header.stamp = stamp;
+        t.transform.translation.x = targets[i][0];
+        t.transform.translation.y = targets[i][1];
+        t.transform.translation.z = targets[i][2];
+      }
       tf_pub_.publish(tf_msg_);
     }
   }
