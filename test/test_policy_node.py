@@ -7,6 +7,8 @@ steps, small networks) and reads its last evaluation. Then:
     joint_states and sends effort commands; an episode's return is near
     the lockstep evaluation (capped at the sim's 300-step episodes) and far
     above the return under zero commands.
+  - Nodelet: opac/PolicyNodelet in a manager of the test's drives from a
+    joint state and reports on /diagnostics as the node does.
   - ModelFromRobotDescription: a sim whose spec's model is
     `param:robot_description` runs the URDF of that parameter with the
     spec's actuators.
@@ -158,6 +160,28 @@ class PolicyNodeTest(unittest.TestCase):
               % (self.lockstep_mean, driven, steps, unforced))
         self.assertGreaterEqual(driven, 0.8 * expected)
         self.assertGreater(driven, 1.5 * unforced)
+
+    def test_nodelet_drives_as_the_node_does(self):
+        manager = subprocess.Popen(["rosrun", "nodelet", "nodelet", "manager", "__name:=policy_manager"])
+        self.processes.append(manager)
+        rospy.set_param("/policy_nl/checkpoint", self.checkpoint)
+        loader = subprocess.Popen(["rosrun", "nodelet", "nodelet", "load", "opac/PolicyNodelet", "/policy_manager",
+                                   "__name:=policy_nl", "joint_states:=/nl/joint_states", "command:=/nl/command"])
+        self.processes.append(loader)
+        commands = Recorder("/nl/command", Float64MultiArray)
+        states = rospy.Publisher("/nl/joint_states", JointState, queue_size=10)
+        self.assertTrue(wait_until(lambda: states.get_num_connections() > 0 and commands.last()[1] is not None),
+                        "the nodelet sends nothing")
+        t = time.monotonic()
+        driven = False
+        while not driven and time.monotonic() < t + TIMEOUT:
+            states.publish(JointState(name=["slider", "hinge"], position=[0.05, -0.04], velocity=[0.2, -0.3]))
+            time.sleep(PERIOD)  # the publisher's rate
+            st = policy_status(self.diagnostics, "/policy_nl")[1]
+            driven = st is not None and st.level == DiagnosticStatus.OK and commands.last()[1].data[0] != 0.0
+        self.assertTrue(driven)
+        loader.terminate()
+        loader.wait(timeout=20)
 
     def test_model_from_robot_description(self):
         rospy.wait_for_service("/arm/get_task_info", timeout=TIMEOUT)

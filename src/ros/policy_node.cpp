@@ -211,7 +211,7 @@ void PolicyNode::publish_diagnostics(WatchdogState state, const std::string& why
   diagnostic_msgs::DiagnosticArray array;
   array.header.stamp = ros::Time::now();
   diagnostic_msgs::DiagnosticStatus s;
-  s.name = "opac_policy: " + ros::this_node::getName();
+  s.name = "opac_policy: " + pnh_.getNamespace();  // the node's name, or the nodelet's
   s.hardware_id = controller_->info().name;
   s.level = state == WatchdogState::kOk ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::ERROR;
   s.message = watchdog_->describe(now);
