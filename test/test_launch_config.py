@@ -7,6 +7,7 @@ files only override them. For each preset the test launches the training of
 InvertedPendulum and waits for the agent's config.yaml (written when
 training starts), then asks opac_train --print-config for the same task,
 preset, seed and folder: the two must be the same, setting for setting.
+Both also take a task spec's path (the example arm's) in place of a name.
 """
 import os
 import shutil
@@ -49,8 +50,8 @@ def complete_config(path):
 
 
 class LaunchConfigTest(unittest.TestCase):
-    def launch_config(self, preset, log_dir):
-        launch = subprocess.Popen(["roslaunch", "opac", "train.launch", "task:=inverted_pendulum",
+    def launch_config(self, preset, log_dir, task="inverted_pendulum"):
+        launch = subprocess.Popen(["roslaunch", "opac", "train.launch", "task:=" + task,
                                    "algorithm:=" + preset, "seed:=3", "nodelets:=false", "log_dir:=" + log_dir],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
@@ -71,16 +72,17 @@ class LaunchConfigTest(unittest.TestCase):
                     launch.kill()
                     launch.wait()
 
-    def check_preset(self, preset):
+    def check_preset(self, preset, task="inverted_pendulum", name="inverted_pendulum"):
         log_dir = "/tmp/opac_test_launch_config_%d_%s" % (os.getpid(), preset)
         try:
-            launched = self.launch_config(preset, log_dir)
-            printed = subprocess.run([binary("opac_train"), "--task", "inverted_pendulum", "--preset", preset,
+            launched = self.launch_config(preset, log_dir, task)
+            printed = subprocess.run([binary("opac_train"), "--task", task, "--preset", preset,
                                       "--seed", "3", "--output", log_dir, "--print-config"],
                                      stdout=subprocess.PIPE, check=True, timeout=TIMEOUT).stdout.decode()
             self.assertEqual(launched, printed)
             self.assertIn("  preset: %s\n" % preset, printed)
-            self.assertIn("  total_steps: 1000000\n", printed)  # InvertedPendulum's paper budget
+            self.assertIn("  task: %s\n" % name, printed)
+            self.assertIn("  total_steps: 1000000\n", printed)  # InvertedPendulum's paper budget, and any other task's
         finally:
             shutil.rmtree(log_dir, ignore_errors=True)
 
@@ -89,6 +91,10 @@ class LaunchConfigTest(unittest.TestCase):
 
     def test_td3_is_the_same_from_the_launch_file_and_opac_train(self):
         self.check_preset("td3")
+
+    def test_a_spec_path_is_the_same_from_the_launch_file_and_opac_train(self):
+        package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        self.check_preset("sac", os.path.join(package, "examples", "reacher_arm", "reach.yaml"), "reach")
 
 
 if __name__ == "__main__":
