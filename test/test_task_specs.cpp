@@ -123,7 +123,9 @@ TEST_P(SixTasks, TerminalStatesAgreeOnRandomStates) {
     ASSERT_EQ(first_difference(spec->observation(), ref->observation()), -1) << "state " << k;
     terminal += spec->terminal_state();
   }
-  if (GetParam() != "half_cheetah") EXPECT_GT(terminal, 0);
+  if (GetParam() != "half_cheetah") {
+    EXPECT_GT(terminal, 0);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Specs, SixTasks,
