@@ -19,6 +19,11 @@ std::unique_ptr<mjModel, MjModelDeleter> load_mujoco_model(const std::string& pa
 
 struct MujocoTask::Terms {
   terms::CompiledTerms compiled;
+  // What the terms read of a state of this model.
+  terms::State state(const mjModel* m, const mjData* d, const std::vector<double>& previous_action,
+                     const std::vector<std::array<double, 3>>& targets, double dt) const {
+    return terms::State{m, d, &previous_action, &targets, compiled.base_body, dt};
+  }
 };
 
 namespace {
@@ -168,7 +173,7 @@ StepResult MujocoTask::step(const std::vector<double>& action) {
     previous_action_[i] = a;
     d->ctrl[i] = info_.ctrl_low[i] + (a + 1.0) * 0.5 * (info_.ctrl_high[i] - info_.ctrl_low[i]);
   }
-  terms::State s{model_.get(), d, &previous_action_, &targets_, terms_->compiled.base_body, info_.dt};
+  const terms::State s = terms_->state(model_.get(), d, previous_action_, targets_, info_.dt);
   for (auto& term : terms_->compiled.reward) term->before_step(s);
   const int warnings_before = divergence_warnings();
   for (int k = 0; k < frame_skip_; ++k) mj_step(model_.get(), d);
@@ -188,7 +193,7 @@ StepResult MujocoTask::step(const std::vector<double>& action) {
 }
 
 double MujocoTask::reward() const {
-  const terms::State s{model_.get(), data_.get(), &previous_action_, &targets_, terms_->compiled.base_body, info_.dt};
+  const terms::State s = terms_->state(model_.get(), data_.get(), previous_action_, targets_, info_.dt);
   const auto& r = terms_->compiled.reward;
   // Summed in the spec's order, from the first term (not from 0.0).
   double sum = r.front()->contribution(s);
@@ -197,7 +202,7 @@ double MujocoTask::reward() const {
 }
 
 bool MujocoTask::terminal_state() const {
-  const terms::State s{model_.get(), data_.get(), &previous_action_, &targets_, terms_->compiled.base_body, info_.dt};
+  const terms::State s = terms_->state(model_.get(), data_.get(), previous_action_, targets_, info_.dt);
   for (const auto& t : terms_->compiled.termination)
     if (t->terminal(s)) return true;
   return false;
@@ -210,7 +215,7 @@ void MujocoTask::observation_of(const mjData* d, const std::vector<double>& prev
                                 " previous actions and " + std::to_string(targets_.size()) + " targets");
   }
   obs.resize(info_.obs_dim);
-  const terms::State s{model_.get(), d, &previous_action, &targets, terms_->compiled.base_body, info_.dt};
+  const terms::State s = terms_->state(model_.get(), d, previous_action, targets, info_.dt);
   size_t k = 0;
   for (const auto& term : terms_->compiled.observation) {
     term->write(s, obs.data() + k);

@@ -77,14 +77,12 @@ NameList get_names(const Node& map, const std::string& key) {
       out.all = true;
     } else {
       out.names.push_back(s);
-      out.lines.push_back(v.line());
     }
     return out;
   }
   if (!v.is_sequence() || v.size() == 0) fail(v, "'" + key + "' must be all, a name, or a list of names");
   for (size_t i = 0; i < v.size(); ++i) {
     out.names.push_back(as_string(v.at(i), "'" + key + "'[" + std::to_string(i) + "]"));
-    out.lines.push_back(v.at(i).line());
   }
   return out;
 }

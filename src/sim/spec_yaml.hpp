@@ -47,7 +47,6 @@ std::vector<double> get_numbers(const Node& map, const std::string& key, size_t 
 struct NameList {
   bool all = false;
   std::vector<std::string> names;
-  std::vector<int> lines;
 };
 NameList get_names(const Node& map, const std::string& key);
 

@@ -71,13 +71,16 @@ std::vector<int> joint_ids(const mjModel* m, const Node& map, const std::string&
   return ids;
 }
 
+std::vector<int> all_bodies(const mjModel* m) {
+  std::vector<int> ids;
+  for (int b = 0; b < m->nbody; ++b) ids.push_back(b);
+  return ids;
+}
+
 std::vector<int> body_ids(const mjModel* m, const Node& map, const std::string& key) {
   const spec::NameList list = spec::get_names(map, key);
+  if (list.all) return all_bodies(m);
   std::vector<int> ids;
-  if (list.all) {
-    for (int b = 0; b < m->nbody; ++b) ids.push_back(b);
-    return ids;
-  }
   for (const auto& name : list.names) ids.push_back(lookup(m, mjOBJ_BODY, name, map[key]));
   return ids;
 }
@@ -419,7 +422,7 @@ std::unique_ptr<ObservationTerm> observation_term(const std::string& kind, const
     });
   } else if (kind == "com_inertia" || kind == "com_velocity") {
     keys({"bodies"});
-    const std::vector<int> bodies = t.has("bodies") ? body_ids(m, t, "bodies") : body_ids(m, Node{YAML::Load("{b: all}"), t.file}, "b");
+    const std::vector<int> bodies = t.has("bodies") ? body_ids(m, t, "bodies") : all_bodies(m);
     const bool inertia = kind == "com_inertia";
     const int width = inertia ? 10 : 6;
     out = std::make_unique<Observation>(width * static_cast<int>(bodies.size()), [bodies, inertia, width](const State& s, double* o) {
