@@ -18,16 +18,11 @@ import unittest
 
 import rospy
 import rostest
-from catkin.find_in_workspaces import find_in_workspaces
+
+from built_binaries import binary
 
 TIMEOUT = 60.0
 
-
-def binary(name):
-    found = find_in_workspaces(["libexec"], project="opac", path=name, first_match_only=True)
-    if not found:
-        raise AssertionError("%s was not built" % name)
-    return found[0]
 
 
 def run_sections(text):

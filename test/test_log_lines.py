@@ -22,18 +22,13 @@ import unittest
 
 import rospy
 import rostest
-from catkin.find_in_workspaces import find_in_workspaces
+
+from built_binaries import binary
 
 import opac
 
 TIMEOUT = 60.0  # seconds for a node to come up or a line to arrive
 
-
-def node_binary(name):
-    found = find_in_workspaces(["libexec"], project="opac", path=name, first_match_only=True)
-    if not found:
-        raise AssertionError("%s was not built" % name)
-    return found[0]
 
 
 class PipedProcess:
@@ -77,9 +72,9 @@ class PipedProcess:
         self.process.stdout.close()
 
 
-def PipedNode(binary, *args):
+def PipedNode(name, *args):
     """One of the package's node executables on a pipe."""
-    return PipedProcess([node_binary(binary)] + list(args))
+    return PipedProcess([binary(name)] + list(args))
 
 
 class LogLinesTest(unittest.TestCase):

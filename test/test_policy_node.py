@@ -31,7 +31,8 @@ import unittest
 
 import rospy
 import rostest
-from catkin.find_in_workspaces import find_in_workspaces
+
+from built_binaries import binary
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -43,12 +44,6 @@ PERIOD = 0.04       # InvertedPendulum's control period (frame skip 2 x 0.02 s)
 EPISODE_LIMIT = 300  # policy_node.test's
 TIMEOUT = 60.0
 
-
-def binary(name):
-    found = find_in_workspaces(["libexec"], project="opac", path=name, first_match_only=True)
-    if not found:
-        raise AssertionError("%s was not built" % name)
-    return found[0]
 
 
 def wait_until(condition, timeout=TIMEOUT, step=0.005):

@@ -24,7 +24,8 @@ import numpy as np
 import rospkg
 import rospy
 import rostest
-from catkin.find_in_workspaces import find_in_workspaces
+
+from built_binaries import binary
 from std_msgs.msg import Float64MultiArray
 
 import opac
@@ -36,11 +37,9 @@ TIMEOUT = 30.0  # seconds for any one sim to come up or answer
 
 def in_process_trajectory(task, seed, actions, episode_limit=1000):
     """(first observation, [(reward, terminated, truncated, observation)]) of the in-process task."""
-    helper = find_in_workspaces(["libexec"], project="opac", path="opac_print_trajectory", first_match_only=True)
-    if not helper:
-        raise AssertionError("opac_print_trajectory was not built")
+    helper = binary("opac_print_trajectory")
     lines = "".join(" ".join(repr(float(x)) for x in a) + "\n" for a in actions)
-    out = subprocess.run([helper[0], task, str(seed), str(episode_limit)], input=lines, capture_output=True,
+    out = subprocess.run([helper, task, str(seed), str(episode_limit)], input=lines, capture_output=True,
                          text=True, check=True, timeout=60).stdout.splitlines()
     first = out[0].split()
     assert first[0] == "reset", out[0]
