@@ -148,6 +148,7 @@ if(CATKIN_ENABLE_TESTING)
   # The driver's SLURM sweeps on a real single-node SLURM the test starts.
   catkin_add_nosetests(test/test_slurm_sweep.py DEPENDENCIES opac_train)
   catkin_add_nosetests(test/test_repository.py)
+  catkin_add_nosetests(test/test_count_test_results.py)
 
   # rostest: the nodes, each .test file starting the nodes and a gtest node.
   find_package(rostest REQUIRED)
