@@ -20,6 +20,7 @@
 #include <signal.h>
 
 #include <atomic>
+#include <cstdio>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -43,6 +44,7 @@ constexpr uint64_t kTotalSteps = 6000;   // as agent_sim_restart.test sets it
 // that the kill, a few steps into the first, lands inside the evaluation
 // even when the test's own process runs late on a loaded machine.
 constexpr uint32_t kEvalEpisodes = 20;
+constexpr int kEvalAttempts = 4;  // tries at a kill inside an evaluation, doubling its episodes
 
 // A sim to take down, with SIGKILL or, as a nodelet, by unloading it from
 // ~nodelet_manager. Everything it needs (the process id, the manager's
@@ -149,13 +151,24 @@ TEST_F(SimRestart, TrainingSimRestart) {
   EXPECT_TRUE(log_->contains("is back")) << log_->text();
 }
 
-TEST_F(SimRestart, EvaluationSimRestart) {
-  ASSERT_EQ(agent_->fresh_status().step, kTotalSteps) << "needs TrainingSimRestart";
-  const opac::Evaluate::Response reference = agent_->evaluate(kEvalEpisodes);
-  ASSERT_TRUE(reference.success) << reference.message;
-  const uint64_t before = agent_->fresh_status().eval_sim_interruptions;
+// One try at killing the evaluation sim inside an evaluation of `episodes`
+// episodes: what the evaluation answered, the reference it is held to, and
+// whether the take-down landed inside it (the agent counted it).
+struct EvaluationTry {
+  opac::Evaluate::Response reference, during;
+  bool landed = false;
+};
 
-  // Kill the evaluation sim a few steps into the evaluation.
+EvaluationTry evaluate_losing_the_sim(AgentClient& agent, uint32_t episodes) {
+  EvaluationTry t;
+  t.reference = agent.evaluate(episodes);
+  if (!t.reference.success) {
+    ADD_FAILURE() << "the reference evaluation failed: " << t.reference.message;
+    return t;
+  }
+  const uint64_t before = agent.fresh_status().eval_sim_interruptions;
+
+  // Kill the evaluation sim a few steps into an episode of the evaluation.
   SimTakedown sim("/eval/sim");
   // The first message is the sim's latched last one, the end of the
   // reference evaluation: only a later episode is the evaluation under way.
@@ -166,24 +179,58 @@ TEST_F(SimRestart, EvaluationSimRestart) {
         if (latched_episode < 0) latched_episode = m->episode;
         deep_enough = deep_enough || (m->episode > latched_episode && m->step >= 5);
       });
-  ASSERT_TRUE(wait_for([&] { return latched_episode >= 0; }, 30.0)) << "cannot watch /eval/observation";
-  opac::Evaluate::Response during;
+  if (!wait_for([&] { return latched_episode >= 0; }, 30.0)) {
+    ADD_FAILURE() << "cannot watch /eval/observation";
+    return t;
+  }
   std::atomic<bool> answered{false};
   std::thread call([&] {
-    during = agent_->evaluate(kEvalEpisodes);
+    t.during = agent.evaluate(episodes);
     answered = true;
   });
-  ASSERT_TRUE(wait_for([&] { return deep_enough.load() || answered.load(); }, 60.0));
-  EXPECT_FALSE(answered.load()) << "the evaluation ended before the kill";
-  sim.take_down_and_await_respawn();
-  EXPECT_TRUE(wait_for([&] { return answered.load(); }, 60.0));
+  EXPECT_TRUE(wait_for([&] { return deep_enough.load() || answered.load(); }, 60.0)) << "the evaluation did not start";
+  if (!answered.load()) {
+    sim.take_down_and_await_respawn();
+    EXPECT_TRUE(wait_for([&] { return answered.load(); }, 60.0)) << "the evaluation did not answer after the kill";
+  }
   call.join();
+  t.landed = agent.fresh_status().eval_sim_interruptions > before;
+  if (!t.landed && t.during.success) {
+    // The take-down came after the evaluation's last step (or was not
+    // made): an evaluation between the tries brings the new sim in, and
+    // still answers what the reference answered.
+    const opac::Evaluate::Response again = agent.evaluate(episodes);
+    EXPECT_TRUE(again.success) << again.message;
+    EXPECT_TRUE(bitwise_equal(again.returns, t.reference.returns));
+  }
+  return t;
+}
 
-  ASSERT_TRUE(during.success) << during.message;
-  EXPECT_TRUE(bitwise_equal(during.returns, reference.returns))
-      << describe(during.returns) << " vs " << describe(reference.returns);
-  EXPECT_EQ(during.lengths, reference.lengths);
-  EXPECT_GT(agent_->fresh_status().eval_sim_interruptions, before);
+TEST_F(SimRestart, EvaluationSimRestart) {
+  ASSERT_EQ(agent_->fresh_status().step, kTotalSteps) << "needs TrainingSimRestart";
+  // The evaluation and the test's watch run in different processes (and a
+  // nodelet sim steps in microseconds), so a take-down can come after the
+  // evaluation's last step. Such a try shows nothing and is made again, with
+  // twice the episodes; a try whose take-down landed is the one held to the
+  // reference.
+  uint32_t episodes = kEvalEpisodes;
+  for (int attempt = 1; attempt <= kEvalAttempts; ++attempt, episodes *= 2) {
+    const EvaluationTry t = evaluate_losing_the_sim(*agent_, episodes);
+    if (HasFailure()) return;
+    if (!t.landed) {
+      uint64_t steps = 0;
+      for (uint32_t n : t.reference.lengths) steps += n;
+      std::printf("try %d: the take-down came after the evaluation of %u episodes (%llu steps); again\n", attempt,
+                  episodes, static_cast<unsigned long long>(steps));
+      continue;
+    }
+    ASSERT_TRUE(t.during.success) << t.during.message;
+    EXPECT_TRUE(bitwise_equal(t.during.returns, t.reference.returns))
+        << describe(t.during.returns) << " vs " << describe(t.reference.returns);
+    EXPECT_EQ(t.during.lengths, t.reference.lengths);
+    return;
+  }
+  FAIL() << "in " << kEvalAttempts << " tries no take-down of the evaluation sim landed inside an evaluation";
 }
 
 }  // namespace
