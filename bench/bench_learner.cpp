@@ -1,5 +1,7 @@
 // Benchmark (not a test): gradient updates per second of every preset at
-// Walker2d sizes (obs 17, act 6, batch 256, 256-256 networks), on synthetic
+// Walker2d sizes (obs 17, act 6) with the preset's own network and batch
+// (opac_mean, opac_median and sac: 256-256, batch 256; td3: its paper's
+// 400-300, batch 100), or another setting given with --set, on synthetic
 // batches drawn from a filled replay buffer, and the achieved GFLOP/s, in
 // each precision.
 //
@@ -9,10 +11,12 @@
 // the two is the figure to quote.
 //
 // usage: opac_bench_learner [--seconds S] [--round S] [--threads N] [--preset NAME]
-//                           [--precision fp32|bf16|both]
+//                           [--precision fp32|bf16|both] [--set FIELD=VALUE ...]
+// (--set: any learner field, as opac_train's, applied to every preset
+// measured, e.g. --set hidden=400,300 --set batch_size=100)
 // prints per preset one line per precision and, with both, their ratio:
-//   bench learner preset=<name> threads=<n> precision=<fp32|bf16> updates_per_s=<x> gflops=<y>
-//   bench learner ratio preset=<name> threads=<n> bf16_over_fp32=<r>
+//   bench learner preset=<name> hidden=<h1,h2> batch=<n> threads=<n> precision=<fp32|bf16> updates_per_s=<x> gflops=<y>
+//   bench learner ratio preset=<name> hidden=<h1,h2> batch=<n> threads=<n> bf16_over_fp32=<r>
 // On a CPU without bf16 instructions the bf16 lines are replaced by one
 // saying why.
 #include <chrono>
@@ -79,6 +83,7 @@ int main(int argc, char** argv) {
   int threads = 1;
   std::string precision = "both";
   std::vector<std::string> presets = opac::LearnerConfig::preset_names();
+  std::vector<std::pair<std::string, std::string>> settings;  // --set, in order
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--seconds" && i + 1 < argc) {
@@ -95,8 +100,18 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "--precision takes fp32, bf16 or both, not '%s'\n", precision.c_str());
         return 2;
       }
+    } else if (arg == "--set" && i + 1 < argc) {
+      const std::string kv = argv[++i];
+      const size_t eq = kv.find('=');
+      if (eq == std::string::npos || eq == 0) {
+        std::fprintf(stderr, "--set takes FIELD=VALUE, not '%s'\n", kv.c_str());
+        return 2;
+      }
+      settings.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
     } else {
-      std::fprintf(stderr, "usage: %s [--seconds S] [--round S] [--threads N] [--preset NAME] [--precision fp32|bf16|both]\n",
+      std::fprintf(stderr,
+                   "usage: %s [--seconds S] [--round S] [--threads N] [--preset NAME] [--precision fp32|bf16|both] "
+                   "[--set FIELD=VALUE ...]\n",
                    argv[0]);
       return 2;
     }
@@ -113,7 +128,7 @@ int main(int argc, char** argv) {
   if (precisions.empty()) return 1;
   // The learner's own threads split the batch; each runs single-threaded products.
   opac::set_blas_threads(1);
-  const int obs = 17, act = 6, batch = 256;
+  const int obs = 17, act = 6;
   opac::ReplayBuffer buffer(obs, act, 10000, 1);
   {
     opac::Random rng(7);
@@ -129,8 +144,19 @@ int main(int argc, char** argv) {
   using clock = std::chrono::steady_clock;
   for (const auto& name : presets) {
     opac::LearnerConfig config = opac::LearnerConfig::preset_config(name, obs, act);
-    config.batch_size = batch;
+    try {
+      for (const auto& [field, value] : settings) config.set(field, value);
+      config.validate();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "opac_bench_learner: %s\n", e.what());
+      return 2;
+    }
+    const int batch = config.batch_size;
     config.threads = threads;
+    std::string hidden;
+    for (int h : config.hidden) hidden += (hidden.empty() ? "" : ",") + std::to_string(h);
+    const std::string setting = "preset=" + name + " hidden=" + hidden + " batch=" + std::to_string(batch) +
+                                " threads=" + std::to_string(threads);
     std::vector<Contender> contenders;
     for (opac::Precision p : precisions) {
       config.precision = p;
@@ -159,12 +185,12 @@ int main(int argc, char** argv) {
     }
     for (const Contender& c : contenders) {
       const double rate = c.updates / c.seconds;
-      std::printf("bench learner preset=%s threads=%d precision=%s updates_per_s=%.1f gflops=%.1f\n", name.c_str(),
-                  threads, opac::to_string(c.precision).c_str(), rate, rate * update_flops(config) * 1e-9);
+      std::printf("bench learner %s precision=%s updates_per_s=%.1f gflops=%.1f\n", setting.c_str(),
+                  opac::to_string(c.precision).c_str(), rate, rate * update_flops(config) * 1e-9);
     }
     if (contenders.size() == 2) {
       const double ratio = (contenders[1].updates / contenders[1].seconds) / (contenders[0].updates / contenders[0].seconds);
-      std::printf("bench learner ratio preset=%s threads=%d bf16_over_fp32=%.2f\n", name.c_str(), threads, ratio);
+      std::printf("bench learner ratio %s bf16_over_fp32=%.2f\n", setting.c_str(), ratio);
     }
     std::fflush(stdout);
   }

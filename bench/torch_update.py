@@ -10,11 +10,11 @@ documentation of that comparison; `--self-check` shows that it computes the
 update of the definition (see "Self-check" below).
 
 usage: torch_update.py [--algo opac|opac_mean|opac_median|sac|td3] [--threads N]
-                       [--steps N | --seconds S] [--obs 17] [--act 6] [--batch 256]
-                       [--hidden 256,256] [--seed 0] [--foreach | --no-foreach]
+                       [--steps N | --seconds S] [--obs 17] [--act 6] [--batch N]
+                       [--hidden H1,H2] [--seed 0] [--foreach | --no-foreach]
        torch_update.py --self-check
 prints one line:
-  <algo> torch preset=<preset> threads=<n> updates_per_s=<x>
+  <algo> torch preset=<preset> hidden=<h1,h2> batch=<n> threads=<n> updates_per_s=<x>
 (`--algo opac` is opac_mean, the name ./opac passes.) `--self-check` prints a
 line per preset and "self-check passed", or exits 1.
 
@@ -24,7 +24,8 @@ How it mirrors our update, line by line (ours -> here):
   - the four presets and the defaults are PRESETS and DEFAULTS below, field by
     field: gamma 0.99, tau 0.005, critic/actor/alpha lr 3e-4, Adam betas
     (0.9, 0.999), epsilon 1e-8, batch 256, log_alpha starts at 0,
-    target_entropy = -act_dim, log_std in [-5, 2]; hidden 256-256 (--hidden).
+    target_entropy = -act_dim, log_std in [-5, 2]; hidden 256-256; --hidden
+    and --batch give another network and batch.
   - opac_mean / opac_median: 3 critics, target = mean of the two smallest /
     median of the three, Gaussian actor with a target copy pi', smoothing
     noise sigma 0.2 clipped at 0.5, policy_delay 2, entropy on, actor loss
@@ -34,7 +35,8 @@ How it mirrors our update, line by line (ours -> here):
     loss on min(Q_1, Q_2).
   - td3: 2 critics, target = min, deterministic actor tanh(mu(s)) with a
     target copy, smoothing 0.2 clipped at 0.5, policy_delay 2, no entropy
-    (alpha = 0), actor loss on Q_1.
+    (alpha = 0), actor loss on Q_1; the TD3 paper's network and optimizer:
+    hidden 400-300, actor and critic lr 1e-3, batch 100.
 
   Networks (src/nn/mlp.cpp, src/rl/critic_ensemble.cpp, src/rl/actors.cpp)
   - Mlp: Linear layers with ReLU between them, none after the last; every
@@ -94,7 +96,7 @@ How it mirrors our update, line by line (ours -> here):
     multi-tensor kernels; --no-foreach for its per-tensor loop).
 
   The benchmark (bench/bench_learner.cpp)
-  - Walker2d shapes: obs 17, act 6, batch 256; a synthetic buffer of 10000
+  - Walker2d shapes: obs 17, act 6, the preset's batch; a synthetic buffer of 10000
     transitions (s, s' ~ N(0, 1), a ~ U(-1, 1), r ~ N(0, 1), done with
     probability 0.01), one batch drawn uniformly with replacement per update
     and gathered into its own tensors, inside the timed loop as ours;
@@ -178,7 +180,9 @@ PRESETS = {
     "sac": dict(num_critics=2, target_rule="min", actor_kind="gaussian", actor_target=False, target_noise=0.0,
                 target_noise_clip=0.0, policy_delay=1, entropy=True, policy_critics="min"),
     "td3": dict(num_critics=2, target_rule="min", actor_kind="deterministic", actor_target=True, target_noise=0.2,
-                target_noise_clip=0.5, policy_delay=2, entropy=False, policy_critics="first"),
+                target_noise_clip=0.5, policy_delay=2, entropy=False, policy_critics="first",
+                # the TD3 paper's own network and optimizer, as ours
+                hidden=(400, 300), actor_lr=1e-3, critic_lr=1e-3, batch_size=100),
 }
 
 ALIASES = {"opac": "opac_mean"}  # the name ./opac bench passes
@@ -426,8 +430,13 @@ def set_threads(threads):
 def bench(args):
     set_threads(args.threads)
     torch.manual_seed(args.seed)
-    hidden = tuple(int(h) for h in args.hidden.split(","))
-    c = preset_config(args.algo, args.obs, args.act, batch_size=args.batch, hidden=hidden)
+    overrides = {}
+    if args.hidden:
+        overrides["hidden"] = tuple(int(h) for h in args.hidden.split(","))
+    if args.batch:
+        overrides["batch_size"] = args.batch
+    c = preset_config(args.algo, args.obs, args.act, **overrides)
+    args.batch = c["batch_size"]
     learner = Reference(c, foreach=args.foreach)
     buffer = SyntheticBuffer(args.obs, args.act)
     for _ in range(20):  # warm-up, as ours
@@ -446,8 +455,9 @@ def bench(args):
             if time.perf_counter() - start >= args.seconds:
                 break
     elapsed = time.perf_counter() - start
-    print(f"{args.algo} torch preset={c['preset']} threads={args.threads} updates_per_s={updates / elapsed:.1f}",
-          flush=True)
+    hidden = ",".join(str(h) for h in c["hidden"])
+    print(f"{args.algo} torch preset={c['preset']} hidden={hidden} batch={c['batch_size']} threads={args.threads} "
+          f"updates_per_s={updates / elapsed:.1f}", flush=True)
 
 
 # ---------------------------------------------------------------------------
@@ -698,8 +708,8 @@ def main():
     ap.add_argument("--seconds", type=float, default=3.0, help="time to measure for, without --steps")
     ap.add_argument("--obs", type=int, default=17)
     ap.add_argument("--act", type=int, default=6)
-    ap.add_argument("--batch", type=int, default=256)
-    ap.add_argument("--hidden", default="256,256")
+    ap.add_argument("--batch", type=int, default=None, help="batch size (default: the preset's)")
+    ap.add_argument("--hidden", default=None, help="hidden sizes, e.g. 400,300 (default: the preset's)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--foreach", action=argparse.BooleanOptionalAction, default=True,
                     help="Adam's multi-tensor implementation (default on)")
