@@ -50,7 +50,7 @@ the Table 1 statistic, the final return, the mean bias over the last 10
 evaluations and that bias as a share of the return, and the wall time; and
 <out>/<task>_<preset>_ablations.png, each variant's return curve and its bias curve.
 
-Statistics follow the paper's definition (reference/anchors.md): for every
+Statistics follow the paper's definition (its Table 1; docs/trainer.md): for every
 evaluation point the mean over the seeds, then the maximum over the run; the
 std is the population std (numpy's default, ddof=0) across the seeds at that
 point. Only evaluation points present in every seed of a cell count: seeds of
@@ -1155,26 +1155,133 @@ def write_text(path, text):
     print("plot_results: wrote %s" % path, file=sys.stderr)
 
 
+# opac_train options a run folder's log names that say nothing of its
+# settings (its place, its length, the binary's path), left out of the runs
+# index; each run's full command is the second line of its log.txt.
+PLACE_OPTIONS = {"--task", "--preset", "--seed", "--steps", "--output"}
+
+
+def run_command(run_dir):
+    """The opac_train command line its log.txt records first, or None."""
+    try:
+        with open(os.path.join(run_dir, "log.txt")) as f:
+            for line in f:
+                if line.startswith("=== ") and " --task " in line:
+                    return line[4:].split()
+    except OSError:
+        pass
+    return None
+
+
+def settings_options(command):
+    """The options of an opac_train command beyond its place and length."""
+    out, words = [], command[1:]
+    i = 0
+    while i < len(words):
+        w = words[i]
+        takes_value = i + 1 < len(words) and not words[i + 1].startswith("--")
+        if w in PLACE_OPTIONS:
+            i += 2 if takes_value else 1
+            continue
+        out.append(w + (" " + words[i + 1] if takes_value else ""))
+        i += 2 if takes_value else 1
+    return " ".join(out)
+
+
+def run_trees(args):
+    """The results trees ./opac plot read: --runs, the bf16 tree, each ablation."""
+    trees = [args.runs]
+    if args.compare_precision:
+        trees.append(args.compare_precision)
+    if args.compare_ablations and os.path.isdir(args.compare_ablations):
+        trees += [os.path.join(args.compare_ablations, n) for n in sorted(os.listdir(args.compare_ablations))
+                  if os.path.isdir(os.path.join(args.compare_ablations, n))]
+    for t in args.study or []:
+        if t not in trees:
+            trees.append(t)
+    return trees
+
+
+def runs_index_lines(args):
+    """One row per (tree, task, preset) cell: its seeds, how many are done,
+    the last evaluated step of its runs, and the opac_train options they ran
+    with."""
+    lines = ["| folder | seeds | done | steps | opac_train options |", "|---|---|---|---|---|"]
+    for tree in run_trees(args):
+        found = find_runs(tree)
+        for task in ordered(found, TASK_ORDER):
+            for preset in ordered(found[task], PRESET_ORDER):
+                seed_dirs = found[task][preset]
+                done = sum(os.path.exists(os.path.join(d, "DONE")) for d in seed_dirs.values())
+                steps, options = set(), []
+                for seed in sorted(seed_dirs):
+                    path = os.path.join(seed_dirs[seed], "eval.csv")
+                    evaluated = read_eval_csv(path)[0] if os.path.exists(path) else []
+                    if evaluated:
+                        steps.add(evaluated[-1])
+                    command = run_command(seed_dirs[seed])
+                    if not command:
+                        continue
+                    o = settings_options(command)
+                    if o not in options:
+                        options.append(o)
+                folder = os.path.relpath(os.path.join(tree, task, preset), args.out)
+                lines.append("| `%s` | %s | %d | %s | %s |" % (
+                    folder, ", ".join(str(x) for x in sorted(seed_dirs)), done,
+                    ", ".join("{:,}".format(x) for x in sorted(steps)) or "—",
+                    "; ".join("`%s`" % o if o else "(none)" for o in options) or "—"))
+    return lines
+
+
+def figure_description(name, tasks):
+    """What a figure of results/ shows, and from which runs, by its name."""
+    stem = name[:-len(".png")]
+    task = next((t for t in sorted(TASK_ORDER, key=len, reverse=True) if stem == t or stem.startswith(t + "_")), None)
+    rest = stem[len(task) + 1:] if task else stem
+    if task and not rest:
+        return "return against steps, mean and range over seeds, per preset (runs/%s/)" % task
+    if task and rest == "bias":
+        return "the critics' value bias against steps, per preset (runs/%s/)" % task
+    if task and rest == "precision":
+        return "bf16 against fp32 (runs_bf16/%s/ and runs/%s/)" % (task, task)
+    if task and rest == "study":
+        return "the settings study: return against steps and against wall time (study.md's runs)"
+    if task and rest.endswith("_ablations"):
+        preset = rest[:-len("_ablations")]
+        return "each ablation of %s against its default (ablations/*/%s/%s/)" % (preset, task, preset)
+    if task and rest == "rviz":
+        return "a frame of a recorded bag in rviz, made with `./opac snapshot BAG PNG`, not by `./opac plot`"
+    return "a figure this script does not make"
+
+
 def write_results_index(args, headline, tasks):
-    """<out>/README.md: the headline table and every report and figure there."""
+    """<out>/README.md: the headline table, every report and figure there,
+    and the runs behind them."""
     reports = [("summary.md", "the paper's Table 1 statistic, final returns, the published numbers, the value "
                 "bias, and the statistics that carry (IQM, intervals, time to threshold) with the thresholds"),
                ("study.md", "the settings study: opac_mean's network and optimizer, and the default it decides"),
                ("ablations.md", "the ablations: one change to a preset at a time"),
                ("precision.md", "bf16 against fp32")]
     lines = ["# Results", "",
-             "Every table and figure of this folder is written by `./opac plot` from the committed runs; a "
-             "test (test/test_plot_results.py) fails when a committed table differs from what the script "
-             "makes of them. The runs are opac_train's run folders: `runs/<task>/<preset>/seed<N>/` at each "
-             "preset's settings, `ablations/<name>/...` with one change each (the change is in each run's "
-             "config.yaml), `runs_bf16/` in bf16.", "", "## Headline", ""] + headline + ["", "## Reports", ""]
+             "Every table of this folder, and every figure but the rviz snapshots, is written by `./opac plot` "
+             "from the committed runs; a test (test/test_plot_results.py) fails when a committed table differs "
+             "from what the script makes of them. The runs are opac_train's run folders: "
+             "`runs/<task>/<preset>/seed<N>/` at each preset's settings, `ablations/<name>/...` with one change "
+             "each (the change is in each run's config.yaml), `runs_bf16/` in bf16; [the runs](#runs) lists "
+             "them all.", "", "## Headline", ""] + headline + ["", "## Reports", ""]
     for name, what in reports:
         if os.path.exists(os.path.join(args.out, name)):
             lines.append("- [%s](%s): %s." % (name, name, what))
     figures = sorted(f for f in os.listdir(args.out) if f.endswith(".png"))
     if figures:
         lines += ["", "## Figures", ""]
-        lines += ["- [%s](%s)" % (f, f) for f in figures]
+        lines += ["- [%s](%s): %s." % (f, f, figure_description(f, tasks)) for f in figures]
+    lines += ["", "## Runs", "",
+              "Every run folder behind the tables and figures, by cell. Steps: the last evaluation of each run "
+              "(eval.csv). Options: read from each run's log.txt, whose second line is the whole opac_train "
+              "command, without the run's place (task, preset, seed, output) and length; they change the preset "
+              "as it was when the run was made, and each run's config.yaml holds every setting it ran with. A "
+              "run resumed after a stop appends to its log and keeps its first command.", ""] + runs_index_lines(args)
     write_text(os.path.join(args.out, "README.md"), "\n".join(lines) + "\n")
 
 

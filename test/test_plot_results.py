@@ -732,6 +732,44 @@ class StudyTest(TempDirTest):
         self.assertIsNone(pr.rs.update_cost({"hidden": "[4]"}))
 
 
+def write_log(run_dir, command):
+    """log.txt as opac_train's driver starts it: a start line, the command."""
+    with open(os.path.join(run_dir, "log.txt"), "w") as f:
+        f.write("=== 2026-12-18 07:00:00 start: new run (300000 steps)\n=== %s\n" % command)
+
+
+class ResultsIndexTest(TempDirTest):
+    """results/README.md names the runs behind its tables, and what each
+    figure shows and whether ./opac plot made it."""
+
+    def test_runs_are_listed_with_their_options_and_last_step(self):
+        d = write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0), (10000, 2.0)])
+        write_log(d, "/x/opac_train --task hopper --preset sac --seed 0 --steps 300000 --output %s --threads 1 "
+                     "--checkpoint-buffer --set batch_size=100" % d)
+        write_eval(self.runs, "hopper", "sac", 200, [(5000, 1.0)], done=False)
+        out = os.path.join(self.tmp, "out")
+        rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--td3-curves", "",
+                                     "--headline-into", ""])
+        self.assertEqual(rc, 0)
+        with open(os.path.join(out, "README.md")) as f:
+            text = f.read()
+        self.assertIn("## Runs", text)
+        self.assertIn("| `../runs/hopper/sac` | 0, 200 | 1 | 5,000, 10,000 | "
+                      "`--threads 1 --checkpoint-buffer --set batch_size=100` |", text)
+
+    def test_figures_say_what_they_show(self):
+        self.assertIn("runs/walker2d/", pr.figure_description("walker2d.png", []))
+        self.assertIn("value bias", pr.figure_description("half_cheetah_bias.png", []))
+        self.assertIn("ablations/*/half_cheetah/opac_mean/",
+                      pr.figure_description("half_cheetah_opac_mean_ablations.png", []))
+        self.assertIn("not by `./opac plot`", pr.figure_description("hopper_rviz.png", []))
+
+    def test_settings_options_leave_out_the_place_and_length(self):
+        command = ["bin", "--task", "t", "--preset", "p", "--seed", "1", "--steps", "9", "--output", "o",
+                   "--threads", "1", "--checkpoint-buffer", "--set", "hidden=400,300"]
+        self.assertEqual(pr.settings_options(command), "--threads 1 --checkpoint-buffer --set hidden=400,300")
+
+
 class CommittedResultsTest(unittest.TestCase):
     """The committed tables are what the plot script makes of the committed
     runs: results/*.md and the front README's headline, regenerated in a
