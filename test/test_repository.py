@@ -15,6 +15,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 # (Spelled in parts, so that this file names no such path itself.)
 LIBRARY = "sha" + "red"
 OUTSIDE = re.compile(r"\.\./%s\b|/work/%s\b|\b%s/(reference|seed|bench|DESIGN)|(?<![\w/])DESIGN\.md"
+                     r"|(?<![\w/.])(reference|seed)/[\w.-]+\.(md|tex)\b"
                      % (LIBRARY, LIBRARY, LIBRARY))
 LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 FENCE = re.compile(r"^\s*(```|~~~)")
@@ -93,6 +94,10 @@ class RepositoryTest(unittest.TestCase):
         # The patterns themselves: a reference outside and a broken link are found.
         self.assertTrue(OUTSIDE.search("see ../%s/reference/tasks.md" % LIBRARY))
         self.assertTrue(OUTSIDE.search("/work/%s/reference/gym-v2-models" % LIBRARY))
+        # The library's files named without it (a dangling pointer all the same).
+        self.assertTrue(OUTSIDE.search("the paper's definition (%s/anchors.md)" % "reference"))
+        self.assertTrue(OUTSIDE.search("Algorithm 1 of %s/opac-paper.tex" % "seed"))
+        self.assertFalse(OUTSIDE.search("docs/reference.md and test/data/reach.yaml"))
         self.assertTrue(OUTSIDE.search("as %s.md defines it" % "DESIGN"))
         self.assertFalse(OUTSIDE.search("as docs/design.md defines it"))
         self.assertFalse(OUTSIDE.search("std::shared_ptr<Buffer> and a shared filesystem"))
