@@ -1061,7 +1061,7 @@ def main(argv=None):
         stats_runs = [r for seed, d, _ in cell_seeds(runs[task][preset], args.finished_only, [])
                       for r in [rs.read_run(sys.modules[__name__], seed, d, task_thresholds.get(task))] if r]
         if stats_runs:
-            statistics[(task, preset)] = rs.cell_statistics(stats_runs)
+            statistics[(task, preset)] = rs.cell_statistics(stats_runs, rs.cell_setting(sys.modules[__name__], stats_runs))
     os.makedirs(args.out, exist_ok=True)
     text = summary_markdown(summaries, tasks, presets, td3, notes, source=args.runs, walls=walls, values=values,
                             bias_figures=not args.no_plots)

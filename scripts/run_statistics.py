@@ -75,14 +75,21 @@ def read_run(pr, seed, run_dir, threshold):
                     os.path.exists(os.path.join(run_dir, "DONE")))
 
 
-def cell_statistics(runs):
+def cell_setting(pr, runs):
+    """The learner setting (setting_of) the runs of a cell ran with, or the
+    settings joined with " / " when they differ."""
+    return " / ".join(sorted({setting_of(pr.read_learner_settings(r.dir)) for r in runs}))
+
+
+def cell_statistics(runs, setting=""):
     """Statistics of one cell: runs = [RunStats]. Returns a dict: n, seeds,
     scores, iqm, interval, reached (runs at the threshold), median_step,
     median_wall (None: half the runs or more never reached it), last_step
-    (the shortest run's last step)."""
+    (the shortest run's last step), setting (as given: cell_setting's)."""
     scores = [r.score for r in runs]
     point, interval = st.iqm_with_interval([scores])
     return {"n": len(runs), "seeds": [r.seed for r in runs], "scores": scores, "iqm": point, "interval": interval,
+            "setting": setting,
             "reached": sum(r.reach_step is not None for r in runs),
             "median_step": st.median_reach([r.reach_step for r in runs]),
             "median_wall": st.median_reach([r.reach_wall for r in runs]),
@@ -102,20 +109,21 @@ def fmt_step(step):
 
 
 def statistics_table(cells, tasks, presets, task_thresholds, title_of):
-    """Markdown lines: per task and preset with runs, the IQM of the scores
-    [95% interval], the runs that reach the threshold, and the median steps
-    and wall time to it. cells = {(task, preset): cell_statistics()}."""
-    lines = ["| task | preset | runs | IQM of the last 50k steps [95% CI] | threshold | reached | "
+    """Markdown lines: per task and preset with runs, the learner setting
+    they ran with, the IQM of the scores [95% interval], the runs that reach
+    the threshold, and the median steps and wall time to it.
+    cells = {(task, preset): cell_statistics()}."""
+    lines = ["| task | preset | setting | runs | IQM of the last 50k steps [95% CI] | threshold | reached | "
              "median steps to it | median wall time to it |",
-             "|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|"]
     for task in tasks:
         for preset in presets:
             c = cells.get((task, preset))
             if c is None:
                 continue
             threshold = task_thresholds.get(task)
-            lines.append("| %s | %s | %d | %s | %s | %s | %s | %s |" % (
-                title_of(task), preset, c["n"], fmt_interval(c["iqm"], c["interval"]),
+            lines.append("| %s | %s | %s | %d | %s | %s | %s | %s | %s |" % (
+                title_of(task), preset, c.get("setting") or "—", c["n"], fmt_interval(c["iqm"], c["interval"]),
                 "—" if threshold is None else "%d" % threshold,
                 "—" if threshold is None else "%d of %d" % (c["reached"], c["n"]),
                 fmt_step(c["median_step"]), fmt_minutes(c["median_wall"])))

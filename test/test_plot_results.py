@@ -757,6 +757,22 @@ class ResultsIndexTest(TempDirTest):
         self.assertIn("| `../runs/hopper/sac` | 0, 200 | 1 | 5,000, 10,000 | "
                       "`--threads 1 --checkpoint-buffer --set batch_size=100` |", text)
 
+    def test_the_headline_names_each_cell_s_setting(self):
+        rows = [(s, 100.0) for s in range(5000, 300001, 5000)]
+        for seed in (0, 200):
+            write_study_config(write_eval(self.runs, "hopper", "td3", seed, rows), *TD3_SETTING)
+        write_study_config(write_eval(self.runs, "walker2d", "sac", 0, rows), *SAC_SETTING)
+        write_study_config(write_eval(self.runs, "walker2d", "sac", 200, rows), *TD3_SETTING)
+        out = os.path.join(self.tmp, "out")
+        rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--td3-curves", "",
+                                     "--headline-into", ""])
+        self.assertEqual(rc, 0)
+        with open(os.path.join(out, "README.md")) as f:
+            text = f.read()
+        self.assertIn("| Hopper | td3 | TD3 paper (400-300, 1e-3, batch 100) | 2 | 100 [100, 100] |", text)
+        self.assertIn("| Walker2d | sac | SAC paper (256-256, 3e-4, batch 256) / TD3 paper (400-300, 1e-3, batch 100) "
+                      "| 2 |", text)
+
     def test_figures_say_what_they_show(self):
         self.assertIn("runs/walker2d/", pr.figure_description("walker2d.png", []))
         self.assertIn("value bias", pr.figure_description("half_cheetah_bias.png", []))
