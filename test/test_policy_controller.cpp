@@ -83,6 +83,10 @@ TEST(PolicyController, ObservationOfAJointStateIsTheSimulationsInAnyJointOrder) 
   controller.reset_previous_action();
   EXPECT_EQ(controller.command(reversed), command);
   EXPECT_EQ(controller.observation(), sim->observation());
+  // And back to the first order: the joints are looked up again.
+  controller.reset_previous_action();
+  EXPECT_EQ(controller.command(state), command);
+  EXPECT_EQ(controller.observation(), sim->observation());
 }
 
 TEST(PolicyController, MissingJointsAndNonFiniteValuesAreErrorsThatChangeNothing) {

@@ -115,6 +115,28 @@ std::vector<std::string> PolicyController::target_names() const { return task_->
 
 void PolicyController::reset_previous_action() { previous_action_.assign(previous_action_.size(), 0.0); }
 
+const std::vector<size_t>& PolicyController::joint_state_indices(const std::vector<std::string>& names) {
+  // A robot's driver sends the same names in the same order on every
+  // message: the lookup is made again only when they change.
+  if (names == indexed_names_) return needed_indices_;
+  std::unordered_map<std::string, size_t> index;
+  for (size_t i = 0; i < names.size(); ++i) index.emplace(names[i], i);
+  std::string missing;
+  std::vector<size_t> indices;
+  for (const std::string& name : needed_joints_) {
+    const auto it = index.find(name);
+    if (it == index.end()) {
+      missing += (missing.empty() ? "" : ", ") + name;
+    } else {
+      indices.push_back(it->second);
+    }
+  }
+  if (!missing.empty()) throw std::invalid_argument("the joint state lacks joint(s) " + missing);
+  needed_indices_ = std::move(indices);
+  indexed_names_ = names;
+  return needed_indices_;
+}
+
 const std::vector<double>& PolicyController::command(const RobotState& state) {
   const mjModel* m = task_->model();
   if (state.position.size() != state.names.size() ||
@@ -127,18 +149,13 @@ const std::vector<double>& PolicyController::command(const RobotState& state) {
     throw std::invalid_argument("the task has " + std::to_string(task_->targets().size()) + " targets, the state " +
                                 std::to_string(state.targets.size()));
   }
-  std::unordered_map<std::string, size_t> index;
-  for (size_t i = 0; i < state.names.size(); ++i) index.emplace(state.names[i], i);
-  std::string missing;
-  for (const std::string& name : needed_joints_)
-    if (index.find(name) == index.end()) missing += (missing.empty() ? "" : ", ") + name;
-  if (!missing.empty()) throw std::invalid_argument("the joint state lacks joint(s) " + missing);
+  const std::vector<size_t>& index = joint_state_indices(state.names);
   if (free_joint_ >= 0 && !state.has_base_pose) throw std::invalid_argument("no pose of the floating base");
 
   mjData* d = data_.get();
   mj_resetData(m, d);
   for (size_t k = 0; k < needed_ids_.size(); ++k) {
-    const size_t i = index[needed_joints_[k]];
+    const size_t i = index[k];
     const double q = state.position[i], v = state.velocity.empty() ? 0.0 : state.velocity[i];
     if (!std::isfinite(q) || !std::isfinite(v)) throw std::invalid_argument("joint " + needed_joints_[k] + " is not finite");
     d->qpos[m->jnt_qposadr[needed_ids_[k]]] = q;

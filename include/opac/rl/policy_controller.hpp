@@ -70,11 +70,19 @@ class PolicyController {
   void reset_previous_action();
 
  private:
+  // Where each of needed_joints_ stands in a joint state's names; throws
+  // std::invalid_argument naming those it lacks.
+  const std::vector<size_t>& joint_state_indices(const std::vector<std::string>& names);
+
   std::unique_ptr<MujocoTask> task_;
   std::unique_ptr<Policy> policy_;
   std::unique_ptr<mjData, MjDataDeleter> data_;
   std::vector<std::string> needed_joints_;
   std::vector<int> needed_ids_;  // joint ids of needed_joints_
+  // The joint state's names last seen, and where each of needed_joints_
+  // stands in them.
+  std::vector<std::string> indexed_names_;
+  std::vector<size_t> needed_indices_;
   int free_joint_ = -1;
   std::vector<double> previous_action_, action_, command_, obs_;
 };
