@@ -790,7 +790,8 @@ TEST_P(PerPreset, LoadStateRefusesOtherSizes) {
   {
     LearnerConfig c = config;
     c.hidden = {32, 16};
-    expect_load_refused(learner, Learner(c).save_state(), "hidden {32, 16}");
+    expect_load_refused(learner, Learner(c).save_state(), "hidden {32, 16}",
+                        {"hidden layers 32,16, this learner 32,32", "hidden=32,16"});
   }
   {
     LearnerConfig c = config;

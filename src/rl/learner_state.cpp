@@ -84,7 +84,15 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
   }
   std::vector<int> hidden(layers);
   in.get_bytes(hidden.data(), sizeof(int) * layers);
-  if (hidden != config_.hidden) throw std::runtime_error("learner state has other hidden layer sizes");
+  if (hidden != config_.hidden) {
+    auto sizes = [](const std::vector<int>& h) {
+      std::string out;
+      for (int x : h) out += (out.empty() ? "" : ",") + std::to_string(x);
+      return out;
+    };
+    throw std::runtime_error("learner state has hidden layers " + sizes(hidden) + ", this learner " +
+                             sizes(config_.hidden) + " (train on with the state's: hidden=" + sizes(hidden) + ")");
+  }
   const auto num_critics = in.get<int32_t>();
   const auto actor_kind = in.get<uint8_t>();
   const auto actor_target = in.get<uint8_t>();
