@@ -790,7 +790,10 @@ def ablation_markdown(groups, tasks, presets, figures=False, notes=None):
     lines = ["# Ablations", "",
              "Each table: one task and preset; the paper's default (the main results' runs of the seeds the "
              "ablations ran) and each variant (opac_train --set). Changed: the learner settings in which the "
-             "variant's config.yaml differs from the default's (of the settings both list). Table 1: the maximum over evaluation points "
+             "variant's config.yaml differs from its baseline's (of the settings both list). The baseline is the "
+             "default, except where a variant's runs changed a preset as it was on an earlier day: then it is the "
+             "variant that holds that day's setting (its settings differ from this one's only in what the runs "
+             "set with --set), named in brackets. Table 1: the maximum over evaluation points "
              "of the across-seed mean, +- the across-seed std there; final: the same at the last common step. "
              "Bias, last %d: each seed's mean (estimate - return) over its last %d common evaluations, mean "
              "+- std over seeds; share: that bias over the mean return there." % (BIAS_WINDOW, BIAS_WINDOW), ""]
@@ -816,7 +819,10 @@ def ablation_markdown(groups, tasks, presets, figures=False, notes=None):
                     bias = fmt_pm(values["recent_mean"], values["recent_std"])
                     shares = np.array(bias_shares(values))
                     share = "%+.0f%% +- %.0f%%" % (100 * shares.mean(), 100 * shares.std())
-                row = [v["name"], ", ".join("`%s`" % c for c in v["changes"]) or MISSING,
+                changed = ", ".join("`%s`" % c for c in v["changes"]) or MISSING
+                if v.get("baseline", "default") != "default":
+                    changed += " (against %s)" % v["baseline"]
+                row = [v["name"], changed,
                        ", ".join(str(x) for x in s["seeds"]), seed_finals(v["curves"]) or MISSING, best, final,
                        bias, share, fmt_walls(v["walls"])]
                 lines.append("| " + " | ".join(row) + " |")
@@ -1358,13 +1364,35 @@ def finished_cells(cells):
     return kept, notes
 
 
-def load_variant(name, seed_dirs, default_settings, finished_only):
+def set_keys(run_dir):
+    """The learner fields a run's opac_train command set (--set KEY=VALUE)."""
+    command = run_command(run_dir) or []
+    return {command[i + 1].partition("=")[0] for i, w in enumerate(command[:-1]) if w == "--set"}
+
+
+def baseline_of(name, settings, changed_keys):
+    """The variant of a group that `name` is compared with: the first other
+    one ("default" first) whose learner settings differ from `name`'s only
+    in fields that `name`'s runs set, and in at least one; "default" when
+    none does. settings = {variant: its read_learner_settings}."""
+    for other in ["default"] + sorted(n for n in settings if n != "default"):
+        if other == name or not settings.get(other):
+            continue
+        differ = {c.partition("=")[0] for c in setting_changes(settings[other], settings[name])}
+        if differ and differ <= changed_keys:
+            return other
+    return "default"
+
+
+def load_variant(name, seed_dirs, baseline_settings, finished_only, baseline="default"):
     """One row of the ablation comparison: ablation_markdown's dict for the
-    runs `seed_dirs` ({seed: run_dir}) of the variant `name`."""
+    runs `seed_dirs` ({seed: run_dir}) of the variant `name`, with its
+    changes against `baseline`'s settings."""
     curves, walls, cell_notes = load_cell(seed_dirs, finished_only)
     cell_values, value_notes = load_values_cell(seed_dirs, finished_only)
     settings = read_learner_settings(seed_dirs[min(seed_dirs)])
-    return {"name": name, "changes": setting_changes(default_settings, settings) if default_settings else [],
+    return {"name": name, "baseline": baseline,
+            "changes": setting_changes(baseline_settings, settings) if baseline_settings else [],
             "curves": curves, "summary": summarize(curves), "walls": walls,
             "values": summarize_values(cell_values) if cell_values else None,
             "notes": ["%s: %s" % (name, note) for note in cell_notes + value_notes]}
@@ -1402,7 +1430,14 @@ def write_ablation_comparison(args, runs, tasks, presets):
             group = []
             if default_dirs:
                 group.append(load_variant("default", default_dirs, {}, args.finished_only))
-            group += [load_variant(name, cells[name], default_settings, args.finished_only) for name in sorted(cells)]
+            # Each variant against the default or, where its runs changed a
+            # preset as it was on an earlier day, against the variant that
+            # holds that day's setting.
+            settings = {"default": default_settings}
+            settings.update({name: read_learner_settings(cells[name][min(cells[name])]) for name in cells})
+            for name in sorted(cells):
+                baseline = baseline_of(name, settings, set_keys(cells[name][min(cells[name])]))
+                group.append(load_variant(name, cells[name], settings[baseline], args.finished_only, baseline))
             groups[(task, preset)] = group
             notes[(task, preset)] = left_out + [note for v in group for note in v["notes"]]
     if not groups:

@@ -773,6 +773,19 @@ class ResultsIndexTest(TempDirTest):
         self.assertIn("| Walker2d | sac | SAC paper (256-256, 3e-4, batch 256) / TD3 paper (400-300, 1e-3, batch 100) "
                       "| 2 |", text)
 
+    def test_an_ablation_of_an_earlier_day_s_preset_is_compared_with_that_day_s_setting(self):
+        new = {"hidden": "[400, 300]", "batch_size": "100", "actor_target": "true"}
+        old = {"hidden": "[256, 256]", "batch_size": "256", "actor_target": "true"}
+        settings = {"default": new, "sac_paper_network": old,
+                    "actor_target_false": dict(old, actor_target="false"),
+                    "target_noise_0": dict(new, actor_target="false")}
+        # Runs that set actor_target on the preset of their day: against that day's setting.
+        self.assertEqual(pr.baseline_of("actor_target_false", settings, {"actor_target"}), "sac_paper_network")
+        # Runs of today's preset with the same change: against the default.
+        self.assertEqual(pr.baseline_of("target_noise_0", settings, {"actor_target"}), "default")
+        # Runs that set nothing (an earlier day's preset itself): against the default.
+        self.assertEqual(pr.baseline_of("sac_paper_network", settings, set()), "default")
+
     def test_figures_say_what_they_show(self):
         self.assertIn("runs/walker2d/", pr.figure_description("walker2d.png", []))
         self.assertIn("value bias", pr.figure_description("half_cheetah_bias.png", []))
