@@ -1310,9 +1310,30 @@ def write_headline_into(path, headline):
     return 0
 
 
+def fp32_counterpart(args, runs32, task, preset, dirs16):
+    """The fp32 runs a cell of bf16 runs is compared with: of --runs' cell
+    and the ablation trees' cells of the same task and preset (in that
+    order), the first whose learner settings are the bf16 runs' but for the
+    precision, so that a preset whose settings changed since the bf16 runs is
+    compared at the setting they ran with; --runs' cell when none is."""
+    bf16 = read_learner_settings(dirs16[min(dirs16)])
+    candidates = [runs32.get(task, {}).get(preset)]
+    root = args.compare_ablations
+    if root and os.path.isdir(root):
+        for name in sorted(os.listdir(root)):
+            candidates.append(find_runs(os.path.join(root, name)).get(task, {}).get(preset))
+    candidates = [c for c in candidates if c]
+    for dirs in candidates:
+        if [c for c in setting_changes(read_learner_settings(dirs[min(dirs)]), bf16)
+                if c.partition("=")[0] != "precision"] == []:
+            return dirs
+    return candidates[0] if candidates else None
+
+
 def write_precision_comparison(args, runs32, tasks, presets):
     """precision.md and the <task>_precision.png figures for the cells with
-    runs in both trees (args.runs, fp32, and args.compare_precision, bf16)."""
+    runs in both trees (args.compare_precision, bf16, and fp32 runs of the
+    same setting: fp32_counterpart)."""
     runs16 = find_runs(args.compare_precision)
     if not runs16:
         print("plot_results: no runs under %s" % args.compare_precision, file=sys.stderr)
@@ -1320,7 +1341,8 @@ def write_precision_comparison(args, runs32, tasks, presets):
     pairs, walls = {}, {}
     for task in (args.tasks or ordered(set(tasks) | set(runs16), TASK_ORDER)):
         for preset in presets:
-            dirs32, dirs16 = runs32.get(task, {}).get(preset), runs16.get(task, {}).get(preset)
+            dirs16 = runs16.get(task, {}).get(preset)
+            dirs32 = fp32_counterpart(args, runs32, task, preset, dirs16) if dirs16 else None
             if not dirs32 or not dirs16:
                 continue
             # The fp32 seeds are those of the bf16 runs: the same seeds in each precision.

@@ -786,6 +786,23 @@ class ResultsIndexTest(TempDirTest):
         # Runs that set nothing (an earlier day's preset itself): against the default.
         self.assertEqual(pr.baseline_of("sac_paper_network", settings, set()), "default")
 
+    def test_bf16_runs_are_compared_with_fp32_runs_of_their_setting(self):
+        rows = [(5000, 1.0), (10000, 2.0)]
+        ablations = os.path.join(self.tmp, "ablations")
+        bf16 = os.path.join(self.tmp, "runs_bf16")
+        write_study_config(write_eval(self.runs, "hopper", "opac_mean", 0, rows), *TD3_SETTING)
+        old = write_eval(os.path.join(ablations, "sac_paper_network"), "hopper", "opac_mean", 0, rows)
+        write_study_config(old, *SAC_SETTING)
+        write_study_config(write_eval(bf16, "hopper", "opac_mean", 0, rows), *SAC_SETTING, precision="bf16")
+        args = pr.parse_args(["--runs", self.runs, "--compare-ablations", ablations, "--compare-precision", bf16])
+        dirs16 = pr.find_runs(bf16)["hopper"]["opac_mean"]
+        runs32 = pr.find_runs(self.runs)
+        self.assertEqual(pr.fp32_counterpart(args, runs32, "hopper", "opac_mean", dirs16), {0: old})
+        # Without a run of the same setting, --runs' own.
+        shutil.rmtree(ablations)
+        self.assertEqual(pr.fp32_counterpart(args, runs32, "hopper", "opac_mean", dirs16),
+                         runs32["hopper"]["opac_mean"])
+
     def test_figures_say_what_they_show(self):
         self.assertIn("runs/walker2d/", pr.figure_description("walker2d.png", []))
         self.assertIn("value bias", pr.figure_description("half_cheetah_bias.png", []))
