@@ -1097,12 +1097,17 @@ def main(argv=None):
         rc = write_precision_comparison(args, runs, tasks, presets)
     if args.compare_ablations:
         rc = write_ablation_comparison(args, runs, tasks, presets) or rc
-    if args.study:
-        write_study(args, td3, task_thresholds)
+    study = write_study(args, td3, task_thresholds) if args.study else {}
+    me = sys.modules[__name__]
+    default = rs.study_summary_lines(me, study, td3 or {}, task_thresholds, task_title, "study.md") if study else []
     headline = headline_markdown(statistics, tasks, presets, task_thresholds, args.runs)
-    write_results_index(args, headline, tasks)
+    write_results_index(args, headline, tasks, default)
     if args.headline_into:
-        rc = write_headline_into(args.headline_into, headline) or rc
+        rc = write_between_markers(args.headline_into, HEADLINE_BEGIN, HEADLINE_END, headline) or rc
+        if study:
+            link = os.path.relpath(os.path.join(args.out, "study.md"), os.path.dirname(os.path.abspath(args.headline_into)))
+            rc = write_between_markers(args.headline_into, DEFAULT_BEGIN, DEFAULT_END, rs.study_summary_lines(
+                me, study, td3 or {}, task_thresholds, task_title, link)) or rc
     return rc
 
 
@@ -1124,6 +1129,8 @@ def statistics_markdown(statistics, tasks, presets, task_thresholds, td3):
 
 
 HEADLINE_BEGIN, HEADLINE_END = "<!-- results-headline:begin -->", "<!-- results-headline:end -->"
+# The settings study's outcome (rs.study_summary_lines) in the front README.
+DEFAULT_BEGIN, DEFAULT_END = "<!-- results-default:begin -->", "<!-- results-default:end -->"
 
 
 def headline_markdown(statistics, tasks, presets, task_thresholds, source):
@@ -1136,12 +1143,13 @@ def headline_markdown(statistics, tasks, presets, task_thresholds, source):
 
 
 def write_study(args, td3, task_thresholds):
-    """study.md and <task>_study.png of the settings study."""
+    """study.md and <task>_study.png of the settings study. Returns the
+    study (rs.collect_study), {} without finished runs."""
     me = sys.modules[__name__]
     study = rs.collect_study(me, args.study, task_thresholds)
     if not study:
         print("plot_results: no finished study runs under %s" % ", ".join(args.study), file=sys.stderr)
-        return
+        return {}
     figures = []
     if not args.no_plots:
         for task in rs.STUDY_TASKS:
@@ -1153,6 +1161,7 @@ def write_study(args, td3, task_thresholds):
     lines.insert(2, "Runs: %s." % ", ".join("`%s`" % t for t in args.study))
     lines.insert(3, "")
     write_text(os.path.join(args.out, "study.md"), "\n".join(lines) + "\n")
+    return study
 
 
 def write_text(path, text):
@@ -1260,9 +1269,10 @@ def figure_description(name, tasks):
     return "a figure this script does not make"
 
 
-def write_results_index(args, headline, tasks):
-    """<out>/README.md: the headline table, every report and figure there,
-    and the runs behind them."""
+def write_results_index(args, headline, tasks, default=()):
+    """<out>/README.md: the headline table, the settings study's outcome
+    (`default`, when there is one), every report and figure there, and the
+    runs behind them."""
     reports = [("summary.md", "the paper's Table 1 statistic, final returns, the published numbers, the value "
                 "bias, and the statistics that carry (IQM, intervals, time to threshold) with the thresholds"),
                ("study.md", "the settings study: opac_mean's network and optimizer, and the default it decides"),
@@ -1274,7 +1284,8 @@ def write_results_index(args, headline, tasks):
              "from what the script makes of them. The runs are opac_train's run folders: "
              "`runs/<task>/<preset>/seed<N>/` at each preset's settings, `ablations/<name>/...` with one change "
              "each (the change is in each run's config.yaml), `runs_bf16/` in bf16; [the runs](#runs) lists "
-             "them all.", "", "## Headline", ""] + headline + ["", "## Reports", ""]
+             "them all.", "", "## Headline", ""] + headline + \
+        (["", "## The default setting", ""] + list(default) if default else []) + ["", "## Reports", ""]
     for name, what in reports:
         if os.path.exists(os.path.join(args.out, name)):
             lines.append("- [%s](%s): %s." % (name, name, what))
@@ -1291,20 +1302,20 @@ def write_results_index(args, headline, tasks):
     write_text(os.path.join(args.out, "README.md"), "\n".join(lines) + "\n")
 
 
-def write_headline_into(path, headline):
-    """Replaces what stands between the headline markers of `path`."""
+def write_between_markers(path, begin_marker, end_marker, lines):
+    """Replaces what stands between the two markers of `path` with `lines`."""
     try:
         with open(path) as f:
             text = f.read()
     except OSError as e:
         print("plot_results: %s: %s" % (path, e.strerror), file=sys.stderr)
         return 1
-    begin, end = text.find(HEADLINE_BEGIN), text.find(HEADLINE_END)
+    begin, end = text.find(begin_marker), text.find(end_marker)
     if begin < 0 or end < begin:
-        print("plot_results: %s has no %s ... %s markers; headline not written" % (path, HEADLINE_BEGIN, HEADLINE_END),
+        print("plot_results: %s has no %s ... %s markers; not written there" % (path, begin_marker, end_marker),
               file=sys.stderr)
         return 0
-    new = text[:begin + len(HEADLINE_BEGIN)] + "\n" + "\n".join(headline) + "\n" + text[end:]
+    new = text[:begin + len(begin_marker)] + "\n" + "\n".join(lines) + "\n" + text[end:]
     if new != text:
         write_text(path, new)
     return 0

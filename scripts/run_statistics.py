@@ -260,20 +260,7 @@ def study_markdown(pr, study, td3_curves, task_thresholds, title_of, figures=())
             float(mean_curve.max()), c["reached"], c["n"], "%d" % task_thresholds[task] if task in task_thresholds
             else "—", fmt_step(c["median_step"]), fmt_minutes(c["median_wall"]), median_run_minutes(runs)))
     lines.append("")
-    settings = sorted({s for (t, p, s) in study if p == STUDY_PRESET and s in SETTING_NAMES.values()})
-    aggregate = {}
-    for setting in settings:
-        per_task = [study.get((t, STUDY_PRESET, setting)) for t in STUDY_TASKS]
-        if any(r is None for r in per_task):
-            continue
-        normed = [normalised_scores(r, td3_curves.get(t)) for t, r in zip(STUDY_TASKS, per_task)]
-        if any(n is None for n in normed):
-            continue
-        point, interval = st.iqm_with_interval(normed)
-        aggregate[setting] = {"name": setting, "iqm": point, "interval": interval, "normed": normed,
-                              "minutes": median_run_minutes([r for runs in per_task for r in runs]),
-                              "cost": update_cost(pr.read_learner_settings(per_task[0][0].dir)),
-                              "seeds": [len(r) for r in per_task]}
+    aggregate = study_aggregate(pr, study, td3_curves)
     lines += ["## Over both tasks (%s), normalised by the TD3 paper's curve" % " and ".join(
         title_of(t) for t in STUDY_TASKS), ""]
     if len(aggregate) < 2:
@@ -295,12 +282,72 @@ def study_markdown(pr, study, td3_curves, task_thresholds, title_of, figures=())
         per_task.append("%s %s" % (title_of(t), fmt_interval(pt, it, 2)))
     lines += ["Per task: %s." % "; ".join(per_task), ""]
     winner, why = decide(a, b)
-    complete = all(n >= len(STUDY_SEEDS) for x in (a, b) for n in x["seeds"])
+    complete = study_complete(aggregate)
     lines += ["**By the rule: %s**, because %s.%s" % (
         winner["name"], why, "" if complete else " The study is not complete (fewer than %d seeds in a cell): "
         "this is the rule applied to the runs so far, not the decision." % len(STUDY_SEEDS)), ""]
     for figure in figures:
         lines += ["![%s](%s)" % (os.path.splitext(figure)[0], figure), ""]
+    return lines
+
+
+def study_complete(aggregate):
+    """Whether every setting of the aggregate has all the study's seeds on every task."""
+    return all(n >= len(STUDY_SEEDS) for x in aggregate.values() for n in x["seeds"])
+
+
+def study_aggregate(pr, study, td3_curves):
+    """{setting name: dict(name, iqm, interval, normed, minutes, cost,
+    seeds)} of opac_mean's settings with finished runs on every study task:
+    the IQM of the scores normalised by the TD3 paper's curve over the
+    tasks, and what the rule weighs."""
+    settings = sorted({s for (t, p, s) in study if p == STUDY_PRESET and s in SETTING_NAMES.values()})
+    aggregate = {}
+    for setting in settings:
+        per_task = [study.get((t, STUDY_PRESET, setting)) for t in STUDY_TASKS]
+        if any(r is None for r in per_task):
+            continue
+        normed = [normalised_scores(r, td3_curves.get(t)) for t, r in zip(STUDY_TASKS, per_task)]
+        if any(n is None for n in normed):
+            continue
+        point, interval = st.iqm_with_interval(normed)
+        aggregate[setting] = {"name": setting, "iqm": point, "interval": interval, "normed": normed,
+                              "minutes": median_run_minutes([r for runs in per_task for r in runs]),
+                              "cost": update_cost(pr.read_learner_settings(per_task[0][0].dir)),
+                              "seeds": [len(r) for r in per_task]}
+    return aggregate
+
+
+def study_summary_lines(pr, study, td3_curves, task_thresholds, title_of, link):
+    """The study's outcome in a few lines, for the front README and
+    results/README.md (`link`: the path of study.md from there): the setting
+    the rule chooses, why, both aggregates, and the time to the threshold of
+    Walker2d at that setting."""
+    aggregate = study_aggregate(pr, study, td3_curves)
+    if len(aggregate) < 2:
+        return ["The settings study ([%s](%s)) has no finished runs of both settings on every study task yet."
+                % (link, link)]
+    a, b = list(aggregate.values())[:2]
+    winner, why = decide(a, b)
+    lines = ["`opac_mean`'s network and optimizer, by the settings study ([%s](%s)): **%s**%s. %s." % (
+        link, link, winner["name"], "" if study_complete(aggregate) else
+        " (the rule applied to the runs so far: the study lacks seeds)", why[0].upper() + why[1:]),
+        "IQM of the scores normalised by the TD3 paper's curve, over %s: %s (%s seeds per task) against %s "
+        "(%s)." % (" and ".join(title_of(t) for t in STUDY_TASKS), fmt_interval(winner["iqm"], winner["interval"], 2),
+                   " / ".join(str(n) for n in winner["seeds"]),
+                   fmt_interval((b if winner is a else a)["iqm"], (b if winner is a else a)["interval"], 2),
+                   (b if winner is a else a)["name"])]
+    task = STUDY_TASKS[0]
+    runs = study.get((task, STUDY_PRESET, winner["name"]))
+    threshold = task_thresholds.get(task)
+    if runs and threshold is not None:
+        c = cell_statistics(runs)
+        minutes = [r.walls[-1] / 60.0 for r in runs]
+        lines.append("%s at that setting: %d of %d seeds reach %d by step %s, at a median of %s steps and %s of "
+                     "the runs' own wall time (one learner thread, two runs at a time; the runs took %.0f to %.0f "
+                     "minutes each, as the machine's other load varied)." % (
+                         title_of(task), c["reached"], c["n"], threshold, "{:,}".format(THRESHOLD_STEP),
+                         fmt_step(c["median_step"]), fmt_minutes(c["median_wall"]), min(minutes), max(minutes)))
     return lines
 
 

@@ -711,6 +711,31 @@ class StudyTest(TempDirTest):
         self.assertIn("**By the rule: TD3 paper (400-300, 1e-3, batch 100)**, because the intervals overlap, so the "
                       "cheaper setting wins (51.9M against 73.7M multiply-adds an update).", text)
 
+    def test_the_outcome_goes_into_the_readme_between_its_markers(self):
+        ablation = os.path.join(self.tmp, "ablations", "net")
+        for task in ("walker2d", "hopper"):
+            self.write_setting(self.runs, task, SAC_SETTING, [1000, 1010, 1020, 1030, 1040])
+            self.write_setting(ablation, task, TD3_SETTING, [3000, 3010, 3020, 3030, 3040], wall_per_step=0.002)
+        readme = os.path.join(self.tmp, "README.md")
+        with open(readme, "w") as f:
+            f.write("# x\n<!-- results-default:begin -->\nold\n<!-- results-default:end -->\ntail\n")
+        out = os.path.join(self.tmp, "out")
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--td3-curves", REFERENCE_CURVES,
+                                       "--compare-ablations", "", "--compare-precision", "", "--headline-into", readme,
+                                       "--study", self.runs, ablation])
+        self.assertEqual(rc, 0, err)
+        with open(readme) as f:
+            text = f.read()
+        self.assertNotIn("old", text)
+        self.assertTrue(text.endswith("<!-- results-default:end -->\ntail\n"))
+        self.assertIn("([out/study.md](out/study.md)): **TD3 paper (400-300, 1e-3, batch 100)**. Its IQM is higher",
+                      text)
+        # Every run is at 3000 from its first evaluation (step 5,000, 10 s at 0.002 s a step).
+        self.assertIn("Walker2d at that setting: 5 of 5 seeds reach 3000 by step 300,000, at a median of 5k steps and "
+                      "0.2 min", text)
+        with open(os.path.join(out, "README.md")) as f:
+            self.assertIn("## The default setting", f.read())
+
     def test_an_incomplete_study_says_so_and_other_changes_do_not_count(self):
         ablation = os.path.join(self.tmp, "ablations", "net")
         other = os.path.join(self.tmp, "ablations", "no_target")
