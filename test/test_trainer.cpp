@@ -881,7 +881,7 @@ TEST_F(BadLoad, AnotherNetworkSize) {
     Rig wide(small_config(21), small_learner("inverted_pendulum", "opac_mean", {64, 64}));
     wide->save_checkpoint(path, false);
   }
-  expect_refused(path, {"hidden layer sizes"});
+  expect_refused(path, {"hidden layers 64,64, this learner 32,32", "hidden=64,64"});
   {
     Rig deep(small_config(21), small_learner("inverted_pendulum", "opac_mean", {32, 32, 32}));
     deep->save_checkpoint(path, false);
