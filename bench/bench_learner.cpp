@@ -1,6 +1,6 @@
 // Benchmark (not a test): gradient updates per second of every preset at
 // Walker2d sizes (obs 17, act 6) with the preset's own network and batch
-// (opac_mean, opac_median and sac: 256-256, batch 256; td3: its paper's
+// (sac: 256-256, batch 256; td3, opac_mean and opac_median: the TD3 paper's
 // 400-300, batch 100), or another setting given with --set, on synthetic
 // batches drawn from a filled replay buffer, and the achieved GFLOP/s, in
 // each precision.

@@ -24,8 +24,9 @@ How it mirrors our update, line by line (ours -> here):
   - the four presets and the defaults are PRESETS and DEFAULTS below, field by
     field: gamma 0.99, tau 0.005, critic/actor/alpha lr 3e-4, Adam betas
     (0.9, 0.999), epsilon 1e-8, batch 256, log_alpha starts at 0,
-    target_entropy = -act_dim, log_std in [-5, 2]; hidden 256-256; --hidden
-    and --batch give another network and batch.
+    target_entropy = -act_dim, log_std in [-5, 2]; hidden 256-256 (sac's;
+    the other three presets take the TD3 paper's 400-300, lr 1e-3 and batch
+    100); --hidden and --batch give another network and batch.
   - opac_mean / opac_median: 3 critics, target = mean of the two smallest /
     median of the three, Gaussian actor with a target copy pi', smoothing
     noise sigma 0.2 clipped at 0.5, policy_delay 2, entropy on, actor loss
@@ -35,8 +36,7 @@ How it mirrors our update, line by line (ours -> here):
     loss on min(Q_1, Q_2).
   - td3: 2 critics, target = min, deterministic actor tanh(mu(s)) with a
     target copy, smoothing 0.2 clipped at 0.5, policy_delay 2, no entropy
-    (alpha = 0), actor loss on Q_1; the TD3 paper's network and optimizer:
-    hidden 400-300, actor and critic lr 1e-3, batch 100.
+    (alpha = 0), actor loss on Q_1.
 
   Networks (src/nn/mlp.cpp, src/rl/critic_ensemble.cpp, src/rl/actors.cpp)
   - Mlp: Linear layers with ReLU between them, none after the last; every
@@ -171,18 +171,22 @@ DEFAULTS = dict(
     hidden=(256, 256),
 )
 
+# The TD3 paper's network and optimizer: td3's, and OPAC's by the settings
+# study, as ours (sac keeps the SAC paper's, DEFAULTS).
+TD3_PAPER_NETWORK = dict(hidden=(400, 300), actor_lr=1e-3, critic_lr=1e-3, batch_size=100)
+
 PRESETS = {
     "opac_mean": dict(num_critics=3, target_rule="mean_of_smaller_two", actor_kind="gaussian", actor_target=True,
-                      target_noise=0.2, target_noise_clip=0.5, policy_delay=2, entropy=True, policy_critics="first"),
+                      target_noise=0.2, target_noise_clip=0.5, policy_delay=2, entropy=True, policy_critics="first",
+                      **TD3_PAPER_NETWORK),
     "opac_median": dict(num_critics=3, target_rule="median", actor_kind="gaussian", actor_target=True,
                         target_noise=0.2, target_noise_clip=0.5, policy_delay=2, entropy=True,
-                        policy_critics="first"),
+                        policy_critics="first", **TD3_PAPER_NETWORK),
     "sac": dict(num_critics=2, target_rule="min", actor_kind="gaussian", actor_target=False, target_noise=0.0,
                 target_noise_clip=0.0, policy_delay=1, entropy=True, policy_critics="min"),
     "td3": dict(num_critics=2, target_rule="min", actor_kind="deterministic", actor_target=True, target_noise=0.2,
                 target_noise_clip=0.5, policy_delay=2, entropy=False, policy_critics="first",
-                # the TD3 paper's own network and optimizer, as ours
-                hidden=(400, 300), actor_lr=1e-3, critic_lr=1e-3, batch_size=100),
+                **TD3_PAPER_NETWORK),
 }
 
 ALIASES = {"opac": "opac_mean"}  # the name ./opac bench passes

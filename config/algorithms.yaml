@@ -8,7 +8,9 @@
 # train different things:
 #   - the learner's settings belong to the preset (opac_mean, opac_median,
 #     sac, td3): LearnerConfig::preset_config, each baseline with its own
-#     paper's network, learning rates and batch; 2 update threads;
+#     paper's network, learning rates and batch, and OPAC with the TD3
+#     paper's, chosen by the settings study (results/study.md); 2 update
+#     threads;
 #   - the trainer's: TrainerConfig's defaults (the paper's protocol: 10,000
 #     random steps, an evaluation of 20 episodes every 5,000 steps), the
 #     task's paper budget, a checkpoint every 50,000 steps.

@@ -387,15 +387,15 @@ TEST(LearnerConfig, Td3Preset) {
 }
 
 TEST_P(PerPreset, SharedDefaults) {
-  const bool td3 = GetParam() == "td3";  // the TD3 paper's network and optimizer (Td3Preset)
+  // sac: the SAC paper's network and optimizer; td3 and both OPAC presets:
+  // the TD3 paper's (OPAC's chosen by the settings study).
+  const bool sac = GetParam() == "sac";
   for (int act_dim : {1, 6}) {
     const LearnerConfig c = LearnerConfig::preset_config(GetParam(), 17, act_dim);
-    if (!td3) {
-      EXPECT_EQ(c.hidden, (std::vector<int>{256, 256}));
-      EXPECT_DOUBLE_EQ(c.critic_lr, 3e-4);
-      EXPECT_DOUBLE_EQ(c.actor_lr, 3e-4);
-      EXPECT_EQ(c.batch_size, 256);
-    }
+    EXPECT_EQ(c.hidden, sac ? (std::vector<int>{256, 256}) : (std::vector<int>{400, 300}));
+    EXPECT_DOUBLE_EQ(c.critic_lr, sac ? 3e-4 : 1e-3);
+    EXPECT_DOUBLE_EQ(c.actor_lr, sac ? 3e-4 : 1e-3);
+    EXPECT_EQ(c.batch_size, sac ? 256 : 100);
     EXPECT_DOUBLE_EQ(c.gamma, 0.99);
     EXPECT_DOUBLE_EQ(c.tau, 0.005);
     EXPECT_DOUBLE_EQ(c.alpha_lr, 3e-4);
@@ -904,6 +904,8 @@ LearnerConfig format1_fixture_config() {
   LearnerConfig c = LearnerConfig::preset_config("opac_mean", 3, 2);
   c.hidden = {4, 3};
   c.batch_size = 4;
+  c.actor_lr = 3e-4;  // opac_mean's of that commit
+  c.critic_lr = 3e-4;
   c.seed = 99;  // not the fixture's 11, so that the load has to replace every network
   return c;
 }
@@ -1093,7 +1095,7 @@ TEST_P(PerPreset, UpdateDoesNotAllocateAfterWarmUpSmall) {
   expect_no_allocation_after_warm_up(small_config(GetParam()), kObs, kAct);
 }
 
-// Walker2d sizes (obs 17, act 6, 256-256 networks, batch 256) with the
+// Walker2d sizes (obs 17, act 6, each preset's network and batch) with the
 // default configuration (threads = 1) and OpenBLAS's default thread count
 // (one per core, as at process start): the products are large enough for
 // OpenBLAS to run them on its own threads.

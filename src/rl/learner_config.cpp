@@ -91,6 +91,24 @@ void LearnerConfig::validate() const {
 
 std::vector<std::string> LearnerConfig::preset_names() { return {"opac_mean", "opac_median", "sac", "td3"}; }
 
+namespace {
+
+// The TD3 paper's network and optimizer (Fujimoto et al. 2018): 400-300
+// networks, Adam at 1e-3 for actor and critics, batches of 100. td3's own,
+// and OPAC's by the settings study (results/study.md): against the SAC
+// paper's 256-256, 3e-4 and 256 on Walker2d and Hopper, five seeds each, the
+// 95% intervals of the IQM overlap, and by the rule fixed before the runs
+// the cheaper setting wins; this one costs 30% fewer multiply-adds an
+// update.
+void use_td3_paper_network(LearnerConfig& c) {
+  c.hidden = {400, 300};
+  c.actor_lr = 1e-3;
+  c.critic_lr = 1e-3;
+  c.batch_size = 100;
+}
+
+}  // namespace
+
 LearnerConfig LearnerConfig::preset_config(const std::string& name, int obs_dim, int act_dim) {
   LearnerConfig c;
   c.preset = name;
@@ -107,6 +125,7 @@ LearnerConfig LearnerConfig::preset_config(const std::string& name, int obs_dim,
     c.policy_delay = 2;
     c.entropy = true;
     c.policy_critics = PolicyCritics::kFirst;
+    use_td3_paper_network(c);
   } else if (name == "sac") {
     c.num_critics = 2;
     c.target_rule = TargetRule::kMin;
@@ -127,12 +146,7 @@ LearnerConfig LearnerConfig::preset_config(const std::string& name, int obs_dim,
     c.policy_delay = 2;
     c.entropy = false;
     c.policy_critics = PolicyCritics::kFirst;
-    // The TD3 paper's own network and optimizer (Fujimoto et al. 2018):
-    // 400-300 networks, Adam at 1e-3 for actor and critics, batches of 100.
-    c.hidden = {400, 300};
-    c.actor_lr = 1e-3;
-    c.critic_lr = 1e-3;
-    c.batch_size = 100;
+    use_td3_paper_network(c);
   } else {
     throw std::invalid_argument("learner config: preset '" + name + "' is unknown (opac_mean, opac_median, sac, td3)");
   }
