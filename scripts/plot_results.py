@@ -1282,9 +1282,11 @@ def write_results_index(args, headline, tasks, default=()):
              "Every table of this folder, and every figure but the rviz snapshots, is written by `./opac plot` "
              "from the committed runs; a test (test/test_plot_results.py) fails when a committed table differs "
              "from what the script makes of them. The runs are opac_train's run folders: "
-             "`runs/<task>/<preset>/seed<N>/` at each preset's settings, `ablations/<name>/...` with one change "
-             "each (the change is in each run's config.yaml), `runs_bf16/` in bf16; [the runs](#runs) lists "
-             "them all.", "", "## Headline", ""] + headline + \
+             "`runs/<task>/<preset>/seed<N>/` at each preset's settings of the day they ran (the tables' setting "
+             "column names the network and optimizer; Walker2d's and Hopper's `opac_mean` are at the default, the "
+             "settings study's choice), `ablations/<name>/...` with one change each (the change is in each run's "
+             "config.yaml; `sac_paper_network` holds the runs of a preset's earlier SAC-paper setting), "
+             "`runs_bf16/` in bf16; [the runs](#runs) lists them all.", "", "## Headline", ""] + headline + \
         (["", "## The default setting", ""] + list(default) if default else []) + ["", "## Reports", ""]
     for name, what in reports:
         if os.path.exists(os.path.join(args.out, name)):
