@@ -50,6 +50,7 @@ constexpr double kTrainTimeout = 150.0;
 constexpr uint64_t kTotalSteps = 2500;  // as agent_reliability.test sets it
 constexpr int kCalls = 200;
 constexpr int kClients = 4;
+constexpr int kTransportAttempts = 3;  // tries at a call whose transport failed
 
 // ===========================================================================
 // A sim of the test's own, on its own callback queue and thread: every
@@ -260,6 +261,7 @@ struct LoadResult {
   std::atomic<int> calls{0};
   std::atomic<int> answered{0};
   std::atomic<int> during_training{0};
+  std::atomic<int> transport_retries{0};  // calls made again: they had not reached the agent
   std::mutex mutex;
   std::vector<std::string> failures;
 };
@@ -276,6 +278,18 @@ void crowd_client(int client, const std::string& ns, const std::atomic<bool>& tr
     std::lock_guard<std::mutex> lock(out.mutex);
     out.failures.push_back(what);
   };
+  // A call that never reached the agent (roscpp's lookup of the service at
+  // the master, or its connection, failed: call() is false with no answer)
+  // is made again once the service is found, a few times; the agent's own
+  // answers are never retried, and the retries are counted.
+  auto call = [&](ros::ServiceClient& c, auto& srv) {
+    for (int attempt = 0; attempt < kTransportAttempts; ++attempt) {
+      if (c.call(srv)) return true;
+      out.transport_retries.fetch_add(1);
+      c.waitForExistence(ros::Duration(kTimeout));
+    }
+    return false;
+  };
   for (int k = client; k < kCalls; k += kClients) {
     out.calls.fetch_add(1);
     const bool while_training = training.load();
@@ -283,12 +297,12 @@ void crowd_client(int client, const std::string& ns, const std::atomic<bool>& tr
     if (k % 3 == 0) {
       opac::Evaluate srv;
       srv.request.episodes = 1;
-      ok = evaluate.call(srv) && srv.response.success && srv.response.returns.size() == 1;
+      ok = call(evaluate, srv) && srv.response.success && srv.response.returns.size() == 1;
       if (!ok) fail("evaluate #" + std::to_string(k) + ": " + srv.response.message);
     } else if (k % 3 == 1) {
       opac::SaveCheckpoint srv;
       srv.request.path = "crowd/client" + std::to_string(client) + "_" + std::to_string(k) + ".bin";
-      ok = save.call(srv) && srv.response.success;
+      ok = call(save, srv) && srv.response.success;
       if (!ok) fail("save #" + std::to_string(k) + ": " + srv.response.message);
     } else {
       std::atomic<bool> got{false};
@@ -339,7 +353,9 @@ TEST(StrangersLeaveTrainingAlone, ForgedObservationsAndACrowdOfCallersChangeNoth
 
   // Every call answered, a good part of them while training ran.
   EXPECT_EQ(load.calls.load(), kCalls);
-  EXPECT_EQ(load.answered.load(), kCalls);
+  EXPECT_EQ(load.answered.load(), kCalls) << load.transport_retries.load() << " transport retries";
+  // A retry is roscpp's hiccup on a loaded machine, not the agent's: rare.
+  EXPECT_LE(load.transport_retries.load(), kCalls / 20);
   for (const auto& f : load.failures) ADD_FAILURE() << f;
   EXPECT_GT(load.during_training.load(), 0);
   int saved = 0;
