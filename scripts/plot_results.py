@@ -1097,9 +1097,8 @@ def main(argv=None):
         rc = write_precision_comparison(args, runs, tasks, presets)
     if args.compare_ablations:
         rc = write_ablation_comparison(args, runs, tasks, presets) or rc
-    study = write_study(args, td3, task_thresholds) if args.study else {}
-    me = sys.modules[__name__]
-    default = rs.study_summary_lines(me, study, td3 or {}, task_thresholds, task_title, "study.md") if study else []
+    study, aggregate = write_study(args, td3, task_thresholds) if args.study else ({}, {})
+    default = rs.study_summary_lines(study, aggregate, task_thresholds, task_title, "study.md") if study else []
     headline = headline_markdown(statistics, tasks, presets, task_thresholds, args.runs)
     write_results_index(args, headline, tasks, default)
     if args.headline_into:
@@ -1107,7 +1106,7 @@ def main(argv=None):
         if study:
             link = os.path.relpath(os.path.join(args.out, "study.md"), os.path.dirname(os.path.abspath(args.headline_into)))
             rc = write_between_markers(args.headline_into, DEFAULT_BEGIN, DEFAULT_END, rs.study_summary_lines(
-                me, study, td3 or {}, task_thresholds, task_title, link)) or rc
+                study, aggregate, task_thresholds, task_title, link)) or rc
     return rc
 
 
@@ -1144,12 +1143,14 @@ def headline_markdown(statistics, tasks, presets, task_thresholds, source):
 
 def write_study(args, td3, task_thresholds):
     """study.md and <task>_study.png of the settings study. Returns the
-    study (rs.collect_study), {} without finished runs."""
+    study (rs.collect_study) and its aggregate (rs.study_aggregate), both {}
+    without finished runs."""
     me = sys.modules[__name__]
     study = rs.collect_study(me, args.study, task_thresholds)
     if not study:
         print("plot_results: no finished study runs under %s" % ", ".join(args.study), file=sys.stderr)
-        return {}
+        return {}, {}
+    aggregate = rs.study_aggregate(me, study, td3 or {})
     figures = []
     if not args.no_plots:
         for task in rs.STUDY_TASKS:
@@ -1157,11 +1158,11 @@ def write_study(args, td3, task_thresholds):
                 name = "%s_study.png" % task
                 rs.plot_study(me, task, study, os.path.join(args.out, name), task_title)
                 figures.append(name)
-    lines = rs.study_markdown(me, study, td3 or {}, task_thresholds, task_title, figures)
+    lines = rs.study_markdown(study, aggregate, task_thresholds, task_title, figures)
     lines.insert(2, "Runs: %s." % ", ".join("`%s`" % t for t in args.study))
     lines.insert(3, "")
     write_text(os.path.join(args.out, "study.md"), "\n".join(lines) + "\n")
-    return study
+    return study, aggregate
 
 
 def write_text(path, text):

@@ -235,8 +235,9 @@ def decide(a, b):
     return winner, "its IQM is higher and the intervals do not overlap"
 
 
-def study_markdown(pr, study, td3_curves, task_thresholds, title_of, figures=()):
-    """The study's report lines. study = collect_study()."""
+def study_markdown(study, aggregate, task_thresholds, title_of, figures=()):
+    """The study's report lines. study = collect_study(), aggregate =
+    study_aggregate() of it."""
     lines = ["# The settings study: opac_mean's network and optimizer", "",
              "Which learner setting `opac_mean` trains with by default. The two candidates are the SAC "
              "paper's (256-256 networks, learning rate 3e-4, batch 256) and the TD3 paper's (400-300, 1e-3, "
@@ -260,7 +261,6 @@ def study_markdown(pr, study, td3_curves, task_thresholds, title_of, figures=())
             float(mean_curve.max()), c["reached"], c["n"], "%d" % task_thresholds[task] if task in task_thresholds
             else "—", fmt_step(c["median_step"]), fmt_minutes(c["median_wall"]), median_run_minutes(runs)))
     lines.append("")
-    aggregate = study_aggregate(pr, study, td3_curves)
     lines += ["## Over both tasks (%s), normalised by the TD3 paper's curve" % " and ".join(
         title_of(t) for t in STUDY_TASKS), ""]
     if len(aggregate) < 2:
@@ -318,25 +318,25 @@ def study_aggregate(pr, study, td3_curves):
     return aggregate
 
 
-def study_summary_lines(pr, study, td3_curves, task_thresholds, title_of, link):
+def study_summary_lines(study, aggregate, task_thresholds, title_of, link):
     """The study's outcome in a few lines, for the front README and
     results/README.md (`link`: the path of study.md from there): the setting
     the rule chooses, why, both aggregates, and the time to the threshold of
-    Walker2d at that setting."""
-    aggregate = study_aggregate(pr, study, td3_curves)
+    Walker2d at that setting. study = collect_study(), aggregate =
+    study_aggregate() of it."""
     if len(aggregate) < 2:
         return ["The settings study ([%s](%s)) has no finished runs of both settings on every study task yet."
                 % (link, link)]
     a, b = list(aggregate.values())[:2]
     winner, why = decide(a, b)
+    loser = b if winner is a else a
     lines = ["`opac_mean`'s network and optimizer, by the settings study ([%s](%s)): **%s**%s. %s." % (
         link, link, winner["name"], "" if study_complete(aggregate) else
         " (the rule applied to the runs so far: the study lacks seeds)", why[0].upper() + why[1:]),
         "IQM of the scores normalised by the TD3 paper's curve, over %s: %s (%s seeds per task) against %s "
         "(%s)." % (" and ".join(title_of(t) for t in STUDY_TASKS), fmt_interval(winner["iqm"], winner["interval"], 2),
-                   " / ".join(str(n) for n in winner["seeds"]),
-                   fmt_interval((b if winner is a else a)["iqm"], (b if winner is a else a)["interval"], 2),
-                   (b if winner is a else a)["name"])]
+                   " / ".join(str(n) for n in winner["seeds"]), fmt_interval(loser["iqm"], loser["interval"], 2),
+                   loser["name"])]
     task = STUDY_TASKS[0]
     runs = study.get((task, STUDY_PRESET, winner["name"]))
     threshold = task_thresholds.get(task)

@@ -767,17 +767,21 @@ class ResultsIndexTest(TempDirTest):
     """results/README.md names the runs behind its tables, and what each
     figure shows and whether ./opac plot made it."""
 
-    def test_runs_are_listed_with_their_options_and_last_step(self):
-        d = write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0), (10000, 2.0)])
-        write_log(d, "/x/opac_train --task hopper --preset sac --seed 0 --steps 300000 --output %s --threads 1 "
-                     "--checkpoint-buffer --set batch_size=100" % d)
-        write_eval(self.runs, "hopper", "sac", 200, [(5000, 1.0)], done=False)
+    def index_text(self):
+        """The README.md ./opac plot writes of self.runs (no figures, no curves)."""
         out = os.path.join(self.tmp, "out")
         rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--td3-curves", "",
                                      "--headline-into", ""])
         self.assertEqual(rc, 0)
         with open(os.path.join(out, "README.md")) as f:
-            text = f.read()
+            return f.read()
+
+    def test_runs_are_listed_with_their_options_and_last_step(self):
+        d = write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0), (10000, 2.0)])
+        write_log(d, "/x/opac_train --task hopper --preset sac --seed 0 --steps 300000 --output %s --threads 1 "
+                     "--checkpoint-buffer --set batch_size=100" % d)
+        write_eval(self.runs, "hopper", "sac", 200, [(5000, 1.0)], done=False)
+        text = self.index_text()
         self.assertIn("## Runs", text)
         self.assertIn("| `../runs/hopper/sac` | 0, 200 | 1 | 5,000, 10,000 | "
                       "`--threads 1 --checkpoint-buffer --set batch_size=100` |", text)
@@ -788,12 +792,7 @@ class ResultsIndexTest(TempDirTest):
             write_study_config(write_eval(self.runs, "hopper", "td3", seed, rows), *TD3_SETTING)
         write_study_config(write_eval(self.runs, "walker2d", "sac", 0, rows), *SAC_SETTING)
         write_study_config(write_eval(self.runs, "walker2d", "sac", 200, rows), *TD3_SETTING)
-        out = os.path.join(self.tmp, "out")
-        rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--td3-curves", "",
-                                     "--headline-into", ""])
-        self.assertEqual(rc, 0)
-        with open(os.path.join(out, "README.md")) as f:
-            text = f.read()
+        text = self.index_text()
         self.assertIn("| Hopper | td3 | TD3 paper (400-300, 1e-3, batch 100) | 2 | 100 [100, 100] |", text)
         self.assertIn("| Walker2d | sac | SAC paper (256-256, 3e-4, batch 256) / TD3 paper (400-300, 1e-3, batch 100) "
                       "| 2 |", text)
