@@ -256,6 +256,14 @@ def find_runs(root):
     return runs
 
 
+def ablation_names(root):
+    """The ablation trees (sub-folders) of an ablations folder, sorted; []
+    when `root` is empty or no folder."""
+    if not root or not os.path.isdir(root):
+        return []
+    return sorted(n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)))
+
+
 def cell_seeds(seed_dirs, finished_only, notes):
     """[(seed, run_dir, done)] of the seeds of a cell to read, in seed order,
     done = the run has a DONE file; with finished_only, the unfinished seeds
@@ -1024,9 +1032,8 @@ def parse_args(argv):
         candidate = os.path.join(parent, "ablations")
         args.compare_ablations = candidate if os.path.isdir(candidate) else ""
     if args.study is None:
-        ablations = [os.path.join(args.compare_ablations, n) for n in sorted(os.listdir(args.compare_ablations))
-                     if os.path.isdir(os.path.join(args.compare_ablations, n))] if args.compare_ablations else []
-        args.study = [args.runs] + ablations
+        args.study = [args.runs] + [os.path.join(args.compare_ablations, n)
+                                    for n in ablation_names(args.compare_ablations)]
     if args.headline_into is None:
         default_out = os.path.join(REPO_ROOT, "results")
         args.headline_into = (os.path.join(REPO_ROOT, "README.md")
@@ -1209,9 +1216,7 @@ def run_trees(args):
     trees = [args.runs]
     if args.compare_precision:
         trees.append(args.compare_precision)
-    if args.compare_ablations and os.path.isdir(args.compare_ablations):
-        trees += [os.path.join(args.compare_ablations, n) for n in sorted(os.listdir(args.compare_ablations))
-                  if os.path.isdir(os.path.join(args.compare_ablations, n))]
+    trees += [os.path.join(args.compare_ablations, n) for n in ablation_names(args.compare_ablations)]
     for t in args.study or []:
         if t not in trees:
             trees.append(t)
@@ -1332,10 +1337,8 @@ def fp32_counterpart(args, runs32, task, preset, dirs16):
     compared at the setting they ran with; --runs' cell when none is."""
     bf16 = read_learner_settings(dirs16[min(dirs16)])
     candidates = [runs32.get(task, {}).get(preset)]
-    root = args.compare_ablations
-    if root and os.path.isdir(root):
-        for name in sorted(os.listdir(root)):
-            candidates.append(find_runs(os.path.join(root, name)).get(task, {}).get(preset))
+    for name in ablation_names(args.compare_ablations):
+        candidates.append(find_runs(os.path.join(args.compare_ablations, name)).get(task, {}).get(preset))
     candidates = [c for c in candidates if c]
     for dirs in candidates:
         if [c for c in setting_changes(read_learner_settings(dirs[min(dirs)]), bf16)
@@ -1439,8 +1442,7 @@ def write_ablation_comparison(args, runs, tasks, presets):
     tree under args.compare_ablations against the --runs default of the same
     task, preset and seeds."""
     root = args.compare_ablations
-    names = sorted(n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n))) if os.path.isdir(root) else []
-    trees = {name: find_runs(os.path.join(root, name)) for name in names}
+    trees = {name: find_runs(os.path.join(root, name)) for name in ablation_names(root)}
     trees = {name: tree for name, tree in trees.items() if tree}
     if not trees:
         print("plot_results: no ablation runs under %s (expected <name>/<task>/<preset>/seed<N>)" % root,
