@@ -149,6 +149,7 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_nosetests(test/test_slurm_sweep.py DEPENDENCIES opac_train)
   catkin_add_nosetests(test/test_repository.py)
   catkin_add_nosetests(test/test_count_test_results.py)
+  catkin_add_nosetests(test/test_time_default_launch.py)
 
   # rostest: the nodes, each .test file starting the nodes and a gtest node.
   find_package(rostest REQUIRED)

@@ -1020,6 +1020,9 @@ def parse_args(argv):
     p.add_argument("--study", metavar="TREE", nargs="*",
                    help="results trees whose Walker2d and Hopper runs make the settings study: write study.md and "
                         "<task>_study.png (default: <runs> and every ablation tree; none given: no study)")
+    p.add_argument("--launch-timings", metavar="DIR",
+                   help="the timed default launches (./opac time-launch's folder): their outcome goes with the "
+                        "default's (default: default_launch/ beside <runs> when it exists; '' for none)")
     p.add_argument("--headline-into", metavar="MARKDOWN",
                    help="also write the headline table between the results-headline markers of this file "
                         "(default: the repository's README.md when --out is the repository's results/)")
@@ -1031,6 +1034,9 @@ def parse_args(argv):
     if args.compare_ablations is None:
         candidate = os.path.join(parent, "ablations")
         args.compare_ablations = candidate if os.path.isdir(candidate) else ""
+    if args.launch_timings is None:
+        candidate = os.path.join(parent, "default_launch")
+        args.launch_timings = candidate if os.path.isdir(candidate) else ""
     if args.study is None:
         args.study = [args.runs] + [os.path.join(args.compare_ablations, n)
                                     for n in ablation_names(args.compare_ablations)]
@@ -1100,20 +1106,30 @@ def main(argv=None):
             print("plot_results: wrote %s" % path, file=sys.stderr)
     print("plot_results: wrote %s" % os.path.join(args.out, "summary.md"), file=sys.stderr)
     rc = 0
+    precision_lines = []
     if args.compare_precision:
-        rc = write_precision_comparison(args, runs, tasks, presets)
+        rc, precision_lines = write_precision_comparison(args, runs, tasks, presets)
     if args.compare_ablations:
         rc = write_ablation_comparison(args, runs, tasks, presets) or rc
     study, aggregate = write_study(args, td3, task_thresholds) if args.study else ({}, {})
-    default = rs.study_summary_lines(study, aggregate, task_thresholds, task_title, "study.md") if study else []
+    timings = rs.read_launch_timings(args.launch_timings) if args.launch_timings else {}
+
+    def default_lines(where):
+        """The default's lines for a Markdown file in folder `where`."""
+        def link(path):
+            return os.path.relpath(path, os.path.abspath(where))
+        study_lines = rs.study_summary_lines(study, aggregate, task_thresholds, task_title,
+                                             link(os.path.join(args.out, "study.md"))) if study else []
+        launch_lines = rs.launch_timing_lines(timings, link(args.launch_timings)) if timings else []
+        return study_lines + (precision_lines if study else []) + launch_lines
+
     headline = headline_markdown(statistics, tasks, presets, task_thresholds, args.runs)
-    write_results_index(args, headline, tasks, default)
+    write_results_index(args, headline, tasks, default_lines(args.out))
     if args.headline_into:
         rc = write_between_markers(args.headline_into, HEADLINE_BEGIN, HEADLINE_END, headline) or rc
-        if study:
-            link = os.path.relpath(os.path.join(args.out, "study.md"), os.path.dirname(os.path.abspath(args.headline_into)))
-            rc = write_between_markers(args.headline_into, DEFAULT_BEGIN, DEFAULT_END, rs.study_summary_lines(
-                study, aggregate, task_thresholds, task_title, link)) or rc
+        lines = default_lines(os.path.dirname(os.path.abspath(args.headline_into)))
+        if lines:
+            rc = write_between_markers(args.headline_into, DEFAULT_BEGIN, DEFAULT_END, lines) or rc
     return rc
 
 
@@ -1350,12 +1366,15 @@ def fp32_counterpart(args, runs32, task, preset, dirs16):
 def write_precision_comparison(args, runs32, tasks, presets):
     """precision.md and the <task>_precision.png figures for the cells with
     runs in both trees (args.compare_precision, bf16, and fp32 runs of the
-    same setting: fp32_counterpart)."""
+    same setting: fp32_counterpart), with the bf16 rule's outcome per cell.
+    Returns (rc, lines): lines, for the README's default, say the rule's
+    outcome for the study's preset on its task ([] without those runs)."""
     runs16 = find_runs(args.compare_precision)
     if not runs16:
         print("plot_results: no runs under %s" % args.compare_precision, file=sys.stderr)
-        return 1
-    pairs, walls = {}, {}
+        return 1, []
+    me = sys.modules[__name__]
+    pairs, walls, rules = {}, {}, {}
     for task in (args.tasks or ordered(set(tasks) | set(runs16), TASK_ORDER)):
         for preset in presets:
             dirs16 = runs16.get(task, {}).get(preset)
@@ -1370,12 +1389,19 @@ def write_precision_comparison(args, runs32, tasks, presets):
             curves16, walls[(task, preset, "bf16")], _ = load_cell(dirs16, args.finished_only)
             s32, s16 = summarize(curves32), summarize(curves16)
             pairs[(task, preset)] = (s32, s16, compare_precisions(s32, s16))
+            rule = precision_rule_of(dirs32, dirs16)
+            if rule:
+                rules[(task, preset)] = (rule, rs.cell_setting(me, rule["runs16"]))
     if not pairs:
         print("plot_results: no task and preset with runs in both %s and %s" % (args.runs, args.compare_precision),
               file=sys.stderr)
-        return 1
+        return 1, []
     pair_tasks = ordered({t for t, _ in pairs}, TASK_ORDER)
-    text = "\n".join(precision_markdown(pairs, pair_tasks, presets, walls, figures=not args.no_plots))
+    rule_lines = [rs.precision_rule_line(rule, task, preset, setting, task_title)
+                  for (task, preset), (rule, setting) in sorted(rules.items(), key=lambda kv: (
+                      TASK_ORDER.index(kv[0][0]) if kv[0][0] in TASK_ORDER else len(TASK_ORDER), kv[0][1]))]
+    text = "\n".join(precision_markdown(pairs, pair_tasks, presets, walls, figures=not args.no_plots) +
+                     precision_rule_markdown(rule_lines))
     path = os.path.join(args.out, "precision.md")
     with open(path, "w") as f:
         f.write(text)
@@ -1386,7 +1412,43 @@ def write_precision_comparison(args, runs32, tasks, presets):
             plot_precision(task, preset, s32, s16, c, figure)
             print("plot_results: wrote %s" % figure, file=sys.stderr)
     print("plot_results: wrote %s" % path, file=sys.stderr)
-    return 0
+    default = rules.get((rs.BF16_TASK, rs.STUDY_PRESET))
+    return 0, [] if default is None else ["bf16 at that setting, by the rule fixed before its runs (%s of fp32's IQM "
+                                         "and overlapping intervals): %s" % (
+                                             "{:.0%}".format(rs.BF16_SHARE),
+                                             rs.precision_rule_line(default[0], rs.BF16_TASK, rs.STUDY_PRESET,
+                                                                    default[1], task_title))]
+
+
+def precision_rule_of(dirs32, dirs16):
+    """rs.precision_rule of the seeds that have a full run (rs.full_run) in
+    both precisions, with the bf16 RunStats as "runs16"; None when no seed
+    has."""
+    me = sys.modules[__name__]
+    pairs = []
+    for seed in sorted(set(dirs32) & set(dirs16)):
+        r32, r16 = (rs.read_run(me, seed, d[seed], None) for d in (dirs32, dirs16))
+        if rs.full_run(r32) and rs.full_run(r16):
+            pairs.append((r32, r16))
+    if not pairs:
+        return None
+    rule = rs.precision_rule([a for a, _ in pairs], [b for _, b in pairs])
+    rule["runs16"] = [b for _, b in pairs]
+    return rule
+
+
+def precision_rule_markdown(rule_lines):
+    """precision.md's section on the rule: what it asks, and each cell's outcome."""
+    if not rule_lines:
+        return []
+    return ["## The bf16 rule", "",
+            "Fixed before the bf16 runs: bf16 becomes the default on CPUs that have it only if, over the five "
+            "study seeds (%s) of %s at `%s`'s chosen setting, its IQM (of the scores: the mean return of the "
+            "last 50,000 steps) is at least %s of fp32's and the two 95%% intervals overlap. Only finished "
+            "%s-step runs of seeds in both precisions count." % (
+                ", ".join(str(s) for s in rs.STUDY_SEEDS), task_title(rs.BF16_TASK), rs.STUDY_PRESET,
+                "{:.0%}".format(rs.BF16_SHARE), "{:,}".format(rs.THRESHOLD_STEP)), ""] + \
+        ["- " + line for line in rule_lines] + [""]
 
 
 def finished_cells(cells):

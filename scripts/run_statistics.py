@@ -75,6 +75,12 @@ def read_run(pr, seed, run_dir, threshold):
                     os.path.exists(os.path.join(run_dir, "DONE")))
 
 
+def full_run(run):
+    """Whether a run (RunStats or None) counts in the study and the bf16
+    rule: finished (DONE) and at least THRESHOLD_STEP steps long."""
+    return run is not None and run.done and run.steps[-1] >= THRESHOLD_STEP
+
+
 def cell_setting(pr, runs):
     """The learner setting (setting_of) the runs of a cell ran with, or the
     settings joined with " / " when they differ."""
@@ -174,7 +180,7 @@ def collect_study(pr, trees, task_thresholds, tasks=STUDY_TASKS):
                     if [c for c in pr.setting_changes(base, settings) if c.partition("=")[0] not in SETTING_KEYS]:
                         continue
                     run = read_run(pr, seed, run_dir, task_thresholds.get(task))
-                    if run is None or not run.done or run.steps[-1] < THRESHOLD_STEP:
+                    if not full_run(run):
                         continue
                     cell = found.setdefault((task, preset, setting_of(settings)), {})
                     cell.setdefault(seed, run)
@@ -374,3 +380,124 @@ def plot_study(pr, task, study, path, title_of):
     left.legend(loc="best", fontsize="x-small")
     fig.suptitle("%s: the settings study" % title_of(task))
     pr.save_figure(plt, fig, path)
+
+
+# ---------------------------------------------------------------------------
+# The bf16 rule
+# ---------------------------------------------------------------------------
+# bf16 becomes the default on CPUs that have it only if, over the study's
+# five seeds of Walker2d at the chosen setting, its IQM is at least
+# BF16_SHARE of fp32's and the two 95% intervals overlap (fixed before the
+# bf16 runs).
+BF16_SHARE = 0.9
+BF16_TASK = "walker2d"
+
+
+def precision_rule(fp32_runs, bf16_runs):
+    """The bf16 rule on one task and preset's runs ([RunStats] each, the
+    same seeds in both). Returns a dict: fp32, bf16 (cell_statistics of
+    each), share (bf16's IQM over fp32's), overlap (of the intervals),
+    complete (every study seed in both), passes (share and overlap, on a
+    complete set)."""
+    a, b = cell_statistics(fp32_runs), cell_statistics(bf16_runs)
+    share = b["iqm"] / a["iqm"] if a["iqm"] > 0 else float("nan")
+    overlap = a["interval"][0] <= b["interval"][1] and b["interval"][0] <= a["interval"][1]
+    complete = all(set(STUDY_SEEDS) <= set(c["seeds"]) for c in (a, b))
+    return {"fp32": a, "bf16": b, "share": share, "overlap": overlap, "complete": complete,
+            "passes": complete and overlap and share >= BF16_SHARE}
+
+
+def precision_rule_line(rule, task, preset, setting, title_of):
+    """One sentence: the rule's figures and its outcome for a cell. Only
+    the study preset on BF16_TASK decides the default; another cell says
+    whether it meets the rule's figures."""
+    a, b = rule["fp32"], rule["bf16"]
+    deciding = (task, preset) == (BF16_TASK, STUDY_PRESET)
+    if not rule["complete"]:
+        outcome = "not decided: the rule needs seeds %s in both precisions" % ", ".join(str(s) for s in STUDY_SEEDS)
+    elif not deciding:
+        outcome = "bf16 %s the rule's figures (only %s's `%s` decides the default)" % (
+            "meets" if rule["passes"] else "does not meet", title_of(BF16_TASK), STUDY_PRESET)
+    elif rule["passes"]:
+        outcome = "bf16 passes, so it becomes the default on CPUs that have it"
+    else:
+        outcome = "bf16 fails (%s), so fp32 stays the default" % " and ".join(
+            why for why, bad in (("its IQM is below %d%% of fp32's" % round(BF16_SHARE * 100), rule["share"] < BF16_SHARE),
+                                 ("the intervals do not overlap", not rule["overlap"])) if bad)
+    return "%s, `%s` (%s), seeds %s: bf16 IQM %s is %.0f%% of fp32's %s; the intervals %s. Outcome: %s." % (
+        title_of(task), preset, setting, ", ".join(str(s) for s in b["seeds"]), fmt_interval(b["iqm"], b["interval"]),
+        100.0 * rule["share"], fmt_interval(a["iqm"], a["interval"]), "overlap" if rule["overlap"] else "do not overlap",
+        outcome)
+
+
+# ---------------------------------------------------------------------------
+# The default launch, timed (time_default_launch.py)
+# ---------------------------------------------------------------------------
+# The goal: Walker2d reaches 3000 by step 300,000 on at least GOAL_REACHING
+# of the five study seeds, at a median of at most GOAL_MINUTES from
+# roslaunch, one launch alone on the machine with the default settings.
+GOAL_REACHING = 4
+GOAL_MINUTES = 10.0
+LAUNCH_TIMING_FILE = "launch_timing.yaml"
+
+
+def read_launch_timings(root):
+    """{seed: {field: text}} of the launch_timing.yaml files under
+    root/walker2d/opac_mean/seed<N>/ (flat "key: value" lines, quotes
+    dropped); {} without any."""
+    timings = {}
+    cell = os.path.join(root, "walker2d", STUDY_PRESET)
+    if not os.path.isdir(cell):
+        return timings
+    for name in sorted(os.listdir(cell)):
+        path = os.path.join(cell, name, LAUNCH_TIMING_FILE)
+        if not name.startswith("seed") or not name[4:].isdigit() or not os.path.exists(path):
+            continue
+        with open(path) as f:
+            fields = dict(line.split(": ", 1) for line in f.read().splitlines() if ": " in line)
+        timings[int(name[4:])] = {k: v.strip('"') for k, v in fields.items()}
+    return timings
+
+
+def launch_timing_lines(timings, source):
+    """The timed default launches in a few lines: per seed its time from
+    roslaunch to the first evaluation at the threshold, the median (a seed
+    that did not reach it counts as later than every one that did), and
+    whether the goal holds, said plainly. timings = read_launch_timings()."""
+    if not timings:
+        return []
+    seeds = sorted(timings)
+    first = timings[seeds[0]]
+    per_seed, minutes = [], []
+    for seed in seeds:
+        t = timings[seed]
+        reached = t.get("reached") == "true"
+        launch_min = float(t["launch_s"]) / 60.0
+        minutes.append(launch_min if reached else None)
+        per_seed.append("%d: %s" % (seed, "%.1f min (step %s)" % (launch_min, fmt_step(int(t["step"]))) if reached
+                                    else "not by step %s (stopped after %.1f min)" % (
+                                        "{:,}".format(int(t["step_budget"])), launch_min)))
+    n_reached = sum(m is not None for m in minutes)
+    median = st.median_reach(minutes)
+    lines = ["The default launch, timed (`./opac time-launch`: `roslaunch opac train_walker.launch seed:=S`, one at "
+             "a time, alone on %s; code %s; folders under `%s`): %d of %d seeds reach %s by step %s; median time "
+             "from roslaunch to the first evaluation at %s: %s. Per seed: %s." % (
+                 first.get("machine", "this machine"), first.get("code_version", "?"), source, n_reached, len(seeds),
+                 first.get("threshold", "?"), "{:,}".format(int(first.get("step_budget", THRESHOLD_STEP))),
+                 first.get("threshold", "?"), "—" if median is None else "%.1f min" % median, "; ".join(per_seed))]
+    missing = [s for s in STUDY_SEEDS if s not in timings]
+    goal = "at least %d of the %d seeds %s at 3000, at a median of at most %.0f minutes" % (
+        GOAL_REACHING, len(STUDY_SEEDS), ", ".join(str(s) for s in STUDY_SEEDS), GOAL_MINUTES)
+    if missing:
+        lines.append("The goal (%s) is not measured yet: seeds %s were not timed." % (
+            goal, ", ".join(str(s) for s in missing)))
+    else:
+        reached_all = sum(timings[s].get("reached") == "true" for s in STUDY_SEEDS)
+        median5 = st.median_reach([minutes[seeds.index(s)] for s in STUDY_SEEDS])
+        short = [why for why, bad in (("%d of %d reach it" % (reached_all, len(STUDY_SEEDS)),
+                                       reached_all < GOAL_REACHING),
+                                      ("the median is %s" % ("not a time" if median5 is None else
+                                                             "%.1f min" % median5),
+                                       median5 is None or median5 > GOAL_MINUTES)) if bad]
+        lines.append("The goal (%s): %s." % (goal, "met" if not short else "not met: " + " and ".join(short)))
+    return lines

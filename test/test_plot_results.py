@@ -757,6 +757,144 @@ class StudyTest(TempDirTest):
         self.assertIsNone(pr.rs.update_cost({"hidden": "[4]"}))
 
 
+class PrecisionRuleTest(StudyTest):
+    """The bf16 rule on synthetic runs whose returns are flat at a level:
+    each score is its level, so each IQM (five scores, one trimmed at each
+    end) is the mean of the middle three."""
+
+    def rule_text(self, fp32_levels, bf16_levels, task="walker2d", readme=None):
+        bf16 = os.path.join(self.tmp, "runs_bf16")
+        self.write_setting(self.runs, task, TD3_SETTING, fp32_levels)
+        self.write_setting(bf16, task, TD3_SETTING, bf16_levels)
+        for seed in (0, 200, 872, 2359, 6574)[:len(bf16_levels)]:
+            write_study_config(os.path.join(bf16, task, "opac_mean", "seed%d" % seed), *TD3_SETTING, precision="bf16")
+        out = os.path.join(self.tmp, "out")
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--td3-curves", REFERENCE_CURVES,
+                                       "--compare-ablations", "", "--compare-precision", bf16,
+                                       "--headline-into", readme or ""])
+        self.assertEqual(rc, 0, err)
+        with open(os.path.join(out, "precision.md")) as f:
+            return f.read()
+
+    def test_close_and_overlapping_passes(self):
+        text = self.rule_text([3000, 3010, 3020, 3030, 3040], [2990, 3000, 3010, 3020, 3030])
+        self.assertIn("bf16 IQM 3010 [", text)
+        self.assertIn("is 100% of fp32's 3020 [", text)  # 3010 / 3020 = 99.7%
+        self.assertIn("the intervals overlap. Outcome: bf16 passes, so it becomes the default on CPUs that have it.", text)
+
+    def test_intervals_apart_fail_even_above_the_share(self):
+        # 2870 / 3020 = 95%, but every bf16 score is below every fp32 one
+        text = self.rule_text([3000, 3010, 3020, 3030, 3040], [2850, 2860, 2870, 2880, 2890])
+        self.assertIn("is 95% of fp32's", text)
+        self.assertIn("Outcome: bf16 fails (the intervals do not overlap), so fp32 stays the default.", text)
+
+    def test_below_the_share_fails_even_where_the_intervals_overlap(self):
+        # 2600 / 3000 = 87%, with scores spread far wider than the gap
+        text = self.rule_text([1000, 2000, 3000, 4000, 5000], [800, 1800, 2600, 3400, 4400])
+        self.assertIn("bf16 IQM 2600 [", text)
+        self.assertIn("is 87% of fp32's 3000 [", text)
+        self.assertIn("the intervals overlap. Outcome: bf16 fails (its IQM is below 90% of fp32's), so fp32 stays the default.",
+                      text)
+
+    def test_fewer_seeds_decide_nothing(self):
+        text = self.rule_text([3000, 3010, 3020, 3030, 3040], [3000, 3010])
+        self.assertIn("seeds 0, 200: bf16 IQM", text)
+        self.assertIn("Outcome: not decided: the rule needs seeds 0, 200, 872, 2359, 6574 in both precisions.", text)
+
+    def test_another_task_does_not_decide(self):
+        text = self.rule_text([3000, 3010, 3020, 3030, 3040], [2990, 3000, 3010, 3020, 3030], task="hopper")
+        self.assertIn("Outcome: bf16 meets the rule's figures (only Walker2d's `opac_mean` decides the default).", text)
+        self.assertNotIn("passes, so it becomes the default", text)
+
+    def test_the_outcome_goes_into_the_readme_with_the_study(self):
+        readme = os.path.join(self.tmp, "README.md")
+        with open(readme, "w") as f:
+            f.write("<!-- results-default:begin -->\n<!-- results-default:end -->\n")
+        ablation = os.path.join(self.tmp, "ablations", "net")
+        self.write_setting(self.runs, "hopper", TD3_SETTING, [3000, 3010, 3020, 3030, 3040])
+        for task in ("walker2d", "hopper"):
+            self.write_setting(ablation, task, SAC_SETTING, [1000, 1010, 1020, 1030, 1040])
+        bf16 = os.path.join(self.tmp, "runs_bf16")
+        self.write_setting(self.runs, "walker2d", TD3_SETTING, [3000, 3010, 3020, 3030, 3040])
+        self.write_setting(bf16, "walker2d", TD3_SETTING, [2850, 2860, 2870, 2880, 2890])
+        for seed in (0, 200, 872, 2359, 6574):
+            write_study_config(os.path.join(bf16, "walker2d", "opac_mean", "seed%d" % seed), *TD3_SETTING,
+                               precision="bf16")
+        out = os.path.join(self.tmp, "out")
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--td3-curves", REFERENCE_CURVES,
+                                       "--compare-ablations", "", "--compare-precision", bf16, "--headline-into", readme,
+                                       "--study", self.runs, ablation])
+        self.assertEqual(rc, 0, err)
+        with open(readme) as f:
+            text = f.read()
+        self.assertIn("bf16 at that setting, by the rule fixed before its runs (90% of fp32's IQM and overlapping "
+                      "intervals): Walker2d, `opac_mean` (TD3 paper (400-300, 1e-3, batch 100)), seeds 0, 200, 872, "
+                      "2359, 6574: bf16 IQM 2870 [", text)
+        self.assertIn("so fp32 stays the default.\n<!-- results-default:end -->", text)
+
+
+def write_launch_timing(root, seed, minutes, step=250000, budget=300000):
+    """A launch_timing.yaml as time_default_launch.py writes it; minutes
+    None: the seed did not reach 3000 (stopped at the budget after 20 min)."""
+    d = os.path.join(root, "walker2d", "opac_mean", "seed%d" % seed)
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, "launch_timing.yaml"), "w") as f:
+        f.write("seed: %d\nthreshold: 3000\nreached: %s\nstep: %d\nmean: 3100.0\nlaunch_s: %.1f\n"
+                "trainer_s: 1.0\nstep_budget: %d\ncode_version: abc1234\ncommand: \"roslaunch opac\"\n"
+                "machine: \"Test CPU, 2 cores\"\n" % (seed, "false" if minutes is None else "true",
+                                                       budget if minutes is None else step,
+                                                       60.0 * (20 if minutes is None else minutes), budget))
+
+
+class LaunchTimingTest(TempDirTest):
+    """The timed default launches and the goal, from launch_timing.yaml files."""
+
+    def lines(self, minutes_by_seed):
+        root = os.path.join(self.tmp, "default_launch")
+        for seed, minutes in minutes_by_seed.items():
+            write_launch_timing(root, seed, minutes)
+        return pr.rs.launch_timing_lines(pr.rs.read_launch_timings(root), "default_launch")
+
+    def test_four_of_five_within_ten_minutes_meet_the_goal(self):
+        lines = self.lines({0: 8.0, 200: 9.0, 872: 9.5, 2359: 12.0, 6574: None})
+        self.assertIn("alone on Test CPU, 2 cores; code abc1234; folders under `default_launch`): 4 of 5 seeds reach "
+                      "3000 by step 300,000; median time from roslaunch to the first evaluation at 3000: 9.5 min.",
+                      lines[0])
+        self.assertIn("0: 8.0 min (step 250k); ", lines[0])
+        self.assertIn("6574: not by step 300,000 (stopped after 20.0 min).", lines[0])
+        self.assertTrue(lines[1].endswith("at a median of at most 10 minutes): met."), lines[1])
+
+    def test_a_slow_median_is_said_plainly(self):
+        lines = self.lines({0: 11.0, 200: 12.0, 872: 13.0, 2359: 9.0, 6574: 8.0})
+        self.assertTrue(lines[1].endswith("): not met: the median is 11.0 min."), lines[1])
+
+    def test_too_few_seeds_reaching_it(self):
+        lines = self.lines({0: 5.0, 200: 6.0, 872: None, 2359: None, 6574: None})
+        self.assertIn("median time from roslaunch to the first evaluation at 3000: —.", lines[0])
+        self.assertTrue(lines[1].endswith("): not met: 2 of 5 reach it and the median is not a time."), lines[1])
+
+    def test_untimed_seeds_leave_the_goal_unmeasured(self):
+        lines = self.lines({0: 9.0, 200: 9.0})
+        self.assertIn("2 of 2 seeds reach 3000", lines[0])
+        self.assertTrue(lines[1].endswith("minutes) is not measured yet: seeds 872, 2359, 6574 were not timed."),
+                        lines[1])
+
+    def test_the_lines_go_into_the_readme(self):
+        write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0)])
+        write_launch_timing(os.path.join(self.tmp, "default_launch"), 0, 9.0)
+        readme = os.path.join(self.tmp, "README.md")
+        with open(readme, "w") as f:
+            f.write("<!-- results-default:begin -->\n<!-- results-default:end -->\n")
+        out = os.path.join(self.tmp, "out")
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--compare-ablations", "",
+                                       "--compare-precision", "", "--headline-into", readme])
+        self.assertEqual(rc, 0, err)
+        with open(readme) as f:
+            self.assertIn("folders under `default_launch`): 1 of 1 seeds reach 3000", f.read())
+        with open(os.path.join(out, "README.md")) as f:
+            self.assertIn("folders under `../default_launch`)", f.read())
+
+
 def write_log(run_dir, command):
     """log.txt as opac_train's driver starts it: a start line, the command."""
     with open(os.path.join(run_dir, "log.txt"), "w") as f:
