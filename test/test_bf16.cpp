@@ -240,6 +240,148 @@ TEST_P(Bf16Update, GradientsAgreeWithFp32) {
 }
 
 // ---------------------------------------------------------------------------
+// Products kept in fp32 under bf16 (Mlp::keep_fp32, config bf16_fp32_*).
+// ---------------------------------------------------------------------------
+
+// A two-layer bf16 network whose first layer is kept in fp32 computes, bit
+// for bit, an fp32 one-layer network followed by the ReLU and a bf16
+// one-layer network with the same weights, forward and backward.
+TEST(Bf16KeepFp32, AKeptLayerIsTheFp32LayerBitForBit) {
+  REQUIRE_BF16();
+  Random rng(11);
+  const int in = 17, hidden = 40, out = 3, batch = 33;
+  Mlp<float> mixed({in, hidden, out}), lower({in, hidden}), upper({hidden, out});
+  mixed.initialize(rng);
+  lower.weight(0) = mixed.weight(0);
+  lower.bias(0) = mixed.bias(0);
+  upper.weight(0) = mixed.weight(1);
+  upper.bias(0) = mixed.bias(1);
+  mixed.set_precision(Precision::kBf16);
+  mixed.keep_fp32({true, false}, false);
+  mixed.sync_low_precision();
+  upper.set_precision(Precision::kBf16);
+  upper.sync_low_precision();
+  const Matrix x = random_matrix(rng, in, batch), dy = random_matrix(rng, out, batch);
+
+  MlpTape<float> t, tl, tu;
+  t.input() = x;
+  mixed.forward(t);
+  tl.input() = x;
+  lower.forward(tl);
+  tu.input() = tl.output().cwiseMax(0.0f);
+  upper.forward(tu);
+  EXPECT_TRUE(t.output() == tu.output());
+
+  Vector g = Vector::Zero(mixed.parameters().size());
+  Vector gl = Vector::Zero(lower.parameters().size()), gu = Vector::Zero(upper.parameters().size());
+  mixed.sync_low_precision();  // parameters() above marked the bf16 copies stale
+  upper.sync_low_precision();
+  Matrix dx, dh, dxl;
+  mixed.backward_into(t, dy, &dx, &g, false);
+  upper.backward_into(tu, dy, &dh, &gu, false);
+  for (Eigen::Index i = 0; i < dh.size(); ++i) dh.data()[i] = tu.input().data()[i] > 0 ? dh.data()[i] : 0.0f;
+  lower.backward_into(tl, dh, &dxl, &gl, false);
+  EXPECT_TRUE(g.head(gl.size()) == gl);
+  EXPECT_TRUE(g.tail(gu.size()) == gu);
+  EXPECT_TRUE(dx == dxl);
+  // Kept in fp32 means not rounded: the fp32 network of the same weights
+  // gives the same first layer, so the whole output differs from bf16's.
+  Mlp<float> all_bf16 = mixed;
+  all_bf16.keep_fp32({}, false);
+  MlpTape<float> tb;
+  tb.input() = x;
+  all_bf16.forward(tb);
+  EXPECT_FALSE(tb.output() == t.output());
+}
+
+// Every layer kept, and the input-gradient pass kept: the bf16 network is
+// the fp32 network.
+TEST(Bf16KeepFp32, EverythingKeptIsFp32AndTheInputGradientPassAlone) {
+  REQUIRE_BF16();
+  Random rng(12);
+  Mlp<float> f({23, 64, 48, 1});
+  f.initialize(rng);
+  Mlp<float> b = f;
+  b.set_precision(Precision::kBf16);
+  b.keep_fp32({true, true, true}, true);
+  b.sync_low_precision();
+  const Matrix x = random_matrix(rng, 23, 50), dq = random_matrix(rng, 1, 50);
+  MlpTape<float> tf, tb;
+  tf.input() = x;
+  tb.input() = x;
+  f.forward(tf);
+  b.forward(tb);
+  EXPECT_TRUE(tf.output() == tb.output());
+  Matrix dxf, dxb;
+  Vector gf = Vector::Zero(f.parameters().size()), gb = Vector::Zero(b.parameters().size());
+  b.sync_low_precision();  // parameters() above marked the bf16 copies stale
+  f.backward_into(tf, dq, &dxf, &gf, false);
+  b.backward_into(tb, dq, &dxb, &gb, false);
+  EXPECT_TRUE(gf == gb);
+  EXPECT_TRUE(dxf == dxb);
+
+  // Only the input-gradient pass kept: the forward pass rounds, but a
+  // backward pass into the input alone is fp32's on the same tape; one that
+  // also wants the parameter gradients runs in bf16.
+  Mlp<float> c = f;
+  c.set_precision(Precision::kBf16);
+  c.keep_fp32({}, true);
+  c.sync_low_precision();
+  MlpTape<float> tc;
+  tc.input() = x;
+  c.forward(tc);
+  EXPECT_FALSE(tc.output() == tf.output());
+  Matrix dxc, dx_on_same_tape;
+  c.backward_into(tc, dq, &dxc, nullptr);
+  f.backward_into(tc, dq, &dx_on_same_tape, nullptr);
+  EXPECT_TRUE(dxc == dx_on_same_tape);
+  Vector gc = Vector::Zero(c.parameters().size());
+  c.sync_low_precision();
+  Matrix dxc2;
+  c.backward_into(tc, dq, &dxc2, &gc, false);
+  EXPECT_FALSE(dxc2 == dx_on_same_tape);
+}
+
+TEST(Bf16KeepFp32, AWrongLayerCountIsRefused) {
+  Mlp<float> net({4, 8, 2});
+  EXPECT_THROW(net.keep_fp32({true}, false), std::invalid_argument);
+  EXPECT_THROW(net.keep_fp32({true, false, true}, false), std::invalid_argument);
+  net.keep_fp32({true, false}, false);
+}
+
+// The learner's fields reach the networks: with one hidden layer, the first
+// layers and the critics' output layers are every layer of the critics, so
+// the critics' loss and gradients (for a given target) are fp32's exactly,
+// while bf16 without the fields differs.
+TEST(Bf16KeepFp32, LearnerFieldsKeepTheCriticsProductsInFp32) {
+  REQUIRE_BF16();
+  auto config = [](Precision p, bool keep) {
+    LearnerConfig c = LearnerConfig::preset_config("opac_mean", 17, 6);
+    c.hidden = {64};
+    c.seed = 4;
+    c.precision = p;
+    c.bf16_fp32_first_layer = keep;
+    c.bf16_fp32_critic_output = keep;
+    return c;
+  };
+  Learner f(config(Precision::kFp32, false)), kept(config(Precision::kBf16, true)),
+      plain(config(Precision::kBf16, false));
+  ReplayBuffer buf = make_buffer(17, 6, 500, 6);
+  Batch<float> batch;
+  buf.sample(f.config().batch_size, batch);
+  Random rng(9);
+  RowVectorT<float> y(batch.size());
+  for (Eigen::Index i = 0; i < y.size(); ++i) y(i) = static_cast<float>(rng.normal());
+  const float lf = f.critic_loss_and_gradients(batch, y);
+  EXPECT_EQ(kept.critic_loss_and_gradients(batch, y), lf);
+  EXPECT_NE(plain.critic_loss_and_gradients(batch, y), lf);
+  for (int i = 0; i < f.critics().size(); ++i) {
+    EXPECT_TRUE(kept.critics().critic(i).gradients() == f.critics().critic(i).gradients()) << "critic " << i;
+  }
+  EXPECT_FALSE(plain.critics().critic(0).gradients() == f.critics().critic(0).gradients());
+}
+
+// ---------------------------------------------------------------------------
 // Determinism, state, and the refusal.
 // ---------------------------------------------------------------------------
 

@@ -102,10 +102,19 @@ void Mlp<T>::backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
   if (gradients != nullptr && gradients->size() != params_.size()) {
     throw std::invalid_argument("Mlp::backward: gradient buffer has the wrong size");
   }
-  if (precision_ == Precision::kBf16) {
+  if (precision_ == Precision::kBf16 && !(fp32_input_gradients_ && gradients == nullptr && d_input != nullptr)) {
     backward_bf16(tape, d_output, d_input, gradients, accumulate);
     return;
   }
+  backward_fp32(tape, d_output, d_input, gradients, accumulate);
+}
+
+// The fp32 backward pass (also bf16's input-gradient pass that keep_fp32
+// keeps in fp32: it reads only the float activations of the tape).
+template <typename T>
+void Mlp<T>::backward_fp32(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
+                           bool accumulate) const {
+  const Eigen::Index batch = tape.input_.cols();
   for (int l = num_layers() - 1; l >= 0; --l) {
     const MatrixT<T>& dy = l == num_layers() - 1 ? d_output : tape.gradients_[l];
     const MatrixT<T>& x = l == 0 ? tape.input_ : tape.outputs_[l - 1];
@@ -160,6 +169,16 @@ void Mlp<T>::set_precision(Precision precision, bool forward_only) {
 }
 
 template <typename T>
+void Mlp<T>::keep_fp32(const std::vector<bool>& layers, bool input_gradients) {
+  if (!layers.empty() && static_cast<int>(layers.size()) != num_layers()) {
+    throw std::invalid_argument("Mlp::keep_fp32: " + std::to_string(layers.size()) + " layer flags for " +
+                                std::to_string(num_layers()) + " layers");
+  }
+  fp32_layers_ = layers;
+  fp32_input_gradients_ = input_gradients;
+}
+
+template <typename T>
 void Mlp<T>::sync_low_precision() {
   if (precision_ != Precision::kBf16 || !low_precision_stale_) return;
   if constexpr (std::is_same<T, float>::value) {
@@ -201,9 +220,18 @@ void Mlp<T>::forward_bf16(MlpTape<T>& tape) const {
       const int in = sizes_[l], out = sizes_[l + 1];
       MatrixT<T>& y = tape.outputs_[l];
       ensure_shape(y, out, batch);
+      const bool last = l + 1 == layers;
+      if (fp32_layer(l)) {
+        // keep_fp32: the float input, W and sums; its output rounded for a bf16 layer above.
+        dense_forward<T>(weight(l), bias(l), l == 0 ? tape.input_ : tape.outputs_[l - 1], y);
+        if (!last) {
+          relu_forward(y);
+          bf16::pack_b(y.data(), out, /*transpose=*/false, out, batch, tape.bf16_input_[l + 1].data());
+        }
+        continue;
+      }
       bf16::gemm(out, batch, bf16::padded(in), bf16_weight_[l].data(), tape.bf16_input_[l].data(), 0.0f, y.data(),
                  out);
-      const bool last = l + 1 == layers;
       bf16::bias_activation(y.data(), params_.data() + bias_offset(l), out, batch, /*relu=*/!last,
                             last ? nullptr : tape.bf16_input_[l + 1].data());
     }
@@ -236,6 +264,21 @@ void Mlp<T>::backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
       } else if (d_input != nullptr) {
         dx = d_input;
         ensure_shape(*dx, in, batch);
+      }
+      if (fp32_layer(l)) {
+        // keep_fp32: as backward_fp32 for this layer. The gradient below it
+        // stays unmasked, as a bf16 layer's prologue expects; an fp32 layer
+        // below masks it itself.
+        MatrixT<T>* dy_masked = l == layers - 1 ? nullptr : &tape.gradients_[l];
+        if (dy_masked != nullptr) relu_backward(tape.outputs_[l], *dy_masked);
+        if (gradients != nullptr) {
+          Eigen::Map<MatrixT<T>> gw(gradients->data() + weight_offset(l), out, in);
+          Eigen::Map<VectorT<T>> gb(gradients->data() + bias_offset(l), out);
+          dense_backward<T>(weight(l), gw, gb, x, dy, dx, accumulate);
+        } else if (dx != nullptr) {
+          gemm(weight(l), Op::kTranspose, dy, Op::kNone, T(0), *dx);
+        }
+        continue;
       }
       uint16_t* grad_b = nullptr;
       uint16_t* grad_a = nullptr;

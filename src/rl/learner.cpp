@@ -206,6 +206,20 @@ void BasicLearner<T>::set_network_precision() {
   }
   actor_network().set_precision(p);
   if (Mlp<T>* target = actor_target_network()) target->set_precision(p, /*forward_only=*/true);
+  if (p != Precision::kBf16) return;
+  // The products bf16 keeps in fp32 (config.bf16_fp32_*).
+  auto layers = [this](const Mlp<T>& net, bool output) {
+    std::vector<bool> keep(static_cast<size_t>(net.num_layers()), false);
+    keep.front() = config_.bf16_fp32_first_layer;
+    if (output) keep.back() = keep.back() || config_.bf16_fp32_critic_output;
+    return keep;
+  };
+  for (int i = 0; i < critics_.size(); ++i) {
+    critics_.critic(i).keep_fp32(layers(critics_.critic(i), true), config_.bf16_fp32_actor_gradient);
+    critics_.target(i).keep_fp32(layers(critics_.target(i), true), false);
+  }
+  actor_network().keep_fp32(layers(actor_network(), false), false);
+  if (Mlp<T>* target = actor_target_network()) target->keep_fp32(layers(*target, false), false);
 }
 
 template <typename T>

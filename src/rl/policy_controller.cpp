@@ -11,32 +11,6 @@
 #include "opac/sim/task_registry.hpp"
 
 namespace opac {
-namespace {
-
-// The learner's configuration from the "key: value" lines a checkpoint keeps.
-LearnerConfig learner_config_of(const RunState& s) {
-  std::istringstream lines(s.learner_yaml);
-  std::vector<std::pair<std::string, std::string>> fields;
-  for (std::string line; std::getline(lines, line);) {
-    const auto colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    std::string key = line.substr(0, colon), value = line.substr(colon + 1);
-    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
-    fields.emplace_back(key, value);
-  }
-  int obs_dim = 0, act_dim = 0;
-  for (const auto& [k, v] : fields) {
-    if (k == "obs_dim") obs_dim = std::stoi(v);
-    if (k == "act_dim") act_dim = std::stoi(v);
-  }
-  LearnerConfig c = LearnerConfig::preset_config(s.preset, obs_dim, act_dim);
-  for (const auto& [k, v] : fields)
-    if (k != "preset" && k != "obs_dim" && k != "act_dim") c.set(k, v);
-  c.threads = 1;
-  return c;
-}
-
-}  // namespace
 
 CheckpointPolicy read_checkpoint_policy(const std::string& path) {
   try {
@@ -57,7 +31,7 @@ CheckpointPolicy read_checkpoint_policy(const std::string& path) {
     }
     out.task = s.task;
     out.preset = s.preset;
-    Learner learner(learner_config_of(s));
+    Learner learner(checkpoint_learner_config(s));
     learner.load_state(s.learner);
     out.policy = std::make_unique<Policy>(learner.policy_snapshot());
     return out;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "opac/io/byte_stream.hpp"
@@ -162,6 +163,28 @@ RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload) {
     out.replay_size = in.get<uint64_t>();
   }
   return out;
+}
+
+LearnerConfig checkpoint_learner_config(const RunState& s) {
+  std::istringstream lines(s.learner_yaml);
+  std::vector<std::pair<std::string, std::string>> fields;
+  for (std::string line; std::getline(lines, line);) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    std::string key = line.substr(0, colon), value = line.substr(colon + 1);
+    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
+    fields.emplace_back(key, value);
+  }
+  int obs_dim = 0, act_dim = 0;
+  for (const auto& [k, v] : fields) {
+    if (k == "obs_dim") obs_dim = std::stoi(v);
+    if (k == "act_dim") act_dim = std::stoi(v);
+  }
+  LearnerConfig c = LearnerConfig::preset_config(s.preset, obs_dim, act_dim);
+  for (const auto& [k, v] : fields)
+    if (k != "preset" && k != "obs_dim" && k != "act_dim") c.set(k, v);
+  c.threads = 1;
+  return c;
 }
 
 }  // namespace opac

@@ -106,6 +106,14 @@ class Mlp {
   // weight copy that backward passes need (for target networks).
   void set_precision(Precision precision, bool forward_only = false);
   Precision precision() const { return precision_; }
+  // Under bf16, products that stay fp32 (float inputs, OpenBLAS), to find
+  // out which product's rounding costs what, and to keep a small one exact:
+  // layer l's forward and backward products when layers[l] is set
+  // (layers has num_layers() entries, or is empty for none), and every
+  // product of a backward pass that computes the input gradient alone (no
+  // parameter gradients: the critics' pass into the actor's loss) when
+  // input_gradients is set. Throws std::invalid_argument for a wrong count.
+  void keep_fp32(const std::vector<bool>& layers, bool input_gradients);
   // Refreshes the bf16 weight copies if the parameters may have changed.
   void sync_low_precision();
   bool low_precision_stale() const { return precision_ == Precision::kBf16 && low_precision_stale_; }
@@ -123,6 +131,9 @@ class Mlp {
   void forward_bf16(MlpTape<T>& tape) const;
   void backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
                      bool accumulate) const;
+  void backward_fp32(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
+                     bool accumulate) const;
+  bool fp32_layer(int layer) const { return !fp32_layers_.empty() && fp32_layers_[layer]; }
   void check_low_precision(const char* where) const;
 
   std::vector<int> sizes_;
@@ -132,6 +143,8 @@ class Mlp {
   Precision precision_ = Precision::kFp32;
   bool forward_only_ = false;
   bool low_precision_stale_ = true;
+  std::vector<bool> fp32_layers_;         // keep_fp32: empty, or one per layer
+  bool fp32_input_gradients_ = false;     // keep_fp32
   // bf16 copies of each layer's W (A operand of the forward product) and W^T
   // (A operand of the input gradient's product).
   std::vector<std::vector<uint16_t>> bf16_weight_, bf16_weight_t_;

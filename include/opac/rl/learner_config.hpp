@@ -64,6 +64,13 @@ struct LearnerConfig {
   // replay buffer stay float). bf16 needs a CPU with AVX512-BF16; the
   // learner refuses it at construction otherwise.
   Precision precision = Precision::kFp32;
+  // Under bf16, the products kept in fp32 (to find which rounding costs
+  // return, and to keep a small product exact): every network's first layer
+  // (the observations and actions as they are), the critics' output layer,
+  // and the critics' input-gradient pass into the actor's loss.
+  bool bf16_fp32_first_layer = false;
+  bool bf16_fp32_critic_output = false;
+  bool bf16_fp32_actor_gradient = false;
 
   uint64_t seed = 0;
   int threads = 1;  // threads of one update: the same update rule, but the

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "opac/rl/evaluation.hpp"
+#include "opac/rl/learner_config.hpp"
 #include "opac/rl/replay_buffer.hpp"
 #include "opac/util/random.hpp"
 
@@ -69,5 +70,10 @@ struct RunStateSummary {
   uint64_t replay_size = 0;
 };
 RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload);
+
+// The learner's configuration from the "key: value" lines a checkpoint
+// keeps (learner_yaml) over its preset's, on one thread. A key this build
+// does not know, or a bad value, throws std::invalid_argument naming it.
+LearnerConfig checkpoint_learner_config(const RunState& s);
 
 }  // namespace opac
