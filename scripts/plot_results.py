@@ -1299,7 +1299,9 @@ def write_results_index(args, headline, tasks, default=()):
                 "bias, and the statistics that carry (IQM, intervals, time to threshold) with the thresholds"),
                ("study.md", "the settings study: opac_mean's network and optimizer, and the default it decides"),
                ("ablations.md", "the ablations: one change to a preset at a time"),
-               ("precision.md", "bf16 against fp32")]
+               ("precision.md", "bf16 against fp32, and the bf16 rule"),
+               ("bf16_rounding.txt", "which of bf16's roundings bends the update most, measured on checkpoints by "
+                "`opac_bf16_rounding` (written by that tool, not by `./opac plot`)")]
     lines = ["# Results", "",
              "Every table of this folder, and every figure but the rviz snapshots, is written by `./opac plot` "
              "from the committed runs; a test (test/test_plot_results.py) fails when a committed table differs "
