@@ -1,5 +1,5 @@
 # opac run configuration
-code_version: a44a29e
+code_version: 03f8bee
 trainer:
   task: walker2d
   total_steps: 300000
@@ -20,7 +20,7 @@ learner:
   preset: opac_mean
   obs_dim: 17
   act_dim: 6
-  hidden: [256, 256]
+  hidden: [400, 300]
   num_critics: 3
   target_rule: mean_of_smaller_two
   actor_kind: gaussian
@@ -33,13 +33,13 @@ learner:
   exploration_noise: 0.10000000000000001
   gamma: 0.98999999999999999
   tau: 0.0050000000000000001
-  critic_lr: 0.00029999999999999997
-  actor_lr: 0.00029999999999999997
+  critic_lr: 0.001
+  actor_lr: 0.001
   alpha_lr: 0.00029999999999999997
   adam_beta1: 0.90000000000000002
   adam_beta2: 0.999
   adam_epsilon: 1e-08
-  batch_size: 256
+  batch_size: 100
   initial_log_alpha: 0
   target_entropy: -6
   log_std_min: -5
