@@ -1473,29 +1473,41 @@ def set_keys(run_dir):
     return {command[i + 1].partition("=")[0] for i, w in enumerate(command[:-1]) if w == "--set"}
 
 
+def changes_against(baseline, settings, changed_keys):
+    """setting_changes(baseline, settings), and each field the runs set
+    (changed_keys) that the baseline's config.yaml lacks: it was made before
+    the field existed, so with the one value there was, which the runs
+    changed (precision=bf16 against runs made before bf16)."""
+    changes = setting_changes(baseline, settings)
+    added = ["%s=%s" % (k, settings[k]) for k in changed_keys if k in settings and k not in baseline
+             and k not in PER_RUN_SETTINGS]
+    return sorted(changes + added)
+
+
 def baseline_of(name, settings, changed_keys):
     """The variant of a group that `name` is compared with: the first other
     one ("default" first) whose learner settings differ from `name`'s only
-    in fields that `name`'s runs set, and in at least one; "default" when
-    none does. settings = {variant: its read_learner_settings}."""
+    in fields that `name`'s runs set, and in at least one (changes_against);
+    "default" when none does. settings = {variant: its read_learner_settings}."""
     for other in ["default"] + sorted(n for n in settings if n != "default"):
         if other == name or not settings.get(other):
             continue
-        differ = {c.partition("=")[0] for c in setting_changes(settings[other], settings[name])}
+        differ = {c.partition("=")[0] for c in changes_against(settings[other], settings[name], changed_keys)}
         if differ and differ <= changed_keys:
             return other
     return "default"
 
 
-def load_variant(name, seed_dirs, baseline_settings, finished_only, baseline="default"):
+def load_variant(name, seed_dirs, baseline_settings, finished_only, baseline="default", changed_keys=()):
     """One row of the ablation comparison: ablation_markdown's dict for the
     runs `seed_dirs` ({seed: run_dir}) of the variant `name`, with its
-    changes against `baseline`'s settings."""
+    changes against `baseline`'s settings (changes_against, with the fields
+    its runs set)."""
     curves, walls, cell_notes = load_cell(seed_dirs, finished_only)
     cell_values, value_notes = load_values_cell(seed_dirs, finished_only)
     settings = read_learner_settings(seed_dirs[min(seed_dirs)])
     return {"name": name, "baseline": baseline,
-            "changes": setting_changes(baseline_settings, settings) if baseline_settings else [],
+            "changes": changes_against(baseline_settings, settings, changed_keys) if baseline_settings else [],
             "curves": curves, "summary": summarize(curves), "walls": walls,
             "values": summarize_values(cell_values) if cell_values else None,
             "notes": ["%s: %s" % (name, note) for note in cell_notes + value_notes]}
@@ -1538,8 +1550,9 @@ def write_ablation_comparison(args, runs, tasks, presets):
             settings = {"default": default_settings}
             settings.update({name: read_learner_settings(cells[name][min(cells[name])]) for name in cells})
             for name in sorted(cells):
-                baseline = baseline_of(name, settings, set_keys(cells[name][min(cells[name])]))
-                group.append(load_variant(name, cells[name], settings[baseline], args.finished_only, baseline))
+                keys = set_keys(cells[name][min(cells[name])])
+                baseline = baseline_of(name, settings, keys)
+                group.append(load_variant(name, cells[name], settings[baseline], args.finished_only, baseline, keys))
             groups[(task, preset)] = group
             notes[(task, preset)] = left_out + [note for v in group for note in v["notes"]]
     if not groups:

@@ -948,6 +948,17 @@ class ResultsIndexTest(TempDirTest):
         # Runs that set nothing (an earlier day's preset itself): against the default.
         self.assertEqual(pr.baseline_of("sac_paper_network", settings, set()), "default")
 
+    def test_a_field_set_against_runs_made_before_it_existed_is_a_change(self):
+        # fp32 runs of an earlier day, made before the precision field (no key in their config.yaml)
+        old = {"hidden": "[256, 256]", "batch_size": "256"}
+        settings = {"default": {"hidden": "[400, 300]", "batch_size": "100", "precision": "fp32"},
+                    "sac_paper_network": old, "sac_paper_network_bf16": dict(old, precision="bf16")}
+        self.assertEqual(pr.baseline_of("sac_paper_network_bf16", settings, {"precision"}), "sac_paper_network")
+        self.assertEqual(pr.changes_against(old, settings["sac_paper_network_bf16"], {"precision"}), ["precision=bf16"])
+        # A field the runs did not set is not a change, present or not.
+        self.assertEqual(pr.changes_against(old, settings["sac_paper_network_bf16"], set()), [])
+        self.assertEqual(pr.changes_against(old, dict(old, batch_size="100"), {"precision"}), ["batch_size=100"])
+
     def test_bf16_runs_are_compared_with_fp32_runs_of_their_setting(self):
         rows = [(5000, 1.0), (10000, 2.0)]
         ablations = os.path.join(self.tmp, "ablations")
