@@ -141,8 +141,12 @@ def time_seed(args, seed, say, poll_s=0.5):
     say("seed %d: %s" % (seed, " ".join(command)))
     start = time.monotonic()
     with open(os.path.join(directory, "launch.log"), "w") as log:
-        process = subprocess.Popen(command, env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                   start_new_session=True)
+        try:
+            process = subprocess.Popen(command, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                       stdin=subprocess.DEVNULL, start_new_session=True)
+        except OSError as e:
+            say("seed %d: cannot start %s: %s" % (seed, command[0], e))
+            return False
     eval_csv = os.path.join(directory, "eval.csv")
     seen, last, outcome = 0, None, None
     try:

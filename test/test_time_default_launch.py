@@ -106,6 +106,13 @@ class TimeDefaultLaunchTest(unittest.TestCase):
         self.assertIn("0 of 2 seeds timed; failed: 0, 872", printed)
         self.assertFalse(os.path.exists(os.path.join(tdl.seed_dir(self.out, 0), tdl.TIMING_FILE)))
 
+    def test_a_launcher_that_does_not_start_fails_with_its_name(self):
+        printed = io.StringIO()
+        rc = tdl.main(["--out", self.out, "--seeds", "0", "--launch-command", os.path.join(self.tmp, "none")],
+                      out=printed)
+        self.assertEqual(rc, 1)
+        self.assertIn("seed 0: cannot start %s" % os.path.join(self.tmp, "none"), printed.getvalue())
+
     def test_timed_seeds_are_skipped_and_interrupted_attempts_kept_aside(self):
         self.assertEqual(self.run_tool("5000:3100", "--seeds", "0")[0], 0)
         first = self.timing(0)
