@@ -10,11 +10,14 @@
 //               writes its checkpoint and DONE there; a damaged newest
 //               checkpoint falls back to the one before, saying so
 //   Divergence  exit status 3, the message, the last good checkpoint kept
+//   Precision   a run is fp32 unless set otherwise; a resumed run keeps its
+//               checkpoint's precision unless --set names one
 #include <gtest/gtest.h>
 
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -22,6 +25,8 @@
 #include <vector>
 
 #include "opac/io/checkpoint_file.hpp"
+#include "opac/nn/gemm_bf16.hpp"
+#include "opac/rl/run_defaults.hpp"
 #include "opac/rl/run_state.hpp"
 #include "child_process.hpp"
 #include "core_test_support.hpp"
@@ -164,6 +169,47 @@ TEST_F(Resume, ADamagedNewestCheckpointFallsBackToTheOneBeforeSayingSo) {
   EXPECT_TRUE(contains(output, "checksum")) << output;
   EXPECT_TRUE(contains(output, "resumed from " + path + ".1 at step 200")) << output;
   EXPECT_EQ(state_in(path).step, 400);
+}
+
+// The precision line of what opac_train --print-config (on the options of
+// start_trainer and `extra`) prints to stdout, which Child does not keep.
+std::string printed_precision(const std::vector<std::string>& extra) {
+  std::string command = std::string("'") + OPAC_TRAIN_BINARY + "' --print-config --task inverted_pendulum --threads 1";
+  for (const std::string& a : extra) command += " '" + a + "'";
+  std::string output;
+  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return "popen failed";
+  char buffer[4096];
+  for (size_t n; (n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0;) output.append(buffer, n);
+  EXPECT_EQ(::pclose(pipe), 0) << output;
+  const auto at = output.find("  precision: ");
+  EXPECT_NE(at, std::string::npos) << output;
+  return at == std::string::npos ? "" : output.substr(at + 13, output.find('\n', at) - at - 13);
+}
+
+TEST(Precision, ARunIsFp32UnlessItIsSetOtherwise) {
+  EXPECT_EQ(run_learner_config("opac_mean", 17, 6).precision, Precision::kFp32);
+  EXPECT_EQ(printed_precision({}), "fp32");
+  if (!bf16::support().ok) GTEST_SKIP() << "the rest needs bf16: " << bf16::support().reason;
+  EXPECT_EQ(printed_precision({"--set", "precision=bf16"}), "bf16");
+}
+
+TEST(Precision, AResumedRunKeepsItsCheckpointsPrecisionUnlessOneIsSet) {
+  TempDir dir;
+  ASSERT_EQ(run_trainer({"--steps", "150", "--set", "precision=fp32", "--checkpoint-interval", "150", "--output",
+                         dir.file("fp32")}),
+            0);
+  const std::string fp32_checkpoint = dir.file("fp32/checkpoint.bin");
+  EXPECT_EQ(resumed_precision(fp32_checkpoint), Precision::kFp32);
+  EXPECT_EQ(printed_precision({"--resume", fp32_checkpoint}), "fp32");
+  if (!bf16::support().ok) GTEST_SKIP() << "the rest needs bf16: " << bf16::support().reason;
+  EXPECT_EQ(printed_precision({"--resume", fp32_checkpoint, "--set", "precision=bf16"}), "bf16");
+  ASSERT_EQ(run_trainer({"--steps", "150", "--set", "precision=bf16", "--checkpoint-interval", "150", "--output",
+                         dir.file("bf16")}),
+            0);
+  EXPECT_EQ(resumed_precision(dir.file("bf16/checkpoint.bin")), Precision::kBf16);
+  EXPECT_EQ(printed_precision({"--resume", dir.file("bf16/checkpoint.bin"), "--set", "precision=fp32"}), "fp32");
+  EXPECT_THROW(resumed_precision(dir.file("none.bin")), std::runtime_error);
 }
 
 TEST(Divergence, ExitsThreeWithTheMessageKeepingTheLastGoodCheckpoint) {

@@ -4,6 +4,10 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "opac/io/checkpoint_file.hpp"
+#include "opac/nn/gemm_bf16.hpp"
+#include "opac/rl/run_state.hpp"
+
 namespace opac {
 
 int64_t paper_budget(const std::string& task) {
@@ -18,6 +22,12 @@ LearnerConfig run_learner_config(const std::string& preset, int obs_dim, int act
   LearnerConfig c = LearnerConfig::preset_config(preset, obs_dim, act_dim);
   c.threads = kRunLearnerThreads;
   return c;
+}
+
+Precision resumed_precision(const std::string& checkpoint) {
+  const RunStateSummary summary = summarize_run_state(read_checkpoint_file(checkpoint));
+  const Precision trained = checkpoint_learner_config(summary.state).precision;
+  return trained == Precision::kBf16 && !bf16::support().ok ? Precision::kFp32 : trained;
 }
 
 TrainerConfig run_trainer_config(const std::string& task) {

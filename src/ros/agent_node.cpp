@@ -93,6 +93,14 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   // The same defaults as opac_train's (run_defaults.hpp), then the parameters.
   LearnerConfig learner = run_learner_config(preset_, train_env_->info().obs_dim, train_env_->info().act_dim);
   apply_learner_params(pnh_, learner);
+  // A resumed run keeps its checkpoint's precision unless ~learner/precision says another.
+  if (!checkpoint.empty() && !pnh_.hasParam("learner/precision")) {
+    try {
+      learner.precision = resumed_precision(checkpoint);
+    } catch (const std::exception&) {
+      // load_checkpoint below says why it does not read.
+    }
+  }
   TrainerConfig trainer = run_trainer_config(task_);
   trainer.seed = static_cast<uint64_t>(seed);
   trainer.output_dir = log_dir_;

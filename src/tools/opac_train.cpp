@@ -27,6 +27,7 @@
 // 3: training diverged (the last good checkpoint is kept).
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -127,6 +128,17 @@ void resume(opac::Trainer& trainer, const std::string& path) {
   }
 }
 
+// A resumed run keeps its checkpoint's precision unless --set says
+// another; `fallback` when the newest generation does not read (the
+// trainer's loader then says why, and tries the older ones).
+opac::Precision resumed_precision_or(const std::string& path, opac::Precision fallback) {
+  try {
+    return opac::resumed_precision(path);
+  } catch (const std::exception&) {
+    return fallback;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -153,6 +165,10 @@ int main(int argc, char** argv) {
     opac::LearnerConfig learner = opac::run_learner_config(o.preset, train_env->info().obs_dim, train_env->info().act_dim);
     if (!o.threads.empty()) learner.set("threads", o.threads);
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
+    if (!o.resume.empty() && std::none_of(o.learner_fields.begin(), o.learner_fields.end(),
+                                          [](const auto& kv) { return kv.first == "precision"; })) {
+      learner.precision = resumed_precision_or(o.resume, learner.precision);
+    }
     opac::TrainerConfig config = opac::run_trainer_config(train_env->info().name);
     for (const auto& [key, val] : o.trainer_fields) config.set(key, val);
     if (o.print_config) {

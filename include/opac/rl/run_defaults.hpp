@@ -24,8 +24,15 @@ constexpr int64_t kRunCheckpointInterval = 50000;
 // Ant, HalfCheetah and Walker2d 3M, Humanoid 10M); 1M for another task.
 int64_t paper_budget(const std::string& task);
 
-// The preset's settings with kRunLearnerThreads.
+// The preset's settings with kRunLearnerThreads. Its precision stays the
+// presets' fp32: bf16 failed the rule fixed before its runs
+// (results/precision.md).
 LearnerConfig run_learner_config(const std::string& preset, int obs_dim, int act_dim);
+// The precision of the learner a checkpoint was trained with, for a run
+// that resumes it without being told a precision: that one when this CPU
+// runs it, so that a resumed run goes on as it began; else fp32. Throws
+// std::runtime_error as read_checkpoint_file does.
+Precision resumed_precision(const std::string& checkpoint);
 // TrainerConfig's defaults with the task, its paper budget and
 // kRunCheckpointInterval.
 TrainerConfig run_trainer_config(const std::string& task);
