@@ -1393,15 +1393,15 @@ def write_precision_comparison(args, runs32, tasks, presets):
             pairs[(task, preset)] = (s32, s16, compare_precisions(s32, s16))
             rule = precision_rule_of(dirs32, dirs16)
             if rule:
-                rules[(task, preset)] = (rule, rs.cell_setting(me, rule["runs16"]))
+                rules[(task, preset, "")] = (rule, rs.cell_setting(me, rule["runs16"]))
+    rules.update(bf16_variant_rules(args, runs32))
     if not pairs:
         print("plot_results: no task and preset with runs in both %s and %s" % (args.runs, args.compare_precision),
               file=sys.stderr)
         return 1, []
     pair_tasks = ordered({t for t, _ in pairs}, TASK_ORDER)
-    rule_lines = [rs.precision_rule_line(rule, task, preset, setting, task_title)
-                  for (task, preset), (rule, setting) in sorted(rules.items(), key=lambda kv: (
-                      TASK_ORDER.index(kv[0][0]) if kv[0][0] in TASK_ORDER else len(TASK_ORDER), kv[0][1]))]
+    order = sorted(rules, key=lambda k: (TASK_ORDER.index(k[0]) if k[0] in TASK_ORDER else len(TASK_ORDER), k[1], k[2]))
+    rule_lines = [rs.precision_rule_line(rules[k][0], k[0], k[1], rules[k][1], task_title, k[2]) for k in order]
     text = "\n".join(precision_markdown(pairs, pair_tasks, presets, walls, figures=not args.no_plots) +
                      precision_rule_markdown(rule_lines))
     path = os.path.join(args.out, "precision.md")
@@ -1414,12 +1414,41 @@ def write_precision_comparison(args, runs32, tasks, presets):
             plot_precision(task, preset, s32, s16, c, figure)
             print("plot_results: wrote %s" % figure, file=sys.stderr)
     print("plot_results: wrote %s" % path, file=sys.stderr)
-    default = rules.get((rs.BF16_TASK, rs.STUDY_PRESET))
-    return 0, [] if default is None else ["bf16 at that setting, by the rule fixed before its runs (%s of fp32's IQM "
-                                         "and overlapping intervals): %s" % (
-                                             "{:.0%}".format(rs.BF16_SHARE),
-                                             rs.precision_rule_line(default[0], rs.BF16_TASK, rs.STUDY_PRESET,
-                                                                    default[1], task_title))]
+    deciding = [k for k in order if k[:2] == (rs.BF16_TASK, rs.STUDY_PRESET)]
+    if not deciding:
+        return 0, []
+    lines = ["bf16 at that setting, by the rule fixed before its runs (%s of fp32's IQM and overlapping "
+             "intervals):" % "{:.0%}".format(rs.BF16_SHARE)]
+    lines += ["- " + rs.precision_rule_line(rules[k][0], k[0], k[1], rules[k][1], task_title, k[2]) for k in deciding]
+    verdict = rs.bf16_default([(k[2], rules[k][0]) for k in deciding])
+    return 0, lines + ([verdict] if verdict else [])
+
+
+def bf16_variant_rules(args, runs32):
+    """{(task, preset, variant): (rule, setting)} of the ablation trees of
+    bf16 runs whose settings differ from --runs' only in the precision and
+    in products kept in fp32 (bf16_fp32_* fields; `variant` names them):
+    the bf16 rule applies to them as to runs_bf16's."""
+    me = sys.modules[__name__]
+    found = {}
+    for name in ablation_names(args.compare_ablations):
+        for task, cells in find_runs(os.path.join(args.compare_ablations, name)).items():
+            for preset, dirs16 in cells.items():
+                settings16 = read_learner_settings(dirs16[min(dirs16)])
+                dirs32 = runs32.get(task, {}).get(preset)
+                if settings16.get("precision") != "bf16" or not dirs32:
+                    continue
+                other = [c for c in setting_changes(read_learner_settings(dirs32[min(dirs32)]), settings16)
+                         if c.partition("=")[0] != "precision" and not c.startswith("bf16_fp32_")]
+                kept = [k[len("bf16_fp32_"):].replace("_", " ") for k in sorted(settings16)
+                        if k.startswith("bf16_fp32_") and settings16[k] == "true"]
+                if other or not kept:
+                    continue
+                rule = precision_rule_of(dirs32, dirs16)
+                if rule:
+                    variant = "%s in fp32, %s" % (" and ".join(kept), name)
+                    found[(task, preset, variant)] = (rule, rs.cell_setting(me, rule["runs16"]))
+    return found
 
 
 def precision_rule_of(dirs32, dirs16):

@@ -407,27 +407,44 @@ def precision_rule(fp32_runs, bf16_runs):
             "passes": complete and overlap and share >= BF16_SHARE}
 
 
-def precision_rule_line(rule, task, preset, setting, title_of):
-    """One sentence: the rule's figures and its outcome for a cell. Only
+def precision_rule_line(rule, task, preset, setting, title_of, variant=""):
+    """One sentence: the rule's figures and its outcome for a cell of bf16
+    runs (`variant`: what else they keep in fp32, "" for plain bf16). Only
     the study preset on BF16_TASK decides the default; another cell says
     whether it meets the rule's figures."""
     a, b = rule["fp32"], rule["bf16"]
+    what = "bf16" + (" (%s)" % variant if variant else "")
     deciding = (task, preset) == (BF16_TASK, STUDY_PRESET)
     if not rule["complete"]:
         outcome = "not decided: the rule needs seeds %s in both precisions" % ", ".join(str(s) for s in STUDY_SEEDS)
     elif not deciding:
-        outcome = "bf16 %s the rule's figures (only %s's `%s` decides the default)" % (
-            "meets" if rule["passes"] else "does not meet", title_of(BF16_TASK), STUDY_PRESET)
+        outcome = "%s %s the rule's figures (only %s's `%s` decides the default)" % (
+            what, "meets" if rule["passes"] else "does not meet", title_of(BF16_TASK), STUDY_PRESET)
     elif rule["passes"]:
-        outcome = "bf16 passes, so it becomes the default on CPUs that have it"
+        outcome = "%s passes, so it becomes the default on CPUs that have it" % what
     else:
-        outcome = "bf16 fails (%s), so fp32 stays the default" % " and ".join(
+        outcome = "%s fails (%s)%s" % (what, " and ".join(
             why for why, bad in (("its IQM is below %d%% of fp32's" % round(BF16_SHARE * 100), rule["share"] < BF16_SHARE),
-                                 ("the intervals do not overlap", not rule["overlap"])) if bad)
-    return "%s, `%s` (%s), seeds %s: bf16 IQM %s is %.0f%% of fp32's %s; the intervals %s. Outcome: %s." % (
-        title_of(task), preset, setting, ", ".join(str(s) for s in b["seeds"]), fmt_interval(b["iqm"], b["interval"]),
-        100.0 * rule["share"], fmt_interval(a["iqm"], a["interval"]), "overlap" if rule["overlap"] else "do not overlap",
-        outcome)
+                                 ("the intervals do not overlap", not rule["overlap"])) if bad),
+            "" if variant else ", so plain bf16 does not become the default")
+    return "%s, `%s` (%s), seeds %s: %s IQM %s is %.0f%% of fp32's %s; the intervals %s. Outcome: %s." % (
+        title_of(task), preset, setting, ", ".join(str(s) for s in b["seeds"]), what,
+        fmt_interval(b["iqm"], b["interval"]), 100.0 * rule["share"], fmt_interval(a["iqm"], a["interval"]),
+        "overlap" if rule["overlap"] else "do not overlap", outcome)
+
+
+def bf16_default(rules):
+    """The sentence on the default precision from the deciding cell's rules
+    [(variant, rule)] (plain bf16 first, "" as its variant): the first
+    passing one becomes the default; fp32 stays while none has; None while a
+    rule lacks seeds and none passed."""
+    passing = [v for v, r in rules if r["passes"]]
+    if passing:
+        return "So the default precision on CPUs with bf16 is bf16%s." % (
+            " (%s)" % passing[0] if passing[0] else "")
+    if all(r["complete"] for _, r in rules):
+        return "So fp32 stays the default precision."
+    return None
 
 
 # ---------------------------------------------------------------------------

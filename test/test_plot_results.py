@@ -786,15 +786,15 @@ class PrecisionRuleTest(StudyTest):
         # 2870 / 3020 = 95%, but every bf16 score is below every fp32 one
         text = self.rule_text([3000, 3010, 3020, 3030, 3040], [2850, 2860, 2870, 2880, 2890])
         self.assertIn("is 95% of fp32's", text)
-        self.assertIn("Outcome: bf16 fails (the intervals do not overlap), so fp32 stays the default.", text)
+        self.assertIn("Outcome: bf16 fails (the intervals do not overlap), so plain bf16 does not become the default.", text)
 
     def test_below_the_share_fails_even_where_the_intervals_overlap(self):
         # 2600 / 3000 = 87%, with scores spread far wider than the gap
         text = self.rule_text([1000, 2000, 3000, 4000, 5000], [800, 1800, 2600, 3400, 4400])
         self.assertIn("bf16 IQM 2600 [", text)
         self.assertIn("is 87% of fp32's 3000 [", text)
-        self.assertIn("the intervals overlap. Outcome: bf16 fails (its IQM is below 90% of fp32's), so fp32 stays the default.",
-                      text)
+        self.assertIn("the intervals overlap. Outcome: bf16 fails (its IQM is below 90% of fp32's), so plain bf16 does not "
+                      "become the default.", text)
 
     def test_fewer_seeds_decide_nothing(self):
         text = self.rule_text([3000, 3010, 3020, 3030, 3040], [3000, 3010])
@@ -828,9 +828,43 @@ class PrecisionRuleTest(StudyTest):
         with open(readme) as f:
             text = f.read()
         self.assertIn("bf16 at that setting, by the rule fixed before its runs (90% of fp32's IQM and overlapping "
-                      "intervals): Walker2d, `opac_mean` (TD3 paper (400-300, 1e-3, batch 100)), seeds 0, 200, 872, "
+                      "intervals):\n- Walker2d, `opac_mean` (TD3 paper (400-300, 1e-3, batch 100)), seeds 0, 200, 872, "
                       "2359, 6574: bf16 IQM 2870 [", text)
-        self.assertIn("so fp32 stays the default.\n<!-- results-default:end -->", text)
+        self.assertIn("\nSo fp32 stays the default precision.\n<!-- results-default:end -->", text)
+
+    def test_a_bf16_variant_among_the_ablations_is_judged_by_the_rule_too(self):
+        readme = os.path.join(self.tmp, "README.md")
+        with open(readme, "w") as f:
+            f.write("<!-- results-default:begin -->\n<!-- results-default:end -->\n")
+        ablations = os.path.join(self.tmp, "ablations")
+        for task in ("walker2d", "hopper"):
+            self.write_setting(os.path.join(ablations, "net"), task, SAC_SETTING, [1000, 1010, 1020, 1030, 1040])
+            self.write_setting(self.runs, task, TD3_SETTING, [3000, 3010, 3020, 3030, 3040])
+        bf16 = os.path.join(self.tmp, "runs_bf16")
+        edges = os.path.join(ablations, "edges")
+        self.write_setting(bf16, "walker2d", TD3_SETTING, [2850, 2860, 2870, 2880, 2890])
+        self.write_setting(edges, "walker2d", TD3_SETTING, [2990, 3000, 3010, 3020, 3030])
+        for seed in (0, 200, 872, 2359, 6574):
+            write_study_config(os.path.join(bf16, "walker2d", "opac_mean", "seed%d" % seed), *TD3_SETTING,
+                               precision="bf16")
+            d = os.path.join(edges, "walker2d", "opac_mean", "seed%d" % seed)
+            write_study_config(d, *TD3_SETTING, precision="bf16")
+            with open(os.path.join(d, "config.yaml"), "a") as f:
+                f.write("  bf16_fp32_first_layer: true\n  bf16_fp32_critic_output: false\n")
+        out = os.path.join(self.tmp, "out")
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", out, "--no-plots", "--td3-curves", REFERENCE_CURVES,
+                                       "--compare-ablations", ablations, "--compare-precision", bf16,
+                                       "--headline-into", readme])
+        self.assertEqual(rc, 0, err)
+        with open(readme) as f:
+            text = f.read()
+        self.assertIn("bf16 IQM 2870 [", text)
+        self.assertIn(": bf16 (first layer in fp32, edges) IQM 3010 [", text)
+        self.assertIn("Outcome: bf16 (first layer in fp32, edges) passes, so it becomes the default on CPUs that have it.",
+                      text)
+        self.assertIn("\nSo the default precision on CPUs with bf16 is bf16 (first layer in fp32, edges).\n", text)
+        # The SAC-setting tree is no bf16 variant.
+        self.assertNotIn("net)", text)
 
 
 def write_launch_timing(root, seed, minutes, step=250000, budget=300000):
