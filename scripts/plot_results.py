@@ -1121,7 +1121,9 @@ def main(argv=None):
         study_lines = rs.study_summary_lines(study, aggregate, task_thresholds, task_title,
                                              link(os.path.join(args.out, "study.md"))) if study else []
         launch_lines = rs.launch_timing_lines(timings, link(args.launch_timings)) if timings else []
-        return study_lines + (precision_lines if study else []) + launch_lines
+        # A list: the time to a walking walker first, then what chose the default.
+        return ["  " + line if line.startswith("- ") else "- " + line
+                for line in launch_lines + study_lines + (precision_lines if study else [])]
 
     headline = headline_markdown(statistics, tasks, presets, task_thresholds, args.runs)
     write_results_index(args, headline, tasks, default_lines(args.out))

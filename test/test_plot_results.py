@@ -828,9 +828,9 @@ class PrecisionRuleTest(StudyTest):
         with open(readme) as f:
             text = f.read()
         self.assertIn("bf16 at that setting, by the rule fixed before its runs (90% of fp32's IQM and overlapping "
-                      "intervals):\n- Walker2d, `opac_mean` (TD3 paper (400-300, 1e-3, batch 100)), seeds 0, 200, 872, "
+                      "intervals):\n  - Walker2d, `opac_mean` (TD3 paper (400-300, 1e-3, batch 100)), seeds 0, 200, 872, "
                       "2359, 6574: bf16 IQM 2870 [", text)
-        self.assertIn("\nSo fp32 stays the default precision.\n<!-- results-default:end -->", text)
+        self.assertIn("\n- So fp32 stays the default precision.\n<!-- results-default:end -->", text)
 
     def test_a_bf16_variant_among_the_ablations_is_judged_by_the_rule_too(self):
         readme = os.path.join(self.tmp, "README.md")
@@ -862,7 +862,7 @@ class PrecisionRuleTest(StudyTest):
         self.assertIn(": bf16 (first layer in fp32, edges) IQM 3010 [", text)
         self.assertIn("Outcome: bf16 (first layer in fp32, edges) passes, so it becomes the default on CPUs that have it.",
                       text)
-        self.assertIn("\nSo the default precision on CPUs with bf16 is bf16 (first layer in fp32, edges).\n", text)
+        self.assertIn("\n- So the default precision on CPUs with bf16 is bf16 (first layer in fp32, edges).\n", text)
         # The SAC-setting tree is no bf16 variant.
         self.assertNotIn("net)", text)
 
