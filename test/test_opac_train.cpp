@@ -10,8 +10,9 @@
 //               writes its checkpoint and DONE there; a damaged newest
 //               checkpoint falls back to the one before, saying so
 //   Divergence  exit status 3, the message, the last good checkpoint kept
-//   Precision   a run is fp32 unless set otherwise; a resumed run keeps its
-//               checkpoint's precision unless --set names one
+//   Precision   a run is bf16 (first layers and critic outputs in fp32)
+//               where the CPU runs it, fp32 elsewhere; a resumed run keeps
+//               its checkpoint's precision unless --set names one
 #include <gtest/gtest.h>
 
 #include <signal.h>
@@ -187,11 +188,19 @@ std::string printed_precision(const std::vector<std::string>& extra) {
   return at == std::string::npos ? "" : output.substr(at + 13, output.find('\n', at) - at - 13);
 }
 
-TEST(Precision, ARunIsFp32UnlessItIsSetOtherwise) {
-  EXPECT_EQ(run_learner_config("opac_mean", 17, 6).precision, Precision::kFp32);
-  EXPECT_EQ(printed_precision({}), "fp32");
-  if (!bf16::support().ok) GTEST_SKIP() << "the rest needs bf16: " << bf16::support().reason;
-  EXPECT_EQ(printed_precision({"--set", "precision=bf16"}), "bf16");
+TEST(Precision, ARunIsBf16WithItsEdgesInFp32WhereTheCpuRunsItAndFp32Elsewhere) {
+  const LearnerConfig c = run_learner_config("opac_mean", 17, 6);
+  const std::string expected = bf16::support().ok ? "bf16" : "fp32";
+  EXPECT_EQ(to_string(c.precision), expected);
+  EXPECT_TRUE(c.bf16_fp32_first_layer);
+  EXPECT_TRUE(c.bf16_fp32_critic_output);
+  EXPECT_FALSE(c.bf16_fp32_actor_gradient);
+  EXPECT_EQ(printed_precision({}), expected);
+  EXPECT_EQ(printed_precision({"--set", "precision=fp32"}), "fp32");
+  // The presets themselves stay fp32 (the double learner cannot run bf16).
+  const LearnerConfig preset = LearnerConfig::preset_config("opac_mean", 17, 6);
+  EXPECT_EQ(preset.precision, Precision::kFp32);
+  EXPECT_FALSE(preset.bf16_fp32_first_layer);
 }
 
 TEST(Precision, AResumedRunKeepsItsCheckpointsPrecisionUnlessOneIsSet) {

@@ -21,7 +21,14 @@ int64_t paper_budget(const std::string& task) {
 LearnerConfig run_learner_config(const std::string& preset, int obs_dim, int act_dim) {
   LearnerConfig c = LearnerConfig::preset_config(preset, obs_dim, act_dim);
   c.threads = kRunLearnerThreads;
+  use_run_precision(c);
   return c;
+}
+
+void use_run_precision(LearnerConfig& c) {
+  c.precision = bf16::support().ok ? Precision::kBf16 : Precision::kFp32;
+  c.bf16_fp32_first_layer = true;
+  c.bf16_fp32_critic_output = true;
 }
 
 Precision resumed_precision(const std::string& checkpoint) {

@@ -24,10 +24,18 @@ constexpr int64_t kRunCheckpointInterval = 50000;
 // Ant, HalfCheetah and Walker2d 3M, Humanoid 10M); 1M for another task.
 int64_t paper_budget(const std::string& task);
 
-// The preset's settings with kRunLearnerThreads. Its precision stays the
-// presets' fp32: bf16 failed the rule fixed before its runs
-// (results/precision.md).
+// The preset's settings with kRunLearnerThreads and use_run_precision.
 LearnerConfig run_learner_config(const std::string& preset, int obs_dim, int act_dim);
+// A run's precision: on a CPU that runs bf16 (AVX512-BF16, see
+// bf16::support()), bf16 with every network's first layer and the critics'
+// output layer in fp32; fp32 elsewhere. That bf16 passed the rule fixed
+// before its runs (results/precision.md): over the five paper seeds of
+// Walker2d at opac_mean's setting, an IQM of at least 90% of fp32's with
+// overlapping intervals, where plain bf16 did not. The two layers are kept
+// in fp32 under bf16 whoever chose it (set bf16_fp32_first_layer=false and
+// bf16_fp32_critic_output=false for plain bf16). The presets themselves
+// (LearnerConfig) stay fp32.
+void use_run_precision(LearnerConfig& config);
 // The precision of the learner a checkpoint was trained with, for a run
 // that resumes it without being told a precision: that one when this CPU
 // runs it, so that a resumed run goes on as it began; else fp32. Throws
