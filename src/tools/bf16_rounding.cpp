@@ -7,7 +7,8 @@
 // buffer (--checkpoint-buffer). Its learner state is loaded into one learner
 // per variant: fp32; bf16; bf16 with each of the products that the learner
 // fields bf16_fp32_first_layer, bf16_fp32_critic_output and
-// bf16_fp32_actor_gradient keep in fp32; and bf16 with all three. Every
+// bf16_fp32_actor_gradient keep in fp32; bf16 with the first two (a run's
+// precision on a CPU with bf16, run_defaults.hpp); and bf16 with all three. Every
 // variant gets the same N batches of the checkpoint's batch size from the
 // replay buffer and the same noise, and computes the parts of one update
 // from the same state: the target y, the critics' gradients (with its own y)
@@ -149,6 +150,7 @@ int main(int argc, char** argv) {
       {"bf16, first layers fp32", true, true, false, false},
       {"bf16, critic outputs fp32", true, false, true, false},
       {"bf16, actor gradient fp32", true, false, false, true},
+      {"bf16, first + outputs fp32", true, true, true, false},
       {"bf16, all three fp32", true, true, true, true},
   };
   std::printf("checkpoint %s: preset %s, step %lld, hidden", path.c_str(), base.preset.c_str(),
