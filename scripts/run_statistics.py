@@ -478,7 +478,8 @@ def read_launch_timings(root):
 
 def launch_timing_lines(timings, source):
     """The timed default launches in a few lines: per seed its time from
-    roslaunch to the first evaluation at the threshold, the median (a seed
+    roslaunch to the first evaluation at the threshold (in minutes to two
+    places, since the goal's bound is a round number), the median (a seed
     that did not reach it counts as later than every one that did), and
     whether the goal holds, said plainly. timings = read_launch_timings()."""
     if not timings:
@@ -491,8 +492,8 @@ def launch_timing_lines(timings, source):
         reached = t.get("reached") == "true"
         launch_min = float(t["launch_s"]) / 60.0
         minutes.append(launch_min if reached else None)
-        per_seed.append("%d: %s" % (seed, "%.1f min (step %s)" % (launch_min, fmt_step(int(t["step"]))) if reached
-                                    else "not by step %s (stopped after %.1f min)" % (
+        per_seed.append("%d: %s" % (seed, "%.2f min (step %s)" % (launch_min, fmt_step(int(t["step"]))) if reached
+                                    else "not by step %s (stopped after %.2f min)" % (
                                         "{:,}".format(int(t["step_budget"])), launch_min)))
     n_reached = sum(m is not None for m in minutes)
     median = st.median_reach(minutes)
@@ -501,7 +502,7 @@ def launch_timing_lines(timings, source):
              "from roslaunch to the first evaluation at %s: %s. Per seed: %s." % (
                  first.get("machine", "this machine"), first.get("code_version", "?"), source, n_reached, len(seeds),
                  first.get("threshold", "?"), "{:,}".format(int(first.get("step_budget", THRESHOLD_STEP))),
-                 first.get("threshold", "?"), "—" if median is None else "%.1f min" % median, "; ".join(per_seed))]
+                 first.get("threshold", "?"), "—" if median is None else "%.2f min" % median, "; ".join(per_seed))]
     missing = [s for s in STUDY_SEEDS if s not in timings]
     goal = "at least %d of the %d seeds %s at 3000, at a median of at most %.0f minutes" % (
         GOAL_REACHING, len(STUDY_SEEDS), ", ".join(str(s) for s in STUDY_SEEDS), GOAL_MINUTES)
@@ -514,7 +515,7 @@ def launch_timing_lines(timings, source):
         short = [why for why, bad in (("%d of %d reach it" % (reached_all, len(STUDY_SEEDS)),
                                        reached_all < GOAL_REACHING),
                                       ("the median is %s" % ("not a time" if median5 is None else
-                                                             "%.1f min" % median5),
+                                                             "%.2f min" % median5),
                                        median5 is None or median5 > GOAL_MINUTES)) if bad]
         lines.append("The goal (%s): %s." % (goal, "met" if not short else "not met: " + " and ".join(short)))
     return lines

@@ -892,15 +892,19 @@ class LaunchTimingTest(TempDirTest):
     def test_four_of_five_within_ten_minutes_meet_the_goal(self):
         lines = self.lines({0: 8.0, 200: 9.0, 872: 9.5, 2359: 12.0, 6574: None})
         self.assertIn("alone on Test CPU, 2 cores; code abc1234; folders under `default_launch`): 4 of 5 seeds reach "
-                      "3000 by step 300,000; median time from roslaunch to the first evaluation at 3000: 9.5 min.",
+                      "3000 by step 300,000; median time from roslaunch to the first evaluation at 3000: 9.50 min.",
                       lines[0])
-        self.assertIn("0: 8.0 min (step 250k); ", lines[0])
-        self.assertIn("6574: not by step 300,000 (stopped after 20.0 min).", lines[0])
+        self.assertIn("0: 8.00 min (step 250k); ", lines[0])
+        self.assertIn("6574: not by step 300,000 (stopped after 20.00 min).", lines[0])
         self.assertTrue(lines[1].endswith("at a median of at most 10 minutes): met."), lines[1])
 
     def test_a_slow_median_is_said_plainly(self):
         lines = self.lines({0: 11.0, 200: 12.0, 872: 13.0, 2359: 9.0, 6574: 8.0})
-        self.assertTrue(lines[1].endswith("): not met: the median is 11.0 min."), lines[1])
+        self.assertTrue(lines[1].endswith("): not met: the median is 11.00 min."), lines[1])
+
+    def test_a_median_just_above_the_bound_is_not_rounded_into_it(self):
+        lines = self.lines({0: 5.9, 200: 9.6, 872: 10.05, 2359: 10.2, 6574: None})
+        self.assertTrue(lines[1].endswith("): not met: the median is 10.05 min."), lines[1])
 
     def test_too_few_seeds_reaching_it(self):
         lines = self.lines({0: 5.0, 200: 6.0, 872: None, 2359: None, 6574: None})
