@@ -611,6 +611,30 @@ TEST(Bf16Mlp, StaleWeightCopiesAreRefusedNotUsed) {
 }
 
 // NaN and infinities survive the rounding (a diverging run must show it).
+// A layer kept in fp32 has no bf16 copies to refresh; once no longer kept,
+// it has them again, as a network that never kept it.
+TEST(Bf16Mlp, ALayerNoLongerKeptGetsItsCopiesBack) {
+  REQUIRE_BF16();
+  Random rng(22);
+  Mlp<float> plain({17, 40, 3});
+  plain.initialize(rng);
+  Mlp<float> kept = plain;
+  plain.set_precision(Precision::kBf16);
+  kept.set_precision(Precision::kBf16);
+  kept.keep_fp32({true, false}, false);
+  kept.parameters() *= 0.5f;  // the first layer's stale copy is not refreshed while kept
+  plain.parameters() *= 0.5f;
+  kept.sync_low_precision();
+  plain.sync_low_precision();
+  kept.keep_fp32({}, false);
+  EXPECT_FALSE(kept.low_precision_stale());
+  MlpTape<float> a, b;
+  a.input() = b.input() = random_matrix(rng, 17, 5);
+  plain.forward(a);
+  kept.forward(b);
+  EXPECT_TRUE(a.output() == b.output());
+}
+
 TEST(Bf16Rounding, NearestEvenAndSpecialValues) {
   EXPECT_EQ(bf16::from_float(1.0f), 0x3f80);
   // 1 + 2^-8 lies halfway between 1 and 1 + 2^-7: to even (1).

@@ -176,6 +176,9 @@ void Mlp<T>::keep_fp32(const std::vector<bool>& layers, bool input_gradients) {
   }
   fp32_layers_ = layers;
   fp32_input_gradients_ = input_gradients;
+  // A layer no longer kept needs its copies again.
+  low_precision_stale_ = true;
+  sync_low_precision();
 }
 
 template <typename T>
@@ -183,6 +186,7 @@ void Mlp<T>::sync_low_precision() {
   if (precision_ != Precision::kBf16 || !low_precision_stale_) return;
   if constexpr (std::is_same<T, float>::value) {
     for (int l = 0; l < num_layers(); ++l) {
+      if (fp32_layer(l)) continue;  // keep_fp32: its products use the float weights
       const int in = sizes_[l], out = sizes_[l + 1];
       const float* w = params_.data() + weight_offset(l);
       bf16::pack_a(w, out, /*transpose=*/false, out, in, bf16_weight_[l].data());

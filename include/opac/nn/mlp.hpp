@@ -115,6 +115,7 @@ class Mlp {
   // input_gradients is set. Throws std::invalid_argument for a wrong count.
   void keep_fp32(const std::vector<bool>& layers, bool input_gradients);
   // Refreshes the bf16 weight copies if the parameters may have changed.
+  // Layers kept in fp32 have none to refresh.
   void sync_low_precision();
   bool low_precision_stale() const { return precision_ == Precision::kBf16 && low_precision_stale_; }
 
