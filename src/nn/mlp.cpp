@@ -114,26 +114,31 @@ void Mlp<T>::backward_into(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
 template <typename T>
 void Mlp<T>::backward_fp32(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
                            bool accumulate) const {
-  const Eigen::Index batch = tape.input_.cols();
   for (int l = num_layers() - 1; l >= 0; --l) {
     const MatrixT<T>& dy = l == num_layers() - 1 ? d_output : tape.gradients_[l];
     const MatrixT<T>& x = l == 0 ? tape.input_ : tape.outputs_[l - 1];
-    MatrixT<T>* dx = nullptr;
-    if (l > 0) {
-      dx = &tape.gradients_[l - 1];
-      ensure_shape(*dx, sizes_[l], batch);
-    } else if (d_input != nullptr) {
-      dx = d_input;
-      ensure_shape(*dx, sizes_[0], batch);
-    }
-    if (gradients != nullptr) {
-      Eigen::Map<MatrixT<T>> gw(gradients->data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
-      Eigen::Map<VectorT<T>> gb(gradients->data() + bias_offset(l), sizes_[l + 1]);
-      dense_backward<T>(weight(l), gw, gb, x, dy, dx, accumulate);
-    } else if (dx != nullptr) {
-      gemm(weight(l), Op::kTranspose, dy, Op::kNone, T(0), *dx);
-    }
+    MatrixT<T>* dx = layer_input_gradient(tape, l, d_input);
+    backward_layer_fp32(l, x, dy, dx, gradients, accumulate);
     if (l > 0) relu_backward(tape.outputs_[l - 1], tape.gradients_[l - 1]);
+  }
+}
+
+template <typename T>
+MatrixT<T>* Mlp<T>::layer_input_gradient(MlpTape<T>& tape, int l, MatrixT<T>* d_input) const {
+  MatrixT<T>* dx = l > 0 ? &tape.gradients_[l - 1] : d_input;
+  if (dx != nullptr) ensure_shape(*dx, sizes_[l], tape.input_.cols());
+  return dx;
+}
+
+template <typename T>
+void Mlp<T>::backward_layer_fp32(int l, const MatrixT<T>& x, const MatrixT<T>& dy, MatrixT<T>* dx,
+                                 VectorT<T>* gradients, bool accumulate) const {
+  if (gradients != nullptr) {
+    Eigen::Map<MatrixT<T>> gw(gradients->data() + weight_offset(l), sizes_[l + 1], sizes_[l]);
+    Eigen::Map<VectorT<T>> gb(gradients->data() + bias_offset(l), sizes_[l + 1]);
+    dense_backward<T>(weight(l), gw, gb, x, dy, dx, accumulate);
+  } else if (dx != nullptr) {
+    gemm(weight(l), Op::kTranspose, dy, Op::kNone, T(0), *dx);
   }
 }
 
@@ -261,27 +266,13 @@ void Mlp<T>::backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
       const int in = sizes_[l], out = sizes_[l + 1];
       const MatrixT<T>& dy = l == layers - 1 ? d_output : tape.gradients_[l];
       const MatrixT<T>& x = l == 0 ? tape.input_ : tape.outputs_[l - 1];
-      MatrixT<T>* dx = nullptr;
-      if (l > 0) {
-        dx = &tape.gradients_[l - 1];
-        ensure_shape(*dx, in, batch);
-      } else if (d_input != nullptr) {
-        dx = d_input;
-        ensure_shape(*dx, in, batch);
-      }
+      MatrixT<T>* dx = layer_input_gradient(tape, l, d_input);
       if (fp32_layer(l)) {
         // keep_fp32: as backward_fp32 for this layer. The gradient below it
         // stays unmasked, as a bf16 layer's prologue expects; an fp32 layer
         // below masks it itself.
-        MatrixT<T>* dy_masked = l == layers - 1 ? nullptr : &tape.gradients_[l];
-        if (dy_masked != nullptr) relu_backward(tape.outputs_[l], *dy_masked);
-        if (gradients != nullptr) {
-          Eigen::Map<MatrixT<T>> gw(gradients->data() + weight_offset(l), out, in);
-          Eigen::Map<VectorT<T>> gb(gradients->data() + bias_offset(l), out);
-          dense_backward<T>(weight(l), gw, gb, x, dy, dx, accumulate);
-        } else if (dx != nullptr) {
-          gemm(weight(l), Op::kTranspose, dy, Op::kNone, T(0), *dx);
-        }
+        if (l < layers - 1) relu_backward(tape.outputs_[l], tape.gradients_[l]);
+        backward_layer_fp32(l, x, dy, dx, gradients, accumulate);
         continue;
       }
       uint16_t* grad_b = nullptr;

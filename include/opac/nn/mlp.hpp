@@ -132,6 +132,14 @@ class Mlp {
   void forward_bf16(MlpTape<T>& tape) const;
   void backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
                      bool accumulate) const;
+  // Where layer l's backward pass writes its input gradient (the tape's
+  // gradient of the layer below, or d_input for the first layer; null: not
+  // wanted), shaped for the tape's batch.
+  MatrixT<T>* layer_input_gradient(MlpTape<T>& tape, int l, MatrixT<T>* d_input) const;
+  // Layer l's fp32 products of a backward pass: its parameter gradients into
+  // `gradients` (not null) with dx = W^T dy, or dx alone.
+  void backward_layer_fp32(int l, const MatrixT<T>& x, const MatrixT<T>& dy, MatrixT<T>* dx, VectorT<T>* gradients,
+                           bool accumulate) const;
   void backward_fp32(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
                      bool accumulate) const;
   bool fp32_layer(int layer) const { return !fp32_layers_.empty() && fp32_layers_[layer]; }
