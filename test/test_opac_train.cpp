@@ -209,16 +209,18 @@ TEST(Precision, AResumedRunKeepsItsCheckpointsPrecisionUnlessOneIsSet) {
                          dir.file("fp32")}),
             0);
   const std::string fp32_checkpoint = dir.file("fp32/checkpoint.bin");
-  EXPECT_EQ(resumed_precision(fp32_checkpoint), Precision::kFp32);
+  EXPECT_EQ(resumed_precision(fp32_checkpoint, Precision::kBf16), Precision::kFp32);
   EXPECT_EQ(printed_precision({"--resume", fp32_checkpoint}), "fp32");
   if (!bf16::support().ok) GTEST_SKIP() << "the rest needs bf16: " << bf16::support().reason;
   EXPECT_EQ(printed_precision({"--resume", fp32_checkpoint, "--set", "precision=bf16"}), "bf16");
   ASSERT_EQ(run_trainer({"--steps", "150", "--set", "precision=bf16", "--checkpoint-interval", "150", "--output",
                          dir.file("bf16")}),
             0);
-  EXPECT_EQ(resumed_precision(dir.file("bf16/checkpoint.bin")), Precision::kBf16);
+  EXPECT_EQ(resumed_precision(dir.file("bf16/checkpoint.bin"), Precision::kFp32), Precision::kBf16);
   EXPECT_EQ(printed_precision({"--resume", dir.file("bf16/checkpoint.bin"), "--set", "precision=fp32"}), "fp32");
-  EXPECT_THROW(resumed_precision(dir.file("none.bin")), std::runtime_error);
+  // A file that does not read gives the fallback (loading it says why).
+  EXPECT_EQ(resumed_precision(dir.file("none.bin"), Precision::kBf16), Precision::kBf16);
+  EXPECT_EQ(resumed_precision(dir.file("none.bin"), Precision::kFp32), Precision::kFp32);
 }
 
 TEST(Divergence, ExitsThreeWithTheMessageKeepingTheLastGoodCheckpoint) {

@@ -31,9 +31,13 @@ void use_run_precision(LearnerConfig& c) {
   c.bf16_fp32_critic_output = true;
 }
 
-Precision resumed_precision(const std::string& checkpoint) {
-  const RunStateSummary summary = summarize_run_state(read_checkpoint_file(checkpoint));
-  const Precision trained = checkpoint_learner_config(summary.state).precision;
+Precision resumed_precision(const std::string& checkpoint, Precision fallback) {
+  Precision trained;
+  try {
+    trained = checkpoint_learner_config(summarize_run_state(read_checkpoint_file(checkpoint)).state).precision;
+  } catch (const std::exception&) {
+    return fallback;
+  }
   return trained == Precision::kBf16 && !bf16::support().ok ? Precision::kFp32 : trained;
 }
 

@@ -95,11 +95,7 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   apply_learner_params(pnh_, learner);
   // A resumed run keeps its checkpoint's precision unless ~learner/precision says another.
   if (!checkpoint.empty() && !pnh_.hasParam("learner/precision")) {
-    try {
-      learner.precision = resumed_precision(checkpoint);
-    } catch (const std::exception&) {
-      // load_checkpoint below says why it does not read.
-    }
+    learner.precision = resumed_precision(checkpoint, learner.precision);
   }
   TrainerConfig trainer = run_trainer_config(task_);
   trainer.seed = static_cast<uint64_t>(seed);

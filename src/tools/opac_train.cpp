@@ -128,17 +128,6 @@ void resume(opac::Trainer& trainer, const std::string& path) {
   }
 }
 
-// A resumed run keeps its checkpoint's precision unless --set says
-// another; `fallback` when the newest generation does not read (the
-// trainer's loader then says why, and tries the older ones).
-opac::Precision resumed_precision_or(const std::string& path, opac::Precision fallback) {
-  try {
-    return opac::resumed_precision(path);
-  } catch (const std::exception&) {
-    return fallback;
-  }
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -167,7 +156,7 @@ int main(int argc, char** argv) {
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
     if (!o.resume.empty() && std::none_of(o.learner_fields.begin(), o.learner_fields.end(),
                                           [](const auto& kv) { return kv.first == "precision"; })) {
-      learner.precision = resumed_precision_or(o.resume, learner.precision);
+      learner.precision = opac::resumed_precision(o.resume, learner.precision);
     }
     opac::TrainerConfig config = opac::run_trainer_config(train_env->info().name);
     for (const auto& [key, val] : o.trainer_fields) config.set(key, val);

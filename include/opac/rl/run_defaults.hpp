@@ -38,9 +38,10 @@ LearnerConfig run_learner_config(const std::string& preset, int obs_dim, int act
 void use_run_precision(LearnerConfig& config);
 // The precision of the learner a checkpoint was trained with, for a run
 // that resumes it without being told a precision: that one when this CPU
-// runs it, so that a resumed run goes on as it began; else fp32. Throws
-// std::runtime_error as read_checkpoint_file does.
-Precision resumed_precision(const std::string& checkpoint);
+// runs it, so that a resumed run goes on as it began; else fp32. `fallback`
+// when the file does not read (the trainer's loader then says why, and
+// tries the older generations).
+Precision resumed_precision(const std::string& checkpoint, Precision fallback);
 // TrainerConfig's defaults with the task, its paper budget and
 // kRunCheckpointInterval.
 TrainerConfig run_trainer_config(const std::string& task);
