@@ -264,6 +264,13 @@ def ablation_names(root):
     return sorted(n for n in os.listdir(root) if os.path.isdir(os.path.join(root, n)))
 
 
+def ablation_trees(root):
+    """{name: find_runs(root/name)} of the ablation trees under `root` that
+    hold runs: every reader of the ablations takes them from one reading."""
+    trees = {name: find_runs(os.path.join(root, name)) for name in ablation_names(root)}
+    return {name: tree for name, tree in trees.items() if tree}
+
+
 def cell_seeds(seed_dirs, finished_only, notes):
     """[(seed, run_dir, done)] of the seeds of a cell to read, in seed order,
     done = the run has a DONE file; with finished_only, the unfinished seeds
@@ -1107,10 +1114,11 @@ def main(argv=None):
     print("plot_results: wrote %s" % os.path.join(args.out, "summary.md"), file=sys.stderr)
     rc = 0
     precision_lines = []
+    trees = ablation_trees(args.compare_ablations)
     if args.compare_precision:
-        rc, precision_lines = write_precision_comparison(args, runs, tasks, presets)
+        rc, precision_lines = write_precision_comparison(args, runs, tasks, presets, trees)
     if args.compare_ablations:
-        rc = write_ablation_comparison(args, runs, tasks, presets) or rc
+        rc = write_ablation_comparison(args, runs, tasks, presets, trees) or rc
     study, aggregate = write_study(args, td3, task_thresholds) if args.study else ({}, {})
     timings = rs.read_launch_timings(args.launch_timings) if args.launch_timings else {}
 
@@ -1349,16 +1357,15 @@ def write_between_markers(path, begin_marker, end_marker, lines):
     return 0
 
 
-def fp32_counterpart(args, runs32, task, preset, dirs16):
+def fp32_counterpart(trees, runs32, task, preset, dirs16):
     """The fp32 runs a cell of bf16 runs is compared with: of --runs' cell
-    and the ablation trees' cells of the same task and preset (in that
-    order), the first whose learner settings are the bf16 runs' but for the
-    precision, so that a preset whose settings changed since the bf16 runs is
+    and the cells of the same task and preset in `trees` (ablation_trees; in
+    that order), the first whose learner settings are the bf16 runs' but for
+    the precision, so that a preset whose settings changed since the bf16 runs is
     compared at the setting they ran with; --runs' cell when none is."""
     bf16 = read_learner_settings(dirs16[min(dirs16)])
     candidates = [runs32.get(task, {}).get(preset)]
-    for name in ablation_names(args.compare_ablations):
-        candidates.append(find_runs(os.path.join(args.compare_ablations, name)).get(task, {}).get(preset))
+    candidates += [trees[name].get(task, {}).get(preset) for name in sorted(trees)]
     candidates = [c for c in candidates if c]
     for dirs in candidates:
         if [c for c in setting_changes(read_learner_settings(dirs[min(dirs)]), bf16)
@@ -1367,10 +1374,11 @@ def fp32_counterpart(args, runs32, task, preset, dirs16):
     return candidates[0] if candidates else None
 
 
-def write_precision_comparison(args, runs32, tasks, presets):
+def write_precision_comparison(args, runs32, tasks, presets, trees):
     """precision.md and the <task>_precision.png figures for the cells with
     runs in both trees (args.compare_precision, bf16, and fp32 runs of the
-    same setting: fp32_counterpart), with the bf16 rule's outcome per cell.
+    same setting: fp32_counterpart among `trees`, ablation_trees), with the
+    bf16 rule's outcome per cell.
     Returns (rc, lines): lines, for the README's default, say the rule's
     outcome for the study's preset on its task ([] without those runs)."""
     runs16 = find_runs(args.compare_precision)
@@ -1382,7 +1390,7 @@ def write_precision_comparison(args, runs32, tasks, presets):
     for task in (args.tasks or ordered(set(tasks) | set(runs16), TASK_ORDER)):
         for preset in presets:
             dirs16 = runs16.get(task, {}).get(preset)
-            dirs32 = fp32_counterpart(args, runs32, task, preset, dirs16) if dirs16 else None
+            dirs32 = fp32_counterpart(trees, runs32, task, preset, dirs16) if dirs16 else None
             if not dirs32 or not dirs16:
                 continue
             # The fp32 seeds are those of the bf16 runs: the same seeds in each precision.
@@ -1396,7 +1404,7 @@ def write_precision_comparison(args, runs32, tasks, presets):
             rule = precision_rule_of(dirs32, dirs16)
             if rule:
                 rules[(task, preset, "")] = (rule, rs.cell_setting(me, rule["runs16"]))
-    rules.update(bf16_variant_rules(args, runs32))
+    rules.update(bf16_variant_rules(trees, runs32))
     if not pairs:
         print("plot_results: no task and preset with runs in both %s and %s" % (args.runs, args.compare_precision),
               file=sys.stderr)
@@ -1426,15 +1434,15 @@ def write_precision_comparison(args, runs32, tasks, presets):
     return 0, lines + ([verdict] if verdict else [])
 
 
-def bf16_variant_rules(args, runs32):
-    """{(task, preset, variant): (rule, setting)} of the ablation trees of
-    bf16 runs whose settings differ from --runs' only in the precision and
-    in products kept in fp32 (bf16_fp32_* fields; `variant` names them):
-    the bf16 rule applies to them as to runs_bf16's."""
+def bf16_variant_rules(trees, runs32):
+    """{(task, preset, variant): (rule, setting)} of the ablation trees
+    (`trees`, ablation_trees) of bf16 runs whose settings differ from --runs'
+    only in the precision and in products kept in fp32 (bf16_fp32_* fields;
+    `variant` names them): the bf16 rule applies to them as to runs_bf16's."""
     me = sys.modules[__name__]
     found = {}
-    for name in ablation_names(args.compare_ablations):
-        for task, cells in find_runs(os.path.join(args.compare_ablations, name)).items():
+    for name in sorted(trees):
+        for task, cells in trees[name].items():
             for preset, dirs16 in cells.items():
                 settings16 = read_learner_settings(dirs16[min(dirs16)])
                 dirs32 = runs32.get(task, {}).get(preset)
@@ -1544,13 +1552,11 @@ def load_variant(name, seed_dirs, baseline_settings, finished_only, baseline="de
             "notes": ["%s: %s" % (name, note) for note in cell_notes + value_notes]}
 
 
-def write_ablation_comparison(args, runs, tasks, presets):
+def write_ablation_comparison(args, runs, tasks, presets, trees):
     """ablations.md and the <task>_<preset>_ablations.png figures: every ablation
-    tree under args.compare_ablations against the --runs default of the same
-    task, preset and seeds."""
+    tree (`trees`, ablation_trees of args.compare_ablations) against the
+    --runs default of the same task, preset and seeds."""
     root = args.compare_ablations
-    trees = {name: find_runs(os.path.join(root, name)) for name in ablation_names(root)}
-    trees = {name: tree for name, tree in trees.items() if tree}
     if not trees:
         print("plot_results: no ablation runs under %s (expected <name>/<task>/<preset>/seed<N>)" % root,
               file=sys.stderr)

@@ -1008,10 +1008,12 @@ class ResultsIndexTest(TempDirTest):
         args = pr.parse_args(["--runs", self.runs, "--compare-ablations", ablations, "--compare-precision", bf16])
         dirs16 = pr.find_runs(bf16)["hopper"]["opac_mean"]
         runs32 = pr.find_runs(self.runs)
-        self.assertEqual(pr.fp32_counterpart(args, runs32, "hopper", "opac_mean", dirs16), {0: old})
+        trees = pr.ablation_trees(args.compare_ablations)
+        self.assertEqual(pr.fp32_counterpart(trees, runs32, "hopper", "opac_mean", dirs16), {0: old})
         # Without a run of the same setting, --runs' own.
         shutil.rmtree(ablations)
-        self.assertEqual(pr.fp32_counterpart(args, runs32, "hopper", "opac_mean", dirs16),
+        self.assertEqual(pr.ablation_trees(args.compare_ablations), {})
+        self.assertEqual(pr.fp32_counterpart({}, runs32, "hopper", "opac_mean", dirs16),
                          runs32["hopper"]["opac_mean"])
 
     def test_figures_say_what_they_show(self):
