@@ -1023,6 +1023,47 @@ TEST(Environments, SameObjectForBothRolesIsRefused) {
   EXPECT_THROW(Trainer(small_config(), small_learner(), *env, *env), std::invalid_argument);
 }
 
+// Several evaluation environments: each episode on the next free one, the
+// same evaluations as on one, and training as without them.
+TEST(Environments, SeveralEvaluationEnvironmentsGiveTheEvaluationsOfOne) {
+  const TrainerConfig config = small_config(5);
+  Rig one(config, small_learner());
+  auto train_env = make_task("inverted_pendulum", "", kEpisodeLimit);
+  std::vector<std::unique_ptr<Environment>> envs;
+  std::vector<Environment*> list;
+  for (int i = 0; i < 3; ++i) {
+    envs.push_back(make_task("inverted_pendulum", "", kEpisodeLimit));
+    list.push_back(envs.back().get());
+  }
+  Trainer three(config, small_learner(), *train_env, list);
+  ASSERT_EQ(one->train(400), 400);
+  ASSERT_EQ(three.train(400), 400);
+  EXPECT_EQ(one->learner().save_state(), three.learner().save_state());
+  const auto a = one->evaluations(), b = three.evaluations();
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  for (size_t i = 0; i < a.size(); ++i) expect_same_evaluation(a[i], b[i]);
+  // More episodes than environments, and fewer.
+  for (int episodes : {7, 2, 1}) expect_same_evaluation(one->evaluate(episodes), three.evaluate(episodes));
+  EXPECT_EQ(one->value_rows().size(), three.value_rows().size());
+  for (size_t i = 0; i < one->value_rows().size(); ++i) {
+    EXPECT_EQ(one->value_rows()[i].estimate, three.value_rows()[i].estimate);
+    EXPECT_EQ(one->value_rows()[i].ret, three.value_rows()[i].ret);
+  }
+}
+
+TEST(Environments, AnEvaluationListThatCannotServeIsRefused) {
+  auto train_env = make_task("inverted_pendulum", "", kEpisodeLimit);
+  auto eval_env = make_task("inverted_pendulum", "", kEpisodeLimit);
+  auto other = make_task("hopper", "", kEpisodeLimit);
+  auto make = [&](std::vector<Environment*> list) { Trainer t(small_config(), small_learner(), *train_env, list); };
+  expect_throw_with<std::invalid_argument>([&] { make({}); }, {"needs an environment"});
+  expect_throw_with<std::invalid_argument>([&] { make({eval_env.get(), nullptr}); }, {"environment 2 is null"});
+  expect_throw_with<std::invalid_argument>([&] { make({eval_env.get(), eval_env.get()}); }, {"given twice"});
+  expect_throw_with<std::invalid_argument>([&] { make({eval_env.get(), train_env.get()}); }, {"two environments"});
+  expect_throw_with<std::invalid_argument>([&] { make({eval_env.get(), other.get()}); }, {"differs"});
+}
+
 TEST(Environments, EvaluationEnvironmentOfAnotherTaskIsRefused) {
   {
     auto train_env = make_task("inverted_pendulum", "", kEpisodeLimit);

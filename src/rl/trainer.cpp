@@ -4,9 +4,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "opac/io/checkpoint_file.hpp"
 #include "opac/io/checkpoint_generations.hpp"
@@ -58,6 +60,28 @@ auto retry_interrupted(F&& f) {
   }
 }
 
+// `eval_envs` when the trainer can use them with `train_env`; throws
+// std::invalid_argument otherwise.
+const std::vector<Environment*>& checked_eval_envs(const Environment& train_env,
+                                                   const std::vector<Environment*>& eval_envs) {
+  if (eval_envs.empty()) throw std::invalid_argument("Trainer: evaluation needs an environment");
+  const EnvironmentInfo& a = train_env.info();
+  for (size_t k = 0; k < eval_envs.size(); ++k) {
+    const Environment* e = eval_envs[k];
+    if (e == nullptr) throw std::invalid_argument("Trainer: evaluation environment " + std::to_string(k + 1) + " is null");
+    if (e == &train_env) throw std::invalid_argument("Trainer: training and evaluation need two environments");
+    if (std::find(eval_envs.begin(), eval_envs.begin() + k, e) != eval_envs.begin() + k) {
+      throw std::invalid_argument("Trainer: evaluation environment " + std::to_string(k + 1) + " is given twice");
+    }
+    const EnvironmentInfo& b = e->info();
+    if (a.name != b.name || a.obs_dim != b.obs_dim || a.act_dim != b.act_dim) {
+      throw std::invalid_argument("Trainer: the evaluation environment (" + b.name +
+                                  ") differs from the training one (" + a.name + ")");
+    }
+  }
+  return eval_envs;
+}
+
 }  // namespace
 
 const char* to_string(StopReason reason) {
@@ -77,20 +101,18 @@ const char* to_string(StopReason reason) {
 // ---- Trainer ---------------------------------------------------------------
 Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_config, Environment& train_env,
                  Environment& eval_env)
+    : Trainer(config, learner_config, train_env, std::vector<Environment*>{&eval_env}) {}
+
+Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_config, Environment& train_env,
+                 const std::vector<Environment*>& eval_envs)
     : config_(validated(config)),
       train_env_(train_env),
-      eval_env_(eval_env),
+      eval_envs_(checked_eval_envs(train_env, eval_envs)),
       learner_(fit_learner_config(learner_config, train_env.info(), config)),
       buffer_(std::make_shared<ReplayBuffer>(train_env.info().obs_dim, train_env.info().act_dim,
                                              config.replay_capacity, mix(config.seed, kReplayBufferTag))),
       rng_(mix(config.seed, kTrainerRngTag)) {
-  if (&train_env == &eval_env) throw std::invalid_argument("Trainer: training and evaluation need two environments");
   const EnvironmentInfo& a = train_env.info();
-  const EnvironmentInfo& b = eval_env.info();
-  if (a.name != b.name || a.obs_dim != b.obs_dim || a.act_dim != b.act_dim) {
-    throw std::invalid_argument("Trainer: the evaluation environment (" + b.name + ") differs from the training one (" +
-                                a.name + ")");
-  }
   if (config_.task.empty()) config_.task = a.name;
   spec_hash_ = a.spec_hash;
   spec_file_ = a.spec_file;
@@ -367,42 +389,69 @@ EvaluationResult Trainer::evaluate(int episodes) {
   return result;
 }
 
-std::optional<EvaluationResult> Trainer::run_evaluation(Policy policy, int episodes, int64_t step,
+std::optional<EvaluationResult> Trainer::run_evaluation(const Policy& policy, int episodes, int64_t step,
                                                        const std::atomic<bool>* abort) {
   std::lock_guard<std::mutex> lock(eval_mutex_);
-  std::vector<double> returns;
-  std::vector<int> lengths;
-  std::vector<double> action;
-  for (int i = 0; i < episodes; ++i) {
-    // An episode the environment interrupted is run again from its seed, so
-    // the protocol's episodes are always whole.
-    const std::optional<std::pair<double, int>> episode =
-        retry_interrupted([&]() -> std::optional<std::pair<double, int>> {
-          std::vector<double> obs = eval_env_.reset(eval_episode_seed(i));
-          double sum = 0;
-          int steps = 0;
-          for (;;) {
-            if (abort != nullptr && abort->load()) return std::nullopt;
-            policy.act(obs, action);
-            if (first_non_finite(action.data(), action.size()) < action.size()) {
-              throw DivergenceError("actor", "its evaluation action is not finite");
-            }
-            const StepResult r = eval_env_.step(action);
-            sum += r.reward;
-            ++steps;
-            if (r.done()) break;
-            obs = eval_env_.observation();
-          }
-          return std::make_pair(sum, steps);
-        });
-    if (!episode) return std::nullopt;
-    const auto [total, length] = *episode;
-    returns.push_back(total);
-    lengths.push_back(length);
+  std::vector<double> returns(static_cast<size_t>(episodes));
+  std::vector<int> lengths(static_cast<size_t>(episodes));
+  // Each environment takes the next episode not taken, with a policy of its
+  // own; an error or an abort in one cuts the others' episodes short.
+  const int workers = std::min(static_cast<int>(eval_envs_.size()), episodes);
+  std::atomic<int> next{0};
+  std::atomic<bool> cut{false};
+  std::vector<std::exception_ptr> errors(static_cast<size_t>(workers));
+  auto work = [&](int w) {
+    try {
+      Policy own = policy;
+      for (int i = next.fetch_add(1); i < episodes; i = next.fetch_add(1)) {
+        // An episode the environment interrupted is run again from its seed,
+        // so the protocol's episodes are always whole.
+        const std::optional<std::pair<double, int>> episode = retry_interrupted(
+            [&] { return run_evaluation_episode(*eval_envs_[static_cast<size_t>(w)], own, i, abort, cut); });
+        if (!episode) {
+          cut.store(true);
+          return;
+        }
+        returns[static_cast<size_t>(i)] = episode->first;
+        lengths[static_cast<size_t>(i)] = episode->second;
+      }
+    } catch (...) {
+      errors[static_cast<size_t>(w)] = std::current_exception();
+      cut.store(true);
+    }
+  };
+  std::vector<std::thread> others;
+  for (int w = 1; w < workers; ++w) others.emplace_back(work, w);
+  work(0);
+  for (auto& t : others) t.join();
+  for (const auto& e : errors) {
+    if (e) std::rethrow_exception(e);
   }
+  if (cut.load()) return std::nullopt;
   EvaluationResult result = summarize_episodes(step, std::move(returns), std::move(lengths));
   result.wall_s = wall_seconds();
   return result;
+}
+
+std::optional<std::pair<double, int>> Trainer::run_evaluation_episode(Environment& env, Policy& policy, int i,
+                                                                      const std::atomic<bool>* abort,
+                                                                      const std::atomic<bool>& cut) {
+  std::vector<double> obs = env.reset(eval_episode_seed(i));
+  std::vector<double> action;
+  double sum = 0;
+  int steps = 0;
+  for (;;) {
+    if ((abort != nullptr && abort->load()) || cut.load()) return std::nullopt;
+    policy.act(obs, action);
+    if (first_non_finite(action.data(), action.size()) < action.size()) {
+      throw DivergenceError("actor", "its evaluation action is not finite");
+    }
+    const StepResult r = env.step(action);
+    sum += r.reward;
+    ++steps;
+    if (r.done()) return std::make_pair(sum, steps);
+    obs = env.observation();
+  }
 }
 
 void Trainer::record_evaluation(const EvaluationResult& result) {
@@ -429,7 +478,7 @@ ValueRow Trainer::measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t s
   std::lock_guard<std::mutex> lock(eval_mutex_);
   return retry_interrupted([&] {
     Random rng = start;
-    return probe->measure(step, eval_env_, seeds, rng, config_.value_horizon);
+    return probe->measure(step, *eval_envs_.front(), seeds, rng, config_.value_horizon);
   });
 }
 

@@ -33,6 +33,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -149,7 +150,6 @@ int main(int argc, char** argv) {
     opac::StopSignals signals("opac_train");
     Options o = parse(argc, argv);
     auto train_env = opac::make_task(o.task, o.model);
-    auto eval_env = opac::make_task(o.task, o.model);
     // The same defaults as the agent node's (run_defaults.hpp), then the options.
     opac::LearnerConfig learner = opac::run_learner_config(o.preset, train_env->info().obs_dim, train_env->info().act_dim);
     if (!o.threads.empty()) learner.set("threads", o.threads);
@@ -166,7 +166,16 @@ int main(int argc, char** argv) {
       std::cout << opac::run_config_yaml(config, opac::fit_learner_config(learner, train_env->info(), config));
       return 0;
     }
-    opac::Trainer trainer(config, learner, *train_env, *eval_env);
+    // Evaluations run on as many environments as the learner has threads
+    // (validated first: 1 to 64), which wait while they run.
+    learner.validate();
+    std::vector<std::unique_ptr<opac::Environment>> eval_envs;
+    std::vector<opac::Environment*> eval_env_list;
+    for (int i = 0; i < learner.threads; ++i) {
+      eval_envs.push_back(opac::make_task(o.task, o.model));
+      eval_env_list.push_back(eval_envs.back().get());
+    }
+    opac::Trainer trainer(config, learner, *train_env, eval_env_list);
     if (!o.resume.empty()) resume(trainer, o.resume);
     const bool terminal = isatty(fileno(stderr)) != 0;
     opac::ProgressLine line(std::cerr, terminal);

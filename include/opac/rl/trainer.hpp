@@ -26,6 +26,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "opac/rl/evaluation.hpp"
@@ -95,6 +96,14 @@ class Trainer {
   // `train_env` and `eval_env` must outlive the trainer and be distinct.
   Trainer(const TrainerConfig& config, const LearnerConfig& learner_config, Environment& train_env,
           Environment& eval_env);
+  // With several evaluation environments (at least one, each distinct from
+  // the others and from train_env, all of its task): an evaluation runs its
+  // episodes on all of them at once, one thread each, each episode on the
+  // next free one. Its result is the same as on one environment (an episode
+  // is its reset seed's, whichever environment runs it). The value probes
+  // run on the first.
+  Trainer(const TrainerConfig& config, const LearnerConfig& learner_config, Environment& train_env,
+          const std::vector<Environment*>& eval_envs);
   ~Trainer();
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;
@@ -199,8 +208,13 @@ class Trainer {
   void start_episode();
   // The protocol's episodes; nullopt if *abort is set meanwhile. Throws
   // DivergenceError for a non-finite action.
-  std::optional<EvaluationResult> run_evaluation(Policy policy, int episodes, int64_t step,
+  std::optional<EvaluationResult> run_evaluation(const Policy& policy, int episodes, int64_t step,
                                                  const std::atomic<bool>* abort);
+  // Evaluation episode `i` on `env`: (return, length); nullopt once *abort
+  // or *cut is set.
+  std::optional<std::pair<double, int>> run_evaluation_episode(Environment& env, Policy& policy, int i,
+                                                               const std::atomic<bool>* abort,
+                                                               const std::atomic<bool>& cut);
   // A periodic evaluation is due at `step` and not yet recorded.
   bool evaluation_due(int64_t step) const;
   void periodic_evaluation(int64_t now);
@@ -221,13 +235,13 @@ class Trainer {
   TrainerConfig config_;
   std::string spec_hash_, spec_file_, spec_text_;  // the task spec's, from the training environment
   Environment& train_env_;
-  Environment& eval_env_;
+  std::vector<Environment*> eval_envs_;  // at least one; the first runs the value probes
   Learner learner_;
   std::shared_ptr<ReplayBuffer> buffer_;  // shared with a RunState being written
   Random rng_;
 
   mutable std::mutex state_mutex_;  // everything below, between training steps
-  std::mutex eval_mutex_;           // the evaluation environment
+  std::mutex eval_mutex_;           // the evaluation environments
   std::atomic<bool> stop_{false};
   std::atomic<bool> stop_at_episode_end_{false};
   std::atomic<bool> training_{false};
