@@ -1028,8 +1028,9 @@ def parse_args(argv):
                    help="results trees whose Walker2d and Hopper runs make the settings study: write study.md and "
                         "<task>_study.png (default: <runs> and every ablation tree; none given: no study)")
     p.add_argument("--launch-timings", metavar="DIR",
-                   help="the timed default launches (./opac time-launch's folder): their outcome goes with the "
-                        "default's (default: default_launch/ beside <runs> when it exists; '' for none)")
+                   help="the timed default launches (./opac time-launch's folder, or a folder of such folders, "
+                        "one per timed set): each set's outcome goes with the default's (default: default_launch/ "
+                        "beside <runs> when it exists; '' for none)")
     p.add_argument("--headline-into", metavar="MARKDOWN",
                    help="also write the headline table between the results-headline markers of this file "
                         "(default: the repository's README.md when --out is the repository's results/)")
@@ -1120,7 +1121,7 @@ def main(argv=None):
     if args.compare_ablations:
         rc = write_ablation_comparison(args, runs, tasks, presets, trees) or rc
     study, aggregate = write_study(args, td3, task_thresholds) if args.study else ({}, {})
-    timings = rs.read_launch_timings(args.launch_timings) if args.launch_timings else {}
+    timing_sets = [(path, rs.read_launch_timings(path)) for path in rs.launch_timing_sets(args.launch_timings)]
 
     def default_lines(where):
         """The default's lines for a Markdown file in folder `where`."""
@@ -1128,7 +1129,10 @@ def main(argv=None):
             return os.path.relpath(path, os.path.abspath(where))
         study_lines = rs.study_summary_lines(study, aggregate, task_thresholds, task_title,
                                              link(os.path.join(args.out, "study.md"))) if study else []
-        launch_lines = rs.launch_timing_lines(timings, link(args.launch_timings)) if timings else []
+        launch_lines = [line for path, timings in timing_sets
+                        for line in rs.launch_timing_lines(timings, link(path))]
+        across = rs.launch_sets_line([(link(path), timings) for path, timings in timing_sets])
+        launch_lines += [across] if across else []
         # A list: the time to a walking walker first, then what chose the default.
         return ["  " + line if line.startswith("- ") else "- " + line
                 for line in launch_lines + study_lines + (precision_lines if study else [])]

@@ -476,6 +476,55 @@ def read_launch_timings(root):
     return timings
 
 
+def launch_timing_sets(root):
+    """The folders of the timed sets under `root`, in order: `root` itself
+    when it holds walker2d/opac_mean/ (one set), else each sub-folder that
+    does (a set per time-launch --out, sorted by name); [] without any."""
+    def is_set(path):
+        return os.path.isdir(os.path.join(path, "walker2d", STUDY_PRESET))
+    if not root or not os.path.isdir(root):
+        return []
+    if is_set(root):
+        return [root]
+    return [os.path.join(root, n) for n in sorted(os.listdir(root)) if is_set(os.path.join(root, n))]
+
+
+GOAL_TEXT = "at least %d of the %d seeds %s at 3000, at a median of at most %.0f minutes" % (
+    GOAL_REACHING, len(STUDY_SEEDS), ", ".join(str(s) for s in STUDY_SEEDS), GOAL_MINUTES)
+
+
+def launch_goal(timings):
+    """(missing, short, median) of a timed set against the goal: the study
+    seeds not timed; when none is missing, what falls short (plain phrases,
+    [] when the goal is met); the median minutes over the study seeds (None
+    when it is no time)."""
+    missing = [s for s in STUDY_SEEDS if s not in timings]
+    if missing:
+        return missing, [], None
+    minutes = [float(timings[s]["launch_s"]) / 60.0 if timings[s].get("reached") == "true" else None
+               for s in STUDY_SEEDS]
+    reached = sum(m is not None for m in minutes)
+    median = st.median_reach(minutes)
+    short = [why for why, bad in (("%d of %d reach it" % (reached, len(STUDY_SEEDS)), reached < GOAL_REACHING),
+                                  ("the median is %s" % ("not a time" if median is None else "%.2f min" % median),
+                                   median is None or median > GOAL_MINUTES)) if bad]
+    return [], short, median
+
+
+def launch_sets_line(sets):
+    """One line over several timed sets [(source, timings)]: in how many
+    the goal holds, and the spread of their medians; None for fewer than
+    two measured sets."""
+    measured = [(source, launch_goal(t)) for source, t in sets if not launch_goal(t)[0]]
+    if len(measured) < 2:
+        return None
+    met = ["`%s`" % source for source, (_, short, _) in measured if not short]
+    medians = [m for _, (_, _, m) in measured if m is not None]
+    spread = "" if not medians else "; their medians range from %.2f to %.2f min" % (min(medians), max(medians))
+    return "Over the %d timed sets, the goal is met in %d%s%s." % (
+        len(measured), len(met), " (%s)" % ", ".join(met) if met else "", spread)
+
+
 def launch_timing_lines(timings, source):
     """The timed default launches in a few lines: per seed its time from
     roslaunch to the first evaluation at the threshold (in minutes to two
@@ -497,25 +546,19 @@ def launch_timing_lines(timings, source):
                                         "{:,}".format(int(t["step_budget"])), launch_min)))
     n_reached = sum(m is not None for m in minutes)
     median = st.median_reach(minutes)
+    dates = sorted(timings[s]["date"] for s in seeds if timings[s].get("date"))
+    when = "" if not dates else ", on %s" % dates[0] if len(dates) == 1 else ", from %s to %s" % (dates[0], dates[-1])
     lines = ["The default launch, timed (`./opac time-launch`: `roslaunch opac train_walker.launch seed:=S`, one at "
-             "a time, alone on %s; code %s; folders under `%s`): %d of %d seeds reach %s by step %s; median time "
+             "a time, alone on %s%s; code %s; folders under `%s`): %d of %d seeds reach %s by step %s; median time "
              "from roslaunch to the first evaluation at %s: %s. Per seed: %s." % (
-                 first.get("machine", "this machine"), first.get("code_version", "?"), source, n_reached, len(seeds),
+                 first.get("machine", "this machine"), when, first.get("code_version", "?"), source, n_reached,
+                 len(seeds),
                  first.get("threshold", "?"), "{:,}".format(int(first.get("step_budget", THRESHOLD_STEP))),
                  first.get("threshold", "?"), "—" if median is None else "%.2f min" % median, "; ".join(per_seed))]
-    missing = [s for s in STUDY_SEEDS if s not in timings]
-    goal = "at least %d of the %d seeds %s at 3000, at a median of at most %.0f minutes" % (
-        GOAL_REACHING, len(STUDY_SEEDS), ", ".join(str(s) for s in STUDY_SEEDS), GOAL_MINUTES)
+    missing, short, _ = launch_goal(timings)
     if missing:
         lines.append("The goal (%s) is not measured yet: seeds %s were not timed." % (
-            goal, ", ".join(str(s) for s in missing)))
+            GOAL_TEXT, ", ".join(str(s) for s in missing)))
     else:
-        reached_all = sum(timings[s].get("reached") == "true" for s in STUDY_SEEDS)
-        median5 = st.median_reach([minutes[seeds.index(s)] for s in STUDY_SEEDS])
-        short = [why for why, bad in (("%d of %d reach it" % (reached_all, len(STUDY_SEEDS)),
-                                       reached_all < GOAL_REACHING),
-                                      ("the median is %s" % ("not a time" if median5 is None else
-                                                             "%.2f min" % median5),
-                                       median5 is None or median5 > GOAL_MINUTES)) if bad]
-        lines.append("The goal (%s): %s." % (goal, "met" if not short else "not met: " + " and ".join(short)))
+        lines.append("The goal (%s): %s." % (GOAL_TEXT, "met" if not short else "not met: " + " and ".join(short)))
     return lines

@@ -7,6 +7,8 @@ usage: time_default_launch.py [--seeds S ...] [--threshold R] [--steps N]
 
 For each seed in turn (one launch at a time, nothing else of ours running):
 start the launch with seed:=S and log_dir:=<out>/walker2d/opac_mean/seed<S>
+(<out>: results/default_launch/<today's date>, a timed set; another set of
+the same day needs an --out of its own)
 on a ROS master of its own, watch the eval.csv the agent writes there, and
 stop the launch (SIGINT, as Ctrl-C) at the first evaluation whose mean
 return reaches the threshold (default 3000) or once an evaluation at
@@ -26,8 +28,8 @@ removed); a seed folder without one holds an interrupted attempt, which is
 moved to seed<S>.old before the seed starts afresh. The launch runs with the
 package's defaults: nothing is set but the seed and the log folder.
 `./opac time-launch` runs this inside the workspace with OPENBLAS_CORETYPE
-and OPENBLAS_L2_SIZE unset, as the benchmarks do. `./opac plot` reports the
-timings (plot_results.py --launch-timings). Exits 1 when a launch ended
+and OPENBLAS_L2_SIZE unset, as the benchmarks do. `./opac plot` reports every
+timed set under results/default_launch (plot_results.py --launch-timings). Exits 1 when a launch ended
 before the threshold or the step budget, 2 for bad arguments.
 """
 import argparse
@@ -43,7 +45,7 @@ import sys
 import time
 
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_OUT = os.path.join(REPO_ROOT, "results", "default_launch")
+DEFAULT_ROOT = os.path.join(REPO_ROOT, "results", "default_launch")
 DEFAULT_SEEDS = [0, 200, 872, 2359, 6574]
 TASK, PRESET = "walker2d", "opac_mean"
 TIMING_FILE = "launch_timing.yaml"
@@ -187,7 +189,8 @@ def parse_args(argv):
     p.add_argument("--seeds", type=int, nargs="+", default=DEFAULT_SEEDS, help="seeds, timed one after another")
     p.add_argument("--threshold", type=float, default=3000.0, help="the return that counts as walking (3000)")
     p.add_argument("--steps", type=int, default=300000, help="stop a seed that has not reached it by this step")
-    p.add_argument("--out", default=os.path.relpath(DEFAULT_OUT), help="folder of the timed runs")
+    p.add_argument("--out", default=os.path.relpath(os.path.join(DEFAULT_ROOT, datetime.date.today().isoformat())),
+                   help="folder of the timed set (default: results/default_launch/<today's date>)")
     p.add_argument("--launch-command", nargs="+", default=["roslaunch"],
                    help="the launcher (roslaunch; given -p PORT, the package, the launch file and its args)")
     args = p.parse_args(argv)

@@ -867,7 +867,7 @@ class PrecisionRuleTest(StudyTest):
         self.assertNotIn("net)", text)
 
 
-def write_launch_timing(root, seed, minutes, step=250000, budget=300000):
+def write_launch_timing(root, seed, minutes, step=250000, budget=300000, date=None):
     """A launch_timing.yaml as time_default_launch.py writes it; minutes
     None: the seed did not reach 3000 (stopped at the budget after 20 min)."""
     d = os.path.join(root, "walker2d", "opac_mean", "seed%d" % seed)
@@ -878,6 +878,8 @@ def write_launch_timing(root, seed, minutes, step=250000, budget=300000):
                 "machine: \"Test CPU, 2 cores\"\n" % (seed, "false" if minutes is None else "true",
                                                        budget if minutes is None else step,
                                                        60.0 * (20 if minutes is None else minutes), budget))
+        if date:
+            f.write("date: %s\n" % date)
 
 
 class LaunchTimingTest(TempDirTest):
@@ -916,6 +918,45 @@ class LaunchTimingTest(TempDirTest):
         self.assertIn("2 of 2 seeds reach 3000", lines[0])
         self.assertTrue(lines[1].endswith("minutes) is not measured yet: seeds 872, 2359, 6574 were not timed."),
                         lines[1])
+
+    def test_a_set_says_when_it_was_timed(self):
+        root = os.path.join(self.tmp, "default_launch")
+        write_launch_timing(root, 0, 9.0, date="2026-12-18 11:45")
+        write_launch_timing(root, 200, 6.0, date="2026-12-18 09:58")
+        lines = pr.rs.launch_timing_lines(pr.rs.read_launch_timings(root), "default_launch")
+        self.assertIn("alone on Test CPU, 2 cores, from 2026-12-18 09:58 to 2026-12-18 11:45; code abc1234;", lines[0])
+
+    def test_each_timed_set_is_found_and_reported(self):
+        root = os.path.join(self.tmp, "default_launch")
+        self.assertEqual(pr.rs.launch_timing_sets(root), [])
+        for seed, minutes in {0: 11.0, 200: 12.0, 872: 13.0, 2359: 9.0, 6574: 8.0}.items():
+            write_launch_timing(os.path.join(root, "2026-12-18"), seed, minutes)
+        for seed, minutes in {0: 7.0, 200: 6.0, 872: 8.0, 2359: 9.0, 6574: 8.5}.items():
+            write_launch_timing(os.path.join(root, "2026-12-19"), seed, minutes)
+        os.makedirs(os.path.join(root, "notes"))  # a folder that is no set
+        self.assertEqual(pr.rs.launch_timing_sets(root),
+                         [os.path.join(root, "2026-12-18"), os.path.join(root, "2026-12-19")])
+        # A set's own folder is that one set.
+        self.assertEqual(pr.rs.launch_timing_sets(os.path.join(root, "2026-12-19")), [os.path.join(root, "2026-12-19")])
+        write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0)])
+        readme = os.path.join(self.tmp, "README.md")
+        with open(readme, "w") as f:
+            f.write("<!-- results-default:begin -->\n<!-- results-default:end -->\n")
+        rc, _, err = self.main_output(["--runs", self.runs, "--out", os.path.join(self.tmp, "out"), "--no-plots",
+                                       "--compare-ablations", "", "--compare-precision", "", "--headline-into", readme,
+                                       "--launch-timings", root])
+        self.assertEqual(rc, 0, err)
+        with open(readme) as f:
+            text = f.read()
+        first = text.index("folders under `default_launch/2026-12-18`)")
+        second = text.index("folders under `default_launch/2026-12-19`)")
+        self.assertLess(first, second)
+        self.assertIn("at a median of at most 10 minutes): not met: the median is 11.00 min.", text[first:second])
+        self.assertIn("at a median of at most 10 minutes): met.", text[second:])
+        self.assertIn("- Over the 2 timed sets, the goal is met in 1 (`default_launch/2026-12-19`); their medians "
+                      "range from 8.00 to 11.00 min.\n", text)
+        # One set alone has no line across sets.
+        self.assertIsNone(pr.rs.launch_sets_line([("a", pr.rs.read_launch_timings(os.path.join(root, "2026-12-18")))]))
 
     def test_the_lines_go_into_the_readme(self):
         write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0)])
