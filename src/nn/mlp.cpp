@@ -179,11 +179,16 @@ void Mlp<T>::keep_fp32(const std::vector<bool>& layers, bool input_gradients) {
     throw std::invalid_argument("Mlp::keep_fp32: " + std::to_string(layers.size()) + " layer flags for " +
                                 std::to_string(num_layers()) + " layers");
   }
+  // A layer no longer kept needs its copies again (kept layers have none
+  // refreshed); the others' copies are current.
+  bool unkept = false;
+  for (int l = 0; l < num_layers(); ++l) unkept = unkept || (fp32_layer(l) && (layers.empty() || !layers[l]));
   fp32_layers_ = layers;
   fp32_input_gradients_ = input_gradients;
-  // A layer no longer kept needs its copies again.
-  low_precision_stale_ = true;
-  sync_low_precision();
+  if (unkept) {
+    low_precision_stale_ = true;
+    sync_low_precision();
+  }
 }
 
 template <typename T>
