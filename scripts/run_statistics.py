@@ -515,7 +515,8 @@ def launch_sets_line(sets):
     """One line over several timed sets [(source, timings)]: in how many
     the goal holds, and the spread of their medians; None for fewer than
     two measured sets."""
-    measured = [(source, launch_goal(t)) for source, t in sets if not launch_goal(t)[0]]
+    goals = [(source, launch_goal(t)) for source, t in sets]
+    measured = [(source, goal) for source, goal in goals if not goal[0]]
     if len(measured) < 2:
         return None
     met = ["`%s`" % source for source, (_, short, _) in measured if not short]

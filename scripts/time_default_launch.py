@@ -29,8 +29,9 @@ moved to seed<S>.old before the seed starts afresh. The launch runs with the
 package's defaults: nothing is set but the seed and the log folder.
 `./opac time-launch` runs this inside the workspace with OPENBLAS_CORETYPE
 and OPENBLAS_L2_SIZE unset, as the benchmarks do. `./opac plot` reports every
-timed set under results/default_launch (plot_results.py --launch-timings). Exits 1 when a launch ended
-before the threshold or the step budget, 2 for bad arguments.
+timed set under results/default_launch (plot_results.py --launch-timings).
+Exits 1 when a launch ended before the threshold or the step budget, 2 for
+bad arguments.
 """
 import argparse
 import csv
