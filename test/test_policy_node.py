@@ -6,7 +6,9 @@ steps, small networks) and reads its last evaluation. Then:
   - PolicyDrivesTheRealtimeSim: opac_policy reads the realtime sim's
     joint_states and sends effort commands; an episode's return is near
     the lockstep evaluation (capped at the sim's 300-step episodes) and far
-    above the return under zero commands.
+    above the return under zero commands. An episode whose steps stalled
+    past the policy's stale bound (another test had the CPU) is run again,
+    up to five times; the last is judged either way.
   - Nodelet: opac/PolicyNodelet in a manager of the test's drives from a
     joint state and reports on /diagnostics as the node does.
   - ModelFromRobotDescription: a sim whose spec's model is
@@ -43,6 +45,8 @@ from opac.srv import GetTaskInfo, Reset
 PERIOD = 0.04       # InvertedPendulum's control period (frame skip 2 x 0.02 s)
 EPISODE_LIMIT = 300  # policy_node.test's
 TIMEOUT = 60.0
+STALE_PERIODS = 3    # opac_policy's default: older joint states get the safe command
+DISTURBED_TRIES = 5  # realtime episodes the machine may disturb before one is judged anyway
 
 
 
@@ -121,7 +125,9 @@ class PolicyNodeTest(unittest.TestCase):
         return p
 
     def episode_return(self, seed):
-        """Resets the realtime sim and sums the rewards of that episode."""
+        """Resets the realtime sim and sums the rewards of that episode:
+        (return, steps, the longest wait in seconds between two of its steps'
+        observations here)."""
         observations = Recorder("/rt/observation", Observation)
         rospy.wait_for_service("/rt/reset", timeout=TIMEOUT)
         start = rospy.ServiceProxy("/rt/reset", Reset)(seed=seed)
@@ -132,22 +138,26 @@ class PolicyNodeTest(unittest.TestCase):
             return any(m.episode == episode and (m.terminal or m.truncated) for _, m in observations.since(0))
 
         self.assertTrue(wait_until(ended, timeout=EPISODE_LIMIT * PERIOD * 3 + 10), "the episode did not end")
-        steps = {m.step: m.reward for _, m in observations.since(0) if m.episode == episode and m.step > 0}
+        mine = [(t, m) for t, m in observations.since(0) if m.episode == episode and m.step > 0]
         observations.sub.unregister()
-        return sum(steps.values()), len(steps)
+        steps = {m.step: m.reward for _, m in mine}
+        times = sorted(t for t, _ in mine)
+        longest = max((b - a for a, b in zip(times, times[1:])), default=0.0)
+        return sum(steps.values()), len(steps), longest
 
     def test_policy_drives_the_realtime_sim_near_its_lockstep_return(self):
         policy = self.start_policy("policy_rt", "joint_states:=/rt/joint_states", "command:=/rt/effort_command")
         self.assertTrue(wait_until(lambda: policy_status(self.diagnostics, "/policy_rt")[1] is not None),
                         "no diagnostics from opac_policy")
         expected = min(float(EPISODE_LIMIT), self.lockstep_mean)
-        # Real time on a machine that runs other tests at once: when the
-        # first episode falls short (its control loop at the scheduler's
-        # mercy), a second one from the same start; a policy that does not
-        # drive the sim falls short in both.
-        for _ in range(2):
-            driven, steps = self.episode_return(seed=5)
-            if driven >= 0.8 * expected:
+        # Real time on a machine that runs other tests at once: an episode
+        # whose stream of steps stalled for longer than the policy's stale
+        # bound (the sim, the policy or this test kept from the CPU) measured
+        # the machine, not the policy, and is run again from the same start,
+        # up to DISTURBED_TRIES times. The last episode is judged either way.
+        for _ in range(DISTURBED_TRIES):
+            driven, steps, longest = self.episode_return(seed=5)
+            if longest <= STALE_PERIODS * PERIOD:
                 break
         status = policy_status(self.diagnostics, "/policy_rt")[1]
         self.assertEqual(status.level, DiagnosticStatus.OK, status.message)
@@ -157,7 +167,7 @@ class PolicyNodeTest(unittest.TestCase):
         zero = rospy.Publisher("/rt/effort_command", Float64MultiArray, queue_size=1, latch=True)
         self.assertTrue(wait_until(lambda: zero.get_num_connections() > 0))
         zero.publish(Float64MultiArray(data=[0.0]))
-        unforced, _ = self.episode_return(seed=5)
+        unforced = self.episode_return(seed=5)[0]
         print("lockstep evaluation %.1f, realtime with opac_policy %.1f over %d steps, zero commands %.1f"
               % (self.lockstep_mean, driven, steps, unforced))
         self.assertGreaterEqual(driven, 0.8 * expected)
