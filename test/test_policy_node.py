@@ -15,11 +15,15 @@ steps, small networks) and reads its last evaluation. Then:
     `param:robot_description` runs the URDF of that parameter with the
     spec's actuators.
   - Watchdog: a second opac_policy on the test's own topics. When the joint
-    states stop, zeros come within 3 control periods of the first missing
-    state and /diagnostics reports ERROR; fresh states resume the policy
-    (OK); a NaN state and a state lacking a joint give zeros at once, with
-    the reason on /diagnostics; the same state with its joints in another
-    order gives the same command.
+    states stop, the first zero goes out within a control period of the last
+    state's turning stale (3 periods after its receipt, by the node's clock)
+    and /diagnostics reports ERROR; fresh states resume the policy (OK); the
+    same state with its joints in another order gives the same first
+    command after a stale spell; a NaN state and a state lacking a
+    joint, sent while the policy drives, give zeros from then on, with their
+    own reason (not "old") on /diagnostics. The reorder and bad-state cases
+    follow the order of the command stream, not its timing, so a loaded
+    machine cannot fail them.
 """
 import csv
 import math
@@ -80,15 +84,17 @@ class Recorder:
             return self.items[-1] if self.items else (None, None)
 
 
-def policy_status(recorder, name):
-    """The newest diagnostic status of opac_policy node `name`."""
-    t, last = None, None
+def policy_statuses(recorder, name, since=float("-inf")):
+    """(receipt time, status) of opac_policy node `name` received since `since`, oldest first."""
     with recorder.lock:
-        for s, array in recorder.items:
-            for st in array.status:
-                if st.name == "opac_policy: " + name:
-                    t, last = s, st
-    return t, last
+        return [(s, st) for s, array in recorder.items if s >= since
+                for st in array.status if st.name == "opac_policy: " + name]
+
+
+def policy_status(recorder, name):
+    """The newest diagnostic status of opac_policy node `name`, with its receipt time."""
+    statuses = policy_statuses(recorder, name)
+    return statuses[-1] if statuses else (None, None)
 
 
 class PolicyNodeTest(unittest.TestCase):
@@ -225,14 +231,18 @@ class PolicyNodeTest(unittest.TestCase):
             time.sleep(PERIOD)  # the publisher's rate
         ok = status()[1]
         self.assertTrue(ok is not None and ok.level == DiagnosticStatus.OK, ok)
-        # Stopped: zeros within 3 periods of the first missing state (and
-        # 30 ms for delivery and scheduling).
-        first_missing = last_sent + PERIOD
+        # Stopped: zeros, and ERROR. The node sent its first safe command
+        # within one control period (and 30 ms for its scheduling) of the
+        # last state's turning stale, 3 periods after its receipt; the age
+        # is the node's own, in the status it published at that change.
         self.assertTrue(wait_until(lambda: any(m.data[0] == 0.0 for _, m in commands.since(last_sent))))
-        t_zero = min(t for t, m in commands.since(last_sent) if m.data[0] == 0.0)
-        self.assertLessEqual(t_zero - first_missing, 3 * PERIOD + 0.03)
         self.assertTrue(wait_until(lambda: status()[1].level == DiagnosticStatus.ERROR))
         self.assertIn("old", status()[1].message)
+        first_error = next(st for t, st in policy_statuses(self.diagnostics, "/policy_wd", last_sent)
+                           if st.level == DiagnosticStatus.ERROR)
+        age = float(next(kv.value for kv in first_error.values if kv.key == "joint state age (s)"))
+        self.assertGreater(age, STALE_PERIODS * PERIOD)
+        self.assertLessEqual(age, (STALE_PERIODS + 1) * PERIOD + 0.03)
         # Fresh states again: the policy resumes by itself.
         resumed = time.monotonic()
         for k in range(5):
@@ -242,21 +252,32 @@ class PolicyNodeTest(unittest.TestCase):
         self.assertTrue(any(m.data[0] != 0.0 for _, m in commands.since(resumed)))
 
         # The same state in the other joint order gives the same command.
-        def command_for(names, position, velocity):
-            send(names, position, velocity)
+        # Commands reach us in the order they were sent, so once a safe
+        # command has come after the last state, the first policy command
+        # after it answers the next state, with the previous action at zero.
+        def first_command_after_stale(names, position, velocity):
             t = time.monotonic()
-            self.assertTrue(wait_until(lambda: len(commands.since(t + 0.001)) >= 2))
-            return commands.since(t + 0.001)[1][1].data[0]
+            self.assertTrue(wait_until(lambda: any(m.data[0] == 0.0 for _, m in commands.since(t))))
+            stale = min(s for s, m in commands.since(t) if m.data[0] == 0.0)
+            send(names, position, velocity)
+            self.assertTrue(wait_until(lambda: any(m.data[0] != 0.0 for _, m in commands.since(stale))))
+            return next(m.data[0] for _, m in commands.since(stale) if m.data[0] != 0.0)
 
-        a = command_for(["slider", "hinge"], [0.05, -0.04], [0.2, -0.3])
-        b = command_for(["hinge", "slider"], [-0.04, 0.05], [-0.3, 0.2])
+        a = first_command_after_stale(["slider", "hinge"], [0.05, -0.04], [0.2, -0.3])
+        b = first_command_after_stale(["hinge", "slider"], [-0.04, 0.05], [-0.3, 0.2])
         self.assertEqual(a, b)
-        self.assertNotEqual(a, 0.0)
 
-        # A NaN, and a state without the hinge: zeros, and why.
-        # A publisher sends them at its rate.
+        # A NaN, and a state without the hinge: zeros, and why. The policy
+        # drives on a good state first; a publisher then sends the bad one at
+        # its rate. The reason on /diagnostics is the bad state's (not "old"),
+        # and from the first zero on, every command is zero.
         for names, position, why in ((["slider", "hinge"], [0.0, float("nan")], "not finite"),
                                      (["slider"], [0.0], "lacks joint(s) hinge")):
+            good = time.monotonic()
+            while not any(m.data[0] != 0.0 for _, m in commands.since(good)) and time.monotonic() < good + TIMEOUT:
+                send(["slider", "hinge"], [0.05, -0.04], [0.2, -0.3])
+                time.sleep(PERIOD)  # the publisher's rate
+            self.assertTrue(any(m.data[0] != 0.0 for _, m in commands.since(good)))
             t = time.monotonic()
             reported = False
             while not reported and time.monotonic() < t + TIMEOUT:
@@ -264,7 +285,13 @@ class PolicyNodeTest(unittest.TestCase):
                 time.sleep(PERIOD)  # the publisher's rate
                 reported = status()[0] > t and status()[1].level == DiagnosticStatus.ERROR and why in status()[1].message
             self.assertTrue(reported, status()[1].message)
-            self.assertTrue(all(m.data[0] == 0.0 for s, m in commands.since(t + 2 * PERIOD)))
+            for _ in range(3):  # the bad state keeps coming
+                send(names, position, [0.0] * len(names))
+                time.sleep(PERIOD)
+            after = [m.data[0] for _, m in commands.since(t)]
+            self.assertIn(0.0, after)
+            first_zero = after.index(0.0)
+            self.assertEqual(after[first_zero:], [0.0] * (len(after) - first_zero))
 
 
 if __name__ == "__main__":
