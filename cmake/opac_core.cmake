@@ -45,6 +45,7 @@ set(OPAC_CORE_SOURCES
   src/util/blas_threads.cpp
   src/util/state_watchdog.cpp
   src/util/fork_join.cpp
+  src/sim/environment.cpp
   src/sim/task_spec.cpp
   src/sim/spec_yaml.cpp
   src/sim/spec_model.cpp

@@ -58,16 +58,8 @@ const std::vector<double>& ReferenceTask::reset(uint64_t seed) {
 }
 
 StepResult ReferenceTask::step(const std::vector<double>& action) {
-  if (action.size() != static_cast<size_t>(info_.act_dim)) {
-    throw std::invalid_argument("task " + info_.name + ": action has " + std::to_string(action.size()) +
-                                " values, the task takes " + std::to_string(info_.act_dim));
-  }
-  for (size_t i = 0; i < action.size(); ++i) {
-    if (!std::isfinite(action[i])) {
-      throw std::invalid_argument("task " + info_.name + ": action[" + std::to_string(i) + "] is " +
-                                  (std::isnan(action[i]) ? "NaN" : "infinite"));
-    }
-  }
+  const std::string problem = action_problem(info_, action);
+  if (!problem.empty()) throw std::invalid_argument("task " + info_.name + ": " + problem);
   if (!started_) throw std::logic_error("task " + info_.name + ": step before reset");
   if (over_) throw std::logic_error("task " + info_.name + ": the episode is over; call reset first");
 

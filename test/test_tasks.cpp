@@ -968,7 +968,7 @@ TEST_P(PerTask, BadActionsAreRejectedWithoutStepping) {
   expect_rejected(*task_, {}, {"0", std::to_string(n)}, "empty");
   std::vector<double> a(n, 0.3);
   a[n - 1] = nan;
-  expect_rejected(*task_, a, {"nan", "[" + std::to_string(n - 1) + "]"}, "NaN");
+  expect_rejected(*task_, a, {"nan", "[" + std::to_string(n - 1) + "]", task_->info().actuator_names[n - 1]}, "NaN");
   a[n - 1] = inf;
   expect_rejected(*task_, a, {"inf", "[" + std::to_string(n - 1) + "]"}, "+Inf");
   a[n - 1] = 0.3;

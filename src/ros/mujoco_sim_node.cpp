@@ -356,25 +356,15 @@ void MujocoSimNode::on_command(const std_msgs::Float64MultiArray::ConstPtr& msg)
 void MujocoSimNode::handle_command(const std::vector<double>& a) {
   std::lock_guard<std::mutex> lock(mutex_);
   const EnvironmentInfo& info = task_->info();
-  if (a.size() != static_cast<size_t>(info.act_dim)) {
-    ROS_ERROR_THROTTLE(1.0,
-                       "mujoco_sim: refused command: it has %zu values, task %s takes %d (one per actuator, in [-1, 1]); "
-                       "%u refused so far",
-                       a.size(), info.name.c_str(), info.act_dim, obs_msg_.rejected_commands + 1);
+  const std::string problem = action_problem(info, a);
+  if (!problem.empty()) {
+    ROS_ERROR_THROTTLE(1.0, "mujoco_sim: refused command: %s; %u refused so far", problem.c_str(),
+                       obs_msg_.rejected_commands + 1);
     reject();
     return;
   }
   bool outside = false;
-  for (size_t i = 0; i < a.size(); ++i) {
-    if (!std::isfinite(a[i])) {
-      ROS_ERROR_THROTTLE(1.0, "mujoco_sim: refused command: value [%zu] (actuator %s) is %s; %u refused so far", i,
-                         info.actuator_names[i].c_str(), std::isnan(a[i]) ? "NaN" : "infinite",
-                         obs_msg_.rejected_commands + 1);
-      reject();
-      return;
-    }
-    outside = outside || a[i] < -1.0 || a[i] > 1.0;
-  }
+  for (double v : a) outside = outside || v < -1.0 || v > 1.0;
   if (outside) ROS_WARN_THROTTLE(10.0, "mujoco_sim: command values outside [-1, 1] are clipped");
 
   if (config_.mode == SimMode::kRealtime) {

@@ -249,13 +249,8 @@ const std::vector<double>& RosEnvironment::reset(uint64_t seed) {
 }
 
 StepResult RosEnvironment::step(const std::vector<double>& action) {
-  if (action.size() != static_cast<size_t>(info_.act_dim)) {
-    throw std::invalid_argument("action has " + std::to_string(action.size()) + " values, the task takes " +
-                                std::to_string(info_.act_dim));
-  }
-  for (double a : action) {
-    if (!std::isfinite(a)) throw std::invalid_argument("action holds NaN or Inf");
-  }
+  const std::string problem = action_problem(info_, action);
+  if (!problem.empty()) throw std::invalid_argument(problem);
   if (!started_) throw std::logic_error("step before reset");
   if (over_) throw std::logic_error("the episode is over; call reset first");
   if (sim_gone_ || !connected()) lost("its node is gone");

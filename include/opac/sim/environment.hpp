@@ -43,6 +43,11 @@ class EnvironmentInterrupted : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// What is wrong with `action` for the environment `info` describes: its
+// length, or its first NaN or infinite value (named by index and actuator);
+// "" when it can be stepped. Values outside [-1, 1] are fine (clipped).
+std::string action_problem(const EnvironmentInfo& info, const std::vector<double>& action);
+
 class Environment {
  public:
   virtual ~Environment() = default;
