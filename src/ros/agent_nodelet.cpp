@@ -23,7 +23,6 @@
 
 #include "opac/ros/agent_node.hpp"
 #include "opac/ros/nodelet_threads.hpp"
-#include "opac/util/line_buffered_stdio.hpp"
 
 namespace opac {
 

@@ -12,43 +12,15 @@
 //
 // A bad parameter or a model that cannot be loaded fails the load: the
 // manager logs it and `nodelet load` exits non-zero, as mujoco_sim does.
-#include <nodelet/nodelet.h>
 #include <pluginlib/class_list_macros.hpp>
-
-#include <exception>
-#include <memory>
 
 #include "opac/ros/mujoco_sim_node.hpp"
 #include "opac/ros/nodelet_threads.hpp"
-#include "opac/util/line_buffered_stdio.hpp"
 
 namespace opac {
 
-class MujocoSimNodelet : public nodelet::Nodelet {
- public:
-  ~MujocoSimNodelet() override {
-    threads_.stop();  // first: no callback runs on a node half destroyed
-    node_.reset();
-  }
-
- private:
-  void onInit() override {
-    // The manager is nodelet's own executable, which leaves stdout
-    // block-buffered on a pipe: our log lines would wait there until exit.
-    line_buffer_stdio();
-    try {
-      node_ = std::make_unique<MujocoSimNode>(threads_.on_queue(getNodeHandle()),
-                                              threads_.on_queue(getPrivateNodeHandle()));
-    } catch (const std::exception& e) {
-      NODELET_FATAL("mujoco_sim: %s", e.what());
-      throw;
-    }
-    threads_.start(1);
-  }
-
-  NodeletThreads threads_;
-  std::unique_ptr<MujocoSimNode> node_;
-};
+constexpr char kMujocoSimName[] = "mujoco_sim";
+class MujocoSimNodelet : public NodeOnOwnThread<MujocoSimNode, kMujocoSimName> {};
 
 }  // namespace opac
 
