@@ -32,17 +32,6 @@ const std::vector<std::string> kTopLevelKeys = {
     "name",   "description", "model",       "urdf",        "frame_skip", "control_period", "episode_limit",
     "base",   "expect",      "reset_noise", "targets",     "observation", "reward",        "termination"};
 
-spec::Node parse(const TaskSpec& s) {
-  YAML::Node root;
-  try {
-    root = YAML::Load(s.text);
-  } catch (const YAML::Exception& e) {
-    throw TaskSpecError((s.file.empty() ? std::string("<task spec>") : s.file) + ":" + std::to_string(e.mark.line + 1) +
-                        ": not YAML: " + e.msg);
-  }
-  return spec::Node{root, &s.file};
-}
-
 int frame_skip_of(const spec::Node& root, const mjModel* m) {
   if (root.has("frame_skip") && root.has("control_period")) spec::fail(root, "give frame_skip or control_period, not both");
   if (root.has("control_period")) {
@@ -78,7 +67,7 @@ void check_expectations(const spec::Node& root, const mjModel* m, int obs_dim, c
 }  // namespace
 
 MujocoTask::MujocoTask(const TaskSpec& spec, const TaskOptions& options) : spec_(spec), terms_(std::make_unique<Terms>()) {
-  const spec::Node root = parse(spec_);
+  const spec::Node root = spec::load(spec_.text, spec_.file);
   if (!root.is_map()) spec::fail(root, "a task spec is a YAML map");
   spec::check_keys(root, kTopLevelKeys, "the task spec");
   const spec::ModelReference ref = spec::resolve_model(root, spec_.file, options.model_path);

@@ -5,6 +5,15 @@
 namespace opac {
 namespace spec {
 
+Node load(const std::string& text, const std::string& file) {
+  try {
+    return Node{YAML::Load(text), &file};
+  } catch (const YAML::Exception& e) {
+    throw TaskSpecError((file.empty() ? std::string("<task spec>") : file) + ":" + std::to_string(e.mark.line + 1) +
+                        ": not YAML: " + e.msg);
+  }
+}
+
 void fail(const Node& at, const std::string& message) {
   std::string where = at.file != nullptr && !at.file->empty() ? *at.file : std::string("<task spec>");
   if (at.line() > 0) where += ":" + std::to_string(at.line());

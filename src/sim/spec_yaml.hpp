@@ -27,6 +27,11 @@ struct Node {
   bool is_scalar() const { return yaml.IsScalar(); }
 };
 
+// The root of a spec's YAML; `file` (kept by reference: it must outlive the
+// node) names it in messages. Throws TaskSpecError "<file>:<line>: not YAML:
+// ..." when the text is not YAML.
+Node load(const std::string& text, const std::string& file);
+
 // Throws TaskSpecError "<file>:<line>: <message>".
 [[noreturn]] void fail(const Node& at, const std::string& message);
 

@@ -1,6 +1,6 @@
 #include "opac/sim/task_spec.hpp"
 
-#include <yaml-cpp/yaml.h>
+#include "spec_yaml.hpp"
 
 #include <cctype>
 #include <cstdio>
@@ -26,12 +26,7 @@ TaskSpec task_spec_from_text(const std::string& text, const std::string& file) {
   s.text = text;
   s.hash = fnv1a64_hex(text);
   const std::string where = file.empty() ? std::string("<task spec>") : file;
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw TaskSpecError(where + ":" + std::to_string(e.mark.line + 1) + ": not YAML: " + e.msg);
-  }
+  const YAML::Node root = spec::load(text, file).yaml;
   if (!root.IsMap()) throw TaskSpecError(where + ": a task spec is a YAML map");
   const YAML::Node name = root["name"];
   if (!name.IsDefined() || !name.IsScalar() || name.as<std::string>().empty()) {
@@ -47,7 +42,7 @@ TaskSpec task_spec_from_text(const std::string& text, const std::string& file) {
 }
 
 std::string model_parameter(const TaskSpec& spec) {
-  const YAML::Node model = YAML::Load(spec.text)["model"];
+  const YAML::Node model = spec::load(spec.text, spec.file).yaml["model"];
   if (!model.IsDefined() || !model.IsScalar()) return "";
   const std::string m = model.as<std::string>();
   return m.rfind("param:", 0) == 0 ? m.substr(6) : "";
