@@ -107,6 +107,7 @@ add_executable(opac_bf16_rounding src/tools/bf16_rounding.cpp)
 target_link_libraries(opac_bf16_rounding opac_core)
 add_executable(opac_compare_models src/tools/compare_models.cpp)
 target_link_libraries(opac_compare_models mujoco::mujoco)
+target_include_directories(opac_compare_models PRIVATE include)
 
 # ---------------------------------------------------------------------------
 # Benchmarks (not tests): ./opac bench ...

@@ -29,6 +29,7 @@
 #include <string>
 #include <vector>
 
+#include "opac/sim/mujoco_ptr.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac_test {
@@ -62,14 +63,8 @@ constexpr double kMassRelativeTolerance = 1e-9;
 constexpr int kRolloutControlSteps = 200;
 constexpr uint64_t kRolloutSeed = 20240601;
 
-struct ModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
-using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
-using DataPtr = std::unique_ptr<mjData, DataDeleter>;
+using ModelPtr = opac::MjModelPtr;
+using DataPtr = opac::MjDataPtr;
 
 inline std::string model_path(const ModelRow& row) { return std::string(OPAC_MODEL_DIR) + "/" + row.file; }
 

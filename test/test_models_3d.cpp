@@ -22,20 +22,16 @@
 #include <string>
 #include <vector>
 
+#include "opac/sim/mujoco_ptr.hpp"
+
 #ifndef OPAC_MODEL_DIR
 #error "OPAC_MODEL_DIR must be defined (absolute path of the models folder)"
 #endif
 
 namespace {
 
-struct ModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
-using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
-using DataPtr = std::unique_ptr<mjData, DataDeleter>;
+using ModelPtr = opac::MjModelPtr;
+using DataPtr = opac::MjDataPtr;
 
 ModelPtr loadModel(const std::string& file, std::string* error) {
   const std::string path = std::string(OPAC_MODEL_DIR) + "/" + file;

@@ -36,6 +36,8 @@
 #include <string>
 #include <vector>
 
+#include "opac/sim/mujoco_ptr.hpp"
+
 namespace {
 
 constexpr double kRelativeTolerance = 1e-6;
@@ -129,14 +131,8 @@ std::optional<Options> parse_options(int argc, char** argv) {
 // Loading
 // ---------------------------------------------------------------------------
 
-struct ModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
-using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
-using DataPtr = std::unique_ptr<mjData, DataDeleter>;
+using ModelPtr = opac::MjModelPtr;
+using DataPtr = opac::MjDataPtr;
 
 // A model with its data in the initial state (mj_resetData + mj_forward), so
 // that world-frame figures at qpos0 are at hand.

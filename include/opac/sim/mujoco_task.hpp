@@ -18,17 +18,11 @@
 #include <vector>
 
 #include "opac/sim/environment.hpp"
+#include "opac/sim/mujoco_ptr.hpp"
 #include "opac/sim/task_spec.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac {
-
-struct MjModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct MjDataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
 
 // Loads an MJCF file; throws std::runtime_error with MuJoCo's message.
 std::unique_ptr<mjModel, MjModelDeleter> load_mujoco_model(const std::string& path);
