@@ -358,8 +358,8 @@ void MujocoSimNode::handle_command(const std::vector<double>& a) {
   const EnvironmentInfo& info = task_->info();
   const std::string problem = action_problem(info, a);
   if (!problem.empty()) {
-    ROS_ERROR_THROTTLE(1.0, "mujoco_sim: refused command: %s; %u refused so far", problem.c_str(),
-                       obs_msg_.rejected_commands + 1);
+    ROS_ERROR_THROTTLE(1.0, "mujoco_sim: refused command for task %s: %s; %u refused so far", info.name.c_str(),
+                       problem.c_str(), obs_msg_.rejected_commands + 1);
     reject();
     return;
   }

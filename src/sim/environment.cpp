@@ -7,7 +7,7 @@ namespace opac {
 
 std::string action_problem(const EnvironmentInfo& info, const std::vector<double>& action) {
   if (action.size() != static_cast<size_t>(info.act_dim)) {
-    return "the action has " + std::to_string(action.size()) + " values, task " + info.name + " takes " +
+    return "the action has " + std::to_string(action.size()) + " values, the task takes " +
            std::to_string(info.act_dim) + " (one per actuator, in [-1, 1])";
   }
   for (size_t i = 0; i < action.size(); ++i) {
