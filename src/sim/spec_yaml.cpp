@@ -5,17 +5,18 @@
 namespace opac {
 namespace spec {
 
+std::string file_label(const std::string& file) { return file.empty() ? std::string("<task spec>") : file; }
+
 Node load(const std::string& text, const std::string& file) {
   try {
     return Node{YAML::Load(text), &file};
   } catch (const YAML::Exception& e) {
-    throw TaskSpecError((file.empty() ? std::string("<task spec>") : file) + ":" + std::to_string(e.mark.line + 1) +
-                        ": not YAML: " + e.msg);
+    throw TaskSpecError(file_label(file) + ":" + std::to_string(e.mark.line + 1) + ": not YAML: " + e.msg);
   }
 }
 
 void fail(const Node& at, const std::string& message) {
-  std::string where = at.file != nullptr && !at.file->empty() ? *at.file : std::string("<task spec>");
+  std::string where = file_label(at.file != nullptr ? *at.file : std::string());
   if (at.line() > 0) where += ":" + std::to_string(at.line());
   throw TaskSpecError(where + ": " + message);
 }

@@ -27,6 +27,10 @@ struct Node {
   bool is_scalar() const { return yaml.IsScalar(); }
 };
 
+// What messages call a spec's file: `file`, or "<task spec>" for a spec
+// given as text.
+std::string file_label(const std::string& file);
+
 // The root of a spec's YAML; `file` (kept by reference: it must outlive the
 // node) names it in messages. Throws TaskSpecError "<file>:<line>: not YAML:
 // ..." when the text is not YAML.

@@ -25,7 +25,7 @@ TaskSpec task_spec_from_text(const std::string& text, const std::string& file) {
   s.file = file;
   s.text = text;
   s.hash = fnv1a64_hex(text);
-  const std::string where = file.empty() ? std::string("<task spec>") : file;
+  const std::string where = spec::file_label(file);
   const YAML::Node root = spec::load(text, file).yaml;
   if (!root.IsMap()) throw TaskSpecError(where + ": a task spec is a YAML map");
   const YAML::Node name = root["name"];
