@@ -66,8 +66,8 @@ class ReferenceTask : public Environment {
   // MuJoCo's count of bad-position, bad-velocity and bad-acceleration resets.
   int divergence_warnings() const;
 
-  std::unique_ptr<mjModel, MjModelDeleter> model_;
-  std::unique_ptr<mjData, MjDataDeleter> data_;
+  MjModelPtr model_;
+  MjDataPtr data_;
   EnvironmentInfo info_;
   int frame_skip_;
   std::vector<double> obs_;

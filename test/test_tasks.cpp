@@ -334,7 +334,7 @@ TEST_P(PerTask, SetStateRecomputesTheObservation) {
   for (int k = 0; k < 200; ++k) {
     if (task_->step(random_action(gen, fig().act_dim)).done()) task_->reset(k);
     const std::vector<double> q = qpos_of(*task_), v = qvel_of(*task_);
-    std::unique_ptr<mjData, MjDataDeleter> fresh(mj_makeData(m));
+    MjDataPtr fresh(mj_makeData(m));
     mju_copy(fresh->qpos, q.data(), m->nq);
     mju_copy(fresh->qvel, v.data(), m->nv);
     mju_copy(fresh->ctrl, task_->data()->ctrl, m->nu);

@@ -10,11 +10,11 @@
 
 namespace opac {
 
-std::unique_ptr<mjModel, MjModelDeleter> load_mujoco_model(const std::string& path) {
+MjModelPtr load_mujoco_model(const std::string& path) {
   char error[1000] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
   if (m == nullptr) throw std::runtime_error("cannot load MuJoCo model '" + path + "': " + error);
-  return std::unique_ptr<mjModel, MjModelDeleter>(m);
+  return MjModelPtr(m);
 }
 
 struct MujocoTask::Terms {

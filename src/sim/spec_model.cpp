@@ -49,11 +49,11 @@ class TempFile {
   std::string path_;
 };
 
-std::unique_ptr<mjModel, MjModelDeleter> load_xml(const std::string& path, const std::string& what) {
+MjModelPtr load_xml(const std::string& path, const std::string& what) {
   char error[1000] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
   if (m == nullptr) throw TaskSpecError("cannot load " + what + ": " + error);
-  return std::unique_ptr<mjModel, MjModelDeleter>(m);
+  return MjModelPtr(m);
 }
 
 std::string xml_text(tinyxml2::XMLDocument& doc) {
@@ -127,7 +127,7 @@ std::vector<UrdfActuator> urdf_actuators(const Node& urdf, const std::map<std::s
 // URDF -> MJCF: the compiler keeps every body, the spec's actuators are
 // motors on their joints, a free base gets a free joint, and a floor and a
 // light are added when asked for.
-std::unique_ptr<mjModel, MjModelDeleter> load_urdf(const Node& root, const ModelReference& ref, const std::string& text) {
+MjModelPtr load_urdf(const Node& root, const ModelReference& ref, const std::string& text) {
   const Node urdf = require(root, "urdf");
   check_keys(urdf, {"actuators", "base", "floor"}, "'urdf'");
   const std::string base = get_string(urdf, "base", "fixed");
@@ -229,7 +229,7 @@ ModelReference resolve_model(const Node& root, const std::string& spec_file, con
   return ref;
 }
 
-std::unique_ptr<mjModel, MjModelDeleter> load_model(const Node& root, const ModelReference& ref, const std::string& text) {
+MjModelPtr load_model(const Node& root, const ModelReference& ref, const std::string& text) {
   if (!ref.parameter.empty() && text.empty()) {
     fail(root["model"], "the model is the ROS parameter " + ref.parameter +
                             ", which only the ROS nodes read; give a model file instead (opac_train --model FILE)");

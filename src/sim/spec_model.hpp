@@ -26,7 +26,7 @@ ModelReference resolve_model(const Node& root, const std::string& spec_file, con
 
 // Loads the model. `text` is the model's own text where the caller read it
 // (a ROS parameter); otherwise the file is read. Throws TaskSpecError.
-std::unique_ptr<mjModel, MjModelDeleter> load_model(const Node& root, const ModelReference& ref,
+MjModelPtr load_model(const Node& root, const ModelReference& ref,
                                                     const std::string& text);
 
 }  // namespace spec

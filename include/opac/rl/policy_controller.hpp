@@ -76,7 +76,7 @@ class PolicyController {
 
   std::unique_ptr<MujocoTask> task_;
   std::unique_ptr<Policy> policy_;
-  std::unique_ptr<mjData, MjDataDeleter> data_;
+  MjDataPtr data_;
   std::vector<std::string> needed_joints_;
   std::vector<int> needed_ids_;  // joint ids of needed_joints_
   // The joint state's names last seen, and where each of needed_joints_

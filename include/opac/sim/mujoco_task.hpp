@@ -25,7 +25,7 @@
 namespace opac {
 
 // Loads an MJCF file; throws std::runtime_error with MuJoCo's message.
-std::unique_ptr<mjModel, MjModelDeleter> load_mujoco_model(const std::string& path);
+MjModelPtr load_mujoco_model(const std::string& path);
 
 // How to build a task from its spec, beyond the spec itself.
 struct TaskOptions {
@@ -87,8 +87,8 @@ class MujocoTask : public Environment {
 
   struct Terms;
   TaskSpec spec_;
-  std::unique_ptr<mjModel, MjModelDeleter> model_;
-  std::unique_ptr<mjData, MjDataDeleter> data_;
+  MjModelPtr model_;
+  MjDataPtr data_;
   std::unique_ptr<Terms> terms_;
   EnvironmentInfo info_;
   int frame_skip_ = 1;
