@@ -20,10 +20,11 @@ steps, small networks) and reads its last evaluation. Then:
     and /diagnostics reports ERROR; fresh states resume the policy (OK); the
     same state with its joints in another order gives the same first
     command after a stale spell; a NaN state and a state lacking a
-    joint, sent while the policy drives, give zeros from then on, with their
-    own reason (not "old") on /diagnostics. The reorder and bad-state cases
-    follow the order of the command stream, not its timing, so a loaded
-    machine cannot fail them.
+    joint, sent while the policy drives, give zeros at once (within a period
+    of their receipt, by the node's clock) and from then on, with their own
+    reason (not "old") on /diagnostics. The reorder and bad-state cases
+    follow the order of the command stream and the node's own clock, not
+    the delivery's timing, so a loaded machine cannot fail them.
 """
 import csv
 import math
@@ -285,6 +286,14 @@ class PolicyNodeTest(unittest.TestCase):
                 time.sleep(PERIOD)  # the publisher's rate
                 reported = status()[0] > t and status()[1].level == DiagnosticStatus.ERROR and why in status()[1].message
             self.assertTrue(reported, status()[1].message)
+            # At once: the node's first safe command for the bad state went
+            # out within a control period (and 30 ms for its scheduling) of
+            # that state's receipt, by the node's own clock (the age in the
+            # status it published at the change).
+            first_bad = next(st for _, st in policy_statuses(self.diagnostics, "/policy_wd", t)
+                             if st.level == DiagnosticStatus.ERROR and why in st.message)
+            age = float(next(kv.value for kv in first_bad.values if kv.key == "joint state age (s)"))
+            self.assertLessEqual(age, PERIOD + 0.03)
             for _ in range(3):  # the bad state keeps coming
                 send(names, position, [0.0] * len(names))
                 time.sleep(PERIOD)
