@@ -101,6 +101,10 @@ install(PROGRAMS scripts/opac_cli DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 add_executable(opac_settings_docs src/tools/opac_settings_docs.cpp)
 target_link_libraries(opac_settings_docs opac_ros)
 
+# How robust checkpoints' policies are (./opac robustness).
+add_executable(opac_robustness src/tools/opac_robustness.cpp)
+target_link_libraries(opac_robustness opac_core)
+
 # Developer tool: which of bf16's roundings bends the update, on a
 # checkpoint (docs/performance.md).
 add_executable(opac_bf16_rounding src/tools/bf16_rounding.cpp)
@@ -121,7 +125,7 @@ target_include_directories(opac_bench_ros PRIVATE ${nodelet_INCLUDE_DIRS})
 target_link_libraries(opac_bench_ros opac_ros ${nodelet_LIBRARIES})
 add_dependencies(opac_bench_ros opac_nodelets)  # the plugin it loads
 
-install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_policy opac_train opac_bench_learner opac_bench_env opac_bench_ros opac_bf16_rounding opac_compare_models opac_settings_docs
+install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_policy opac_train opac_robustness opac_bench_learner opac_bench_env opac_bench_ros opac_bf16_rounding opac_compare_models opac_settings_docs
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

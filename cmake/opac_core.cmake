@@ -38,6 +38,7 @@ set(OPAC_CORE_SOURCES
   src/rl/trainer.cpp
   src/rl/progress_line.cpp
   src/rl/value_diagnostics.cpp
+  src/rl/robustness.cpp
   src/io/durable_file.cpp
   src/io/checkpoint_generations.cpp
   src/io/checkpoint_file.cpp
@@ -50,6 +51,9 @@ set(OPAC_CORE_SOURCES
   src/sim/spec_yaml.cpp
   src/sim/spec_model.cpp
   src/sim/task_terms.cpp
+  src/sim/randomization.cpp
+  src/sim/observation_history.cpp
+  src/sim/perturbed_spec.cpp
   src/sim/mujoco_task.cpp
   src/sim/task_registry.cpp
 )
@@ -80,6 +84,7 @@ set(OPAC_CORE_TESTS
   test_value_diagnostics
   test_tasks
   test_task_specs
+  test_randomization
   test_policy_controller
   test_models
   test_models_3d

@@ -25,7 +25,7 @@
   <group ns="train">
     <rosparam ns="sim" subst_value="true">
       {task: $(arg task), mode: lockstep, seed: $(arg seed), publish_clock: $(arg use_sim_time),
-       publish_tf: true, publish_markers: true}
+       publish_tf: true, publish_markers: true, randomize: true}
     </rosparam>
     <include file="$(find opac)/launch/opac_node.launch">
       <arg name="type" value="mujoco_sim"/>

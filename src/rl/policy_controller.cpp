@@ -75,6 +75,9 @@ PolicyController::PolicyController(std::unique_ptr<MujocoTask> task, std::unique
     throw std::invalid_argument("task " + info.name + " needs what a robot cannot give from JointState and tf:" + refused);
   }
   data_.reset(mj_makeData(m));
+  history_ = task_->make_history();
+  measured_.assign(info.act_dim, 0.0);
+  has_measured_.assign(info.act_dim, false);
   previous_action_.assign(info.act_dim, 0.0);
   action_.assign(info.act_dim, 0.0);
   command_.assign(info.act_dim, 0.0);
@@ -87,7 +90,49 @@ std::string PolicyController::base_body_name() const {
 
 std::vector<std::string> PolicyController::target_names() const { return task_->target_names(); }
 
-void PolicyController::reset_previous_action() { previous_action_.assign(previous_action_.size(), 0.0); }
+void PolicyController::reset_previous_action() {
+  previous_action_.assign(previous_action_.size(), 0.0);
+  history_fresh_ = true;
+}
+
+bool PolicyController::has_position_actuators() const {
+  for (int j : task_->position_actuator_joints())
+    if (j >= 0) return true;
+  return false;
+}
+
+void PolicyController::remember_positions(const std::vector<std::string>& names, const std::vector<double>& positions) {
+  const mjModel* m = task_->model();
+  const std::vector<int>& joints = task_->position_actuator_joints();
+  for (size_t i = 0; i < names.size() && i < positions.size(); ++i) {
+    if (!std::isfinite(positions[i])) continue;
+    for (size_t a = 0; a < joints.size(); ++a) {
+      if (joints[a] < 0) continue;
+      const char* name = mj_id2name(m, mjOBJ_JOINT, joints[a]);
+      if (name != nullptr && names[i] == name) {
+        measured_[a] = positions[i];
+        has_measured_[a] = true;
+      }
+    }
+  }
+}
+
+bool PolicyController::safe_command(const std::vector<double>& motor_safe, std::vector<double>& out) const {
+  const EnvironmentInfo& info = task_->info();
+  const std::vector<int>& joints = task_->position_actuator_joints();
+  if (motor_safe.size() != static_cast<size_t>(info.act_dim)) {
+    throw std::invalid_argument("a safe command has " + std::to_string(info.act_dim) + " values, got " +
+                                std::to_string(motor_safe.size()));
+  }
+  for (size_t a = 0; a < joints.size(); ++a)
+    if (joints[a] >= 0 && !has_measured_[a]) return false;
+  out.resize(motor_safe.size());
+  for (size_t a = 0; a < joints.size(); ++a) {
+    const double u = joints[a] >= 0 ? measured_[a] : motor_safe[a];
+    out[a] = std::min(info.ctrl_high[a], std::max(info.ctrl_low[a], u));
+  }
+  return true;
+}
 
 const std::vector<size_t>& PolicyController::joint_state_indices(const std::vector<std::string>& names) {
   // A robot's driver sends the same names in the same order on every
@@ -147,6 +192,10 @@ const std::vector<double>& PolicyController::command(const RobotState& state) {
   mj_fwdPosition(m, d);
   mj_fwdVelocity(m, d);
   task_->observation_of(d, previous_action_, state.targets, obs_);
+  if (!history_.empty()) {
+    if (history_fresh_) history_.reset(obs_);
+    history_.write(obs_);
+  }
   policy_->act(obs_, action_);
   const EnvironmentInfo& info = task_->info();
   for (int i = 0; i < info.act_dim; ++i) {
@@ -155,6 +204,9 @@ const std::vector<double>& PolicyController::command(const RobotState& state) {
     const double u = info.ctrl_low[i] + (a + 1.0) * 0.5 * (info.ctrl_high[i] - info.ctrl_low[i]);
     command_[i] = std::min(info.ctrl_high[i], std::max(info.ctrl_low[i], u));
   }
+  if (!history_.empty()) history_.push(obs_, previous_action_);
+  history_fresh_ = false;
+  remember_positions(state.names, state.position);
   return command_;
 }
 

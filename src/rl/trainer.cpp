@@ -131,7 +131,11 @@ Trainer::~Trainer() = default;
 uint64_t Trainer::train_episode_seed(int64_t k) const {
   return mix(config_.seed, kTrainEpisodeTag + 2 * static_cast<uint64_t>(k));
 }
-uint64_t Trainer::eval_episode_seed(int i) const { return mix(config_.seed ^ kEvalEpisodeTag, static_cast<uint64_t>(i)); }
+uint64_t evaluation_episode_seed(uint64_t run_seed, int i) {
+  return mix(run_seed ^ kEvalEpisodeTag, static_cast<uint64_t>(i));
+}
+
+uint64_t Trainer::eval_episode_seed(int i) const { return evaluation_episode_seed(config_.seed, i); }
 uint64_t Trainer::value_episode_seed(int i) const { return mix(config_.seed ^ kValueEpisodeTag, static_cast<uint64_t>(i)); }
 
 double Trainer::wall_seconds() const {
@@ -251,7 +255,37 @@ void Trainer::periodic_evaluation(int64_t now) {
   }
   if (!result) return;
   record_evaluation(*result);
+  keep_if_best(*result);
   if (probe && !stop_.load()) record_values(measure_values_at(std::move(probe), now));
+}
+
+// The best evaluation of `evaluations` (highest mean, the earliest of
+// ties), or nullptr.
+static const EvaluationResult* best_of(const std::vector<EvaluationResult>& evaluations) {
+  const EvaluationResult* best = nullptr;
+  for (const auto& e : evaluations)
+    if (best == nullptr || e.mean > best->mean) best = &e;
+  return best;
+}
+
+void Trainer::keep_if_best(const EvaluationResult& result) {
+  {
+    std::lock_guard<std::mutex> lock(state_mutex_);
+    if (config_.output_dir.empty() || best_of(evaluations_) != &evaluations_.back() ||
+        evaluations_.back().step != result.step) {
+      return;
+    }
+  }
+  std::string error;
+  int64_t at = -1;
+  try {
+    at = write_checkpoint(best_checkpoint_path(), false);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  std::lock_guard<std::mutex> lock(state_mutex_);
+  best_checkpoint_error_ = error;
+  if (error.empty()) best_checkpoint_step_ = at;
 }
 
 void Trainer::periodic_checkpoint() {
@@ -547,6 +581,12 @@ TrainerProgress Trainer::progress() const {
   p.last_checkpoint_error = last_checkpoint_error_;
   p.diverged = diverged_;
   p.divergence = divergence_;
+  if (const EvaluationResult* best = best_of(evaluations_)) {
+    p.has_best = true;
+    p.best_evaluation = *best;
+  }
+  p.best_checkpoint_step = best_checkpoint_step_;
+  p.best_checkpoint_error = best_checkpoint_error_;
   return p;
 }
 
@@ -571,6 +611,10 @@ void Trainer::report_progress(bool force) {
 
 std::string Trainer::default_checkpoint_path() const {
   return (config_.output_dir.empty() ? std::string(".") : config_.output_dir) + "/checkpoint.bin";
+}
+
+std::string Trainer::best_checkpoint_path() const {
+  return (config_.output_dir.empty() ? std::string(".") : config_.output_dir) + "/best.bin";
 }
 
 RunState Trainer::run_state(bool include_replay_buffer) const {

@@ -133,6 +133,9 @@ const SettingTable<SimNodeConfig>& SimNodeConfig::settings() {
           bool_setting("auto_reset", &C::auto_reset,
                        "realtime: start the next episode (seed + k - 1) as soon as one ends; false: stay at the "
                        "end until `reset` is called. Ignored in lockstep"),
+          bool_setting("randomize", &C::randomize,
+                       "apply the task spec's randomize terms and observation noise (a training sim; train.launch "
+                       "sets it for its training sim). false: the nominal task (evaluation, viewing)"),
       },
       "~");
   return table;
@@ -163,7 +166,7 @@ void validate_sim_node_config(const SimNodeConfig& c) {
 MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
     : config_(read_sim_node_config(private_nh)), nh_(nh) {
   warn_unknown_parameters(private_nh);
-  task_ = make_task_of_node(nh_, config_.task, config_.model_path, config_.episode_limit);
+  task_ = make_task_of_node(nh_, config_.task, config_.model_path, config_.episode_limit, config_.randomize);
   const EnvironmentInfo& info = task_->info();
   const mjModel* m = task_->model();
 

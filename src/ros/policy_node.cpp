@@ -11,7 +11,9 @@
 //   stale_periods    joint states older than this many control periods are
 //                    stale (default 3)
 //   safe_command     what is sent while the states are stale or unusable, one
-//                    value per actuator in its units (default all zero)
+//                    value per actuator in its units (default all zero); a
+//                    position actuator's value is not used: it holds its
+//                    joint's last measured position (see below)
 //   world_frame      the world's tf frame (default "world")
 //   base_frame       the floating base's tf frame (default the spec's base
 //                    body's name): its pose in world_frame is the free joint's
@@ -25,7 +27,12 @@
 //   command       std_msgs/Float64MultiArray, one value per actuator in the
 //                 spec's order, in the actuators' units, clamped to their
 //                 control ranges: the message of ros_control's
-//                 JointGroupEffortController (remap to <controller>/command)
+//                 JointGroupEffortController for motors, and of its
+//                 JointGroupPositionController (joint targets) for a spec
+//                 of position actuators (remap to <controller>/command).
+//                 In position mode the safe command holds each joint at its
+//                 last measured position, never a zero target, and nothing
+//                 is sent before a first joint state has measured them
 //   /diagnostics  diagnostic_msgs/DiagnosticArray, status "opac_policy:
 //                 <node>": OK while the policy drives, ERROR while the safe
 //                 command is sent and why; once a second and at each change
@@ -83,6 +90,7 @@ PolicyNode::PolicyNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(
                                   " numbers (one per actuator)");
     }
     for (int i = 0; i < info.act_dim; ++i) {
+      if (controller_->task().position_actuator_joints()[static_cast<size_t>(i)] >= 0) continue;  // holds its position
       if (!(safe[i] >= info.ctrl_low[i] && safe[i] <= info.ctrl_high[i])) {
         throw std::invalid_argument("~safe_command[" + std::to_string(i) + "] (" + info.actuator_names[i] +
                                     ") is outside its control range [" + std::to_string(info.ctrl_low[i]) + ", " +
@@ -116,11 +124,16 @@ PolicyNode::PolicyNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(
            "topics %s, %s",
            info.name.c_str(), checkpoint_.c_str(), cp.preset.c_str(), period_, controller_->needed_joints().size(),
            info.act_dim, stale_periods, state_sub_.getTopic().c_str(), command_pub_.getTopic().c_str());
+  if (controller_->has_position_actuators()) {
+    ROS_INFO("opac_policy: position actuators: the command is joint targets (JointGroupPositionController); the safe "
+             "command holds the last measured positions");
+  }
 }
 
 void PolicyNode::on_joint_state(const sensor_msgs::JointState::ConstPtr& msg) {
   std::lock_guard<std::mutex> lock(mutex_);
   last_state_ = msg;
+  controller_->remember_positions(msg->name, msg->position);
   std::string why;
   for (size_t i = 0; i < msg->position.size() && why.empty(); ++i)
     if (!std::isfinite(msg->position[i])) why = "joint " + (i < msg->name.size() ? msg->name[i] : "?") + " position is not finite";
@@ -183,8 +196,11 @@ void PolicyNode::drive(double now) {
   if (state != WatchdogState::kOk) {
     if (!why.empty()) ROS_ERROR_THROTTLE(2.0, "opac_policy: sending the safe command: %s", why.c_str());
     controller_->reset_previous_action();
-    publish(safe_command_);
-    ++safe_commands_;
+    // In position mode, nothing until the joints' positions are known.
+    if (controller_->safe_command(safe_command_, hold_command_)) {
+      publish(hold_command_);
+      ++safe_commands_;
+    }
   }
   publish_diagnostics(state, why.empty() && state != WatchdogState::kOk ? watchdog_->reason() : why, now);
 }

@@ -7,8 +7,9 @@
 namespace opac {
 
 std::unique_ptr<MujocoTask> make_task_of_node(const ros::NodeHandle& nh, const TaskSpec& spec,
-                                              const std::string& model_path, int episode_limit) {
+                                              const std::string& model_path, int episode_limit, bool randomize) {
   TaskOptions options;
+  options.randomize = randomize;
   options.model_path = model_path;
   options.episode_limit = episode_limit;
   const std::string parameter = model_parameter(spec);
@@ -22,8 +23,8 @@ std::unique_ptr<MujocoTask> make_task_of_node(const ros::NodeHandle& nh, const T
 }
 
 std::unique_ptr<MujocoTask> make_task_of_node(const ros::NodeHandle& nh, const std::string& task,
-                                              const std::string& model_path, int episode_limit) {
-  return make_task_of_node(nh, find_task_spec(task), model_path, episode_limit);
+                                              const std::string& model_path, int episode_limit, bool randomize) {
+  return make_task_of_node(nh, find_task_spec(task), model_path, episode_limit, randomize);
 }
 
 }  // namespace opac

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "randomization.hpp"
 #include "spec_model.hpp"
 #include "spec_yaml.hpp"
 #include "task_terms.hpp"
@@ -19,6 +20,8 @@ MjModelPtr load_mujoco_model(const std::string& path) {
 
 struct MujocoTask::Terms {
   terms::CompiledTerms compiled;
+  terms::Randomization randomization;
+  ObservationHistory history;
   // What the terms read of a state of this model.
   terms::State state(const mjModel* m, const mjData* d, const std::vector<double>& previous_action,
                      const std::vector<std::array<double, 3>>& targets, double dt) const {
@@ -30,7 +33,8 @@ namespace {
 
 const std::vector<std::string> kTopLevelKeys = {
     "name",   "description", "model",       "urdf",        "frame_skip", "control_period", "episode_limit",
-    "base",   "expect",      "reset_noise", "targets",     "observation", "reward",        "termination"};
+    "base",   "expect",      "reset_noise", "targets",     "observation", "reward",        "termination",
+    "randomize"};
 
 int frame_skip_of(const spec::Node& root, const mjModel* m) {
   if (root.has("frame_skip") && root.has("control_period")) spec::fail(root, "give frame_skip or control_period, not both");
@@ -82,6 +86,10 @@ MujocoTask::MujocoTask(const TaskSpec& spec, const TaskOptions& options) : spec_
   }
   terms_->compiled = terms::compile_terms(root, model_.get());
   check_expectations(root, model_.get(), terms_->compiled.obs_dim, model_name);
+  terms_->randomization = terms::Randomization::compile(root, model_.get(), terms_->compiled,
+                                                        model_->opt.timestep * frame_skip_);
+  terms_->history = ObservationHistory(terms_->compiled.history);
+  randomize_ = options.randomize;
   data_.reset(mj_makeData(model_.get()));
 
   info_.name = spec_.name;
@@ -109,6 +117,16 @@ MujocoTask::MujocoTask(const TaskSpec& spec, const TaskOptions& options) : spec_
     const char* joint = mj_id2name(model_.get(), mjOBJ_JOINT, j);
     info_.joint_names.push_back(joint != nullptr ? joint : "joint" + std::to_string(j));
   }
+  for (int i = 0; i < model_->nu; ++i) {
+    const mjModel* m = model_.get();
+    const bool position = m->actuator_trntype[i] == mjTRN_JOINT && m->actuator_gaintype[i] == mjGAIN_FIXED &&
+                          m->actuator_biastype[i] == mjBIAS_AFFINE && m->actuator_biasprm[mjNBIAS * i] == 0 &&
+                          m->actuator_biasprm[mjNBIAS * i + 1] == -m->actuator_gainprm[mjNGAIN * i] &&
+                          m->actuator_gainprm[mjNGAIN * i] > 0;
+    const int joint = position ? m->actuator_trnid[2 * i] : -1;
+    const bool hinge_or_slide = joint >= 0 && (m->jnt_type[joint] == mjJNT_HINGE || m->jnt_type[joint] == mjJNT_SLIDE);
+    position_joints_.push_back(hinge_or_slide ? joint : -1);
+  }
   obs_.assign(info_.obs_dim, 0.0);
   previous_action_.assign(info_.act_dim, 0.0);
   targets_.assign(terms_->compiled.targets.size(), {0, 0, 0});
@@ -117,6 +135,20 @@ MujocoTask::MujocoTask(const TaskSpec& spec, const TaskOptions& options) : spec_
 MujocoTask::~MujocoTask() = default;
 
 int MujocoTask::base_body() const { return terms_->compiled.base_body; }
+
+std::vector<double> MujocoTask::hold_control(const mjData* d) const {
+  std::vector<double> hold(static_cast<size_t>(info_.act_dim));
+  for (int i = 0; i < info_.act_dim; ++i) {
+    const int j = position_joints_[static_cast<size_t>(i)];
+    const double u = j >= 0 ? d->qpos[model_->jnt_qposadr[j]] : 0.0;
+    hold[static_cast<size_t>(i)] = std::min(info_.ctrl_high[i], std::max(info_.ctrl_low[i], u));
+  }
+  return hold;
+}
+
+ObservationHistory MujocoTask::make_history() const { return ObservationHistory(terms_->compiled.history); }
+
+int MujocoTask::action_latency() const { return randomize_ ? terms_->randomization.latency() : 0; }
 
 std::vector<std::string> MujocoTask::target_names() const {
   std::vector<std::string> names;
@@ -134,12 +166,25 @@ const std::vector<double>& MujocoTask::reset(uint64_t seed) {
       targets_[t][k] = target.low[k] == target.high[k] ? target.low[k] : rng_.uniform(target.low[k], target.high[k]);
     }
   }
+  // Randomisation draws after the reset noise and the targets, so that a
+  // spec without it draws exactly what it did before.
+  if (randomize_) terms_->randomization.reset(model_.get(), rng_, hold_control(data_.get()));
   previous_action_.assign(info_.act_dim, 0.0);
-  refresh_observation();
+  mj_forward(model_.get(), data_.get());
+  mj_rnePostConstraint(model_.get(), data_.get());
+  observation_of(data_.get(), previous_action_, targets_, obs_);
+  observe(true);
   steps_ = 0;
   started_ = true;
   over_ = false;
   return obs_;
+}
+
+void MujocoTask::observe(bool reset) {
+  if (randomize_) terms_->randomization.perturb(obs_, rng_);
+  if (terms_->history.empty()) return;
+  if (reset) terms_->history.reset(obs_);
+  terms_->history.write(obs_);
 }
 
 StepResult MujocoTask::step(const std::vector<double>& action) {
@@ -154,6 +199,8 @@ StepResult MujocoTask::step(const std::vector<double>& action) {
     previous_action_[i] = a;
     d->ctrl[i] = info_.ctrl_low[i] + (a + 1.0) * 0.5 * (info_.ctrl_high[i] - info_.ctrl_low[i]);
   }
+  if (!terms_->history.empty()) terms_->history.push(obs_, previous_action_);
+  if (randomize_) terms_->randomization.before_step(model_.get(), d, rng_);
   const terms::State s = terms_->state(model_.get(), d, previous_action_, targets_, info_.dt);
   for (auto& term : terms_->compiled.reward) term->before_step(s);
   const int warnings_before = divergence_warnings();
@@ -170,6 +217,7 @@ StepResult MujocoTask::step(const std::vector<double>& action) {
   result.truncated = !result.terminal && steps_ >= info_.episode_limit;
   over_ = result.done();
   observation_of(d, previous_action_, targets_, obs_);
+  observe(false);
   return result;
 }
 
@@ -230,6 +278,7 @@ void MujocoTask::refresh_observation() {
   mj_forward(model_.get(), data_.get());
   mj_rnePostConstraint(model_.get(), data_.get());
   observation_of(data_.get(), previous_action_, targets_, obs_);
+  terms_->history.write(obs_);
 }
 
 int MujocoTask::divergence_warnings() const {

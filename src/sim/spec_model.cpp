@@ -71,25 +71,63 @@ std::string number(double x) {
 
 struct UrdfActuator {
   std::string joint;
+  bool position = false;  // a position servo (kp, kv); else a motor (gear)
   double gear = 1;
+  double kp = 0, kv = 0;
   double low = 0, high = 0;
+  double effort = 0;      // the URDF's effort limit (0: none)
 };
 
-// The URDF's joints that can move (not fixed), with their effort limits.
-std::map<std::string, double> urdf_joints(tinyxml2::XMLElement* robot) {
-  std::map<std::string, double> out;
+// A movable URDF joint's limits.
+struct UrdfJoint {
+  double effort = 0;
+  bool has_position_limits = false;
+  double lower = 0, upper = 0;
+};
+
+// The URDF's joints that can move (not fixed), with their limits.
+std::map<std::string, UrdfJoint> urdf_joints(tinyxml2::XMLElement* robot) {
+  std::map<std::string, UrdfJoint> out;
   for (auto* j = robot->FirstChildElement("joint"); j != nullptr; j = j->NextSiblingElement("joint")) {
     const char* name = j->Attribute("name");
     const char* type = j->Attribute("type");
     if (name == nullptr || (type != nullptr && std::string(type) == "fixed")) continue;
-    double effort = 0;
-    if (auto* limit = j->FirstChildElement("limit")) limit->QueryDoubleAttribute("effort", &effort);
-    out[name] = effort;
+    UrdfJoint joint;
+    if (auto* limit = j->FirstChildElement("limit")) {
+      limit->QueryDoubleAttribute("effort", &joint.effort);
+      const bool bounded = type != nullptr && (std::string(type) == "revolute" || std::string(type) == "prismatic");
+      joint.has_position_limits = bounded && limit->QueryDoubleAttribute("lower", &joint.lower) == tinyxml2::XML_SUCCESS &&
+                                  limit->QueryDoubleAttribute("upper", &joint.upper) == tinyxml2::XML_SUCCESS &&
+                                  joint.lower < joint.upper;
+    }
+    out[name] = joint;
   }
   return out;
 }
 
-std::vector<UrdfActuator> urdf_actuators(const Node& urdf, const std::map<std::string, double>& joints) {
+// A position actuator's kp and kv, and its target range (the joint's
+// limits unless ctrl_range is given).
+void read_position_actuator(const Node& a, const UrdfJoint& joint, UrdfActuator& act) {
+  check_keys(a, {"joint", "type", "kp", "kv", "ctrl_range"}, "a position actuator");
+  act.position = true;
+  act.kp = get_number(a, "kp");
+  if (!(act.kp > 0) || !std::isfinite(act.kp)) fail(a["kp"], "a position actuator's kp must be a positive number");
+  act.kv = get_number(a, "kv", 0.0);
+  if (!(act.kv >= 0) || !std::isfinite(act.kv)) fail(a["kv"], "a position actuator's kv must not be negative");
+  if (a.has("ctrl_range")) {
+    const auto r = get_numbers(a, "ctrl_range", 2);
+    act.low = r[0];
+    act.high = r[1];
+  } else if (joint.has_position_limits) {
+    act.low = joint.lower;
+    act.high = joint.upper;
+  } else {
+    fail(a, "joint '" + act.joint + "' has no position limits in the URDF: give the position actuator a ctrl_range "
+            "(its targets' range)");
+  }
+}
+
+std::vector<UrdfActuator> urdf_actuators(const Node& urdf, const std::map<std::string, UrdfJoint>& joints) {
   const Node list = require(urdf, "actuators");
   if (!list.is_sequence() || list.size() == 0) fail(list, "'urdf: actuators' must list the actuated joints");
   std::vector<std::string> names;
@@ -97,28 +135,39 @@ std::vector<UrdfActuator> urdf_actuators(const Node& urdf, const std::map<std::s
   std::vector<UrdfActuator> out;
   for (size_t i = 0; i < list.size(); ++i) {
     const Node a = list.at(i);
-    check_keys(a, {"joint", "gear", "ctrl_range"}, "an actuator");
+    if (!a.is_map()) fail(a, "an actuator is a map: {joint: NAME, ...}");
     UrdfActuator act;
     act.joint = get_string(a, "joint");
     const auto it = joints.find(act.joint);
     if (it == joints.end()) {
       fail(a["joint"], "unknown joint '" + act.joint + "' in the URDF (its movable joints: " + join(names) + ")");
     }
-    act.gear = get_number(a, "gear", 1.0);
-    if (!(act.gear > 0)) fail(a, "an actuator's gear must be positive");
-    if (a.has("ctrl_range")) {
-      const auto r = get_numbers(a, "ctrl_range", 2);
-      act.low = r[0];
-      act.high = r[1];
-    } else if (it->second > 0) {
-      // The URDF's effort limit is the joint's torque (force) limit; the
-      // motor's control times its gear is the torque.
-      act.high = it->second / act.gear;
-      act.low = -act.high;
+    act.effort = it->second.effort;
+    const std::string type = get_string(a, "type", "motor");
+    if (type == "position") {
+      read_position_actuator(a, it->second, act);
+    } else if (type != "motor") {
+      fail(a["type"], "an actuator's type is motor or position, got '" + type + "'");
     } else {
-      fail(a, "joint '" + act.joint + "' has no effort limit in the URDF: give the actuator a ctrl_range");
+      check_keys(a, {"joint", "type", "gear", "ctrl_range"}, "a motor");
+      act.gear = get_number(a, "gear", 1.0);
+      if (!(act.gear > 0) || !std::isfinite(act.gear)) fail(a, "an actuator's gear must be positive");
+      if (a.has("ctrl_range")) {
+        const auto r = get_numbers(a, "ctrl_range", 2);
+        act.low = r[0];
+        act.high = r[1];
+      } else if (it->second.effort > 0) {
+        // The URDF's effort limit is the joint's torque (force) limit; the
+        // motor's control times its gear is the torque.
+        act.high = it->second.effort / act.gear;
+        act.low = -act.high;
+      } else {
+        fail(a, "joint '" + act.joint + "' has no effort limit in the URDF: give the actuator a ctrl_range");
+      }
     }
-    if (!(act.low < act.high)) fail(a, "an actuator's ctrl_range must be [low, high] with low < high");
+    if (!(act.low < act.high) || !std::isfinite(act.low) || !std::isfinite(act.high)) {
+      fail(a.has("ctrl_range") ? a["ctrl_range"] : a, "an actuator's ctrl_range must be [low, high] of finite numbers with low < high");
+    }
     out.push_back(act);
   }
   return out;
@@ -189,12 +238,24 @@ MjModelPtr load_urdf(const Node& root, const ModelReference& ref, const std::str
   tinyxml2::XMLElement* act = mujoco->FirstChildElement("actuator");
   if (act == nullptr) act = mujoco->InsertNewChildElement("actuator");
   for (const auto& a : actuators) {
-    tinyxml2::XMLElement* motor = act->InsertNewChildElement("motor");
-    motor->SetAttribute("name", a.joint.c_str());
-    motor->SetAttribute("joint", a.joint.c_str());
-    motor->SetAttribute("gear", number(a.gear).c_str());
-    motor->SetAttribute("ctrllimited", "true");
-    motor->SetAttribute("ctrlrange", (number(a.low) + " " + number(a.high)).c_str());
+    // A position servo is MuJoCo's position actuator written out: force =
+    // kp ctrl - kp q - kv qdot, limited to the URDF's effort.
+    tinyxml2::XMLElement* e = act->InsertNewChildElement(a.position ? "general" : "motor");
+    e->SetAttribute("name", a.joint.c_str());
+    e->SetAttribute("joint", a.joint.c_str());
+    if (a.position) {
+      e->SetAttribute("gainprm", number(a.kp).c_str());
+      e->SetAttribute("biastype", "affine");
+      e->SetAttribute("biasprm", ("0 " + number(-a.kp) + " " + number(-a.kv)).c_str());
+      if (a.effort > 0) {
+        e->SetAttribute("forcelimited", "true");
+        e->SetAttribute("forcerange", (number(-a.effort) + " " + number(a.effort)).c_str());
+      }
+    } else {
+      e->SetAttribute("gear", number(a.gear).c_str());
+    }
+    e->SetAttribute("ctrllimited", "true");
+    e->SetAttribute("ctrlrange", (number(a.low) + " " + number(a.high)).c_str());
   }
   TempFile final_file(".xml");
   final_file.write(xml_text(mjcf));

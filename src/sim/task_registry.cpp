@@ -75,8 +75,10 @@ std::string default_model_path(const std::string& task) {
   return model_directory() + "/" + task + ".xml";
 }
 
-std::unique_ptr<MujocoTask> make_task(const std::string& task, const std::string& model_path, int episode_limit) {
+std::unique_ptr<MujocoTask> make_task(const std::string& task, const std::string& model_path, int episode_limit,
+                                      bool randomize) {
   TaskOptions options;
+  options.randomize = randomize;
   options.model_path = model_path;
   options.episode_limit = episode_limit;
   return std::make_unique<MujocoTask>(find_task_spec(task), options);

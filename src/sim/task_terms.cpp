@@ -19,13 +19,15 @@ const char* type_word(mjtObj type) {
     case mjOBJ_BODY: return "body";
     case mjOBJ_SITE: return "site";
     case mjOBJ_SENSOR: return "sensor";
+    case mjOBJ_GEOM: return "geom";
+    case mjOBJ_ACTUATOR: return "actuator";
     default: return "object";
   }
 }
 
 // The id of a named object; an unknown name is an error that lists the
 // names of that type.
-int lookup(const mjModel* m, mjtObj type, const std::string& name, const Node& at) {
+int find_id(const mjModel* m, mjtObj type, const std::string& name, const Node& at) {
   const int id = mj_name2id(m, type, name.c_str());
   if (id < 0) {
     const std::string word = type_word(type);
@@ -318,7 +320,7 @@ std::unique_ptr<ObservationTerm> observation_term(const std::string& kind, const
                                                   const std::vector<Target>& targets) {
   std::unique_ptr<ObservationTerm> out;
   auto keys = [&](std::vector<std::string> k) {
-    k.push_back("term");
+    k.insert(k.end(), {"term", "name", "noise"});
     spec::check_keys(t, k, "observation term " + kind);
   };
   if (kind == "joint_positions") {
@@ -330,6 +332,7 @@ std::unique_ptr<ObservationTerm> observation_term(const std::string& kind, const
       for (size_t i = 0; i < adr.size(); ++i) o[i] = c > 0 ? clip(s.d->qpos[adr[i]], -c, c) : s.d->qpos[adr[i]];
     });
     out->source = Source::kJointState;
+    out->qpos_addresses = adr;
     for (int j : joints) {
       if (m->jnt_type[j] == mjJNT_FREE) out->source = Source::kKinematics;
       if (m->jnt_type[j] == mjJNT_BALL) out->source = Source::kSimulationOnly;
@@ -463,10 +466,70 @@ std::unique_ptr<ObservationTerm> observation_term(const std::string& kind, const
     spec::fail(t["term"], "unknown observation term '" + kind +
                               "' (terms: joint_positions, joint_velocities, body_position, site_position, "
                               "body_orientation, body_linear_velocity, body_angular_velocity, sensor, contact_forces, "
-                              "com_inertia, com_velocity, actuator_forces, previous_action, target_position)");
+                              "com_inertia, com_velocity, actuator_forces, previous_action, target_position, history)");
   }
   out->kind = kind;
+  out->name = t.has("name") ? spec::get_string(t, "name") : kind;
   out->line = t.line();
+  if (t.has("noise")) out->noise = read_noise(t["noise"], "observation noise", out->noise_scale);
+  return out;
+}
+
+// A term whose values an ObservationHistory writes.
+class HistoryObservation : public ObservationTerm {
+ public:
+  explicit HistoryObservation(int n) : n_(n) { history = true; }
+  int size() const override { return n_; }
+  void write(const State&, double*) const override {}
+
+ private:
+  int n_;
+};
+
+// {term: history, of: [names of terms above, or action], length: k}.
+std::unique_ptr<ObservationTerm> history_term(const Node& t, const mjModel* m, const CompiledTerms& c,
+                                              HistoryTermLayout& layout) {
+  spec::check_keys(t, {"term", "name", "of", "length"}, "observation term history");
+  const Node of = require(t, "of");
+  if (!of.is_sequence() || of.size() == 0) spec::fail(of, "'of' lists the observation terms above it (by name) and/or action");
+  const Node length = require(t, "length");
+  layout.length = spec::get_int(t, "length", 1);
+  if (layout.length < 1 || layout.length > 1000) spec::fail(length, "'length' must be 1 to 1000 frames");
+  layout.act_dim = m->nu;
+  auto out_source = Source::kJointState;
+  bool free_velocity = false;
+  for (size_t i = 0; i < of.size(); ++i) {
+    const std::string name = spec::as_string(of.at(i), "an item of 'of'");
+    if (name == "action") {
+      if (layout.action) spec::fail(of.at(i), "'action' is named twice");
+      layout.action = true;
+      continue;
+    }
+    int found = -1;
+    std::vector<std::string> names;
+    for (size_t k = 0; k < c.observation.size(); ++k) {
+      if (c.observation[k]->history) continue;
+      names.push_back(c.observation[k]->name);
+      if (c.observation[k]->name != name) continue;
+      if (found >= 0) spec::fail(of.at(i), "two observation terms above are called '" + name + "': give them a name:");
+      found = static_cast<int>(k);
+    }
+    if (found < 0) {
+      spec::fail(of.at(i), "no observation term above is called '" + name + "' (the terms above: " + spec::join(names) +
+                               "; or action)");
+    }
+    const ObservationTerm& source = *c.observation[static_cast<size_t>(found)];
+    layout.sources.push_back({c.obs_offset[static_cast<size_t>(found)], source.size()});
+    if (source.source == Source::kSimulationOnly) out_source = Source::kSimulationOnly;
+    free_velocity = free_velocity || source.uses_free_joint_velocity;
+  }
+  layout.offset = c.obs_dim;
+  auto out = std::make_unique<HistoryObservation>(layout.size());
+  out->kind = "history";
+  out->name = t.has("name") ? spec::get_string(t, "name") : "history";
+  out->line = t.line();
+  out->source = out_source == Source::kSimulationOnly ? out_source : Source::kKinematics;
+  out->uses_free_joint_velocity = free_velocity;
   return out;
 }
 
@@ -683,13 +746,7 @@ std::unique_ptr<TerminationTerm> termination_term(const std::string& kind, const
 
 NoiseKind noise(const Node& group, const std::string& key, double& scale) {
   if (!group.has(key)) return NoiseKind::kNone;
-  const Node n = group[key];
-  spec::check_keys(n, {"uniform", "normal"}, "reset noise " + key);
-  if (n.has("uniform") == n.has("normal")) spec::fail(n, key + " noise is {uniform: scale} or {normal: scale}");
-  const bool uniform = n.has("uniform");
-  scale = spec::get_number(n, uniform ? "uniform" : "normal");
-  if (!(scale >= 0)) spec::fail(n, "a noise scale must not be negative");
-  return uniform ? NoiseKind::kUniform : NoiseKind::kNormal;
+  return read_noise(group[key], "reset noise " + key, scale);
 }
 
 // The terms of one list: each an item with `term:`.
@@ -707,9 +764,33 @@ void each_term(const Node& root, const std::string& list, Make make) {
 
 }  // namespace
 
+int lookup(const mjModel* m, mjtObj type, const std::string& name, const Node& at) { return find_id(m, type, name, at); }
+
+NoiseKind read_noise(const Node& n, const std::string& what, double& scale) {
+  spec::check_keys(n, {"uniform", "normal"}, what);
+  if (n.has("uniform") == n.has("normal")) spec::fail(n, what + " is {uniform: scale} or {normal: scale}");
+  const bool uniform = n.has("uniform");
+  scale = spec::get_number(n, uniform ? "uniform" : "normal");
+  if (!(scale >= 0) || !std::isfinite(scale)) spec::fail(n, "a noise scale must be a finite number, not negative");
+  return uniform ? NoiseKind::kUniform : NoiseKind::kNormal;
+}
+
+std::vector<int> object_ids(const mjModel* m, mjtObj type, const Node& map, const std::string& key) {
+  const spec::NameList list = spec::get_names(map, key);
+  std::vector<int> ids;
+  if (list.all) {
+    const int n = static_cast<int>(type == mjOBJ_JOINT ? m->njnt : type == mjOBJ_BODY ? m->nbody : type == mjOBJ_GEOM ? m->ngeom
+                                   : type == mjOBJ_ACTUATOR ? m->nu : 0);
+    for (int i = type == mjOBJ_BODY ? 1 : 0; i < n; ++i) ids.push_back(i);
+    return ids;
+  }
+  for (const auto& name : list.names) ids.push_back(find_id(m, type, name, map[key]));
+  return ids;
+}
+
 std::vector<std::string> object_names(const mjModel* m, mjtObj type) {
   const int n = type == mjOBJ_JOINT ? m->njnt : type == mjOBJ_BODY ? m->nbody : type == mjOBJ_SITE ? m->nsite
-                : type == mjOBJ_SENSOR ? m->nsensor : type == mjOBJ_ACTUATOR ? m->nu : 0;
+                : type == mjOBJ_SENSOR ? m->nsensor : type == mjOBJ_ACTUATOR ? m->nu : type == mjOBJ_GEOM ? m->ngeom : 0;
   std::vector<std::string> names;
   for (int i = 0; i < n; ++i) {
     const char* s = mj_id2name(m, type, i);
@@ -769,7 +850,14 @@ CompiledTerms compile_terms(const Node& root, const mjModel* m) {
   }
 
   each_term(root, "observation", [&](const std::string& kind, const Node& t) {
-    c.observation.push_back(observation_term(kind, t, m, c.targets));
+    if (kind == "history") {
+      HistoryTermLayout layout;
+      c.observation.push_back(history_term(t, m, c, layout));
+      c.history.push_back(layout);
+    } else {
+      c.observation.push_back(observation_term(kind, t, m, c.targets));
+    }
+    c.obs_offset.push_back(c.obs_dim);
     c.obs_dim += c.observation.back()->size();
   });
   if (c.observation.empty()) spec::fail(root, "the spec has no observation terms");

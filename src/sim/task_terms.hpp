@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "opac/sim/observation_history.hpp"
 #include "opac/util/random.hpp"
 #include "spec_yaml.hpp"
 
@@ -45,15 +46,26 @@ enum class Source {
   kSimulationOnly, // contact forces, actuator forces, sensors: no robot gives them here
 };
 
+enum class NoiseKind { kNone, kUniform, kNormal };
+
 class ObservationTerm {
  public:
   virtual ~ObservationTerm() = default;
   virtual int size() const = 0;
   virtual void write(const State& s, double* out) const = 0;
   std::string kind;  // the spec's `term:`
+  std::string name;  // its `name:`, else its kind (what a history term's `of` names)
   int line = 0;      // where the spec defines it
   Source source = Source::kSimulationOnly;
   bool uses_free_joint_velocity = false;  // velocities of a floating base (tf gives none)
+  // Observation noise (`noise:`), added in training only.
+  NoiseKind noise = NoiseKind::kNone;
+  double noise_scale = 0;
+  // For joint_positions: the qpos address each value reads (an encoder
+  // offset is added to these); empty for other terms.
+  std::vector<int> qpos_addresses;
+  // A history term: its values come from an ObservationHistory, not write().
+  bool history = false;
 };
 
 class RewardTerm {
@@ -72,8 +84,6 @@ class TerminationTerm {
   virtual bool terminal(const State& s) const = 0;
   std::string kind;
 };
-
-enum class NoiseKind { kNone, kUniform, kNormal };
 
 // Reset noise of one joint group: qpos and qvel addresses and their noise.
 struct ResetNoise {
@@ -96,6 +106,8 @@ struct CompiledTerms {
   std::vector<std::unique_ptr<TerminationTerm>> termination;
   std::vector<ResetNoise> reset_noise;
   std::vector<Target> targets;
+  std::vector<int> obs_offset;  // where each observation term starts in the observation
+  std::vector<HistoryTermLayout> history;
   int base_body = 0;
   int obs_dim = 0;
 };
@@ -107,6 +119,17 @@ CompiledTerms compile_terms(const spec::Node& root, const mjModel* m);
 
 // The names of the model's objects of one type, in id order.
 std::vector<std::string> object_names(const mjModel* m, mjtObj type);
+
+// The id of a named object of `type`; an unknown name is an error at `at`
+// that lists the names of that type.
+int lookup(const mjModel* m, mjtObj type, const std::string& name, const spec::Node& at);
+
+// `all`, a name or a list of names of `type` (the spec's map[key]), as ids;
+// `all` skips the world body.
+std::vector<int> object_ids(const mjModel* m, mjtObj type, const spec::Node& map, const std::string& key);
+
+// A noise given as {uniform: scale} or {normal: scale} (scale >= 0, finite).
+NoiseKind read_noise(const spec::Node& n, const std::string& what, double& scale);
 
 }  // namespace terms
 }  // namespace opac

@@ -149,7 +149,8 @@ int main(int argc, char** argv) {
     // First, so that no signal of this run goes unhandled.
     opac::StopSignals signals("opac_train");
     Options o = parse(argc, argv);
-    auto train_env = opac::make_task(o.task, o.model);
+    // Training steps the spec's randomisation; evaluations are nominal.
+    auto train_env = opac::make_task(o.task, o.model, 0, true);
     // The same defaults as the agent node's (run_defaults.hpp), then the options.
     opac::LearnerConfig learner = opac::run_learner_config(o.preset, train_env->info().obs_dim, train_env->info().act_dim);
     if (!o.threads.empty()) learner.set("threads", o.threads);

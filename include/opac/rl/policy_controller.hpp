@@ -4,7 +4,9 @@
 // builds the spec's observation, through the same terms as the simulation
 // (the joint state is put into the model and its kinematics computed), and
 // turns the policy's action into a command in the actuators' units,
-// clamped to their control ranges.
+// clamped to their control ranges: torques (forces) for motors, joint
+// targets for position actuators. It keeps the spec's history terms from
+// the states it is given, as the simulation kept them in training.
 #pragma once
 
 #include <array>
@@ -66,8 +68,21 @@ class PolicyController {
   const std::vector<double>& command(const RobotState& state);
   // The observation the last command was computed from.
   const std::vector<double>& observation() const { return obs_; }
-  // Forget the previous action (a new episode, or after the watchdog).
+  // Forget the previous action and the history (a new episode, or after
+  // the watchdog): the next command starts them afresh, as a reset does.
   void reset_previous_action();
+
+  // Whether some actuator is a position actuator (its command is a target).
+  bool has_position_actuators() const;
+  // Remembers the finite positions of the position actuators' joints in a
+  // joint state (any names and order; others are ignored).
+  void remember_positions(const std::vector<std::string>& names, const std::vector<double>& positions);
+  // The command to send while the policy cannot drive: `motor_safe` for
+  // motors, and for a position actuator the last position remembered of its
+  // joint (holding the robot where it is; never a zero target), clamped to
+  // its range. false, writing nothing, while a position actuator's joint has
+  // no position remembered yet: then nothing may be sent.
+  bool safe_command(const std::vector<double>& motor_safe, std::vector<double>& out) const;
 
  private:
   // Where each of needed_joints_ stands in a joint state's names; throws
@@ -85,6 +100,10 @@ class PolicyController {
   std::vector<size_t> needed_indices_;
   int free_joint_ = -1;
   std::vector<double> previous_action_, action_, command_, obs_;
+  ObservationHistory history_;
+  bool history_fresh_ = true;
+  std::vector<double> measured_;       // per actuator: its joint's last position (position actuators)
+  std::vector<bool> has_measured_;
 };
 
 }  // namespace opac

@@ -40,6 +40,10 @@
 
 namespace opac {
 
+// The reset seed of evaluation episode i of a run of seed `run_seed`: the
+// protocol's episodes are the same at every evaluation of the run.
+uint64_t evaluation_episode_seed(uint64_t run_seed, int i);
+
 // Why the last train() call ended.
 enum class StopReason {
   kNone,           // no train() call has ended yet (or one is running)
@@ -82,6 +86,12 @@ struct TrainerProgress {
   std::string last_checkpoint_error;           // why the last run checkpoint failed ("": it did not)
   bool diverged = false;                       // training stopped on a non-finite value
   std::string divergence;                      // "training diverged at step S: <network>: <what>"
+  // The best periodic evaluation so far (highest mean; the earliest of ties)
+  // and the policy checkpoint kept of it (best_checkpoint_path()).
+  bool has_best = false;
+  EvaluationResult best_evaluation;
+  int64_t best_checkpoint_step = -1;  // of the best checkpoint written (-1: none yet)
+  std::string best_checkpoint_error;  // why writing the last best checkpoint failed ("": it did not)
 };
 
 // What load_latest_checkpoint loaded.
@@ -170,6 +180,11 @@ class Trainer {
   CheckpointChoice load_latest_checkpoint(const std::string& path);
   // Default checkpoint path: <output_dir>/checkpoint.bin (or ./checkpoint.bin).
   std::string default_checkpoint_path() const;
+  // The policy to deploy: <output_dir>/best.bin, a checkpoint (without the
+  // replay buffer) of the step whose periodic evaluation has the highest
+  // mean so far, written atomically after that evaluation. Its evaluations'
+  // last row is that evaluation. A run without output_dir keeps none.
+  std::string best_checkpoint_path() const;
   // The run's checkpoint: save_checkpoint(default_checkpoint_path(),
   // checkpoint_replay_buffer), creating output_dir if it is missing. What
   // periodic checkpoints do, and what a final save after a stop calls.
@@ -222,6 +237,8 @@ class Trainer {
   // Under state_mutex_: ends training on a divergence described by `what`.
   void mark_diverged(const std::string& what);
   void record_evaluation(const EvaluationResult& result);
+  // After a periodic evaluation: best.bin, when it is the best so far.
+  void keep_if_best(const EvaluationResult& result);
   ValueRow measure_values_at(std::unique_ptr<ValueProbe> probe, int64_t step);
   void record_values(const ValueRow& row);
   void open_logs();
@@ -276,6 +293,8 @@ class Trainer {
   StopReason stop_reason_ = StopReason::kNone;
   int64_t last_checkpoint_step_ = -1;
   std::string last_checkpoint_error_;
+  int64_t best_checkpoint_step_ = -1;
+  std::string best_checkpoint_error_;
   bool diverged_ = false;
   std::string divergence_;
 

@@ -45,6 +45,7 @@ struct SimNodeConfig {
   std::string frame_prefix;
   std::string world_frame = "world";
   bool auto_reset = true;  // realtime only
+  bool randomize = false;  // the spec's randomisation (a training sim)
 
   // The one description of every parameter (name, member, parser, range,
   // help): reading, validation, the warning about unknown ones and the docs'

@@ -39,6 +39,7 @@ class PolicyNode {
   std::unique_ptr<PolicyController> controller_;
   std::unique_ptr<StateWatchdog> watchdog_;
   std::vector<double> safe_command_;
+  std::vector<double> hold_command_;  // the safe command as sent (position actuators hold)
   std::string world_frame_, base_frame_;
   std::vector<std::string> target_frames_;
   double period_ = 0;

@@ -15,10 +15,12 @@ namespace opac {
 // `nh` (a relative name in its namespace). Throws std::invalid_argument
 // when the parameter is not set.
 std::unique_ptr<MujocoTask> make_task_of_node(const ros::NodeHandle& nh, const std::string& task,
-                                              const std::string& model_path = "", int episode_limit = 0);
+                                              const std::string& model_path = "", int episode_limit = 0,
+                                              bool randomize = false);
 
 // A task from a spec (a checkpoint's), as above.
 std::unique_ptr<MujocoTask> make_task_of_node(const ros::NodeHandle& nh, const TaskSpec& spec,
-                                              const std::string& model_path = "", int episode_limit = 0);
+                                              const std::string& model_path = "", int episode_limit = 0,
+                                              bool randomize = false);
 
 }  // namespace opac

@@ -4,7 +4,9 @@
 // The six benchmark tasks are specs too (config/tasks/).
 //
 // One control step: ctrl = low + (clip(a, -1, 1) + 1) (high - low) / 2;
-// mj_step frame_skip times; mj_rnePostConstraint so that cfrc_ext holds the
+// with randomisation (TaskOptions::randomize), the spec's randomize terms
+// act first (pushes, terms drawn on an interval, the action latency's
+// queue); mj_step frame_skip times; mj_rnePostConstraint so that cfrc_ext holds the
 // real contact forces. Quantities read "after" the step are read from mjData
 // as mj_step leaves it, as Gym does. A step in which MuJoCo had to reset a
 // diverged (NaN or exploding) state ends the episode as terminal.
@@ -19,6 +21,7 @@
 
 #include "opac/sim/environment.hpp"
 #include "opac/sim/mujoco_ptr.hpp"
+#include "opac/sim/observation_history.hpp"
 #include "opac/sim/task_spec.hpp"
 #include "opac/util/random.hpp"
 
@@ -32,6 +35,10 @@ struct TaskOptions {
   std::string model_path;  // instead of the spec's model ("" keeps it)
   std::string model_text;  // the model's text, for a spec whose model is a ROS parameter
   int episode_limit = 0;   // instead of the spec's (0 keeps it)
+  // Apply the spec's `randomize:` terms and its observation noise (a
+  // training environment). false: the nominal task (evaluation, a robot's
+  // controller); the terms are still checked.
+  bool randomize = false;
 };
 
 // An observation term a robot cannot give (opac_policy refuses the spec).
@@ -64,6 +71,18 @@ class MujocoTask : public Environment {
   std::vector<std::string> target_names() const;
   // The spec's base body (its `base:`, else the world's first child).
   int base_body() const;
+  // Per actuator, the joint a position actuator (gain kp, bias -kp q - kv
+  // qdot) drives, or -1 for any other actuator.
+  const std::vector<int>& position_actuator_joints() const { return position_joints_; }
+  // The control that holds the robot where it is in `d`: a position
+  // actuator's joint position, other actuators' 0, each clamped to its range.
+  std::vector<double> hold_control(const mjData* d) const;
+  // A fresh history of the spec's history terms (empty without them).
+  ObservationHistory make_history() const;
+  // Whether this task applies the spec's randomisation, and this episode's
+  // action latency in control periods.
+  bool randomizes() const { return randomize_; }
+  int action_latency() const;
 
   // Puts the simulation into state (qpos, qvel), recomputes the kinematics
   // and the observation; the episode goes on (for tests and tools). Throws
@@ -74,7 +93,8 @@ class MujocoTask : public Environment {
 
   // The observation of another state of this model (a robot's, rebuilt
   // from its joint states and base pose), with the given previous action
-  // and targets. `d` must have its kinematics computed.
+  // and targets. `d` must have its kinematics computed. History terms' slots
+  // are left as they are: the caller's ObservationHistory writes them.
   void observation_of(const mjData* d, const std::vector<double>& previous_action,
                       const std::vector<std::array<double, 3>>& targets, std::vector<double>& obs) const;
   // The observation terms a robot cannot give from JointState and tf.
@@ -82,6 +102,9 @@ class MujocoTask : public Environment {
 
  private:
   void refresh_observation();
+  // The observation after a reset or a step: perturbed (with
+  // randomisation), then the history's slots.
+  void observe(bool reset);
   int divergence_warnings() const;
   double reward() const;
 
@@ -96,6 +119,8 @@ class MujocoTask : public Environment {
   std::vector<double> previous_action_;
   std::vector<std::array<double, 3>> targets_;
   Random rng_;
+  bool randomize_ = false;
+  std::vector<int> position_joints_;
   int steps_ = 0;
   bool started_ = false;
   bool over_ = false;

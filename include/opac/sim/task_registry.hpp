@@ -38,10 +38,11 @@ TaskSpec find_task_spec(const std::string& task);
 std::string default_model_path(const std::string& task);
 
 // A task by name or spec path; a non-empty model_path replaces the spec's
-// model, a non-zero episode_limit the spec's. Throws std::invalid_argument
-// on an unknown name and std::runtime_error (TaskSpecError) on a spec or
-// model that cannot be loaded or does not fit.
+// model, a non-zero episode_limit the spec's; `randomize` applies the
+// spec's randomisation (a training environment). Throws
+// std::invalid_argument on an unknown name and std::runtime_error
+// (TaskSpecError) on a spec or model that cannot be loaded or does not fit.
 std::unique_ptr<MujocoTask> make_task(const std::string& task, const std::string& model_path = "",
-                                      int episode_limit = 0);
+                                      int episode_limit = 0, bool randomize = false);
 
 }  // namespace opac
