@@ -279,7 +279,7 @@ void Trainer::keep_if_best(const EvaluationResult& result) {
   std::string error;
   int64_t at = -1;
   try {
-    at = write_checkpoint(best_checkpoint_path(), false);
+    at = write_checkpoint(best_checkpoint_path(), false, 1);
   } catch (const std::exception& e) {
     error = e.what();
   }
@@ -648,7 +648,7 @@ void Trainer::save_checkpoint(const std::string& path, bool include_replay_buffe
   write_checkpoint(path, include_replay_buffer);
 }
 
-int64_t Trainer::write_checkpoint(const std::string& path, bool include_replay_buffer) {
+int64_t Trainer::write_checkpoint(const std::string& path, bool include_replay_buffer, int keep) {
   std::vector<uint8_t> bytes;
   int64_t at;
   {
@@ -665,7 +665,7 @@ int64_t Trainer::write_checkpoint(const std::string& path, bool include_replay_b
     bytes = encode_run_state(run_state_locked(include_replay_buffer));
     at = step_;
   }
-  write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes, config_.checkpoint_keep);
+  write_checkpoint_file(path.empty() ? default_checkpoint_path() : path, bytes, keep > 0 ? keep : config_.checkpoint_keep);
   return at;
 }
 

@@ -244,8 +244,9 @@ class Trainer {
   void open_logs();
   void report_progress(bool force);
   double wall_seconds() const;
-  // save_checkpoint(); returns the step it wrote.
-  int64_t write_checkpoint(const std::string& path, bool include_replay_buffer);
+  // save_checkpoint(), keeping `keep` generations (0: checkpoint_keep);
+  // returns the step it wrote.
+  int64_t write_checkpoint(const std::string& path, bool include_replay_buffer, int keep = 0);
   // run_state() for a caller that holds state_mutex_.
   RunState run_state_locked(bool include_replay_buffer) const;
 
