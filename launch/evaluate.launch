@@ -12,6 +12,7 @@
   <arg name="record" default="false"/>
   <arg name="bag" default="$(env HOME)/opac_$(arg task).bag"/>
   <arg name="rviz" default="false"/>
+  <arg name="randomize" default="false"/>   <!-- the spec's randomisation in the sim (its latency, noise, pushes) -->
 
   <param name="use_sim_time" value="true"/>
 
@@ -24,6 +25,7 @@
       <param name="publish_clock" value="true"/>
       <param name="publish_tf" value="true"/>
       <param name="publish_markers" value="true"/>
+      <param name="randomize" value="$(arg randomize)"/>
     </node>
     <node name="policy" pkg="opac" type="opac_policy" output="screen" required="true">
       <param name="checkpoint" value="$(arg checkpoint)"/>

@@ -13,6 +13,11 @@ uint32 last_episode_length
 uint64 last_evaluation_step   # 0 if there was none yet
 float64 last_evaluation_mean
 float64 last_evaluation_std
+# The policy to deploy: the best periodic evaluation so far and its
+# checkpoint (best.bin in the log folder), written after that evaluation.
+uint64 best_evaluation_step   # 0 if there was none yet
+float64 best_evaluation_mean
+string best_checkpoint        # its path; "" until one is written
 # Value-bias diagnostics of the last periodic evaluation (values.csv's row):
 # the critics' estimate at states of value_episodes rollouts of the policy
 # they evaluate, against the discounted (soft) return collected from there.

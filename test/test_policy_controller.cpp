@@ -10,6 +10,10 @@
 //                     refused naming the terms and their lines; a checkpoint
 //                     without its spec (older ones) takes its task's shipped
 //                     spec
+//                     spec; a spec's history terms are kept from the states
+//                     and commands as the simulation kept them; in position
+//                     mode the safe command holds the last measured
+//                     positions, and is withheld before any
 //   StateWatchdog     stale after the given number of periods, bad on a NaN
 //                     state, and fresh states resume it
 #include <gtest/gtest.h>
@@ -22,6 +26,7 @@
 
 #include "core_test_support.hpp"
 #include "opac/io/checkpoint_file.hpp"
+#include "opac/rl/learner.hpp"
 #include "opac/rl/policy_controller.hpp"
 #include "opac/rl/run_state.hpp"
 #include "opac/sim/task_registry.hpp"
@@ -87,6 +92,91 @@ TEST(PolicyController, ObservationOfAJointStateIsTheSimulationsInAnyJointOrder) 
   controller.reset_previous_action();
   EXPECT_EQ(controller.command(state), command);
   EXPECT_EQ(controller.observation(), sim->observation());
+}
+
+// The example arm with position servos and a history of its positions and
+// actions (no randomisation: a robot's controller is nominal).
+std::unique_ptr<MujocoTask> servo_arm() {
+  const std::string urdf = std::string(OPAC_TEST_DATA_DIR) + "/../../examples/reacher_arm/two_link_arm.urdf";
+  const std::string text =
+      "name: servo_arm\nmodel: " + urdf +
+      "\nurdf:\n  base: fixed\n  actuators:\n"
+      "    - {joint: shoulder, type: position, kp: 2, kv: 0.1}\n"
+      "    - {joint: elbow, type: position, kp: 1, kv: 0.05, ctrl_range: [-1, 1]}\n"
+      "control_period: 0.02\nepisode_limit: 200\n"
+      "reset_noise:\n  - {joints: all, position: {uniform: 0.3}, velocity: {uniform: 0.1}}\n"
+      "targets:\n  - {name: goal, low: [-0.4, -0.4, 0.05], high: [0.4, 0.4, 0.05]}\n"
+      "observation:\n  - {term: joint_positions, joints: all}\n  - {term: joint_velocities, joints: all}\n"
+      "  - {term: target_position, target: goal, frame: base}\n"
+      "  - {term: history, of: [joint_positions, action], length: 3}\n"
+      "reward:\n  - {term: distance, from: {body: tool}, to: {target: goal}, weight: -1}\n";
+  return std::make_unique<MujocoTask>(task_spec_from_text(text, ""));
+}
+
+std::unique_ptr<Policy> untrained_policy(const MujocoTask& task, uint64_t seed) {
+  LearnerConfig c = LearnerConfig::preset_config("sac", task.info().obs_dim, task.info().act_dim);
+  c.hidden = {16, 16};
+  c.seed = seed;
+  Learner learner(c);
+  return std::make_unique<Policy>(learner.policy_snapshot());
+}
+
+TEST(PolicyController, HistoryTermsAreKeptAsTheSimulationKeptThem) {
+  auto sim = servo_arm();
+  PolicyController controller(servo_arm(), untrained_policy(*sim, 3));
+  Policy policy = *untrained_policy(*sim, 3);
+  for (uint64_t episode : {5, 6}) {
+    sim->reset(episode);
+    controller.reset_previous_action();  // a new episode, as after the watchdog
+    for (int step = 0; step < 12; ++step) {
+      RobotState state = joint_state_of(*sim);
+      state.targets = sim->targets();
+      controller.command(state);
+      ASSERT_EQ(controller.observation(), sim->observation()) << "episode " << episode << ", step " << step;
+      std::vector<double> action;
+      policy.act(sim->observation(), action);
+      sim->step(action);
+    }
+  }
+}
+
+TEST(PolicyController, InPositionModeTheSafeCommandHoldsTheLastMeasuredPositions) {
+  auto task = servo_arm();
+  PolicyController controller(servo_arm(), untrained_policy(*task, 1));
+  EXPECT_TRUE(controller.has_position_actuators());
+  std::vector<double> safe;
+  // Nothing is known yet: nothing may be sent (a zero target would snap the joints).
+  EXPECT_FALSE(controller.safe_command({0, 0}, safe));
+  controller.remember_positions({"gripper", "shoulder"}, {0.5, 0.7});
+  EXPECT_FALSE(controller.safe_command({0, 0}, safe));  // the elbow is still unknown
+  controller.remember_positions({"elbow", "shoulder"}, {0.3, -0.2});
+  ASSERT_TRUE(controller.safe_command({0, 0}, safe));
+  EXPECT_EQ(safe, (std::vector<double>{-0.2, 0.3}));
+  // A NaN leaves the last good position; one outside the range is clamped to it.
+  controller.remember_positions({"elbow", "shoulder"}, {std::numeric_limits<double>::quiet_NaN(), 0.4});
+  ASSERT_TRUE(controller.safe_command({0, 0}, safe));
+  EXPECT_EQ(safe, (std::vector<double>{0.4, 0.3}));
+  controller.remember_positions({"elbow"}, {1.7});
+  ASSERT_TRUE(controller.safe_command({0, 0}, safe));
+  EXPECT_EQ(safe, (std::vector<double>{0.4, 1.0}));
+  // A policy command remembers the state's positions too.
+  RobotState state;
+  state.names = {"shoulder", "elbow"};
+  state.position = {-0.1, 0.25};
+  state.velocity = {0, 0};
+  state.targets = {{0.2, 0.1, 0.05}};
+  controller.command(state);
+  ASSERT_TRUE(controller.safe_command({0, 0}, safe));
+  EXPECT_EQ(safe, (std::vector<double>{-0.1, 0.25}));
+  EXPECT_THROW(controller.safe_command({0}, safe), std::invalid_argument);
+
+  // Motors: the given safe command, at once.
+  opac_test::TempDir dir;
+  CheckpointPolicy cp = read_checkpoint_policy(trained_checkpoint(dir));
+  PolicyController motors(make_task("inverted_pendulum"), std::move(cp.policy));
+  EXPECT_FALSE(motors.has_position_actuators());
+  ASSERT_TRUE(motors.safe_command({0.5}, safe));
+  EXPECT_EQ(safe, (std::vector<double>{0.5}));
 }
 
 TEST(PolicyController, MissingJointsAndNonFiniteValuesAreErrorsThatChangeNothing) {

@@ -25,6 +25,10 @@ steps, small networks) and reads its last evaluation. Then:
     reason (not "old") on /diagnostics. The reorder and bad-state cases
     follow the order of the command stream and the node's own clock, not
     the delivery's timing, so a loaded machine cannot fail them.
+  - PositionMode: a policy of position servos (test/data/servo_arm.yaml,
+    briefly trained) sends nothing before a first joint state, its targets
+    while states come, then, stale or with a NaN, the last measured
+    position of each joint: never a zero target.
 """
 import csv
 import math
@@ -50,6 +54,8 @@ from opac.srv import GetTaskInfo, Reset
 PERIOD = 0.04       # InvertedPendulum's control period (frame skip 2 x 0.02 s)
 EPISODE_LIMIT = 300  # policy_node.test's
 TIMEOUT = 60.0
+SERVO_PERIOD = 0.02  # test/data/servo_arm.yaml's control period
+DATA = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data")
 STALE_PERIODS = 3    # opac_policy's default: older joint states get the safe command
 DISTURBED_TRIES = 5  # realtime episodes the machine may disturb before one is judged anyway
 
@@ -115,6 +121,13 @@ class PolicyNodeTest(unittest.TestCase):
         if not os.path.exists(cls.checkpoint):
             names = sorted(n for n in os.listdir(run) if n.endswith(".bin"))
             cls.checkpoint = os.path.join(run, names[-1])
+        # A policy of position servos (its command: joint targets), briefly trained.
+        servo = os.path.join(cls.dir, "servo")
+        subprocess.run([binary("opac_train"), "--task", os.path.join(DATA, "servo_arm.yaml"), "--preset", "sac",
+                        "--steps", "1500", "--random-steps", "1000", "--eval-interval", "0", "--value-episodes", "0",
+                        "--threads", "1", "--set", "hidden=16,16", "--output", servo],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+        cls.servo_checkpoint = os.path.join(servo, "checkpoint.bin")
         cls.diagnostics = Recorder("/diagnostics", DiagnosticArray)
         cls.processes = []
 
@@ -126,8 +139,9 @@ class PolicyNodeTest(unittest.TestCase):
                 p.wait(timeout=20)
         shutil.rmtree(cls.dir, ignore_errors=True)
 
-    def start_policy(self, name, *remaps):
-        p = subprocess.Popen([binary("opac_policy"), "__name:=" + name, "_checkpoint:=" + self.checkpoint] + list(remaps))
+    def start_policy(self, name, *remaps, checkpoint=None):
+        p = subprocess.Popen([binary("opac_policy"), "__name:=" + name,
+                              "_checkpoint:=" + (checkpoint or self.checkpoint)] + list(remaps))
         self.processes.append(p)
         return p
 
@@ -301,6 +315,53 @@ class PolicyNodeTest(unittest.TestCase):
             self.assertIn(0.0, after)
             first_zero = after.index(0.0)
             self.assertEqual(after[first_zero:], [0.0] * (len(after) - first_zero))
+
+    def test_position_mode_holds_the_last_measured_position(self):
+        """A policy of position servos: nothing before a first joint state, the policy's targets while states come,
+        and then the last measured positions (never zero targets) while they are stale or bad."""
+        commands = Recorder("/servo/command", Float64MultiArray)
+        self.start_policy("policy_servo", "joint_states:=/servo/joint_states", "command:=/servo/command",
+                          checkpoint=self.servo_checkpoint)
+        states = rospy.Publisher("/servo/joint_states", JointState, queue_size=10, tcp_nodelay=True)
+
+        def status():
+            return policy_status(self.diagnostics, "/policy_servo")
+
+        # Waiting for a first state, it reports and sends nothing at all.
+        self.assertTrue(wait_until(lambda: status()[1] is not None and states.get_num_connections() > 0))
+        self.assertTrue(wait_until(lambda: len(policy_statuses(self.diagnostics, "/policy_servo")) >= 2))
+        self.assertIsNone(commands.last()[1])
+
+        def send(position):
+            states.publish(JointState(name=["shoulder", "elbow"], position=position, velocity=[0.0, 0.0]))
+
+        started = time.monotonic()
+        while status()[1].level != DiagnosticStatus.OK and time.monotonic() < started + TIMEOUT:
+            send([0.3, -0.2])
+            time.sleep(SERVO_PERIOD)  # the publisher's rate
+        self.assertEqual(status()[1].level, DiagnosticStatus.OK, status()[1].message)
+        for _ in range(5):
+            send([0.3, -0.2])
+            time.sleep(SERVO_PERIOD)
+        policy_commands = [list(m.data) for _, m in commands.since(started)]
+        self.assertTrue(policy_commands)
+        # Stale: the safe command holds the last measured positions.
+        stopped = time.monotonic()
+        self.assertTrue(wait_until(lambda: status()[1].level == DiagnosticStatus.ERROR))
+        self.assertTrue(wait_until(lambda: any(list(m.data) == [0.3, -0.2] for _, m in commands.since(stopped))))
+        held = [list(m.data) for t, m in commands.since(stopped) if list(m.data) == [0.3, -0.2]]
+        self.assertTrue(held)
+        self.assertNotIn([0.0, 0.0], [list(m.data) for _, m in commands.since(stopped)])
+        # A NaN elbow: the elbow holds its last finite position, the shoulder its new one.
+        bad = time.monotonic()
+        reported = False
+        while not reported and time.monotonic() < bad + TIMEOUT:
+            send([0.1, float("nan")])
+            time.sleep(SERVO_PERIOD)
+            reported = status()[0] > bad and "not finite" in status()[1].message
+        self.assertTrue(reported, status()[1].message)
+        self.assertTrue(wait_until(lambda: any(list(m.data) == [0.1, -0.2] for _, m in commands.since(bad))))
+        self.assertNotIn([0.0, 0.0], [list(m.data) for _, m in commands.since(started)])
 
 
 if __name__ == "__main__":

@@ -84,6 +84,18 @@ class AgentClient:
             raise ValueError("path must be a non-empty string, got %r" % (path,))
         return self._call("load_checkpoint", LoadCheckpoint, path).message
 
+    def best(self, timeout=None):
+        """The policy to deploy: (step, mean, path) of the best periodic evaluation so far.
+
+        `path` is its checkpoint (best.bin in the log folder; "" until one is
+        written), which load(), opac_policy and `./opac robustness` take.
+        None before the first periodic evaluation.
+        """
+        s = self.status(timeout)
+        if s.best_evaluation_step == 0:
+            return None
+        return (s.best_evaluation_step, s.best_evaluation_mean, s.best_checkpoint)
+
     # ---- the status topic -------------------------------------------------
     def status(self, timeout=None):
         """The latest opac/Status; waits up to `timeout` (default: the client's) for a first one."""

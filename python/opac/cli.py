@@ -59,6 +59,10 @@ def status_text(namespace, s):
                                                               s.last_evaluation_std))
     else:
         lines.append("  no evaluation yet")
+    if s.best_evaluation_step > 0:
+        lines.append("  best evaluation @ %d: %.1f%s" % (s.best_evaluation_step, s.best_evaluation_mean,
+                                                        (" (the policy to deploy: %s)" % s.best_checkpoint)
+                                                        if s.best_checkpoint else ""))
     if s.last_value_step > 0:
         lines.append("  value bias @ %d: %+.1f (Q %.1f, return %.1f, critic spread %.1f)"
                      % (s.last_value_step, s.last_value_bias, s.last_value_estimate, s.last_value_return,

@@ -320,6 +320,11 @@ void AgentNode::publish_status() {
     s.last_evaluation_mean = p.last_evaluation.mean;
     s.last_evaluation_std = p.last_evaluation.std;
   }
+  if (p.has_best) {
+    s.best_evaluation_step = static_cast<uint64_t>(p.best_evaluation.step);
+    s.best_evaluation_mean = p.best_evaluation.mean;
+  }
+  if (p.best_checkpoint_step >= 0) s.best_checkpoint = trainer_->best_checkpoint_path();
   if (p.has_value) {
     s.last_value_step = static_cast<uint64_t>(p.last_value.step);
     s.last_value_estimate = p.last_value.estimate;
