@@ -85,6 +85,7 @@ set(OPAC_CORE_TESTS
   test_tasks
   test_task_specs
   test_randomization
+  test_robustness
   test_policy_controller
   test_models
   test_models_3d
