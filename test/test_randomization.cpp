@@ -560,6 +560,46 @@ TEST(Position, KpAndKvScalesAndTheLatencyQueueHoldsThePosition) {
 }
 
 // ---------------------------------------------------------------------------
+// The shipped robust variants
+// ---------------------------------------------------------------------------
+
+TEST(ShippedVariants, TheRobustSpecsCompileRandomiseAndKeepTheirNominalTask) {
+  const std::string root = std::string(OPAC_TEST_DATA_DIR) + "/../..";
+  struct Variant {
+    std::string path, nominal;
+    int obs_dim, latency_high;
+  };
+  for (const Variant& v : {Variant{root + "/config/tasks/robust/hopper.yaml", "hopper", 17, 1},
+                           Variant{root + "/examples/reacher_arm/reach_robust.yaml", "", 14, 2}}) {
+    SCOPED_TRACE(v.path);
+    TaskOptions on;
+    on.randomize = true;
+    MujocoTask t(read_task_spec(v.path), on);
+    EXPECT_EQ(t.info().obs_dim, v.obs_dim);
+    std::set<int> latencies;
+    for (uint64_t seed = 0; seed < 30; ++seed) {
+      t.reset(seed);
+      latencies.insert(t.action_latency());
+      for (int k = 0; k < 5 && !t.episode_over(); ++k) t.step(std::vector<double>(static_cast<size_t>(t.info().act_dim), 0.1));
+    }
+    EXPECT_EQ(*latencies.rbegin(), v.latency_high);
+    EXPECT_EQ(*latencies.begin(), 0);
+    if (v.nominal.empty()) continue;
+    // Without randomisation, the variant's physics are its nominal task's.
+    MujocoTask plain(read_task_spec(v.path));
+    auto nominal = make_task(v.nominal);
+    plain.reset(3);
+    nominal->reset(3);
+    for (int k = 0; k < 50; ++k) {
+      const std::vector<double> a = {0.3, -0.2, 0.1};
+      ASSERT_EQ(plain.step(a).reward, nominal->step(a).reward) << k;
+      ASSERT_EQ(std::vector<double>(plain.observation().begin(), plain.observation().begin() + 11), nominal->observation());
+      if (nominal->episode_over()) break;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------
 // Resume
 // ---------------------------------------------------------------------------
 
