@@ -364,6 +364,81 @@ TEST_F(SpecFolder, UrdfGetsTheSpecsActuatorsAndKeepsEveryLink) {
   EXPECT_GE(mj_name2id(free->model(), mjOBJ_GEOM, "floor"), 0);
 }
 
+TEST_F(SpecFolder, EveryNumberIsFiniteOrderedAndInRangeWithItsLine) {
+  struct Case {
+    std::string text;  // after name and model (lines 3 on)
+    int line;
+    std::string part;
+  };
+  const std::string obs = "observation:\n  - {term: joint_positions, joints: all}\n";
+  const std::vector<Case> cases = {
+      {obs + "reward:\n  - {term: alive, weight: .nan}\n", 6, "finite"},
+      {obs + "reward:\n  - {term: alive, weight: .inf}\n", 6, "finite"},
+      {obs + "reward:\n  - {term: alive, weight: 1}\ntermination:\n  - {term: range, of: {joint: rooty}, inside: [0.2, -0.2]}\n",
+       8, "low < high"},
+      {obs + "reward:\n  - {term: alive, weight: 1}\ntermination:\n  - {term: range, of: {joint: rooty}, inside: [0.2, 0.2]}\n",
+       8, "low < high"},
+      {obs + "reward:\n  - {term: alive, weight: 1}\ntermination:\n  - {term: range, of: {joint: rooty}, inside: [null, null]}\n",
+       8, "a low or a high bound"},
+      {"episode_limit: -5\n" + walker_terms(), 3, "episode_limit must be at least 1"},
+      {"control_period: .nan\n" + walker_terms(), 3, "finite"},
+      {"reset_noise:\n  - {joints: all, position: {uniform: .inf}}\n" + walker_terms(), 4, "finite"},
+      {"targets:\n  - {name: g, low: [0, 0, 1], high: [0, 0, 0]}\n" + walker_terms(), 4, "low must not exceed"},
+      {"targets:\n  - {name: g, low: [0, .nan, 0], high: [0, 0, 0]}\n" + walker_terms(), 4, "finite"},
+      {obs + "reward:\n  - {term: tolerance, of: {joint: rooty}, bounds: [1, 0], weight: 1}\n", 6, "low <= high"},
+      {obs + "reward:\n  - {term: tolerance, of: {joint: rooty}, bounds: [0, 1], margin: -1, weight: 1}\n", 6,
+       "'margin' must not be negative"},
+      {obs + "reward:\n  - {term: tolerance, of: {joint: rooty}, bounds: [0, 1], value_at_margin: 1, weight: 1}\n", 6,
+       "value_at_margin"},
+      {"observation:\n  - {term: joint_velocities, joints: all, clip: 0}\nreward:\n  - {term: alive, weight: 1}\n", 4,
+       "'clip' must be positive"},
+      {obs + "reward:\n  - {term: contact_cost, bodies: all, limit: -1, weight: 1}\n", 6, "'limit' must be positive"},
+      {obs + "reward:\n  - {term: alive, weight: 1}\ntermination:\n  - {term: state_bound, limit: 0}\n", 8,
+       "'limit' must be positive"},
+      {obs + "reward:\n  - {term: distance, from: [0, 0, .nan], to: {body: torso}, weight: 1}\n", 6, "finite"},
+  };
+  for (const Case& c : cases) {
+    const std::string e = error_of("name: w\n" + model_line() + c.text);
+    EXPECT_TRUE(has(e, "bad.yaml:" + std::to_string(c.line) + ": ")) << c.text << "\n" << e;
+    EXPECT_TRUE(has(e, c.part)) << c.text << "\n" << e;
+  }
+}
+
+TEST_F(SpecFolder, AUrdfsFixedJointToAnUndefinedWorldLinkIsTheWorld) {
+  std::string urdf = kTwoLinkUrdf;
+  const std::string world_joint =
+      "  <joint name=\"world_to_base\" type=\"fixed\"><parent link=\"world\"/><child link=\"base_link\"/>"
+      "<origin xyz=\"0.1 0 0.5\" rpy=\"0 0 1.5707963267948966\"/></joint>\n</robot>";
+  urdf.replace(urdf.find("</robot>"), 8, world_joint);
+  write("world.urdf", urdf);
+  const std::string spec = "name: arm\nmodel: world.urdf\nurdf:\n  base: fixed\n  actuators:\n"
+                           "    - {joint: shoulder}\n    - {joint: elbow}\n"
+                           "observation:\n  - {term: joint_positions, joints: all}\n"
+                           "  - {term: body_position, body: tip}\nreward:\n  - {term: alive, weight: 1}\n";
+  auto t = make_task(write("world.yaml", spec));
+  t->reset(0);
+  // The base where the joint put it: 0.5 up, 0.1 along x; the tip 0.65 above it.
+  EXPECT_NEAR(t->observation()[2], 0.1, 1e-9);
+  EXPECT_NEAR(t->observation()[4], 0.5 + 0.65, 1e-9);
+  const int base = mj_name2id(t->model(), mjOBJ_BODY, "base_link");
+  ASSERT_GE(base, 0);
+  EXPECT_NEAR(t->data()->xquat[4 * base + 0], std::cos(0.7853981633974483), 1e-9);  // a quarter turn about z
+  EXPECT_NEAR(t->data()->xquat[4 * base + 3], std::sin(0.7853981633974483), 1e-9);
+  // A moving joint from the undefined world is refused, naming the joint, the link and the fix.
+  std::string moving = kTwoLinkUrdf;
+  moving.replace(moving.find("</robot>"), 8,
+                 "  <joint name=\"slide_in\" type=\"prismatic\"><parent link=\"world\"/><child link=\"base_link\"/>"
+                 "<axis xyz=\"1 0 0\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>\n</robot>");
+  write("world.urdf", moving);
+  try {
+    make_task(write("world.yaml", spec));
+    ADD_FAILURE() << "accepted";
+  } catch (const TaskSpecError& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(has(what, "slide_in") && has(what, "'world'") && has(what, "<link name=\"world\"/>")) << what;
+  }
+}
+
 TEST(ExampleArm, LearnsToReach) {
   const std::string spec = std::string(OPAC_TEST_DATA_DIR) + "/../../examples/reacher_arm/reach.yaml";
   opac::TrainerConfig config = opac_test::small_config(3);

@@ -79,11 +79,13 @@ MujocoTask::MujocoTask(const TaskSpec& spec, const TaskOptions& options) : spec_
   const std::string model_name = ref.parameter.empty() ? "'" + ref.path + "'" : "of parameter " + ref.parameter;
   if (model_->nu < 1) spec::fail(root, "the model " + model_name + " has no actuators");
   frame_skip_ = frame_skip_of(root, model_.get());
-  const int episode_limit = options.episode_limit != 0 ? options.episode_limit : spec::get_int(root, "episode_limit", 1000);
-  if (episode_limit < 1) {
+  if (options.episode_limit < 0) {
     throw std::invalid_argument("task " + spec_.name + ": episode_limit must be at least 1, got " +
-                                std::to_string(episode_limit));
+                                std::to_string(options.episode_limit));
   }
+  const int spec_limit = spec::get_int(root, "episode_limit", 1000);
+  if (spec_limit < 1) spec::fail(root["episode_limit"], "episode_limit must be at least 1, got " + std::to_string(spec_limit));
+  const int episode_limit = options.episode_limit != 0 ? options.episode_limit : spec_limit;
   terms_->compiled = terms::compile_terms(root, model_.get());
   check_expectations(root, model_.get(), terms_->compiled.obs_dim, model_name);
   terms_->randomization = terms::Randomization::compile(root, model_.get(), terms_->compiled,

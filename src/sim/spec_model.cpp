@@ -3,6 +3,7 @@
 #include <tinyxml2.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -173,6 +174,56 @@ std::vector<UrdfActuator> urdf_actuators(const Node& urdf, const std::map<std::s
   return out;
 }
 
+// A fixed joint from a link called `world` that the URDF does not define,
+// as URDFs written for Gazebo or Drake have: the world itself. The joint is
+// taken out and its origin becomes the root link's pose.
+struct WorldJoint {
+  bool found = false;
+  std::array<double, 3> xyz{0, 0, 0};
+  std::array<double, 4> quat{1, 0, 0, 0};
+};
+
+std::array<double, 3> urdf_triple(tinyxml2::XMLElement* origin, const char* attribute) {
+  std::array<double, 3> v{0, 0, 0};
+  const char* text = origin != nullptr ? origin->Attribute(attribute) : nullptr;
+  if (text != nullptr) {
+    std::istringstream in(text);
+    in >> v[0] >> v[1] >> v[2];
+  }
+  return v;
+}
+
+WorldJoint take_world_joint(tinyxml2::XMLElement* robot, const std::string& what) {
+  WorldJoint w;
+  for (auto* l = robot->FirstChildElement("link"); l != nullptr; l = l->NextSiblingElement("link")) {
+    if (l->Attribute("name") != nullptr && std::string(l->Attribute("name")) == "world") return w;  // a link of its own
+  }
+  for (auto* j = robot->FirstChildElement("joint"); j != nullptr;) {
+    auto* next = j->NextSiblingElement("joint");
+    auto* parent = j->FirstChildElement("parent");
+    if (parent != nullptr && parent->Attribute("link") != nullptr && std::string(parent->Attribute("link")) == "world") {
+      const std::string name = j->Attribute("name") != nullptr ? j->Attribute("name") : "?";
+      const std::string type = j->Attribute("type") != nullptr ? j->Attribute("type") : "?";
+      if (type != "fixed" || w.found) {
+        throw TaskSpecError(what + ": joint '" + name + "' (" + type + ") has the parent link 'world', which the URDF "
+                            "does not define; only one fixed joint may attach the robot to the world. Make it the "
+                            "one fixed joint to 'world', or define <link name=\"world\"/> (with urdf: base: fixed)");
+      }
+      auto* origin = j->FirstChildElement("origin");
+      w.xyz = urdf_triple(origin, "xyz");
+      const std::array<double, 3> rpy = urdf_triple(origin, "rpy");
+      const double cr = std::cos(rpy[0] / 2), sr = std::sin(rpy[0] / 2), cp = std::cos(rpy[1] / 2),
+                   sp = std::sin(rpy[1] / 2), cy = std::cos(rpy[2] / 2), sy = std::sin(rpy[2] / 2);
+      w.quat = {cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
+                cr * cp * sy - sr * sp * cy};
+      w.found = true;
+      robot->DeleteChild(j);
+    }
+    j = next;
+  }
+  return w;
+}
+
 // URDF -> MJCF: the compiler keeps every body, the spec's actuators are
 // motors on their joints, a free base gets a free joint, and a floor and a
 // light are added when asked for.
@@ -189,6 +240,7 @@ MjModelPtr load_urdf(const Node& root, const ModelReference& ref, const std::str
   tinyxml2::XMLElement* robot = doc.FirstChildElement("robot");
   if (robot == nullptr) throw TaskSpecError(what + " has no <robot> element");
   const std::vector<UrdfActuator> actuators = urdf_actuators(urdf, urdf_joints(robot));
+  const WorldJoint world_joint = take_world_joint(robot, what);
 
   // MuJoCo's URDF extension: keep static bodies and visual geoms; meshes
   // relative to the URDF's folder.
@@ -215,6 +267,18 @@ MjModelPtr load_urdf(const Node& root, const ModelReference& ref, const std::str
   tinyxml2::XMLElement* mujoco = mjcf.FirstChildElement("mujoco");
   tinyxml2::XMLElement* world = mujoco != nullptr ? mujoco->FirstChildElement("worldbody") : nullptr;
   if (world == nullptr) throw TaskSpecError("the MJCF of " + what + " has no worldbody");
+  if (world_joint.found) {
+    tinyxml2::XMLElement* body = world->FirstChildElement("body");
+    if (body == nullptr) throw TaskSpecError(what + ": the link fixed to 'world' has no body");
+    body->DeleteAttribute("euler");
+    body->DeleteAttribute("axisangle");
+    body->DeleteAttribute("xyaxes");
+    body->DeleteAttribute("zaxis");
+    body->SetAttribute("pos", (number(world_joint.xyz[0]) + " " + number(world_joint.xyz[1]) + " " +
+                               number(world_joint.xyz[2])).c_str());
+    body->SetAttribute("quat", (number(world_joint.quat[0]) + " " + number(world_joint.quat[1]) + " " +
+                                number(world_joint.quat[2]) + " " + number(world_joint.quat[3])).c_str());
+  }
   if (base == "free") {
     tinyxml2::XMLElement* body = world->FirstChildElement("body");
     if (body == nullptr) throw TaskSpecError(what + ": a free base needs a root link with children");

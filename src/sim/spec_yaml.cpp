@@ -1,6 +1,7 @@
 #include "spec_yaml.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace opac {
 namespace spec {
@@ -34,11 +35,15 @@ std::string as_string(const Node& value, const std::string& what) {
 
 double as_number(const Node& value, const std::string& what) {
   if (!value.is_scalar()) fail(value, what + " must be a number");
+  double x = 0;
   try {
-    return value.yaml.as<double>();
+    x = value.yaml.as<double>();
   } catch (const YAML::Exception&) {
     fail(value, what + " must be a number, got '" + value.yaml.as<std::string>() + "'");
   }
+  // No number of a spec means NaN or infinity (null is how a bound is left out).
+  if (!std::isfinite(x)) fail(value, what + " must be a finite number, got '" + value.yaml.as<std::string>() + "'");
+  return x;
 }
 
 std::string get_string(const Node& map, const std::string& key) { return as_string(require(map, key), "'" + key + "'"); }

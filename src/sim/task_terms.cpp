@@ -708,6 +708,9 @@ std::unique_ptr<TerminationTerm> termination_term(const std::string& kind, const
     if (!in.is_sequence() || in.size() != 2) spec::fail(in, "'inside' must be [low, high] (null for no bound)");
     const bool has_lo = !in.at(0).yaml.IsNull(), has_hi = !in.at(1).yaml.IsNull();
     const double lo = has_lo ? spec::as_number(in.at(0), "low") : 0, hi = has_hi ? spec::as_number(in.at(1), "high") : 0;
+    // Nothing would be inside: every episode would end at its first step.
+    if (has_lo && has_hi && !(lo < hi)) spec::fail(in, "'inside' must be [low, high] with low < high");
+    if (!has_lo && !has_hi) spec::fail(in, "'inside' needs a low or a high bound");
     const std::string bounds = spec::get_string(t, "bounds", "open");
     if (bounds != "open" && bounds != "closed") spec::fail(t["bounds"], "bounds must be open or closed");
     const bool open = bounds == "open";
