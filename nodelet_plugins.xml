@@ -11,6 +11,6 @@
     <description>opac_policy as a nodelet: a trained policy as a controller, from JointState and tf to effort commands, with a watchdog.</description>
   </class>
   <class name="opac/AgentNodelet" type="opac::AgentNodelet" base_class_type="nodelet::Nodelet">
-    <description>opac_agent as a nodelet: the trainer over a training and an evaluation sim, or a policy in play mode.</description>
+    <description>opac_agent as a nodelet: the trainer over a training and an evaluation sim.</description>
   </class>
 </library>

@@ -1290,7 +1290,7 @@ def figure_description(name, tasks):
     task = next((t for t in sorted(TASK_ORDER, key=len, reverse=True) if stem == t or stem.startswith(t + "_")), None)
     rest = stem[len(task) + 1:] if task else stem
     if task and not rest:
-        return "return against steps, mean and range over seeds, per preset (runs/%s/)" % task
+        return "return against steps, mean and one standard deviation over seeds, per preset (runs/%s/)" % task
     if task and rest == "bias":
         return "the critics' value bias against steps, per preset (runs/%s/)" % task
     if task and rest == "precision":
