@@ -129,6 +129,25 @@ TEST(ModelTerms, EachChangesExactlyItsQuantityWithinItsRange) {
   }
 }
 
+TEST(ModelTerms, ASharedTermDrawsOneValueForEveryObject) {
+  auto nominal = task_of(hopper_spec(""));
+  auto each = task_of(hopper_spec("randomize:\n  - {term: body_mass, bodies: all, scale: [0.5, 1.5]}\n"));
+  auto shared = task_of(hopper_spec("randomize:\n  - {term: body_mass, bodies: all, scale: [0.5, 1.5], shared: true}\n"));
+  for (uint64_t seed : {1, 2, 3}) {
+    each->reset(seed);
+    shared->reset(seed);
+    std::set<double> ratios_each, ratios_shared;
+    for (int b = 1; b < nominal->model()->nbody; ++b) {
+      ratios_each.insert(each->model()->body_mass[b] / nominal->model()->body_mass[b]);
+      ratios_shared.insert(shared->model()->body_mass[b] / nominal->model()->body_mass[b]);
+    }
+    EXPECT_EQ(ratios_each.size(), 4u);
+    ASSERT_EQ(ratios_shared.size(), 1u);
+    EXPECT_GE(*ratios_shared.begin(), 0.5);
+    EXPECT_LE(*ratios_shared.begin(), 1.5);
+  }
+}
+
 TEST(ModelTerms, FrictionComponentsOnTheirOwn) {
   auto nominal = task_of(hopper_spec(""));
   auto t = task_of(hopper_spec("randomize:\n  - {term: friction, geoms: [floor], scale: [2, 2], components: [rolling]}\n"));
@@ -570,6 +589,7 @@ TEST(ShippedVariants, TheRobustSpecsCompileRandomiseAndKeepTheirNominalTask) {
     int obs_dim, latency_high;
   };
   for (const Variant& v : {Variant{root + "/config/tasks/robust/hopper.yaml", "hopper", 17, 1},
+                           Variant{root + "/config/tasks/robust/hopper_shared.yaml", "hopper", 17, 1},
                            Variant{root + "/examples/reacher_arm/reach_robust.yaml", "", 14, 2}}) {
     SCOPED_TRACE(v.path);
     TaskOptions on;

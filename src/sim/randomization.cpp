@@ -59,19 +59,20 @@ ModelTerm model_term(ModelTerm::Kind kind, const std::string& name, const Node& 
   ModelTerm term;
   term.kind = kind;
   term.interval = read_interval(t);
+  term.shared = spec::get_bool(t, "shared", false);
   switch (kind) {
     case ModelTerm::kBodyMass:
-      spec::check_keys(t, {"term", "bodies", "scale", "interval"}, "randomize term " + name);
+      spec::check_keys(t, {"term", "bodies", "scale", "interval", "shared"}, "randomize term " + name);
       term.ids = object_ids(m, mjOBJ_BODY, t, "bodies");
       term.range = read_range(t, "scale", true);
       break;
     case ModelTerm::kBodyCom:
-      spec::check_keys(t, {"term", "bodies", "offset", "interval"}, "randomize term " + name);
+      spec::check_keys(t, {"term", "bodies", "offset", "interval", "shared"}, "randomize term " + name);
       term.ids = object_ids(m, mjOBJ_BODY, t, "bodies");
       term.range = read_range(t, "offset", false);
       break;
     case ModelTerm::kFriction: {
-      spec::check_keys(t, {"term", "geoms", "scale", "components", "interval"}, "randomize term " + name);
+      spec::check_keys(t, {"term", "geoms", "scale", "components", "interval", "shared"}, "randomize term " + name);
       term.ids = object_ids(m, mjOBJ_GEOM, t, "geoms");
       term.range = read_range(t, "scale", true);
       if (t.has("components")) {
@@ -90,14 +91,14 @@ ModelTerm model_term(ModelTerm::Kind kind, const std::string& name, const Node& 
     case ModelTerm::kJointDamping:
     case ModelTerm::kJointArmature:
     case ModelTerm::kJointFrictionLoss:
-      spec::check_keys(t, {"term", "joints", "scale", "interval"}, "randomize term " + name);
+      spec::check_keys(t, {"term", "joints", "scale", "interval", "shared"}, "randomize term " + name);
       term.ids = dofs_of(m, object_ids(m, mjOBJ_JOINT, t, "joints"));
       term.range = read_range(t, "scale", true);
       break;
     case ModelTerm::kActuatorGain:
     case ModelTerm::kActuatorKp:
     case ModelTerm::kActuatorKv: {
-      spec::check_keys(t, {"term", "actuators", "scale", "interval"}, "randomize term " + name);
+      spec::check_keys(t, {"term", "actuators", "scale", "interval", "shared"}, "randomize term " + name);
       term.ids = object_ids(m, mjOBJ_ACTUATOR, t, "actuators");
       term.range = read_range(t, "scale", true);
       if (kind != ModelTerm::kActuatorGain) {
@@ -151,8 +152,17 @@ Push push_term(const Node& t, const mjModel* m, double control_period) {
 }  // namespace
 
 void ModelTerm::draw(Random& rng) {
-  values.resize(ids.size() * (kind == kBodyCom ? 3 : 1));
-  for (double& v : values) v = range.draw(rng);
+  const size_t per = kind == kBodyCom ? 3 : 1;
+  values.resize(ids.size() * per);
+  if (!shared) {
+    for (double& v : values) v = range.draw(rng);
+    return;
+  }
+  // One draw (per axis, for an offset) for every object.
+  for (size_t a = 0; a < per; ++a) {
+    const double v = range.draw(rng);
+    for (size_t k = 0; k < ids.size(); ++k) values[k * per + a] = v;
+  }
 }
 
 void ModelTerm::apply(mjModel* m) const {

@@ -41,6 +41,7 @@ struct ModelTerm {
   std::vector<int> ids;                 // bodies, geoms, dofs or actuators
   Range range;
   std::array<bool, 3> components{true, true, true};  // friction: sliding, torsional, rolling
+  bool shared = false;                  // one draw for every named object (else one each)
   double interval = 0;                  // seconds between draws (0: at reset only)
   double next = 0;                      // simulated time of the next draw
   std::vector<double> values;           // the current draw: one per id (three per body for kBodyCom)
