@@ -10,7 +10,8 @@
   <arg name="seed" default="0"/>
   <arg name="realtime_factor" default="1.0"/>
   <arg name="record" default="false"/>
-  <arg name="bag" default="$(env HOME)/opac_$(arg task).bag"/>
+  <!-- ~/opac_<the task's name>.bag, for a spec's path too (its file name without .yaml) -->
+  <arg name="bag" default="$(eval env('HOME') + '/opac_' + arg('task').rstrip('/').split('/')[-1].rsplit('.yaml', 1)[0].rsplit('.yml', 1)[0] + '.bag')"/>
   <arg name="rviz" default="false"/>
   <arg name="randomize" default="false"/>   <!-- the spec's randomisation in the sim (its latency, noise, pushes) -->
 

@@ -16,6 +16,8 @@
   <arg name="use_sim_time" default="false"/>    <!-- the training sim publishes /clock -->
   <arg name="rviz" default="false"/>            <!-- watch the training sim in rviz -->
   <arg name="nodelets" default="true"/>         <!-- sims and agent in one nodelet manager -->
+  <arg name="steps" default=""/>                <!-- the step budget (trainer/total_steps); "" = the task's paper budget -->
+  <arg name="value_horizon" default=""/>        <!-- trainer/value_horizon; "" = 300 (shorter for short episodes: 100 for the arm) -->
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
 
@@ -57,6 +59,8 @@
     <param name="autostart" value="$(arg autostart)"/>
     <param name="log_dir" value="$(arg log_dir)"/>
     <param name="checkpoint" value="$(arg checkpoint)"/>
+    <param if="$(eval arg('steps') != '')" name="trainer/total_steps" type="int" value="$(arg steps)"/>
+    <param if="$(eval arg('value_horizon') != '')" name="trainer/value_horizon" type="int" value="$(arg value_horizon)"/>
   </group>
   <include file="$(find opac)/launch/opac_node.launch">
     <arg name="type" value="opac_agent"/>

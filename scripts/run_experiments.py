@@ -562,9 +562,12 @@ def parse_args(argv):
         description=__doc__.split("\n")[0],
         usage="%(prog)s [options] [-- OPAC_TRAIN_OPTIONS ...]",
         epilog="Options after -- go to every opac_train call, e.g. -- --eval-episodes 10 --random-steps 5000.")
-    p.add_argument("--tasks", nargs="+", default=DEFAULT_TASKS, metavar="TASK")
-    p.add_argument("--presets", nargs="+", default=DEFAULT_PRESETS, metavar="PRESET")
-    p.add_argument("--seeds", nargs="+", type=int, default=DEFAULT_SEEDS, metavar="SEED")
+    p.add_argument("--tasks", nargs="+", default=DEFAULT_TASKS, metavar="TASK",
+                   help="tasks (default: all six, %s)" % " ".join(DEFAULT_TASKS))
+    p.add_argument("--presets", nargs="+", default=DEFAULT_PRESETS, metavar="PRESET",
+                   help="presets (default: all four, %s)" % " ".join(DEFAULT_PRESETS))
+    p.add_argument("--seeds", nargs="+", type=int, default=DEFAULT_SEEDS, metavar="SEED",
+                   help="seeds (default: the paper's five, %s)" % " ".join(str(s) for s in DEFAULT_SEEDS))
     p.add_argument("--steps", type=int, help="total steps of every run (default: the paper's budget of each task)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="runs at once (default: the CPU count)")
     p.add_argument("--threads", type=int, help="--threads of each run (default 1 when --jobs > 1, else 2)")

@@ -45,9 +45,9 @@ def complete_config(path):
 
 
 class LaunchConfigTest(unittest.TestCase):
-    def launch_config(self, preset, log_dir, task="inverted_pendulum"):
+    def launch_config(self, preset, log_dir, task="inverted_pendulum", extra=()):
         launch = subprocess.Popen(["roslaunch", "opac", "train.launch", "task:=" + task,
-                                   "algorithm:=" + preset, "seed:=3", "nodelets:=false", "log_dir:=" + log_dir],
+                                   "algorithm:=" + preset, "seed:=3", "nodelets:=false", "log_dir:=" + log_dir] + list(extra),
                                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         try:
             deadline = time.monotonic() + TIMEOUT
@@ -67,17 +67,19 @@ class LaunchConfigTest(unittest.TestCase):
                     launch.kill()
                     launch.wait()
 
-    def check_preset(self, preset, task="inverted_pendulum", name="inverted_pendulum"):
+    def check_preset(self, preset, task="inverted_pendulum", name="inverted_pendulum", launch_args=(),
+                     train_args=(), steps=1000000):
         log_dir = "/tmp/opac_test_launch_config_%d_%s" % (os.getpid(), preset)
         try:
-            launched = self.launch_config(preset, log_dir, task)
+            launched = self.launch_config(preset, log_dir, task, launch_args)
             printed = subprocess.run([binary("opac_train"), "--task", task, "--preset", preset,
-                                      "--seed", "3", "--output", log_dir, "--print-config"],
+                                      "--seed", "3", "--output", log_dir, "--print-config"] + list(train_args),
                                      stdout=subprocess.PIPE, check=True, timeout=TIMEOUT).stdout.decode()
             self.assertEqual(launched, printed)
             self.assertIn("  preset: %s\n" % preset, printed)
             self.assertIn("  task: %s\n" % name, printed)
-            self.assertIn("  total_steps: 1000000\n", printed)  # InvertedPendulum's paper budget, and any other task's
+            # InvertedPendulum's paper budget, and any other task's, unless given.
+            self.assertIn("  total_steps: %d\n" % steps, printed)
         finally:
             shutil.rmtree(log_dir, ignore_errors=True)
 
@@ -90,6 +92,22 @@ class LaunchConfigTest(unittest.TestCase):
     def test_a_spec_path_is_the_same_from_the_launch_file_and_opac_train(self):
         package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         self.check_preset("sac", os.path.join(package, "examples", "reacher_arm", "reach.yaml"), "reach")
+
+    def test_the_step_budget_and_value_horizon_of_the_launch_file(self):
+        package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        self.check_preset("sac", os.path.join(package, "examples", "reacher_arm", "reach.yaml"), "reach",
+                          ["steps:=60000", "value_horizon:=100"], ["--steps", "60000", "--value-horizon", "100"],
+                          steps=60000)
+
+    def test_evaluate_launch_names_its_bag_after_the_task(self):
+        package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        home = os.environ["HOME"]
+        for task, bag in (("walker2d", "opac_walker2d.bag"),
+                          (os.path.join(package, "examples", "reacher_arm", "reach.yaml"), "opac_reach.bag")):
+            args = subprocess.run(["roslaunch", "--args", "/record", "opac", "evaluate.launch", "task:=" + task,
+                                   "checkpoint:=/nowhere.bin", "record:=true"],
+                                  stdout=subprocess.PIPE, check=True, timeout=TIMEOUT).stdout.decode()
+            self.assertIn(" -O %s " % os.path.join(home, bag), args)
 
 
 if __name__ == "__main__":
