@@ -765,6 +765,16 @@ def read_learner_settings(run_dir):
         if inside and ":" in line:
             key, _, value = line.strip().partition(":")
             settings[key.strip()] = value.strip()
+    # One word names a precision variant now (precision: bf16_fp32_edges);
+    # runs before wrote bf16 and the layers kept in fp32 as fields: read
+    # both as the latter, which the comparisons below are written for.
+    variant = settings.get("precision", "")
+    if variant.startswith("bf16_fp32_"):
+        first = variant in ("bf16_fp32_edges", "bf16_fp32_first_layer")
+        output = variant in ("bf16_fp32_edges", "bf16_fp32_critic_output")
+        settings["precision"] = "bf16"
+        settings["bf16_fp32_first_layer"] = "true" if first else "false"
+        settings["bf16_fp32_critic_output"] = "true" if output else "false"
     return settings
 
 

@@ -560,17 +560,33 @@ TEST(Bf16Config, FieldParsesPrintsAndRefusesOtherValues) {
   EXPECT_NE(c.to_yaml().find("precision: fp32\n"), std::string::npos);
   c.set("precision", "bf16");
   EXPECT_EQ(c.precision, Precision::kBf16);
+  EXPECT_FALSE(c.bf16_fp32_first_layer);
+  EXPECT_FALSE(c.bf16_fp32_critic_output);
   EXPECT_NE(c.to_yaml().find("precision: bf16\n"), std::string::npos);
-  for (const std::string bad : {"bf17", "fp16", "", "BF16", "float"}) {
+  // Each variant is one word, and sets all of it.
+  c.set("precision", "bf16_fp32_edges");
+  EXPECT_EQ(c.precision, Precision::kBf16);
+  EXPECT_TRUE(c.bf16_fp32_first_layer && c.bf16_fp32_critic_output);
+  EXPECT_NE(c.to_yaml().find("precision: bf16_fp32_edges\n"), std::string::npos);
+  c.set("precision", "bf16_fp32_critic_output");
+  EXPECT_FALSE(c.bf16_fp32_first_layer);
+  EXPECT_TRUE(c.bf16_fp32_critic_output);
+  c.set("precision", "fp32");
+  EXPECT_EQ(c.precision, Precision::kFp32);
+  EXPECT_FALSE(c.bf16_fp32_first_layer || c.bf16_fp32_critic_output);
+  EXPECT_EQ(c.to_yaml().find("bf16_fp32_first_layer"), std::string::npos);
+  c.set("precision", "bf16");
+  for (const std::string bad : {"bf17", "fp16", "", "BF16", "float", "bf16_fp32"}) {
     try {
       c.set("precision", bad);
       ADD_FAILURE() << "accepted '" << bad << "'";
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find("precision"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("fp32 or bf16"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("fp32, bf16, bf16_fp32_edges"), std::string::npos) << e.what();
     }
   }
   EXPECT_EQ(c.precision, Precision::kBf16);
+  EXPECT_THROW(c.set("bf16_fp32_first_layer", "true"), std::invalid_argument);  // part of precision now
 }
 
 TEST(Bf16Config, DoubleLearnerRefusesBf16) {

@@ -22,6 +22,7 @@
 #include <filesystem>
 #include <fstream>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -190,37 +191,77 @@ std::string printed_precision(const std::vector<std::string>& extra) {
 
 TEST(Precision, ARunIsBf16WithItsEdgesInFp32WhereTheCpuRunsItAndFp32Elsewhere) {
   const LearnerConfig c = run_learner_config("opac_mean", 17, 6);
-  const std::string expected = bf16::support().ok ? "bf16" : "fp32";
-  EXPECT_EQ(to_string(c.precision), expected);
-  EXPECT_TRUE(c.bf16_fp32_first_layer);
-  EXPECT_TRUE(c.bf16_fp32_critic_output);
+  const bool bf16 = bf16::support().ok;
+  const std::string expected = bf16 ? "bf16_fp32_edges" : "fp32";
+  EXPECT_EQ(precision_name(c), expected);
+  EXPECT_EQ(to_string(c.precision), bf16 ? "bf16" : "fp32");
+  EXPECT_EQ(c.bf16_fp32_first_layer, bf16);
+  EXPECT_EQ(c.bf16_fp32_critic_output, bf16);
   EXPECT_FALSE(c.bf16_fp32_actor_gradient);
   EXPECT_EQ(printed_precision({}), expected);
   EXPECT_EQ(printed_precision({"--set", "precision=fp32"}), "fp32");
+  // One word holds the whole variant: no other line names the bf16 layers.
+  std::string output;
+  FILE* pipe = ::popen((std::string(OPAC_TRAIN_BINARY) + " --task inverted_pendulum --print-config 2>&1").c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buf[4096];
+  for (size_t n; (n = std::fread(buf, 1, sizeof(buf), pipe)) > 0;) output.append(buf, n);
+  ::pclose(pipe);
+  EXPECT_FALSE(contains(output, "bf16_fp32_first_layer")) << output;
+  EXPECT_FALSE(contains(output, "bf16_fp32_critic_output")) << output;
   // The presets themselves stay fp32 (the double learner cannot run bf16).
   const LearnerConfig preset = LearnerConfig::preset_config("opac_mean", 17, 6);
   EXPECT_EQ(preset.precision, Precision::kFp32);
   EXPECT_FALSE(preset.bf16_fp32_first_layer);
 }
 
-TEST(Precision, AResumedRunKeepsItsCheckpointsPrecisionUnlessOneIsSet) {
+TEST(Precision, AResumedRunKeepsItsCheckpointsWholePrecisionVariantUnlessOneIsSet) {
   TempDir dir;
   ASSERT_EQ(run_trainer({"--steps", "150", "--set", "precision=fp32", "--checkpoint-interval", "150", "--output",
                          dir.file("fp32")}),
             0);
   const std::string fp32_checkpoint = dir.file("fp32/checkpoint.bin");
-  EXPECT_EQ(resumed_precision(fp32_checkpoint, Precision::kBf16), Precision::kFp32);
+  LearnerConfig c = run_learner_config("opac_mean", 4, 1);
+  resume_precision(fp32_checkpoint, c);
+  EXPECT_EQ(precision_name(c), "fp32");
   EXPECT_EQ(printed_precision({"--resume", fp32_checkpoint}), "fp32");
+  // A file that does not read leaves the configuration as it is (loading it says why).
+  LearnerConfig untouched = run_learner_config("opac_mean", 4, 1);
+  resume_precision(dir.file("none.bin"), untouched);
+  EXPECT_EQ(precision_name(untouched), precision_name(run_learner_config("opac_mean", 4, 1)));
   if (!bf16::support().ok) GTEST_SKIP() << "the rest needs bf16: " << bf16::support().reason;
   EXPECT_EQ(printed_precision({"--resume", fp32_checkpoint, "--set", "precision=bf16"}), "bf16");
-  ASSERT_EQ(run_trainer({"--steps", "150", "--set", "precision=bf16", "--checkpoint-interval", "150", "--output",
-                         dir.file("bf16")}),
-            0);
-  EXPECT_EQ(resumed_precision(dir.file("bf16/checkpoint.bin"), Precision::kFp32), Precision::kBf16);
-  EXPECT_EQ(printed_precision({"--resume", dir.file("bf16/checkpoint.bin"), "--set", "precision=fp32"}), "fp32");
-  // A file that does not read gives the fallback (loading it says why).
-  EXPECT_EQ(resumed_precision(dir.file("none.bin"), Precision::kBf16), Precision::kBf16);
-  EXPECT_EQ(resumed_precision(dir.file("none.bin"), Precision::kFp32), Precision::kFp32);
+  // Every bf16 variant goes on as it began: plain bf16 does not become the
+  // run default's bf16_fp32_edges, nor the edges plain bf16.
+  for (const std::string variant : {"bf16", "bf16_fp32_edges", "bf16_fp32_first_layer", "bf16_fp32_critic_output"}) {
+    SCOPED_TRACE(variant);
+    const std::string run = dir.file(variant);
+    ASSERT_EQ(run_trainer({"--steps", "150", "--set", "precision=" + variant, "--checkpoint-interval", "150",
+                           "--output", run}),
+              0);
+    LearnerConfig resumed = run_learner_config("opac_mean", 4, 1);
+    resume_precision(run + "/checkpoint.bin", resumed);
+    EXPECT_EQ(precision_name(resumed), variant);
+    EXPECT_EQ(printed_precision({"--resume", run + "/checkpoint.bin"}), variant);
+    EXPECT_EQ(printed_precision({"--resume", run + "/checkpoint.bin", "--set", "precision=fp32"}), "fp32");
+    // The checkpoint holds it (its learner settings), and so does config.yaml.
+    EXPECT_EQ(precision_name(checkpoint_learner_config(state_in(run + "/checkpoint.bin"))), variant);
+    std::ifstream yaml(run + "/config.yaml");
+    std::stringstream text;
+    text << yaml.rdbuf();
+    EXPECT_TRUE(contains(text.str(), "  precision: " + variant + "\n")) << text.str();
+  }
+}
+
+TEST(Precision, ALegacyCheckpointsSeparateLayerSettingsStillRead) {
+  RunState s;
+  s.preset = "opac_mean";
+  s.learner_yaml = "obs_dim: 4\nact_dim: 1\nprecision: bf16\nbf16_fp32_first_layer: true\nbf16_fp32_critic_output: true\n";
+  EXPECT_EQ(precision_name(checkpoint_learner_config(s)), "bf16_fp32_edges");
+  s.learner_yaml = "obs_dim: 4\nact_dim: 1\nprecision: bf16\nbf16_fp32_first_layer: false\nbf16_fp32_critic_output: false\n";
+  EXPECT_EQ(precision_name(checkpoint_learner_config(s)), "bf16");
+  s.learner_yaml = "obs_dim: 4\nact_dim: 1\nprecision: fp32\nbf16_fp32_first_layer: true\nbf16_fp32_critic_output: true\n";
+  EXPECT_EQ(precision_name(checkpoint_learner_config(s)), "fp32");
 }
 
 TEST(Divergence, ExitsThreeWithTheMessageKeepingTheLastGoodCheckpoint) {

@@ -18,6 +18,61 @@ void require(bool ok, const std::string& field, const std::string& why) {
 std::string to_string(ActorKind kind) { return kind == ActorKind::kGaussian ? "gaussian" : "deterministic"; }
 std::string to_string(PolicyCritics critics) { return critics == PolicyCritics::kFirst ? "first" : "min"; }
 
+namespace {
+
+// Every precision of the networks' products, by one name: where bf16 runs,
+// and which layers stay in fp32 under it.
+struct PrecisionVariant {
+  const char* name;
+  Precision precision;
+  bool first_layer, critic_output;
+};
+const PrecisionVariant kPrecisionVariants[] = {
+    {"fp32", Precision::kFp32, false, false},
+    {"bf16", Precision::kBf16, false, false},
+    {"bf16_fp32_edges", Precision::kBf16, true, true},
+    {"bf16_fp32_first_layer", Precision::kBf16, true, false},
+    {"bf16_fp32_critic_output", Precision::kBf16, false, true},
+};
+
+Setting<LearnerConfig> precision_setting() {
+  std::string kind;
+  const size_t n = sizeof(kPrecisionVariants) / sizeof(kPrecisionVariants[0]);
+  for (size_t i = 0; i < n; ++i) kind += (i == 0 ? "" : i + 1 == n ? " or " : ", ") + std::string(kPrecisionVariants[i].name);
+  return {"precision",
+          kind,
+          "products of the networks: fp32; bf16 (bf16 inputs, float sums; needs AVX512-BF16); bf16_fp32_edges (bf16 "
+          "with every network's first layer and the critics' output layer in fp32: the run default where bf16 "
+          "runs); bf16_fp32_first_layer, bf16_fp32_critic_output (one of the two)",
+          [](const LearnerConfig& c, int) { return precision_name(c); },
+          [kind](LearnerConfig& c, const std::string& text) {
+            const std::string v = trim_setting_text(text);
+            for (const PrecisionVariant& p : kPrecisionVariants) {
+              if (v == p.name) {
+                c.precision = p.precision;
+                c.bf16_fp32_first_layer = p.first_layer;
+                c.bf16_fp32_critic_output = p.critic_output;
+                return;
+              }
+            }
+            throw SettingParseError(kind);
+          },
+          [](const LearnerConfig&) { return std::string(); }};
+}
+
+}  // namespace
+
+std::string precision_name(const LearnerConfig& c) {
+  if (c.precision == Precision::kFp32) return "fp32";
+  for (const PrecisionVariant& p : kPrecisionVariants) {
+    if (p.precision == c.precision && p.first_layer == c.bf16_fp32_first_layer &&
+        p.critic_output == c.bf16_fp32_critic_output) {
+      return p.name;
+    }
+  }
+  return "?";
+}
+
 const SettingTable<LearnerConfig>& LearnerConfig::settings() {
   using C = LearnerConfig;
   const auto any = NumberRange::any();
@@ -64,12 +119,7 @@ const SettingTable<LearnerConfig>& LearnerConfig::settings() {
           number_setting("log_std_min", &C::log_std_min, any,
                          "the gaussian actor's log-std is squashed into [log_std_min, log_std_max]"),
           number_setting("log_std_max", &C::log_std_max, any, "see log_std_min"),
-          choice_setting("precision", &C::precision, {{"fp32", Precision::kFp32}, {"bf16", Precision::kBf16}},
-                         "products of the networks: fp32, or bf16 inputs with float sums (needs AVX512-BF16)"),
-          bool_setting("bf16_fp32_first_layer", &C::bf16_fp32_first_layer,
-                       "under bf16: every network's first layer in fp32 (observations and actions unrounded)"),
-          bool_setting("bf16_fp32_critic_output", &C::bf16_fp32_critic_output,
-                       "under bf16: the critics' output layer (their value) in fp32"),
+          precision_setting(),
           bool_setting("bf16_fp32_actor_gradient", &C::bf16_fp32_actor_gradient,
                        "under bf16: the critics' backward pass into the actor's loss in fp32"),
           integer_setting("seed", &C::seed, 0, LLONG_MAX, "seed of the networks' initialisation and the noise"),

@@ -25,20 +25,21 @@ LearnerConfig run_learner_config(const std::string& preset, int obs_dim, int act
   return c;
 }
 
-void use_run_precision(LearnerConfig& c) {
-  c.precision = bf16::support().ok ? Precision::kBf16 : Precision::kFp32;
-  c.bf16_fp32_first_layer = true;
-  c.bf16_fp32_critic_output = true;
-}
+void use_run_precision(LearnerConfig& c) { c.set("precision", bf16::support().ok ? "bf16_fp32_edges" : "fp32"); }
 
-Precision resumed_precision(const std::string& checkpoint, Precision fallback) {
-  Precision trained;
+void resume_precision(const std::string& checkpoint, LearnerConfig& c) {
+  LearnerConfig trained;
   try {
-    trained = checkpoint_learner_config(summarize_run_state(read_checkpoint_file(checkpoint)).state).precision;
+    trained = checkpoint_learner_config(summarize_run_state(read_checkpoint_file(checkpoint)).state);
   } catch (const std::exception&) {
-    return fallback;
+    return;
   }
-  return trained == Precision::kBf16 && !bf16::support().ok ? Precision::kFp32 : trained;
+  if (trained.precision == Precision::kBf16 && !bf16::support().ok) {
+    c.set("precision", "fp32");
+    return;
+  }
+  c.set("precision", precision_name(trained));
+  c.bf16_fp32_actor_gradient = trained.bf16_fp32_actor_gradient;
 }
 
 TrainerConfig run_trainer_config(const std::string& task) {

@@ -7,6 +7,7 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/util/finite.hpp"
+#include "opac/util/settings.hpp"
 
 namespace opac {
 namespace {
@@ -181,8 +182,18 @@ LearnerConfig checkpoint_learner_config(const RunState& s) {
     if (k == "act_dim") act_dim = std::stoi(v);
   }
   LearnerConfig c = LearnerConfig::preset_config(s.preset, obs_dim, act_dim);
-  for (const auto& [k, v] : fields)
-    if (k != "preset" && k != "obs_dim" && k != "act_dim") c.set(k, v);
+  for (const auto& [k, v] : fields) {
+    if (k == "preset" || k == "obs_dim" || k == "act_dim") continue;
+    // Checkpoints written before `precision` named the whole variant give
+    // its two layers as settings of their own, after it.
+    if (k == "bf16_fp32_first_layer") {
+      c.bf16_fp32_first_layer = parse_setting_bool(v);
+    } else if (k == "bf16_fp32_critic_output") {
+      c.bf16_fp32_critic_output = parse_setting_bool(v);
+    } else {
+      c.set(k, v);
+    }
+  }
   c.threads = 1;
   return c;
 }

@@ -95,7 +95,7 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   apply_learner_params(pnh_, learner);
   // A resumed run keeps its checkpoint's precision unless ~learner/precision says another.
   if (!checkpoint.empty() && !pnh_.hasParam("learner/precision")) {
-    learner.precision = resumed_precision(checkpoint, learner.precision);
+    resume_precision(checkpoint, learner);
   }
   TrainerConfig trainer = run_trainer_config(task_);
   trainer.seed = static_cast<uint64_t>(seed);

@@ -22,8 +22,7 @@ std::string settings_markdown(const std::string& name) {
     for (const auto& p : LearnerConfig::preset_names()) presets.emplace_back(p, LearnerConfig::preset_config(p, 17, 6));
     return "Each preset's value of every field (for Walker2d: `target_entropy` is -act_dim). A run (`opac_train`, "
            "the agent) starts from these and changes two things (`run_defaults.hpp`; `--print-config` shows a run's "
-           "settings): `threads` 2, and on a CPU with AVX512-BF16 `precision` bf16 with `bf16_fp32_first_layer` and "
-           "`bf16_fp32_critic_output` true.\n\n" +
+           "settings): `threads` 2, and on a CPU with AVX512-BF16 `precision` bf16_fp32_edges.\n\n" +
            settings_markdown(LearnerConfig::settings(), presets);
   }
   if (name == "trainer") return settings_markdown(TrainerConfig::settings(), {{"default", TrainerConfig{}}});

@@ -157,7 +157,7 @@ int main(int argc, char** argv) {
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
     if (!o.resume.empty() && std::none_of(o.learner_fields.begin(), o.learner_fields.end(),
                                           [](const auto& kv) { return kv.first == "precision"; })) {
-      learner.precision = opac::resumed_precision(o.resume, learner.precision);
+      opac::resume_precision(o.resume, learner);
     }
     opac::TrainerConfig config = opac::run_trainer_config(train_env->info().name);
     for (const auto& [key, val] : o.trainer_fields) config.set(key, val);

@@ -67,7 +67,11 @@ struct LearnerConfig {
   // Under bf16, the products kept in fp32 (to find which rounding costs
   // return, and to keep a small product exact): every network's first layer
   // (the observations and actions as they are), the critics' output layer,
-  // and the critics' input-gradient pass into the actor's loss.
+  // and the critics' input-gradient pass into the actor's loss. The
+  // `precision` setting names precision and the first two at once (fp32,
+  // bf16, bf16_fp32_edges, bf16_fp32_first_layer, bf16_fp32_critic_output:
+  // precision_name), so that config.yaml and a checkpoint hold the whole
+  // variant in one word; the third is a setting of its own.
   bool bf16_fp32_first_layer = false;
   bool bf16_fp32_critic_output = false;
   bool bf16_fp32_actor_gradient = false;
@@ -98,5 +102,10 @@ struct LearnerConfig {
   // all read it.
   static const SettingTable<LearnerConfig>& settings();
 };
+
+// The name of a configuration's precision variant (the `precision`
+// setting's text): fp32, bf16, bf16_fp32_edges, bf16_fp32_first_layer or
+// bf16_fp32_critic_output.
+std::string precision_name(const LearnerConfig& config);
 
 }  // namespace opac

@@ -32,16 +32,16 @@ LearnerConfig run_learner_config(const std::string& preset, int obs_dim, int act
 // before its runs (results/precision.md): over the five paper seeds of
 // Walker2d at opac_mean's setting, an IQM of at least 90% of fp32's with
 // overlapping intervals, where plain bf16 did not. The two layers are kept
-// in fp32 under bf16 whoever chose it (set bf16_fp32_first_layer=false and
-// bf16_fp32_critic_output=false for plain bf16). The presets themselves
-// (LearnerConfig) stay fp32.
+// in fp32: the variant bf16_fp32_edges (`--set precision=bf16` is plain
+// bf16). The presets themselves (LearnerConfig) stay fp32.
 void use_run_precision(LearnerConfig& config);
-// The precision of the learner a checkpoint was trained with, for a run
-// that resumes it without being told a precision: that one when this CPU
-// runs it, so that a resumed run goes on as it began; else fp32. `fallback`
-// when the file does not read (the trainer's loader then says why, and
-// tries the older generations).
-Precision resumed_precision(const std::string& checkpoint, Precision fallback);
+// For a run that resumes a checkpoint without being told a precision: the
+// whole precision variant the checkpoint's learner was trained with
+// (precision, the layers kept in fp32, bf16_fp32_actor_gradient), so that
+// a resumed run goes on as it began; fp32 when this CPU cannot run bf16.
+// `config` is left as it is when the file does not read (the trainer's
+// loader then says why, and tries the older generations).
+void resume_precision(const std::string& checkpoint, LearnerConfig& config);
 // TrainerConfig's defaults with the task, its paper budget and
 // kRunCheckpointInterval.
 TrainerConfig run_trainer_config(const std::string& task);
