@@ -264,6 +264,44 @@ TEST(Precision, ALegacyCheckpointsSeparateLayerSettingsStillRead) {
   EXPECT_EQ(precision_name(checkpoint_learner_config(s)), "fp32");
 }
 
+// The rows of an eval.csv without its wall-clock column.
+std::vector<std::string> eval_rows(const std::string& path, size_t n) {
+  std::ifstream in(path);
+  std::vector<std::string> rows;
+  for (std::string line; rows.size() < n && std::getline(in, line);) rows.push_back(line.substr(0, line.rfind(',')));
+  return rows;
+}
+
+TEST(Remake, ACommittedRunRemadeFromItsConfigGivesItsFirstEvaluations) {
+  // docs/trainer.md's command, on a shorter budget: 15,000 steps of a
+  // committed SAC run, into a fresh folder (the run's own is not touched).
+  const std::string run = std::string(OPAC_TEST_DATA_DIR) + "/../../results/runs/inverted_pendulum/sac/seed0";
+  const std::vector<std::string> committed = eval_rows(run + "/eval.csv", 4);
+  ASSERT_EQ(committed.size(), 4u);
+  TempDir dir;
+  Child child = Child::exec({OPAC_TRAIN_BINARY, "--config", run + "/config.yaml", "--steps", "15000", "--output",
+                             dir.file("remake")});
+  const std::optional<int> status = child.wait_exit(300);
+  ASSERT_TRUE(status) << child.output();
+  ASSERT_TRUE(WIFEXITED(*status) && WEXITSTATUS(*status) == 0) << child.output();
+  EXPECT_EQ(eval_rows(dir.file("remake/eval.csv"), 4), committed);
+  // The run's settings, as the committed config has them.
+  std::ifstream yaml(dir.file("remake/config.yaml"));
+  std::stringstream text;
+  text << yaml.rdbuf();
+  EXPECT_TRUE(contains(text.str(), "  preset: sac\n")) << text.str();
+  EXPECT_TRUE(contains(text.str(), "  threads: 1\n")) << text.str();
+  EXPECT_TRUE(contains(text.str(), "  precision: fp32\n")) << text.str();
+  // A config that is not one is refused, saying why.
+  std::ofstream(dir.file("bad.yaml")) << "trainer:\nnot a line\n";
+  std::string output;
+  Child bad = Child::exec({OPAC_TRAIN_BINARY, "--config", dir.file("bad.yaml"), "--print-config"});
+  const std::optional<int> refused = bad.wait_exit(60);
+  ASSERT_TRUE(refused);
+  EXPECT_TRUE(WIFEXITED(*refused) && WEXITSTATUS(*refused) == 2) << bad.output();
+  EXPECT_TRUE(contains(bad.output(), "--config")) << bad.output();
+}
+
 TEST(Divergence, ExitsThreeWithTheMessageKeepingTheLastGoodCheckpoint) {
   TempDir dir;
   std::string output;

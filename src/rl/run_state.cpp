@@ -166,8 +166,8 @@ RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload) {
   return out;
 }
 
-LearnerConfig checkpoint_learner_config(const RunState& s) {
-  std::istringstream lines(s.learner_yaml);
+LearnerConfig learner_config_from_lines(const std::string& preset, const std::string& text) {
+  std::istringstream lines(text);
   std::vector<std::pair<std::string, std::string>> fields;
   for (std::string line; std::getline(lines, line);) {
     const auto colon = line.find(':');
@@ -181,7 +181,7 @@ LearnerConfig checkpoint_learner_config(const RunState& s) {
     if (k == "obs_dim") obs_dim = std::stoi(v);
     if (k == "act_dim") act_dim = std::stoi(v);
   }
-  LearnerConfig c = LearnerConfig::preset_config(s.preset, obs_dim, act_dim);
+  LearnerConfig c = LearnerConfig::preset_config(preset, obs_dim, act_dim);
   for (const auto& [k, v] : fields) {
     if (k == "preset" || k == "obs_dim" || k == "act_dim") continue;
     // Checkpoints written before `precision` named the whole variant give
@@ -194,6 +194,11 @@ LearnerConfig checkpoint_learner_config(const RunState& s) {
       c.set(k, v);
     }
   }
+  return c;
+}
+
+LearnerConfig checkpoint_learner_config(const RunState& s) {
+  LearnerConfig c = learner_config_from_lines(s.preset, s.learner_yaml);
   c.threads = 1;
   return c;
 }

@@ -8,7 +8,13 @@
 //          [--checkpoint-buffer] [--checkpoint-keep K] [--resume CHECKPOINT]
 //          [--model PATH] [--set learner_field=value ...] [--progress-interval S]
 //          [--print-config]
+//        opac_train --config RUN/config.yaml --output DIR [any option above]
 //        opac_train --describe CHECKPOINT
+//
+// --config remakes a run as it was made: every trainer and learner setting
+// of that run's config.yaml (its task, preset, seed, budget, precision,
+// threads, ...), then the other options over it (e.g. a shorter --steps).
+// The config's own output folder is never written: give --output.
 //
 // Defaults: the preset's learner settings with 2 threads, the task's paper
 // budget (--steps), a checkpoint every 50,000 steps: the same as the agent
@@ -34,6 +40,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -41,6 +48,7 @@
 #include "opac/rl/checkpoint_description.hpp"
 #include "opac/rl/progress_line.hpp"
 #include "opac/rl/run_defaults.hpp"
+#include "opac/rl/run_state.hpp"
 #include "opac/rl/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/stop_signals.hpp"
@@ -48,6 +56,7 @@
 namespace {
 
 struct Options {
+  std::string config;  // --config: a run's config.yaml, applied first
   std::string task;
   std::string preset = "opac_mean";
   std::string model;
@@ -68,12 +77,93 @@ struct UsageError : std::runtime_error {
 void print_usage(const std::string& error) {
   std::cerr << "opac_train: " << error << "\n"
             << "usage: opac_train --task NAME [--preset opac_mean|opac_median|sac|td3] [--seed S] [--steps N]\n"
+               "         [--config RUN/config.yaml (a run's settings, remade; then the options over them)]\n"
                "         [--random-steps N] [--eval-interval N] [--eval-episodes N] [--threads N]\n"
                "         [--value-episodes N] [--value-horizon N]\n"
                "         [--output DIR] [--checkpoint-interval N] [--checkpoint-buffer] [--checkpoint-keep K]\n"
                "         [--resume FILE]\n"
                "         [--model FILE] [--set learner_field=value ...] [--progress-interval S] [--print-config]\n"
                "       opac_train --describe CHECKPOINT\n";
+}
+
+// A run's config.yaml (as open_logs writes it): its trainer and learner
+// sections, each "key: value" line two spaces in.
+struct ConfigFile {
+  std::vector<std::pair<std::string, std::string>> trainer;
+  std::string learner_lines;  // unindented, for learner_config_from_lines
+  std::string preset;
+};
+
+ConfigFile read_config_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) usage("--config: cannot read '" + path + "'");
+  ConfigFile c;
+  std::string section;
+  int n = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++n;
+    if (line.empty() || line[0] == '#') continue;
+    if (line[0] != ' ') {
+      section = line.substr(0, line.find(':'));
+      continue;
+    }
+    const auto colon = line.find(':');
+    if (line.compare(0, 2, "  ") != 0 || colon == std::string::npos) {
+      usage("--config: " + path + ":" + std::to_string(n) + " is not a 'key: value' line of config.yaml");
+    }
+    const std::string key = line.substr(2, colon - 2);
+    std::string value = line.substr(colon + 1);
+    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
+    if (section == "trainer") {
+      c.trainer.emplace_back(key, value);
+    } else if (section == "learner") {
+      if (key == "preset") c.preset = value;
+      c.learner_lines += key + ": " + value + "\n";
+    }
+  }
+  if (c.trainer.empty() || c.preset.empty()) usage("--config: " + path + " has no trainer and learner sections");
+  return c;
+}
+
+std::string unquoted(std::string s) {
+  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
+  return s;
+}
+
+// The config's settings go first, so that every other option overrides
+// them; its output folder is dropped (the run that made it owns it).
+void apply_config_file(Options& o) {
+  const ConfigFile c = read_config_file(o.config);
+  std::vector<std::pair<std::string, std::string>> trainer;
+  for (const auto& [key, value] : c.trainer) {
+    if (key == "task") {
+      if (o.task.empty()) o.task = unquoted(value);
+    } else if (key != "output_dir") {
+      trainer.emplace_back(key, value);
+    }
+  }
+  o.trainer_fields.insert(o.trainer_fields.begin(), trainer.begin(), trainer.end());
+  o.preset = c.preset;
+  opac::LearnerConfig learner;
+  try {
+    learner = opac::learner_config_from_lines(c.preset, c.learner_lines);
+  } catch (const std::exception& e) {
+    usage("--config: " + o.config + ": " + e.what());
+  }
+  // Every learner setting as the run had it (the precision variant and
+  // threads included), then --threads and --set over them.
+  std::vector<std::pair<std::string, std::string>> fields;
+  std::istringstream yaml(learner.to_yaml());
+  for (std::string line; std::getline(yaml, line);) {
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    const std::string key = line.substr(0, colon);
+    if (key == "preset" || key == "obs_dim" || key == "act_dim" || key == "seed") continue;
+    std::string value = line.substr(colon + 1);
+    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
+    fields.emplace_back(key, value);
+  }
+  o.learner_fields.insert(o.learner_fields.begin(), fields.begin(), fields.end());
 }
 
 Options parse(int argc, char** argv) {
@@ -84,7 +174,8 @@ Options parse(int argc, char** argv) {
   };
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--task") o.task = value(i);
+    if (a == "--config") o.config = value(i);
+    else if (a == "--task") o.task = value(i);
     else if (a == "--preset") o.preset = value(i);
     else if (a == "--model") o.model = value(i);
     else if (a == "--resume") o.resume = value(i);
@@ -110,6 +201,7 @@ Options parse(int argc, char** argv) {
     } else if (a == "-h" || a == "--help") usage("help");
     else usage("unknown option '" + a + "'");
   }
+  if (!o.config.empty()) apply_config_file(o);
   if (o.task.empty()) usage("--task is required");
   return o;
 }
@@ -153,8 +245,8 @@ int main(int argc, char** argv) {
     auto train_env = opac::make_task(o.task, o.model, 0, true);
     // The same defaults as the agent node's (run_defaults.hpp), then the options.
     opac::LearnerConfig learner = opac::run_learner_config(o.preset, train_env->info().obs_dim, train_env->info().act_dim);
-    if (!o.threads.empty()) learner.set("threads", o.threads);
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
+    if (!o.threads.empty()) learner.set("threads", o.threads);
     if (!o.resume.empty() && std::none_of(o.learner_fields.begin(), o.learner_fields.end(),
                                           [](const auto& kv) { return kv.first == "precision"; })) {
       opac::resume_precision(o.resume, learner);

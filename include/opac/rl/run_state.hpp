@@ -71,9 +71,14 @@ struct RunStateSummary {
 };
 RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload);
 
-// The learner's configuration from the "key: value" lines a checkpoint
-// keeps (learner_yaml) over its preset's, on one thread. A key this build
-// does not know, or a bad value, throws std::invalid_argument naming it.
+// The learner's configuration from "key: value" lines (a checkpoint's
+// learner_yaml, config.yaml's learner section unindented) over `preset`'s.
+// Lines written before `precision` named the whole variant (its two bf16
+// layers as fields of their own) read as that variant. A key this build does
+// not know, or a bad value, throws std::invalid_argument naming it.
+LearnerConfig learner_config_from_lines(const std::string& preset, const std::string& lines);
+
+// learner_config_from_lines of a checkpoint's learner_yaml, on one thread.
 LearnerConfig checkpoint_learner_config(const RunState& s);
 
 }  // namespace opac
