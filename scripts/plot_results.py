@@ -131,9 +131,22 @@ BIAS_WINDOW = 10
 # ---------------------------------------------------------------------------
 # Reading
 # ---------------------------------------------------------------------------
+# A run's wall times mean something only from a quiet machine: one whose
+# 1-minute load per core (eval.csv's load_per_core, recorded at each
+# evaluation since 2026-12-22) had a median over the run of at most this,
+# that is, about one runnable thread per core. Every other run's tables show
+# steps only.
+QUIET_LOAD_PER_CORE = 1.25
+WALL_RULE = ("Wall times come only from runs made on a quiet machine: a run records the machine's 1-minute load per "
+             "core at each evaluation (eval.csv's load_per_core), and one whose median is at most %.2f (about one "
+             "runnable thread per core) gives its wall time; every other run, and every run made before the load was "
+             "recorded, shows steps only, since its wall time measures the machine's other load as much as the run."
+             % QUIET_LOAD_PER_CORE)
+
+
 def no_rows_info():
     """read_eval_csv's info for a file without rows."""
-    return {"duplicates": 0, "bad_rows": 0, "wall_s": {}}
+    return {"duplicates": 0, "bad_rows": 0, "wall_s": {}, "load_per_core": None, "quiet": False}
 
 
 def read_csv_log(path, required):
@@ -166,9 +179,12 @@ def read_eval_csv(path):
     info = {"duplicates": steps logged more than once, "bad_rows": rows that
     could not be parsed (e.g. a line cut short by a crash), "wall_s": {step:
     wall seconds of the run at that evaluation} (empty without a wall_s
-    column)}."""
+    column, and unless the run was quiet), "load_per_core": the median load
+    per core over its evaluations (None without the column), "quiet": that
+    median is at most QUIET_LOAD_PER_CORE}."""
     by_step = {}
     wall_by_step = {}
+    loads = []
     duplicates = 0
     bad_rows = 0
     header, rows, _ = read_csv_log(path, ("step", "mean"))
@@ -176,6 +192,7 @@ def read_eval_csv(path):
         return [], [], no_rows_info()
     i_step, i_mean = header.index("step"), header.index("mean")
     i_wall = header.index("wall_s") if "wall_s" in header else None
+    i_load = header.index("load_per_core") if "load_per_core" in header else None
     for _, row in rows:
         try:
             step = int(float(row[i_step]))
@@ -198,9 +215,23 @@ def read_eval_csv(path):
                 wall_by_step[step] = wall
             else:
                 wall_by_step.pop(step, None)
+        if i_load is not None:
+            try:
+                load = float(row[i_load])
+            except ValueError:
+                load = float("nan")
+            if math.isfinite(load):
+                loads.append(load)
     steps = sorted(by_step)
+    load = None
+    if loads:
+        ordered = sorted(loads)
+        half = len(ordered) // 2
+        load = ordered[half] if len(ordered) % 2 else 0.5 * (ordered[half - 1] + ordered[half])
+    quiet = load is not None and load <= QUIET_LOAD_PER_CORE
     return steps, [by_step[s] for s in steps], {"duplicates": duplicates, "bad_rows": bad_rows,
-                                                 "wall_s": wall_by_step}
+                                                 "wall_s": wall_by_step if quiet else {},
+                                                 "load_per_core": load, "quiet": quiet}
 
 
 def read_values_csv(path):
@@ -558,7 +589,7 @@ def summary_markdown(summaries, tasks, presets, td3=None, notes=None, source="",
     if walls is not None:
         lines += ["Wall time: each run's wall clock at its last evaluation (eval.csv's wall_s, "
                   "summed over the sessions of a resumed run), the mean over seeds with the "
-                  "shortest and longest.", ""]
+                  "shortest and longest. " + WALL_RULE, ""]
     for task in tasks:
         budget = PAPER_BUDGET.get(task)
         lines += ["### %s" % task_title(task), ""]
@@ -1133,25 +1164,33 @@ def main(argv=None):
     study, aggregate = write_study(args, td3, task_thresholds) if args.study else ({}, {})
     timing_sets = [(path, rs.read_launch_timings(path)) for path in rs.launch_timing_sets(args.launch_timings)]
 
-    def default_lines(where):
-        """The default's lines for a Markdown file in folder `where`."""
+    def default_lines(where, short=False):
+        """The default's lines for a Markdown file in folder `where`: the
+        timed sets line by line, or (`short`, the front README) as a table
+        linking those lines."""
         def link(path):
             return os.path.relpath(path, os.path.abspath(where))
         study_lines = rs.study_summary_lines(study, aggregate, task_thresholds, task_title,
                                              link(os.path.join(args.out, "study.md"))) if study else []
+        rest = ["  " + line if line.startswith("- ") else "- " + line
+                for line in study_lines + (precision_lines if study else [])]
+        if short:
+            details = ("results/README.md", link(os.path.join(args.out, "README.md")) + "#the-default-setting")
+            table = rs.launch_sets_table(sys.modules[__name__], [(link(path), timings) for path, timings in timing_sets],
+                                         details)
+            return table + ([""] if table and rest else []) + rest
         launch_lines = [line for path, timings in timing_sets
                         for line in rs.launch_timing_lines(timings, link(path))]
         across = rs.launch_sets_line([(link(path), timings) for path, timings in timing_sets])
         launch_lines += [across] if across else []
         # A list: the time to a walking walker first, then what chose the default.
-        return ["  " + line if line.startswith("- ") else "- " + line
-                for line in launch_lines + study_lines + (precision_lines if study else [])]
+        return ["- " + line for line in launch_lines] + rest
 
     headline = headline_markdown(statistics, tasks, presets, task_thresholds, args.runs)
     write_results_index(args, headline, tasks, default_lines(args.out))
     if args.headline_into:
         rc = write_between_markers(args.headline_into, HEADLINE_BEGIN, HEADLINE_END, headline) or rc
-        lines = default_lines(os.path.dirname(os.path.abspath(args.headline_into)))
+        lines = default_lines(os.path.dirname(os.path.abspath(args.headline_into)), short=True)
         if lines:
             rc = write_between_markers(args.headline_into, DEFAULT_BEGIN, DEFAULT_END, lines) or rc
     return rc
@@ -1165,7 +1204,7 @@ def statistics_markdown(statistics, tasks, presets, task_thresholds, td3):
             "with a fixed seed (scripts/rl_statistics.py). Time to threshold: the first evaluation at or above "
             "the task's threshold; the median over runs counts a run that never reached it as the latest, and is "
             "— when half the runs or more never did. Wall times are the runs' own (one learner thread, two "
-            "runs at a time on a 2-core machine)." % rs.st.BOOTSTRAP_RESAMPLES, ""] + \
+            "runs at a time on a 2-core machine). %s" % (rs.st.BOOTSTRAP_RESAMPLES, WALL_RULE), ""] + \
         rs.statistics_table(statistics, tasks, presets, task_thresholds, task_title) + \
         ["", "### Thresholds", "",
          "One rule for every task: the TD3 paper's mean curve (data/td3_paper_curves) at %d steps, our budget, "
@@ -1184,7 +1223,7 @@ def headline_markdown(statistics, tasks, presets, task_thresholds, source):
     task and preset, the IQM of the scores with its interval and the median
     wall time to the threshold."""
     return ["Generated by `./opac plot` from the runs under `%s` (each run: 300,000 steps or as noted in "
-            "results/summary.md)." % source, ""] + \
+            "results/summary.md). %s" % (source, WALL_RULE), ""] + \
         rs.statistics_table(statistics, tasks, presets, task_thresholds, task_title)
 
 

@@ -23,6 +23,7 @@ settings study (see rl_statistics.py for the methods).
 Reads the runs through plot_results' readers; pure apart from reading.
 """
 import collections
+import math
 import os
 
 import numpy as np
@@ -71,6 +72,8 @@ def read_run(pr, seed, run_dir, threshold):
         return None
     walls = [info["wall_s"].get(s, float("nan")) for s in steps]
     step, wall = (None, None) if threshold is None else st.first_reach(steps, means, threshold, walls)
+    if wall is not None and not math.isfinite(wall):
+        wall = None  # a wall time that means nothing (pr.WALL_RULE): steps only
     return RunStats(seed, run_dir, np.array(steps), np.array(means), np.array(walls), st.run_score(steps, means), step, wall,
                     os.path.exists(os.path.join(run_dir, "DONE")))
 
@@ -107,7 +110,7 @@ def fmt_interval(point, interval, digits=0):
 
 
 def fmt_minutes(seconds):
-    return "—" if seconds is None else "%.1f min" % (seconds / 60.0)
+    return "—" if seconds is None or not math.isfinite(seconds) else "%.1f min" % (seconds / 60.0)
 
 
 def fmt_step(step):
@@ -202,7 +205,11 @@ def normalised_scores(runs, td3_curve):
 
 
 def median_run_minutes(runs):
-    return float(np.median([r.walls[-1] for r in runs])) / 60.0
+    """The median of the runs' wall times in minutes, "—" when a run has none (pr.WALL_RULE)."""
+    walls = [float(r.walls[-1]) for r in runs]
+    if not walls or not all(math.isfinite(w) for w in walls):
+        return "—"
+    return "%.1f" % (float(np.median(walls)) / 60.0)
 
 
 def update_cost(settings):
@@ -262,7 +269,7 @@ def study_markdown(study, aggregate, task_thresholds, title_of, figures=()):
         runs = study[key]
         c = cell_statistics(runs)
         mean_curve = np.mean([r.means[:min(len(x.means) for x in runs)] for r in runs], axis=0)
-        lines.append("| %s | %s | %s | %s | %s | %.0f | %d of %d (%s) | %s | %s | %.1f |" % (
+        lines.append("| %s | %s | %s | %s | %s | %.0f | %d of %d (%s) | %s | %s | %s |" % (
             title_of(task), preset, setting, ", ".join(str(r.seed) for r in runs), fmt_interval(c["iqm"], c["interval"]),
             float(mean_curve.max()), c["reached"], c["n"], "%d" % task_thresholds[task] if task in task_thresholds
             else "—", fmt_step(c["median_step"]), fmt_minutes(c["median_wall"]), median_run_minutes(runs)))
@@ -275,7 +282,7 @@ def study_markdown(study, aggregate, task_thresholds, title_of, figures=()):
     lines += ["| setting | seeds per task | normalised IQM [95% CI] | multiply-adds an update (Walker2d) | "
               "median minutes a run |", "|---|---|---|---|---|"]
     for a in aggregate.values():
-        lines.append("| %s | %s | %s | %.1fM | %.1f |" % (a["name"], " / ".join(str(n) for n in a["seeds"]),
+        lines.append("| %s | %s | %s | %.1fM | %s |" % (a["name"], " / ".join(str(n) for n in a["seeds"]),
                                                          fmt_interval(a["iqm"], a["interval"], 2), a["cost"],
                                                          a["minutes"]))
     a, b = list(aggregate.values())[:2]
@@ -348,12 +355,16 @@ def study_summary_lines(study, aggregate, task_thresholds, title_of, link):
     threshold = task_thresholds.get(task)
     if runs and threshold is not None:
         c = cell_statistics(runs)
-        minutes = [r.walls[-1] / 60.0 for r in runs]
-        lines.append("%s at that setting: %d of %d seeds reach %d by step %s, at a median of %s steps and %s of "
-                     "the runs' own wall time (one learner thread, two runs at a time; the runs took %.0f to %.0f "
-                     "minutes each, as the machine's other load varied)." % (
-                         title_of(task), c["reached"], c["n"], threshold, "{:,}".format(THRESHOLD_STEP),
-                         fmt_step(c["median_step"]), fmt_minutes(c["median_wall"]), min(minutes), max(minutes)))
+        minutes = [float(r.walls[-1]) / 60.0 for r in runs]
+        if all(math.isfinite(m) for m in minutes):
+            wall = (" and %s of the runs' own wall time (one learner thread, two runs at a time on a quiet machine; "
+                    "the runs took %.0f to %.0f minutes each)" % (fmt_minutes(c["median_wall"]), min(minutes),
+                                                                   max(minutes)))
+        else:
+            wall = " (steps only: these runs' machine was not recorded quiet, so their wall times are not given)"
+        lines.append("%s at that setting: %d of %d seeds reach %d by step %s, at a median of %s steps%s." % (
+            title_of(task), c["reached"], c["n"], threshold, "{:,}".format(THRESHOLD_STEP),
+            fmt_step(c["median_step"]), wall))
     return lines
 
 
@@ -367,11 +378,15 @@ def plot_study(pr, task, study, path, title_of):
         runs = study[key]
         n = min(len(r.means) for r in runs)
         mean = np.mean([r.means[:n] for r in runs], axis=0)
-        wall = np.nanmean([r.walls[:n] for r in runs], axis=0) / 60.0
+        walls = np.array([r.walls[:n] for r in runs], dtype=float)
         label = "%s, %s (%d)" % (key[1], key[2], len(runs))
         style = "-" if key[1] == STUDY_PRESET else "--"
         left.plot(runs[0].steps[:n], mean, style, label=label, color="C%d" % i)
-        right.plot(wall, mean, style, label=label, color="C%d" % i)
+        if np.isfinite(walls).all():  # only runs with a wall time that means something (pr.WALL_RULE)
+            right.plot(walls.mean(axis=0) / 60.0, mean, style, label=label, color="C%d" % i)
+    if not right.lines:
+        right.text(0.5, 0.5, "no wall times: these runs' machine\nwas not recorded quiet", ha="center", va="center",
+                   transform=right.transAxes)
     left.set_xlabel("time steps")
     right.set_xlabel("wall time (minutes, one learner thread, two runs at a time)")
     left.set_ylabel("average return (mean over seeds)")
@@ -524,6 +539,49 @@ def launch_sets_line(sets):
     spread = "" if not medians else "; their medians range from %.2f to %.2f min" % (min(medians), max(medians))
     return "Over the %d timed sets, the goal is met in %d%s%s." % (
         len(measured), len(met), " (%s)" % ", ".join(met) if met else "", spread)
+
+
+def precision_of_settings(settings):
+    """A run's precision variant and threads from its learner settings
+    (plot_results.read_learner_settings): "bf16_fp32_edges, 2 threads"."""
+    precision = settings.get("precision", "?")
+    if precision == "bf16":
+        first = settings.get("bf16_fp32_first_layer") == "true"
+        output = settings.get("bf16_fp32_critic_output") == "true"
+        precision = ("bf16_fp32_edges" if first and output else "bf16_fp32_first_layer" if first
+                     else "bf16_fp32_critic_output" if output else "bf16")
+    threads = settings.get("threads", "?")
+    return "%s, %s thread%s" % (precision, threads, "" if threads == "1" else "s")
+
+
+def launch_sets_table(pr, sets, details):
+    """The timed sets of the default launch as a short table: a row per set
+    [(source, timings)], with when it ran, the seeds at 3000, the median
+    minutes from roslaunch to it, whether the goal holds, the runs'
+    precision and threads and the CPU; `details` links the per-seed lines."""
+    if not sets:
+        return []
+    lines = ["The default launch, timed (`./opac time-launch`: `roslaunch opac train_walker.launch seed:=S` for the "
+             "seeds %s, one at a time, alone on the machine; the goal: %s; per seed: [%s](%s)):" % (
+                 ", ".join(str(s) for s in STUDY_SEEDS), GOAL_TEXT, details[0], details[1]), "",
+             "| set | date | seeds at 3000 by step 300,000 | median minutes to 3000 | goal | precision, threads | CPU |",
+             "|---|---|---|---|---|---|---|"]
+    for source, timings in sets:
+        if not timings:
+            continue
+        seeds = sorted(timings)
+        dates = sorted(timings[s]["date"].split()[0] for s in seeds if timings[s].get("date"))
+        missing, short, median = launch_goal(timings)
+        reached = sum(timings[s].get("reached") == "true" for s in seeds)
+        goal = "not measured" if missing else "met" if not short else "not met"
+        first = timings[seeds[0]]
+        run_dir = os.path.join(source, "walker2d", STUDY_PRESET, "seed%d" % seeds[0])
+        lines.append("| [%s](%s) | %s | %d of %d | %s | %s | %s | %s |" % (
+            os.path.basename(os.path.normpath(source)), source, dates[0] if dates else "?", reached, len(seeds),
+            "—" if median is None else "%.2f" % median, goal,
+            precision_of_settings(pr.read_learner_settings(run_dir)) if os.path.isdir(run_dir) else "?",
+            first.get("machine", "?")))
+    return lines
 
 
 def launch_timing_lines(timings, source):

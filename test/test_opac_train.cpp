@@ -268,7 +268,12 @@ TEST(Precision, ALegacyCheckpointsSeparateLayerSettingsStillRead) {
 std::vector<std::string> eval_rows(const std::string& path, size_t n) {
   std::ifstream in(path);
   std::vector<std::string> rows;
-  for (std::string line; rows.size() < n && std::getline(in, line);) rows.push_back(line.substr(0, line.rfind(',')));
+  // step, mean, std, min, max (the wall clock and the machine's load are the run's own).
+  for (std::string line; rows.size() < n && std::getline(in, line);) {
+    size_t at = 0;
+    for (int k = 0; k < 5 && at != std::string::npos; ++k) at = line.find(',', at + 1);
+    rows.push_back(line.substr(0, at));
+  }
   return rows;
 }
 

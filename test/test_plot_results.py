@@ -23,15 +23,17 @@ REPO = os.path.dirname(SCRIPTS)
 REFERENCE_CURVES = os.path.join(REPO, "data", "td3_paper_curves")
 
 
-def write_eval(root, task, preset, seed, rows, done=True, wall_per_step=0.5):
+def write_eval(root, task, preset, seed, rows, done=True, wall_per_step=0.5, load=1.0):
     """rows: [(step, mean)]; writes eval.csv as opac_train does (and DONE),
-    with wall_s = wall_per_step * step."""
+    with wall_s = wall_per_step * step and the machine's load per core
+    (`load`; None: the column of runs before it was recorded is left out)."""
     d = os.path.join(root, task, preset, "seed%d" % seed)
     os.makedirs(d, exist_ok=True)
     with open(os.path.join(d, "eval.csv"), "w") as f:
-        f.write("step,mean,std,min,max,wall_s\n")
+        f.write("step,mean,std,min,max,wall_s%s\n" % ("" if load is None else ",load_per_core"))
         for step, mean in rows:
-            f.write("%d,%r,0,%r,%r,%r\n" % (step, float(mean), float(mean), float(mean), wall_per_step * step))
+            f.write("%d,%r,0,%r,%r,%r%s\n" % (step, float(mean), float(mean), float(mean), wall_per_step * step,
+                                               "" if load is None else ",%r" % load))
     if done:
         with open(os.path.join(d, "DONE"), "w") as f:
             f.write("%d\n" % (rows[-1][0] if rows else 0))
@@ -330,6 +332,18 @@ class MarkdownTest(TempDirTest):
         self.assertIn("| SAC (`sac`) | 4.00 +- 1.00 (at 2) | 1.00 +- 1.00 | 2 | 3 | 3200.85 +- 373.81 |", text)
         self.assertIn("| TD3 (`td3`) | %s | %s | 0 | %s | 2716.47 +- 16.74 |" % ((pr.MISSING,) * 3), text)
         self.assertIn("- hopper/td3: no runs", text)
+
+    def test_only_a_quiet_machines_run_gives_a_wall_time(self):
+        write_eval(self.runs, "hopper", "sac", 0, [(300, 1), (600, 2)], load=1.2)   # quiet
+        write_eval(self.runs, "hopper", "sac", 1, [(300, 1), (600, 2)], load=2.1)   # a busy machine
+        write_eval(self.runs, "hopper", "sac", 2, [(300, 1), (600, 2)], load=None)  # not recorded
+        runs = pr.find_runs(self.runs)
+        _, walls, _ = pr.load_cell(runs["hopper"]["sac"])
+        self.assertEqual(walls, {0: 300.0})
+        _, _, info = pr.read_eval_csv(os.path.join(self.runs, "hopper", "sac", "seed1", "eval.csv"))
+        self.assertEqual(info["load_per_core"], 2.1)
+        self.assertFalse(info["quiet"])
+        self.assertEqual(info["wall_s"], {})
 
     def test_wall_time_is_the_mean_over_seeds_at_the_last_evaluation(self):
         # seed 0 ends at step 600 after 60 s per 100 steps = 360 s = 6 min;
@@ -946,14 +960,22 @@ class LaunchTimingTest(TempDirTest):
                                        "--compare-ablations", "", "--compare-precision", "", "--headline-into", readme,
                                        "--launch-timings", root])
         self.assertEqual(rc, 0, err)
+        # The front README: a short table, a row per set, linking the details.
         with open(readme) as f:
+            front = f.read()
+        self.assertIn("| [2026-12-18](default_launch/2026-12-18) | ? | 5 of 5 | 11.00 | not met | ? |", front)
+        self.assertIn("| [2026-12-19](default_launch/2026-12-19) | ? | 5 of 5 | 8.00 | met | ? |", front)
+        self.assertLess(front.index("2026-12-18"), front.index("2026-12-19"))
+        self.assertIn("per seed: [results/README.md](out/README.md#the-default-setting)", front)
+        # The details, set by set, in results/README.md.
+        with open(os.path.join(self.tmp, "out", "README.md")) as f:
             text = f.read()
-        first = text.index("folders under `default_launch/2026-12-18`)")
-        second = text.index("folders under `default_launch/2026-12-19`)")
+        first = text.index("folders under `../default_launch/2026-12-18`)")
+        second = text.index("folders under `../default_launch/2026-12-19`)")
         self.assertLess(first, second)
         self.assertIn("at a median of at most 10 minutes): not met: the median is 11.00 min.", text[first:second])
         self.assertIn("at a median of at most 10 minutes): met.", text[second:])
-        self.assertIn("- Over the 2 timed sets, the goal is met in 1 (`default_launch/2026-12-19`); their medians "
+        self.assertIn("- Over the 2 timed sets, the goal is met in 1 (`../default_launch/2026-12-19`); their medians "
                       "range from 8.00 to 11.00 min.\n", text)
         # One set alone has no line across sets.
         self.assertIsNone(pr.rs.launch_sets_line([("a", pr.rs.read_launch_timings(os.path.join(root, "2026-12-18")))]))
@@ -969,9 +991,10 @@ class LaunchTimingTest(TempDirTest):
                                        "--compare-precision", "", "--headline-into", readme])
         self.assertEqual(rc, 0, err)
         with open(readme) as f:
-            self.assertIn("folders under `default_launch`): 1 of 1 seeds reach 3000", f.read())
+            self.assertIn("| [default_launch](default_launch) | ? | 1 of 1 | — | not measured |", f.read())
         with open(os.path.join(out, "README.md")) as f:
-            self.assertIn("folders under `../default_launch`)", f.read())
+            text = f.read()
+        self.assertIn("folders under `../default_launch`): 1 of 1 seeds reach 3000", text)
 
 
 def write_log(run_dir, command):

@@ -422,10 +422,12 @@ TEST(ShortRun, StepsEvaluationsRandomPhaseAndFiles) {
   // eval.csv: the header and one row per evaluation.
   const auto eval_lines = lines_of(config.output_dir + "/eval.csv");
   ASSERT_EQ(eval_lines.size(), evals.size() + 1);
-  EXPECT_EQ(eval_lines[0], "step,mean,std,min,max,wall_s");
+  EXPECT_EQ(eval_lines[0], "step,mean,std,min,max,wall_s,load_per_core");
   for (size_t i = 0; i < evals.size(); ++i) {
     const auto cols = split(eval_lines[i + 1], ',');
-    ASSERT_EQ(cols.size(), 6u) << eval_lines[i + 1];
+    ASSERT_EQ(cols.size(), 7u) << eval_lines[i + 1];
+    // The machine's load per core, as /proc/loadavg and the core count give it.
+    EXPECT_GE(std::stod(cols[6]), 0.0) << eval_lines[i + 1];
     EXPECT_EQ(std::stoll(cols[0]), evals[i].step);
     EXPECT_NEAR(std::stod(cols[1]), evals[i].mean, 1e-6 * std::max(1.0, evals[i].mean));
     EXPECT_NEAR(std::stod(cols[2]), evals[i].std, 1e-6 * std::max(1.0, evals[i].std));

@@ -1,11 +1,16 @@
 #include "opac/rl/trainer.hpp"
 
+#include <unistd.h>
+
+
 #include "opac/rl/run_defaults.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <exception>
 #include <filesystem>
+#include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -40,6 +45,17 @@ constexpr uint64_t kValueEpisodeTag = 0x76616c75ULL;  // "valu": value-diagnosti
 // The value diagnostics' policy noise at step n: (seed ^ "valu", n + 2^32),
 // above every value-episode index.
 constexpr uint64_t kValueNoiseOffset = 0x100000000ULL;
+
+// The machine's 1-minute load average per online core (/proc/loadavg),
+// recorded with each evaluation so that a run's wall times can be told
+// apart from those of a run on a busy machine; NaN where it cannot be read.
+double load_per_core() {
+  std::ifstream in("/proc/loadavg");
+  double load = 0;
+  const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+  if (!(in >> load) || cores < 1) return std::numeric_limits<double>::quiet_NaN();
+  return load / static_cast<double>(cores);
+}
 
 const TrainerConfig& validated(const TrainerConfig& c) {
   c.validate();
@@ -495,7 +511,7 @@ void Trainer::record_evaluation(const EvaluationResult& result) {
     evaluations_.push_back(result);
     if (eval_log_.is_open()) {
       eval_log_ << result.step << ',' << result.mean << ',' << result.std << ',' << result.min << ',' << result.max
-                << ',' << result.wall_s << '\n';
+                << ',' << result.wall_s << ',' << load_per_core() << '\n';
       eval_log_.flush();
     }
     callback = evaluation_callback_;
@@ -546,7 +562,7 @@ void Trainer::open_logs() {
     f.precision(10);
     if (fresh) f << header << '\n';
   };
-  open_csv(eval_log_, config_.output_dir + "/eval.csv", "step,mean,std,min,max,wall_s");
+  open_csv(eval_log_, config_.output_dir + "/eval.csv", "step,mean,std,min,max,wall_s,load_per_core");
   open_csv(episode_log_, config_.output_dir + "/episodes.csv", "step,episode,return,length,terminal,wall_s");
   if (config_.value_episodes > 0) {
     open_csv(values_log_, config_.output_dir + "/values.csv", "step,estimate,return,bias,critic_std,alpha,entropy");
