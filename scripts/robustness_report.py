@@ -2,8 +2,8 @@
 """How robust trained policies are: ./opac robustness.
 
     ./opac robustness [--out DIR] [--episodes N] [--threads N] [--axes a,b]
-                      [LABEL=]CHECKPOINT ...
-    ./opac robustness --replot DIR
+                      [--threshold R] [LABEL=]CHECKPOINT ...
+    ./opac robustness --replot DIR [--threshold R]
 
 Runs opac_robustness on the checkpoints (the paper's evaluation protocol,
 nominal and under each perturbation of the grid: mass and friction scale
@@ -11,7 +11,10 @@ nominal and under each perturbation of the grid: mass and friction scale
 pushes), then writes DIR/robustness.csv, DIR/robustness.png (return
 against each perturbation, one line per label: the mean over its
 checkpoints and one standard deviation) and DIR/robustness.md (the share
-of the nominal return kept over each axis's inner half and at its edges).
+of the nominal return kept over each axis's inner half and at its edges,
+then each checkpoint's run from the eval.csv beside it: the checkpoint's
+nominal return, the run's final evaluation and, with --threshold, its
+first step at that return: what randomisation cost in training).
 --replot redraws the figure and the table from DIR/robustness.csv.
 """
 import argparse
@@ -75,6 +78,36 @@ def summary_table(rows):
     return "\n".join(lines) + "\n"
 
 
+def read_evaluations(run_dir):
+    """[(step, mean)] of the eval.csv beside a checkpoint, or []."""
+    try:
+        with open(os.path.join(run_dir, "eval.csv"), newline="") as f:
+            return [(int(float(r["step"])), float(r["mean"])) for r in csv.DictReader(f)]
+    except (OSError, KeyError, ValueError):
+        return []
+
+
+def training_table(rows, threshold):
+    """Markdown: per label, what training its checkpoints' runs cost (their eval.csv beside each checkpoint): the
+    nominal return of each checkpoint, the run's final evaluation, and the first step at `threshold`."""
+    lines = ["| policies | run | checkpoint's step | its nominal return | final evaluation | first step at %s |" % (
+        "the threshold" if threshold is None else "%g" % threshold), "|---|---|---|---|---|---|"]
+    seen = set()
+    for r in rows:
+        key = (r["label"], r["checkpoint"])
+        if key in seen:
+            continue
+        seen.add(key)
+        run_dir = os.path.dirname(r["checkpoint"])
+        evals = read_evaluations(run_dir)
+        final = "%.0f (step %d)" % (evals[-1][1], evals[-1][0]) if evals else "—"
+        reach = next((s for s, m in evals if threshold is not None and m >= threshold), None)
+        lines.append("| %s | %s | %s | %.0f | %s | %s |" % (
+            r["label"], run_dir, r["step"], r["nominal_mean"], final,
+            "—" if threshold is None else ("not reached" if reach is None else "%d" % reach)))
+    return "\n".join(lines) + "\n"
+
+
 def plot(rows, png):
     import matplotlib
     matplotlib.use("Agg")
@@ -101,7 +134,7 @@ def plot(rows, png):
     fig.savefig(png, dpi=110)
 
 
-def write_report(out_dir):
+def write_report(out_dir, threshold=None):
     rows = read_rows(os.path.join(out_dir, "robustness.csv"))
     plot(rows, os.path.join(out_dir, "robustness.png"))
     with open(os.path.join(out_dir, "robustness.md"), "w") as f:
@@ -110,6 +143,9 @@ def write_report(out_dir):
         f.write("The share of each group's nominal return its policies keep (the mean over its checkpoints "
                 "of each one's return under the perturbation over its own nominal return).\n\n")
         f.write(summary_table(rows))
+        f.write("\nThe runs behind the checkpoints (each run's eval.csv beside its checkpoint, the paper's protocol "
+                "on the nominal task): what the randomisation cost in nominal return and in steps.\n\n")
+        f.write(training_table(rows, threshold))
 
 
 def main(argv):
@@ -119,10 +155,11 @@ def main(argv):
     p.add_argument("--threads", type=int, default=2, help="conditions evaluated at once (default 2)")
     p.add_argument("--axes", help="a comma-separated subset of " + ",".join(AXES))
     p.add_argument("--replot", metavar="DIR", help="redraw DIR/robustness.png and .md from DIR/robustness.csv")
+    p.add_argument("--threshold", type=float, help="the return whose first step each run's table row gives")
     p.add_argument("checkpoints", nargs="*", help="[LABEL=]CHECKPOINT; one label, one line (default: the folder)")
     a = p.parse_args(argv)
     if a.replot:
-        write_report(a.replot)
+        write_report(a.replot, a.threshold)
         return 0
     if not a.checkpoints:
         p.error("give at least one checkpoint (or --replot DIR)")
@@ -136,7 +173,7 @@ def main(argv):
     code = subprocess.call(cmd + a.checkpoints)
     if code != 0:
         return code
-    write_report(a.out)
+    write_report(a.out, a.threshold)
     print("robustness: wrote %s/robustness.csv, robustness.png and robustness.md" % a.out)
     return 0
 
