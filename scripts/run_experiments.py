@@ -394,6 +394,34 @@ def execute(planned_runs, trainer, jobs, threads, extra, out=sys.stdout, poll_s=
 # Set in the environment of the driver by a SLURM sweep's array task: SLURM
 # signals the runs themselves on a requeue or cancel (see execute()).
 SLURM_SIGNALS_RUNS = "OPAC_SWEEP_SLURM"
+# What a run's log.txt says when its array task requeued itself at the time limit.
+REQUEUED_MARK = "=== requeued at the time limit"
+
+
+def requeue_after_time_limit(planned, out, scontrol="scontrol"):
+    """In a SLURM array task at its time-limit warning: marks the runs'
+    logs and requeues the task itself (scontrol requeue JOB_INDEX), which
+    resumes them from their final checkpoints in its next allocation."""
+    job, index = os.environ.get("SLURM_ARRAY_JOB_ID"), os.environ.get("SLURM_ARRAY_TASK_ID")
+    target = "%s_%s" % (job, index) if job and index else os.environ.get("SLURM_JOB_ID")
+    for p in planned:
+        if p.action in (START, RESUME, EXTEND) and not os.path.exists(os.path.join(p.spec.dir, "DONE")):
+            with open(os.path.join(p.spec.dir, "log.txt"), "a") as log:
+                log.write("%s (SLURM job %s): it resumes from its checkpoint in the next allocation\n" % (
+                    REQUEUED_MARK, target))
+    if not target:
+        print("run_experiments: the time limit's warning, but no SLURM job to requeue", file=out, flush=True)
+        return
+    try:
+        proc = subprocess.run([scontrol, "requeue", target], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              timeout=60)
+        said = (proc.stdout + proc.stderr).decode(errors="replace").strip()
+        ok = proc.returncode == 0
+    except (OSError, subprocess.TimeoutExpired) as e:
+        said, ok = str(e), False
+    print("run_experiments: the time limit is near: %s %s%s" % (
+        "requeued" if ok else "could not requeue", target, "" if ok else " (%s); submit the sweep again" % said),
+        file=out, flush=True)
 # A run stopped by a signal finishes its training episode first (at most the
 # task's 1,000 steps) and writes its final checkpoint; after this long it is killed.
 STOP_TIMEOUT_S = 240
@@ -442,6 +470,8 @@ def log_state(directory):
     last = marks[-1]
     if re.match(r"=== \S+ \S+ (%s|%s|%s): " % (START, RESUME, EXTEND), last) or last.startswith("=== /"):
         return "running"
+    if last.startswith(REQUEUED_MARK):
+        return "requeued"
     if "interrupted" in last:
         return "stopped"
     if "exit status 0 " in last:
@@ -481,6 +511,8 @@ def run_status(spec, queue, submitted):
     elif in_queue:
         status["state"] = "running" if in_queue in SLURM_RUNNING else "queued" if in_queue == "PENDING" \
             else in_queue.lower()
+        if status["state"] == "queued" and log_state(d) == "requeued":
+            status["state"] = "requeued at the time limit, queued to resume"
     else:
         logged = log_state(d)
         if task is not None and logged in (None, "running", "ended"):
@@ -654,6 +686,13 @@ def main(argv=None, out=sys.stdout):
         counts, failed = execute(planned, args.trainer, args.jobs, args.threads, args.extra, out=out)
     except KeyboardInterrupt as e:
         signum = e.signum if isinstance(e, Interrupted) else signal.SIGINT
+        if signum == signal.SIGUSR1 and os.environ.get(SLURM_SIGNALS_RUNS) == "1":
+            # SLURM's time-limit warning: the run has written its final
+            # checkpoint; the array task requeues itself, so that a run
+            # longer than the partition's limit goes on in the next
+            # allocation from that checkpoint.
+            requeue_after_time_limit(planned, out)
+            return 128 + signum
         print("run_experiments: interrupted (%s) after %s; run again to resume" % (
             signal.Signals(signum).name, fmt_seconds(time.time() - t0)), file=out, flush=True)
         return 128 + signum

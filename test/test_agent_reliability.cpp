@@ -28,6 +28,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -317,15 +318,29 @@ void crowd_client(int client, const std::string& ns, const std::atomic<bool>& tr
   }
 }
 
-// The columns of a run's csv file that do not hold wall time.
-std::vector<std::string> rows_without_wall_time(const std::string& path, const std::string& wall_column) {
+// The columns of a run's csv file that hold neither the wall time nor the
+// machine's load (the run's own, not the training's).
+std::vector<std::string> rows_without_wall_time(const std::string& path) {
+  auto split = [](const std::string& line) {
+    std::vector<std::string> cells;
+    std::stringstream in(line);
+    for (std::string cell; std::getline(in, cell, ',');) cells.push_back(cell);
+    return cells;
+  };
   std::ifstream in(path);
   std::vector<std::string> rows;
   std::string header;
   if (!std::getline(in, header)) return rows;
-  const bool has_wall = header.size() >= wall_column.size() &&
-                        header.compare(header.size() - wall_column.size(), wall_column.size(), wall_column) == 0;
-  for (std::string line; std::getline(in, line);) rows.push_back(has_wall ? line.substr(0, line.rfind(',')) : line);
+  const std::vector<std::string> names = split(header);
+  for (std::string line; std::getline(in, line);) {
+    const std::vector<std::string> cells = split(line);
+    std::string kept;
+    for (size_t k = 0; k < cells.size(); ++k) {
+      if (k < names.size() && (names[k] == "wall_s" || names[k] == "load_per_core")) continue;
+      kept += (kept.empty() ? "" : ",") + cells[k];
+    }
+    rows.push_back(kept);
+  }
   return rows;
 }
 
@@ -378,8 +393,8 @@ TEST(StrangersLeaveTrainingAlone, ForgedObservationsAndACrowdOfCallersChangeNoth
   EXPECT_EQ(a.last_episode_return, q.last_episode_return);
   for (const char* file : {"episodes.csv", "eval.csv", "values.csv"}) {
     SCOPED_TRACE(file);
-    const auto x = rows_without_wall_time(log_root + "/attacked/" + file, "wall_s");
-    const auto y = rows_without_wall_time(log_root + "/quiet/" + file, "wall_s");
+    const auto x = rows_without_wall_time(log_root + "/attacked/" + file);
+    const auto y = rows_without_wall_time(log_root + "/quiet/" + file);
     EXPECT_FALSE(x.empty());
     EXPECT_EQ(x, y);
   }

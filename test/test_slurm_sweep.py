@@ -12,6 +12,10 @@ and stops them. Where SLURM cannot start, the tests fail with the reason.
     array of that one run, and the done runs' files are not touched.
   - A run requeued in mid-run (scontrol requeue) resumes from its
     checkpoint and ends identical to an uninterrupted run.
+  - At its time limit's warning (SIGUSR1 to the batch shell, as SLURM
+    sends it), a run checkpoints and its array task requeues itself;
+    --status says so while it waits; it then completes, identical to an
+    uninterrupted run.
 
 The runs are small (32-32 networks, batch 32) so that the suite stays
 short. Plain unittest (catkin_add_nosetests runs it)."""
@@ -52,14 +56,13 @@ def tearDownModule():
 
 
 def without_wall(path):
-    """A step-first CSV without its wall_s column (the only one that differs
-    between two runs of the same seed)."""
+    """A step-first CSV without its wall_s and load_per_core columns (the
+    machine's clock and load: the only ones that differ between two runs of
+    the same seed)."""
     with open(path) as f:
         rows = [line.rstrip("\n").split(",") for line in f if line.strip()]
-    if "wall_s" not in rows[0]:
-        return rows
-    k = rows[0].index("wall_s")
-    return [r[:k] + r[k + 1:] for r in rows]
+    keep = [k for k, name in enumerate(rows[0]) if name not in ("wall_s", "load_per_core")]
+    return [[r[k] for k in keep if k < len(r)] for r in rows]
 
 
 class SweepTest(unittest.TestCase):
@@ -159,6 +162,34 @@ class SweepTest(unittest.TestCase):
         self.assertTrue(os.path.exists(os.path.join(run, "DONE")))
         self.local(local, *sweep, *extra)
         self.assert_same_runs(slurm, local, ["inverted_pendulum/opac_mean/seed5"])
+
+    def test_at_the_time_limits_warning_a_run_requeues_itself_and_completes(self):
+        slurm, local = os.path.join(self.tmp, "slurm"), os.path.join(self.tmp, "local")
+        sweep = ["--tasks", "inverted_pendulum", "--presets", "opac_mean", "--seeds", "7", "--steps", "150000"]
+        extra = ["--", *SMALL, "--checkpoint-interval", "2000", "--checkpoint-buffer"]
+        job, _ = self.submit(slurm, *sweep, *extra)
+        run = os.path.join(slurm, "inverted_pendulum/opac_mean/seed7")
+        CLUSTER.wait_for(lambda: self.checkpoint_step(run) >= 2000 or os.path.exists(os.path.join(run, "DONE")),
+                         "a checkpoint of the run", timeout=RUN_TIMEOUT, interval=0.2)
+        self.assertFalse(os.path.exists(os.path.join(run, "DONE")), "the run ended before its time-limit warning")
+        # The time limit's warning exactly as SLURM sends it (--signal=B:USR1@...: to the batch shell, the driver).
+        CLUSTER.run("scancel", "--signal=USR1", "--batch", "%s_0" % job)
+        CLUSTER.wait_for(lambda: CLUSTER.task_state(job, 0) == "PENDING", "the task to requeue itself",
+                         timeout=RUN_TIMEOUT)
+        rc, status = self.driver("--status", "--out", slurm, *sweep)
+        self.assertIn("inverted_pendulum/opac_mean/seed7: requeued at the time limit, queued to resume", status)
+        # SLURM holds a requeued job back for a while (BeginTime); let it go at once.
+        CLUSTER.run("scontrol", "update", "JobId=%s_0" % job, "StartTime=now")
+        self.wait_gone(job)
+        with open(os.path.join(run, "log.txt")) as f:
+            log = f.read()
+        self.assertIn(rx.REQUEUED_MARK, log)
+        self.assertIn("resume: ", log)
+        self.assertTrue(os.path.exists(os.path.join(run, "DONE")), log[-2000:])
+        rc, status = self.driver("--status", "--out", slurm, *sweep)
+        self.assertIn("inverted_pendulum/opac_mean/seed7: done, step 150000", status)
+        self.local(local, *sweep, *extra)
+        self.assert_same_runs(slurm, local, ["inverted_pendulum/opac_mean/seed7"])
 
     @staticmethod
     def checkpoint_step(run):

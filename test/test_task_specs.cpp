@@ -27,6 +27,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core_test_support.hpp"
@@ -437,6 +438,30 @@ TEST_F(SpecFolder, AUrdfsFixedJointToAnUndefinedWorldLinkIsTheWorld) {
     const std::string what = e.what();
     EXPECT_TRUE(has(what, "slide_in") && has(what, "'world'") && has(what, "<link name=\"world\"/>")) << what;
   }
+}
+
+TEST_F(SpecFolder, UrdfSpecsLoadOnSeveralThreadsAtOnce) {
+  // MuJoCo's parser keeps its last model in a global (mj_saveLastXML):
+  // evaluation threads and the sims of one nodelet manager load at once.
+  write("two_link.urdf", kTwoLinkUrdf);
+  const std::string path = write("arm.yaml", "name: arm\nmodel: two_link.urdf\nurdf:\n  base: fixed\n  actuators:\n"
+                                             "    - {joint: shoulder}\n    - {joint: elbow}\n" + walker_terms());
+  std::vector<std::string> errors(4);
+  std::vector<std::thread> threads;
+  for (size_t t = 0; t < errors.size(); ++t) {
+    threads.emplace_back([&, t] {
+      try {
+        for (int k = 0; k < 10; ++k) {
+          auto task = make_task(k % 2 == 0 ? path : "hopper");
+          if (task->info().act_dim != (k % 2 == 0 ? 2 : 3)) errors[t] = "a model of another task";
+        }
+      } catch (const std::exception& e) {
+        errors[t] = e.what();
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (const std::string& e : errors) EXPECT_EQ(e, "");
 }
 
 TEST(ExampleArm, LearnsToReach) {

@@ -12,6 +12,7 @@
 namespace opac {
 
 MjModelPtr load_mujoco_model(const std::string& path) {
+  std::lock_guard<std::recursive_mutex> lock(spec::xml_mutex());
   char error[1000] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
   if (m == nullptr) throw std::runtime_error("cannot load MuJoCo model '" + path + "': " + error);

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <sstream>
 
 #include "opac/sim/task_registry.hpp"
@@ -51,6 +52,7 @@ class TempFile {
 };
 
 MjModelPtr load_xml(const std::string& path, const std::string& what) {
+  std::lock_guard<std::recursive_mutex> lock(xml_mutex());
   char error[1000] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
   if (m == nullptr) throw TaskSpecError("cannot load " + what + ": " + error);
@@ -253,6 +255,7 @@ MjModelPtr load_urdf(const Node& root, const ModelReference& ref, const std::str
   if (!ref.path.empty() && compiler->Attribute("meshdir") == nullptr) {
     compiler->SetAttribute("meshdir", fs::absolute(fs::path(ref.path)).parent_path().string().c_str());
   }
+  std::lock_guard<std::recursive_mutex> lock(xml_mutex());  // the load and mj_saveLastXML of it
   TempFile urdf_file(".urdf");
   urdf_file.write(xml_text(doc));
   auto first = load_xml(urdf_file.path(), what);
@@ -327,6 +330,11 @@ MjModelPtr load_urdf(const Node& root, const ModelReference& ref, const std::str
 }
 
 }  // namespace
+
+std::recursive_mutex& xml_mutex() {
+  static std::recursive_mutex m;
+  return m;
+}
 
 ModelReference resolve_model(const Node& root, const std::string& spec_file, const std::string& override_path) {
   ModelReference ref;

@@ -6,6 +6,7 @@
 #include <mujoco/mujoco.h>
 
 #include <memory>
+#include <mutex>
 #include <string>
 
 #include "opac/sim/mujoco_task.hpp"
@@ -21,6 +22,12 @@ struct ModelReference {
   std::string parameter;  // the ROS parameter's name ("" for a file)
   bool urdf = false;
 };
+
+// MuJoCo's XML parser keeps the last model it parsed in a global, which
+// mj_saveLastXML writes out: two loads at once (evaluation threads, two
+// sims in one nodelet manager) would mix their models. Every mj_loadXML of
+// the core, and a URDF's load-and-save, holds this.
+std::recursive_mutex& xml_mutex();
 
 ModelReference resolve_model(const Node& root, const std::string& spec_file, const std::string& override_path);
 

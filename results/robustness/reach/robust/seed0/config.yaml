@@ -1,0 +1,52 @@
+# opac run configuration
+code_version: 9f6f555-dirty
+trainer:
+  task: reach_robust
+  total_steps: 60000
+  random_steps: 10000
+  updates_per_step: 1
+  eval_interval: 5000
+  eval_episodes: 20
+  value_episodes: 5
+  value_horizon: 100
+  checkpoint_interval: 50000
+  checkpoint_replay_buffer: false
+  checkpoint_keep: 3
+  replay_capacity: 1000000
+  seed: 0
+  output_dir: "results/robustness/reach/robust/seed0"
+  progress_interval_s: 5
+learner:
+  preset: sac
+  obs_dim: 14
+  act_dim: 2
+  hidden: [256, 256]
+  num_critics: 2
+  target_rule: min
+  actor_kind: gaussian
+  actor_target: false
+  target_noise: 0
+  target_noise_clip: 0
+  policy_delay: 1
+  entropy: true
+  policy_critics: min
+  exploration_noise: 0.10000000000000001
+  gamma: 0.98999999999999999
+  tau: 0.0050000000000000001
+  critic_lr: 0.00029999999999999997
+  actor_lr: 0.00029999999999999997
+  alpha_lr: 0.00029999999999999997
+  adam_beta1: 0.90000000000000002
+  adam_beta2: 0.999
+  adam_epsilon: 1e-08
+  batch_size: 256
+  initial_log_alpha: 0
+  target_entropy: -2
+  log_std_min: -5
+  log_std_max: 2
+  precision: bf16
+  bf16_fp32_first_layer: true
+  bf16_fp32_critic_output: true
+  bf16_fp32_actor_gradient: false
+  seed: 0
+  threads: 1
