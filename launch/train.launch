@@ -27,7 +27,7 @@
   <group ns="train">
     <rosparam ns="sim" subst_value="true">
       {task: $(arg task), mode: lockstep, seed: $(arg seed), publish_clock: $(arg use_sim_time),
-       publish_tf: true, publish_markers: true, randomize: true}
+       publish_tf: true, publish_markers: true, randomize: true, frame_prefix: train/}
     </rosparam>
     <include file="$(find opac)/launch/opac_node.launch">
       <arg name="type" value="mujoco_sim"/>
@@ -69,5 +69,7 @@
     <arg name="required" value="true"/>
   </include>
 
-  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find opac)/config/opac.rviz"/>
+  <!-- The training sim's frames are train/<body>, so that a policy played beside it (evaluate.launch,
+       frames <body>) and its bag never mix two robots' transforms. -->
+  <node if="$(arg rviz)" name="rviz" pkg="rviz" type="rviz" args="-d $(find opac)/config/opac_train.rviz"/>
 </launch>

@@ -1,5 +1,5 @@
 <!-- Plays a recorded bag into rviz (config/opac.rviz shows the robot from
-     tf and markers, following the torso). Bags of record.launch hold the
+     tf and markers, following its base: the sim's opac_view frame). Bags of record.launch hold the
      sim's own /clock, which drives the playback's time (a second clock from
      rosbag play - -clock would make time jump back):
        roslaunch opac view_bag.launch bag:=/tmp/walker.bag -->

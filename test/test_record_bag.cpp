@@ -177,7 +177,8 @@ struct BagContents {
   bool opened = false;
   std::string error;
   std::map<std::string, std::string> types;  // topic -> datatype
-  std::vector<tf2_msgs::TFMessage> tf;
+  std::vector<tf2_msgs::TFMessage> tf;        // the recorded sim's (/play/sim)
+  std::vector<tf2_msgs::TFMessage> other_tf;  // another sim's on the same /tf (a training sim, train/ frames)
   std::vector<rosgraph_msgs::Clock> clock;
   std::vector<sensor_msgs::JointState> joints;
   std::vector<visualization_msgs::MarkerArray> markers;
@@ -200,7 +201,9 @@ const BagContents& bag_contents() {
     for (const rosbag::MessageInstance& m : view) {
       const std::string& topic = m.getTopic();
       if (topic == "/tf") {
-        if (auto p = m.instantiate<tf2_msgs::TFMessage>()) c.tf.push_back(*p);
+        if (auto p = m.instantiate<tf2_msgs::TFMessage>()) {
+          (m.getCallerId() == g_rec.sim ? c.tf : c.other_tf).push_back(*p);
+        }
       } else if (topic == "/clock") {
         if (auto p = m.instantiate<rosgraph_msgs::Clock>()) c.clock.push_back(*p);
       } else if (topic == g_rec.ns + "/joint_states") {
@@ -363,8 +366,9 @@ TEST(RecordBag, HoldsTheFiveTopicsWithTheirTypes) {
 TEST(RecordBag, TfHoldsEveryBodyButTheWorld) {
   REQUIRE_BAG(c);
   const mjModel* m = walker().model();
-  const std::vector<std::string> frames = body_frames(m);
+  std::vector<std::string> frames = body_frames(m);
   ASSERT_EQ(frames.size(), 7u);  // torso, thigh, leg, foot and their left twins
+  frames.push_back(opac::scene::kViewFrame);  // the frame rviz follows: the spec's base body, the torso
   const std::set<std::string> expected(frames.begin(), frames.end());
   ASSERT_FALSE(c.tf.empty());
   // visual_rate 50 Hz of simulated time: a message every ceil(0.02 / dt)
@@ -378,7 +382,7 @@ TEST(RecordBag, TfHoldsEveryBodyButTheWorld) {
     const tf2_msgs::TFMessage& msg = c.tf[i];
     std::set<std::string> children;
     for (const geometry_msgs::TransformStamped& t : msg.transforms) {
-      EXPECT_EQ(t.header.frame_id, "world") << "message " << i;
+      EXPECT_EQ(t.header.frame_id, t.child_frame_id == opac::scene::kViewFrame ? "torso" : "world") << "message " << i;
       EXPECT_TRUE(children.insert(t.child_frame_id).second) << "message " << i << ": " << t.child_frame_id << " twice";
       all.insert(t.child_frame_id);
       const geometry_msgs::Quaternion& q = t.transform.rotation;
@@ -396,6 +400,25 @@ TEST(RecordBag, TfHoldsEveryBodyButTheWorld) {
   EXPECT_EQ(all.count("world"), 0u);
 }
 
+TEST(RecordBag, ATrainingSimsFramesNeverMixWithThePlayedRobots) {
+  // A training sim publishes on the same /tf (record_bag.test's /train/sim,
+  // as train.launch's, frame_prefix train/): its frames are all train/...,
+  // and none of the played robot's frames comes from it.
+  REQUIRE_BAG(c);
+  ASSERT_FALSE(c.other_tf.empty()) << "the training sim's /tf was not recorded: the test proves nothing";
+  std::set<std::string> played, trained;
+  for (const auto& msg : c.tf)
+    for (const auto& t : msg.transforms) played.insert(t.child_frame_id);
+  for (const auto& msg : c.other_tf) {
+    for (const auto& t : msg.transforms) {
+      EXPECT_EQ(t.child_frame_id.rfind("train/", 0), 0u) << t.child_frame_id;
+      trained.insert(t.child_frame_id);
+    }
+  }
+  for (const std::string& f : trained) EXPECT_EQ(played.count(f), 0u) << f << " comes from both sims";
+  EXPECT_EQ(trained.count(std::string("train/") + opac::scene::kViewFrame), 1u);
+}
+
 TEST(RecordBag, TfAtTheResetMatchesTheModel) {
   REQUIRE_BAG(c);
   ASSERT_FALSE(g_rec.seen.empty());
@@ -408,7 +431,8 @@ TEST(RecordBag, TfAtTheResetMatchesTheModel) {
   // The same reset in process: the bodies' poses are the sim's.
   std::unique_ptr<opac::MujocoTask> task = opac::make_task("walker2d");
   task->reset(kFirstSeed);
-  const tf2_msgs::TFMessage expected = opac::scene::make_body_transforms(task->model(), task->data(), reset_stamp, "", "world");
+  const tf2_msgs::TFMessage expected =
+      opac::scene::make_body_transforms(task->model(), task->data(), reset_stamp, "", "world", task->base_body());
   ASSERT_EQ(at_reset->transforms.size(), expected.transforms.size());
   for (size_t i = 0; i < expected.transforms.size(); ++i) {
     const geometry_msgs::TransformStamped& got = at_reset->transforms[i];

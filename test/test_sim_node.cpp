@@ -303,12 +303,17 @@ TEST_F(SimNode, TfHasAFrameForEveryBody) {
   // and the pitch about y is the rooty angle qpos[2] = observation[1].
   EXPECT_NEAR(q.w, 1.0, 1e-3);
   EXPECT_NEAR(2 * std::atan2(q.y, q.w), first.observation[1], 1e-9);
-  // Every frame tf knows is a body frame or the world.
+  // Every frame tf knows is a body frame, the world, or the view frame at
+  // the spec's base body (the torso).
   std::vector<std::string> frames;
   g_tf_buffer->_getFrameStrings(frames);
   for (const std::string& f : frames) {
-    EXPECT_TRUE(f == "world" || mj_name2id(m, mjOBJ_BODY, f.c_str()) > 0) << "unexpected frame " << f;
+    EXPECT_TRUE(f == "world" || f == opac::scene::kViewFrame || mj_name2id(m, mjOBJ_BODY, f.c_str()) > 0)
+        << "unexpected frame " << f;
   }
+  ASSERT_TRUE(wait_for([&] { return g_tf_buffer->canTransform("torso", opac::scene::kViewFrame, stamp); }, kTimeout));
+  const geometry_msgs::TransformStamped view = g_tf_buffer->lookupTransform("world", opac::scene::kViewFrame, stamp);
+  EXPECT_NEAR(view.transform.translation.z, torso.transform.translation.z, 1e-9);
 }
 
 TEST_F(SimNode, MarkersOnePerGeomFrameLocked) {
@@ -533,6 +538,15 @@ TEST(SceneMessages, BodyTransformsFromXposXquat) {
   EXPECT_EQ(t.child_frame_id, "p/b");
   EXPECT_EQ(tf.transforms[1].child_frame_id, "p/body2");  // unnamed body
   EXPECT_EQ(t.header.stamp, ros::Time(2.5));
+  // With a view body: one more frame, p/opac_view, at that body (identity).
+  const tf2_msgs::TFMessage viewed = opac::scene::make_body_transforms(m.get(), d, ros::Time(3.0), "p/", "map", 2);
+  ASSERT_EQ(viewed.transforms.size(), 3u);
+  const geometry_msgs::TransformStamped& v = viewed.transforms[2];
+  EXPECT_EQ(v.header.frame_id, "p/body2");
+  EXPECT_EQ(v.child_frame_id, std::string("p/") + opac::scene::kViewFrame);
+  EXPECT_EQ(v.header.stamp, ros::Time(3.0));
+  EXPECT_EQ(v.transform.translation.x, 0.0);
+  EXPECT_EQ(v.transform.rotation.w, 1.0);
   EXPECT_NEAR(t.transform.translation.x, 1.0, 1e-12);
   EXPECT_NEAR(t.transform.translation.y, 2.0, 1e-12);
   EXPECT_NEAR(t.transform.translation.z, 3.0, 1e-12);

@@ -175,7 +175,7 @@ MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
 
   obs_msg_.observation.assign(info.obs_dim, 0.0);
   scene::init_joint_state(m, joint_msg_);
-  scene::init_body_transforms(m, config_.frame_prefix, config_.world_frame, tf_msg_.transforms);
+  scene::init_body_transforms(m, config_.frame_prefix, config_.world_frame, tf_msg_.transforms, task_->base_body());
   // The spec's targets, after the bodies: frame_prefix + the target's name.
   for (const std::string& name : task_->target_names()) {
     geometry_msgs::TransformStamped t;

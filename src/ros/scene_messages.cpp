@@ -104,13 +104,20 @@ sensor_msgs::JointState make_joint_state(const mjModel* m, const mjData* d, cons
 // ---- body transforms -------------------------------------------------------
 
 void init_body_transforms(const mjModel* m, const std::string& prefix, const std::string& world_frame,
-                          std::vector<geometry_msgs::TransformStamped>& transforms) {
+                          std::vector<geometry_msgs::TransformStamped>& transforms, int view_body) {
   transforms.assign(m->nbody > 0 ? m->nbody - 1 : 0, geometry_msgs::TransformStamped());
   for (int b = 1; b < m->nbody; ++b) {
     geometry_msgs::TransformStamped& t = transforms[b - 1];
     t.header.frame_id = world_frame;
     t.child_frame_id = body_frame(m, b, prefix, world_frame);
     t.transform.rotation.w = 1.0;
+  }
+  if (view_body >= 1 && view_body < m->nbody) {
+    geometry_msgs::TransformStamped view;
+    view.header.frame_id = body_frame(m, view_body, prefix, world_frame);
+    view.child_frame_id = prefix + kViewFrame;
+    view.transform.rotation.w = 1.0;
+    transforms.push_back(view);
   }
 }
 
@@ -125,12 +132,16 @@ void fill_body_transforms(const mjModel* m, const mjData* d, const ros::Time& st
     t.transform.translation.z = p[2];
     t.transform.rotation = quaternion_from_mujoco(d->xquat + 4 * b);
   }
+  // The view frame, after the bodies: fixed to its body, restamped.
+  for (size_t k = static_cast<size_t>(m->nbody > 0 ? m->nbody - 1 : 0); k < transforms.size(); ++k) {
+    transforms[k].header.stamp = stamp;
+  }
 }
 
 tf2_msgs::TFMessage make_body_transforms(const mjModel* m, const mjData* d, const ros::Time& stamp,
-                                         const std::string& prefix, const std::string& world_frame) {
+                                         const std::string& prefix, const std::string& world_frame, int view_body) {
   tf2_msgs::TFMessage msg;
-  init_body_transforms(m, prefix, world_frame, msg.transforms);
+  init_body_transforms(m, prefix, world_frame, msg.transforms, view_body);
   fill_body_transforms(m, d, stamp, msg.transforms);
   return msg;
 }

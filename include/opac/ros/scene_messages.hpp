@@ -72,15 +72,21 @@ sensor_msgs::JointState make_joint_state(const mjModel* m, const mjData* d, cons
 
 // ---- body transforms -------------------------------------------------------
 
+// The frame a viewer follows: prefix + kViewFrame, the spec's base body with
+// another name, so that one rviz configuration follows any robot.
+constexpr const char* kViewFrame = "opac_view";
+
 // One transform per body 1..nbody-1, in body order: parent world_frame, child
-// prefix + body name.
+// prefix + body name; then, for a view_body >= 1, prefix + kViewFrame at that
+// body's frame (an identity transform from it).
 void init_body_transforms(const mjModel* m, const std::string& prefix, const std::string& world_frame,
-                          std::vector<geometry_msgs::TransformStamped>& transforms);
-// Translations (xpos), rotations (xquat) and stamps.
+                          std::vector<geometry_msgs::TransformStamped>& transforms, int view_body = -1);
+// Translations (xpos), rotations (xquat) and stamps (the view frame's too).
 void fill_body_transforms(const mjModel* m, const mjData* d, const ros::Time& stamp,
                           std::vector<geometry_msgs::TransformStamped>& transforms);
 tf2_msgs::TFMessage make_body_transforms(const mjModel* m, const mjData* d, const ros::Time& stamp,
-                                         const std::string& prefix, const std::string& world_frame);
+                                         const std::string& prefix, const std::string& world_frame,
+                                         int view_body = -1);
 
 // ---- geom markers ----------------------------------------------------------
 
