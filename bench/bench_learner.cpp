@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "random_transitions.hpp"
 #include "opac/nn/gemm_bf16.hpp"
 #include "opac/rl/learner.hpp"
 #include "opac/util/blas_threads.hpp"
@@ -130,16 +131,7 @@ int main(int argc, char** argv) {
   opac::set_blas_threads(1);
   const int obs = 17, act = 6;
   opac::ReplayBuffer buffer(obs, act, 10000, 1);
-  {
-    opac::Random rng(7);
-    std::vector<float> s(obs), a(act), s2(obs);
-    for (int i = 0; i < 10000; ++i) {
-      for (auto& x : s) x = static_cast<float>(rng.normal());
-      for (auto& x : a) x = static_cast<float>(rng.uniform(-1, 1));
-      for (auto& x : s2) x = static_cast<float>(rng.normal());
-      buffer.add(s.data(), a.data(), static_cast<float>(rng.normal()), s2.data(), rng.uniform() < 0.01, false);
-    }
-  }
+  opac_bench::fill_with_random_transitions(buffer, obs, act, 10000);
   opac::Batch<float> b;
   using clock = std::chrono::steady_clock;
   for (const auto& name : presets) {

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "random_transitions.hpp"
 #include "opac/rl/learner.hpp"
 #include "opac/rl/replay_buffer.hpp"
 #include "opac/rl/run_defaults.hpp"
@@ -92,14 +93,7 @@ int main(int argc, char** argv) {
   config.threads = 1;
   opac::Learner learner(config);
   opac::ReplayBuffer buffer(obs, act, 10000, 1);
-  opac::Random rng(7);
-  std::vector<float> s(obs), a(act), s2(obs);
-  for (int i = 0; i < 10000; ++i) {
-    for (auto& x : s) x = static_cast<float>(rng.normal());
-    for (auto& x : a) x = static_cast<float>(rng.uniform(-1, 1));
-    for (auto& x : s2) x = static_cast<float>(rng.normal());
-    buffer.add(s.data(), a.data(), static_cast<float>(rng.normal()), s2.data(), rng.uniform() < 0.01, false);
-  }
+  opac_bench::fill_with_random_transitions(buffer, obs, act, 10000);
   opac::Batch<float> batch;
   std::vector<double> action(static_cast<size_t>(act));
   std::vector<float> obs_f(static_cast<size_t>(obs)), action_f(static_cast<size_t>(act));
