@@ -16,6 +16,8 @@ and stops them. Where SLURM cannot start, the tests fail with the reason.
     sends it), a run checkpoints and its array task requeues itself;
     --status says so while it waits; it then completes, identical to an
     uninterrupted run.
+  - And through a real 2-minute time limit: a run of about three minutes
+    is requeued at each warning until it completes.
 
 The runs are small (32-32 networks, batch 32) so that the suite stays
 short. Plain unittest (catkin_add_nosetests runs it)."""
@@ -190,6 +192,36 @@ class SweepTest(unittest.TestCase):
         self.assertIn("inverted_pendulum/opac_mean/seed7: done, step 150000", status)
         self.local(local, *sweep, *extra)
         self.assert_same_runs(slurm, local, ["inverted_pendulum/opac_mean/seed7"])
+
+    def test_a_run_longer_than_a_real_time_limit_requeues_itself_until_it_completes(self):
+        """The same through SLURM's own warning: a 2-minute limit, the warning asked 30 s before it (SLURM
+        sends it up to a minute earlier), a run of about three minutes here. Each allocation ends in a
+        checkpoint and a requeue until the run is done; the other test checks that such a run is the
+        uninterrupted one."""
+        slurm = os.path.join(self.tmp, "slurm")
+        sweep = ["--tasks", "inverted_pendulum", "--presets", "opac_mean", "--seeds", "3", "--steps", "180000"]
+        extra = ["--", "--set", "hidden=256,256", "--random-steps", "1000", "--eval-interval", "5000",
+                 "--eval-episodes", "2", "--value-episodes", "0", "--checkpoint-interval", "5000",
+                 "--checkpoint-buffer"]
+        job, _ = self.submit(slurm, *sweep, "--time", "00:02:00", "--signal-seconds", "30", *extra)
+        run = os.path.join(slurm, "inverted_pendulum/opac_mean/seed3")
+        said = []
+
+        def done_or_release():
+            if CLUSTER.task_state(job, 0) == "PENDING" and os.path.exists(os.path.join(run, "log.txt")):
+                _, status = self.driver("--status", "--out", slurm, *sweep)
+                said.append(status)
+                # SLURM holds a requeued task back for a while (BeginTime): let it go at once.
+                CLUSTER.run("scontrol", "update", "JobId=%s_0" % job, "StartTime=now", check=False)
+            return CLUSTER.job_gone(job)
+
+        CLUSTER.wait_for(done_or_release, "the run to complete over its allocations", timeout=1500, interval=2.0)
+        with open(os.path.join(run, "log.txt")) as f:
+            log = f.read()
+        self.assertTrue(os.path.exists(os.path.join(run, "DONE")), log[-3000:])
+        self.assertGreaterEqual(log.count(rx.REQUEUED_MARK), 1, "the run never met its time limit: " + log[-3000:])
+        self.assertEqual(log.count("resume: "), log.count(rx.REQUEUED_MARK))
+        self.assertTrue(any("requeued at the time limit, queued to resume" in s for s in said), said)
 
     @staticmethod
     def checkpoint_step(run):
