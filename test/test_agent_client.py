@@ -151,6 +151,14 @@ class AgentClientTest(unittest.TestCase):
         rows_b = eval_rows(os.path.join(self.log_root, "opac_b", "eval.csv"))
         self.assertEqual([r[0] for r in rows_a], ["500", "1000", "1500"])
         self.assertEqual(rows_a, rows_b)
+        # The policy to deploy: the best of those evaluations (the earliest of ties) and its best.bin.
+        means = [float(r[1]) for r in rows_a]
+        step, mean, path = self.a.best()
+        self.assertEqual(step, int(rows_a[means.index(max(means))][0]))
+        self.assertAlmostEqual(mean, max(means), places=5)
+        self.assertEqual(os.path.basename(path), "best.bin")
+        self.assertEqual(os.path.realpath(os.path.dirname(path)), os.path.realpath(os.path.join(self.log_root, "opac_a")))
+        self.assertTrue(os.path.exists(path))
         type(self).checkpoint_b = self.b.save(os.path.join(self.dir, "b1500.bin"))
 
     def test_05_a_paused_agent_loads_a_checkpoint(self):
