@@ -43,6 +43,7 @@ set(OPAC_CORE_SOURCES
   src/io/checkpoint_generations.cpp
   src/io/checkpoint_file.cpp
   src/io/checkpoint_sandbox.cpp
+  src/io/random_bytes.cpp
   src/util/blas_threads.cpp
   src/util/state_watchdog.cpp
   src/util/fork_join.cpp

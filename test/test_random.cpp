@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "opac/io/random_bytes.hpp"
 #include "opac/io/byte_stream.hpp"
 #include "opac/util/random.hpp"
 
@@ -53,15 +54,15 @@ TEST(Random, SaveLoadContinuesTheSequenceIncludingCachedNormal) {
   Random r(9);
   r.normal();  // leaves the second Box-Muller value cached
   ByteWriter w;
-  r.save(w);
+  write_random(w, r);
   Random restored(0);
   ByteReader in(w.bytes());
-  restored.load(in);
+  read_random(in, restored);
   EXPECT_TRUE(restored == r);
   for (int i = 0; i < 10; ++i) EXPECT_EQ(restored.normal(), r.normal());
 }
 
-// A generator state that save() cannot produce is refused, changing nothing:
+// A generator state that write_random() cannot produce is refused, changing nothing:
 // the all-zero xoshiro state (it yields only zeros), a cached-normal flag
 // other than 0 or 1, a non-finite cached normal.
 TEST(Random, LoadRefusesImpossibleStatesAndChangesNothing) {
@@ -88,7 +89,7 @@ TEST(Random, LoadRefusesImpossibleStatesAndChangesNothing) {
     const Random before = r;
     ByteReader in(w.bytes());
     try {
-      r.load(in);
+      read_random(in, r);
       ADD_FAILURE() << "accepted";
     } catch (const std::runtime_error& e) {
       EXPECT_NE(std::string(e.what()).find(c.expected), std::string::npos) << e.what();

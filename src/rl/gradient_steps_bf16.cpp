@@ -29,11 +29,13 @@ class Bf16GradientSteps final : public GradientSteps<float> {
       step_params_[i] = networks.network(i).parameters().data();  // also marks its bf16 copies stale
       step_grads_[i] = networks.network(i).gradients().data();
     }
-    // Member `member`'s part of n parameters, in whole 16-float blocks.
+    // Member `member`'s part of n parameters, in whole blocks of one
+    // AVX-512 register's floats.
+    constexpr Eigen::Index kBlock = 16;
     auto part_of = [members](Eigen::Index n, int member) {
-      const Eigen::Index blocks = (n + 15) / 16;
-      const Eigen::Index begin = std::min<Eigen::Index>(n, blocks * member / members * 16);
-      const Eigen::Index end = std::min<Eigen::Index>(n, blocks * (member + 1) / members * 16);
+      const Eigen::Index blocks = (n + kBlock - 1) / kBlock;
+      const Eigen::Index begin = std::min<Eigen::Index>(n, blocks * member / members * kBlock);
+      const Eigen::Index end = std::min<Eigen::Index>(n, blocks * (member + 1) / members * kBlock);
       return std::make_pair(begin, end);
     };
     // 1. The sum of the slices' gradients, with each member's part of its

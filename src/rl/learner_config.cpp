@@ -15,8 +15,6 @@ void require(bool ok, const std::string& field, const std::string& why) {
 
 }  // namespace
 
-std::string to_string(ActorKind kind) { return kind == ActorKind::kGaussian ? "gaussian" : "deterministic"; }
-std::string to_string(PolicyCritics critics) { return critics == PolicyCritics::kFirst ? "first" : "min"; }
 
 namespace {
 
@@ -79,7 +77,7 @@ const SettingTable<LearnerConfig>& LearnerConfig::settings() {
   const auto nonneg = NumberRange::at_least(0);
   const auto positive = NumberRange::positive();
   static const SettingTable<C> table(
-      "learner config", 17,
+      "learner config", kRoundTripDigits,
       {
           integer_list_setting("hidden", &C::hidden, 1, "widths of the hidden layers of every network (ReLU)"),
           integer_setting("num_critics", &C::num_critics, 1, 3, "preset: critics in the ensemble"),

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "opac/io/random_bytes.hpp"
 #include "opac/io/byte_stream.hpp"
 #include "opac/rl/learner.hpp"
 #include "opac/util/printable.hpp"
@@ -42,7 +43,7 @@ void BasicLearner<T>::save(ByteWriter& out) const {
   out.put(updates_);
   out.put(last_actor_loss_);
   out.put(last_mean_log_prob_);
-  rng_.save(out);
+  write_random(out, rng_);
 }
 
 template <typename T>
@@ -66,7 +67,7 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
     }
     state.precision = static_cast<Precision>(p);
   }
-  const std::string preset = in.get_string(256);
+  const std::string preset = in.get_string(kMaxNameBytes);
   if (preset != config_.preset) {
     throw std::runtime_error("learner state is of preset " + printable(preset) + ", this learner is " + config_.preset);
   }
@@ -122,7 +123,7 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
   state.updates = in.get<int64_t>();
   state.last_actor_loss = in.get<T>();
   state.last_mean_log_prob = in.get<T>();
-  state.rng.load(in);
+  read_random(in, state.rng);
   if (state.updates < 0) throw std::runtime_error("learner state has a negative update count");
   if (!std::isfinite(state.log_alpha) || !std::isfinite(alpha_of(state.log_alpha))) {
     throw std::runtime_error("learner state has a log_alpha whose temperature is not finite");

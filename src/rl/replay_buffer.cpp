@@ -1,3 +1,4 @@
+#include "opac/io/random_bytes.hpp"
 #include "opac/rl/replay_buffer.hpp"
 
 #include <cmath>
@@ -92,7 +93,7 @@ void ReplayBuffer::save(ByteWriter& out) const {
   out.put<uint64_t>(capacity_);
   out.put<uint64_t>(size_);
   out.put<uint64_t>(next_);
-  rng_.save(out);
+  write_random(out, rng_);
   out.put_array(obs_.get(), size_ * obs_dim_);
   out.put_array(action_.get(), size_ * act_dim_);
   out.put_array(reward_.get(), size_);
@@ -120,7 +121,7 @@ void ReplayBuffer::load(ByteReader& in) {
     throw std::runtime_error("replay buffer header is inconsistent");
   }
   ReplayBuffer staged(obs_dim_, act_dim_, capacity_);
-  staged.rng_.load(in);
+  read_random(in, staged.rng_);
   in.get_array(staged.obs_.get(), size * obs_dim_, "replay observations");
   in.get_array(staged.action_.get(), size * act_dim_, "replay actions");
   in.get_array(staged.reward_.get(), size, "replay rewards");

@@ -1,3 +1,4 @@
+#include "opac/io/random_bytes.hpp"
 #include "opac/rl/run_state.hpp"
 
 #include <algorithm>
@@ -70,7 +71,7 @@ std::vector<uint8_t> encode_run_state(const RunState& s) {
   out.put(s.last_episode_return);
   out.put<int32_t>(s.last_episode_length);
   out.put(s.wall_s);
-  s.rng.save(out);
+  write_random(out, s.rng);
   out.put<uint64_t>(s.evaluations.size());
   for (const auto& e : s.evaluations) put_evaluation(out, e);
   if (!s.spec_hash.empty()) {
@@ -89,8 +90,8 @@ namespace {
 // The fields before the replay buffer flag.
 void decode_until_replay(ByteReader& in, RunState& s) {
   if (in.get_string(64) != kSectionName) throw std::runtime_error("it holds no trainer state");
-  s.task = in.get_string(256);
-  s.preset = in.get_string(256);
+  s.task = in.get_string(kMaxNameBytes);
+  s.preset = in.get_string(kMaxNameBytes);
   s.learner_yaml = in.get_string();
   const auto learner_size = in.get<uint64_t>();
   if (learner_size > in.remaining()) throw std::runtime_error("the learner state is truncated");
@@ -103,7 +104,7 @@ void decode_until_replay(ByteReader& in, RunState& s) {
   s.last_episode_return = in.get<double>();
   s.last_episode_length = in.get<int32_t>();
   s.wall_s = in.get<double>();
-  s.rng.load(in);
+  read_random(in, s.rng);
   const auto n_evals = in.get<uint64_t>();
   if (n_evals > in.remaining()) throw std::runtime_error("the evaluation history is truncated");
   for (uint64_t i = 0; i < n_evals; ++i) s.evaluations.push_back(get_evaluation(in));

@@ -3,7 +3,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "opac/io/byte_stream.hpp"
 
 namespace opac {
 namespace {
@@ -71,24 +70,12 @@ double Random::normal() {
   return radius * std::cos(angle);
 }
 
-void Random::save(ByteWriter& out) const {
-  for (uint64_t word : s_) out.put(word);
-  out.put<uint8_t>(has_cached_normal_ ? 1 : 0);
-  out.put(cached_normal_);
-}
-
-void Random::load(ByteReader& in) {
-  std::array<uint64_t, 4> s;
-  for (auto& word : s) word = in.get<uint64_t>();
-  const auto has_cached = in.get<uint8_t>();
-  const auto cached = in.get<double>();
-  // xoshiro's all-zero state only ever yields zeros.
-  if (s == std::array<uint64_t, 4>{}) throw std::runtime_error("serialised generator state is all zero");
-  if (has_cached > 1) throw std::runtime_error("serialised generator has a bad cached-normal flag");
-  if (!std::isfinite(cached)) throw std::runtime_error("serialised generator holds a non-finite cached normal");
-  s_ = s;
-  has_cached_normal_ = has_cached != 0;
-  cached_normal_ = cached;
+void Random::set_state(const State& state) {
+  if (state.words == std::array<uint64_t, 4>{}) throw std::runtime_error("serialised generator state is all zero");
+  if (!std::isfinite(state.cached_normal)) throw std::runtime_error("serialised generator holds a non-finite cached normal");
+  s_ = state.words;
+  has_cached_normal_ = state.has_cached_normal;
+  cached_normal_ = state.cached_normal;
 }
 
 bool Random::operator==(const Random& other) const {

@@ -4,6 +4,7 @@
 // every platform we build for); the reader throws on any overrun.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>
@@ -12,6 +13,9 @@
 #include <vector>
 
 namespace opac {
+
+// The longest name (a task's, a preset's) a checkpoint holds, in bytes.
+constexpr size_t kMaxNameBytes = 256;
 
 class ByteWriter {
  public:

@@ -13,7 +13,5 @@ namespace opac {
 enum class Precision { kFp32, kBf16 };
 
 std::string to_string(Precision precision);
-// "fp32" or "bf16"; throws std::invalid_argument naming anything else.
-Precision precision_from_string(const std::string& name);
 
 }  // namespace opac

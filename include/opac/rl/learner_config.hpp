@@ -25,8 +25,6 @@ enum class PolicyCritics {
   kMin,    // actor loss uses min_i Q_i (SAC)
 };
 
-std::string to_string(ActorKind kind);
-std::string to_string(PolicyCritics critics);
 
 struct LearnerConfig {
   std::string preset = "opac_mean";  // name of the preset this came from

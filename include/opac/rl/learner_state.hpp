@@ -12,7 +12,7 @@
 //   target critics, actor, actor target), every critic's Adam (Adam::save),
 //   the actor's Adam, scalar log_alpha, log_alpha's Adam, int64 updates,
 //   scalar last actor loss, scalar last mean log-probability, the generator
-//   (Random::save).
+//   (io/random_bytes.hpp).
 // Format 1 ("OPACLRN1") is format 2 without the precision byte. The builds
 // before commit 0b159ef wrote it, those of 30 of the 58 runs under
 // results/runs, whose checkpoints scripts/run_experiments.py resumes; it

@@ -5,7 +5,7 @@
 //   configuration as YAML (for people; read, never used), byte array the
 //   learner state (BasicLearner::save_state), int64 step, episodes,
 //   learning_starts, updates, double last episode return, int32 last episode
-//   length, double wall seconds, the generator (Random::save), uint64 n and
+//   length, double wall seconds, the generator (io/random_bytes.hpp), uint64 n and
 //   n evaluations (int64 step, double mean, std, min, max, wall_s, double
 //   array returns, int32 array lengths), uint8 replay flag (0 or 1) and with
 //   1 the replay buffer (ReplayBuffer::save). Checkpoints written since task

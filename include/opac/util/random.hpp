@@ -9,9 +9,6 @@
 
 namespace opac {
 
-class ByteWriter;
-class ByteReader;
-
 class Random {
  public:
   explicit Random(uint64_t seed = 0);
@@ -27,8 +24,18 @@ class Random {
   // Standard normal by the Box-Muller transform (second value cached).
   double normal();
 
-  void save(ByteWriter& out) const;
-  void load(ByteReader& in);
+  // Its whole state: the xoshiro words and the cached second normal
+  // (io/random_bytes.hpp writes and reads it).
+  struct State {
+    std::array<uint64_t, 4> words{};
+    bool has_cached_normal = false;
+    double cached_normal = 0.0;
+  };
+  State state() const { return {s_, has_cached_normal_, cached_normal_}; }
+  // Throws std::runtime_error, changing nothing, for a state no generator
+  // has: all-zero words (xoshiro then yields only zeros), a non-finite
+  // cached normal.
+  void set_state(const State& state);
 
   bool operator==(const Random& other) const;
 

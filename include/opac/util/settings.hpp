@@ -29,6 +29,10 @@ namespace opac {
 // The one parser of setting text. Each throws SettingParseError, whose what()
 // is what the text should have been ("true or false", "an integer").
 // ---------------------------------------------------------------------------
+// Significant digits that print a double so that it reads back exactly
+// (config.yaml's learner settings, which a resumed run re-reads).
+constexpr int kRoundTripDigits = std::numeric_limits<double>::max_digits10;
+
 struct SettingParseError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
