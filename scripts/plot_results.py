@@ -173,6 +173,14 @@ def read_csv_log(path, required):
     return header, rows, cut
 
 
+def float_cell(row, i):
+    """The float in row[i], NaN where it does not read as one."""
+    try:
+        return float(row[i])
+    except ValueError:
+        return float("nan")
+
+
 def read_eval_csv(path):
     """Reads one run's eval.csv. Returns (steps, means, info): steps ascending
     ints, means floats, one value per step (the last one logged for a step);
@@ -207,21 +215,13 @@ def read_eval_csv(path):
             duplicates += 1
         by_step[step] = value
         if i_wall is not None:
-            try:
-                wall = float(row[i_wall])
-            except ValueError:
-                wall = float("nan")
+            wall = float_cell(row, i_wall)
             if math.isfinite(wall):
                 wall_by_step[step] = wall
             else:
                 wall_by_step.pop(step, None)
-        if i_load is not None:
-            try:
-                load = float(row[i_load])
-            except ValueError:
-                load = float("nan")
-            if math.isfinite(load):
-                loads.append(load)
+        if i_load is not None and math.isfinite(float_cell(row, i_load)):
+            loads.append(float_cell(row, i_load))
     steps = sorted(by_step)
     load = None
     if loads:

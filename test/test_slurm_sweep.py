@@ -98,6 +98,17 @@ class SweepTest(unittest.TestCase):
     def wait_gone(self, job):
         CLUSTER.wait_for(lambda: CLUSTER.job_gone(job), "job %s to finish" % job, timeout=RUN_TIMEOUT, interval=0.5)
 
+    def wait_for_a_checkpoint(self, run, why):
+        """Until the run has a checkpoint past its random phase; fails if it ended first."""
+        CLUSTER.wait_for(lambda: self.checkpoint_step(run) >= 2000 or os.path.exists(os.path.join(run, "DONE")),
+                         "a checkpoint of the run", timeout=RUN_TIMEOUT, interval=0.2)
+        self.assertFalse(os.path.exists(os.path.join(run, "DONE")), why)
+
+    @staticmethod
+    def release(job, check=True):
+        """SLURM holds a requeued task back for a while (BeginTime): let it go at once."""
+        CLUSTER.run("scontrol", "update", "JobId=%s_0" % job, "StartTime=now", check=check)
+
     def local(self, out, *args):
         rc, text = self.driver("--out", out, "--jobs", "1", "--threads", "1", *args)
         self.assertEqual(rc, 0, text)
@@ -148,14 +159,11 @@ class SweepTest(unittest.TestCase):
         job, _ = self.submit(slurm, *sweep, *extra)
         run = os.path.join(slurm, "inverted_pendulum/opac_mean/seed5")
         # Requeue it once it has a checkpoint past the random phase and before its end.
-        CLUSTER.wait_for(lambda: self.checkpoint_step(run) >= 2000 or os.path.exists(os.path.join(run, "DONE")),
-                         "a checkpoint of the run", timeout=RUN_TIMEOUT, interval=0.2)
-        self.assertFalse(os.path.exists(os.path.join(run, "DONE")), "the run ended before it could be requeued")
+        self.wait_for_a_checkpoint(run, "the run ended before it could be requeued")
         CLUSTER.run("scontrol", "requeue", "%s_0" % job)
-        # SLURM holds a requeued job back for a while (BeginTime); let it go at once.
         CLUSTER.wait_for(lambda: CLUSTER.task_state(job, 0) == "PENDING", "the requeued task to be pending",
                          timeout=RUN_TIMEOUT)
-        CLUSTER.run("scontrol", "update", "JobId=%s_0" % job, "StartTime=now")
+        self.release(job)
         self.wait_gone(job)
         with open(os.path.join(run, "log.txt")) as f:
             log = f.read()
@@ -171,17 +179,14 @@ class SweepTest(unittest.TestCase):
         extra = ["--", *SMALL, "--checkpoint-interval", "2000", "--checkpoint-buffer"]
         job, _ = self.submit(slurm, *sweep, *extra)
         run = os.path.join(slurm, "inverted_pendulum/opac_mean/seed7")
-        CLUSTER.wait_for(lambda: self.checkpoint_step(run) >= 2000 or os.path.exists(os.path.join(run, "DONE")),
-                         "a checkpoint of the run", timeout=RUN_TIMEOUT, interval=0.2)
-        self.assertFalse(os.path.exists(os.path.join(run, "DONE")), "the run ended before its time-limit warning")
+        self.wait_for_a_checkpoint(run, "the run ended before its time-limit warning")
         # The time limit's warning exactly as SLURM sends it (--signal=B:USR1@...: to the batch shell, the driver).
         CLUSTER.run("scancel", "--signal=USR1", "--batch", "%s_0" % job)
         CLUSTER.wait_for(lambda: CLUSTER.task_state(job, 0) == "PENDING", "the task to requeue itself",
                          timeout=RUN_TIMEOUT)
         rc, status = self.driver("--status", "--out", slurm, *sweep)
         self.assertIn("inverted_pendulum/opac_mean/seed7: requeued at the time limit, queued to resume", status)
-        # SLURM holds a requeued job back for a while (BeginTime); let it go at once.
-        CLUSTER.run("scontrol", "update", "JobId=%s_0" % job, "StartTime=now")
+        self.release(job)
         self.wait_gone(job)
         with open(os.path.join(run, "log.txt")) as f:
             log = f.read()
@@ -211,8 +216,7 @@ class SweepTest(unittest.TestCase):
             if CLUSTER.task_state(job, 0) == "PENDING" and os.path.exists(os.path.join(run, "log.txt")):
                 _, status = self.driver("--status", "--out", slurm, *sweep)
                 said.append(status)
-                # SLURM holds a requeued task back for a while (BeginTime): let it go at once.
-                CLUSTER.run("scontrol", "update", "JobId=%s_0" % job, "StartTime=now", check=False)
+                self.release(job, check=False)  # it may have started meanwhile
             return CLUSTER.job_gone(job)
 
         CLUSTER.wait_for(done_or_release, "the run to complete over its allocations", timeout=1500, interval=2.0)

@@ -31,7 +31,11 @@ CheckpointPolicy read_checkpoint_policy(const std::string& path) {
     }
     out.task = s.task;
     out.preset = s.preset;
-    Learner learner(checkpoint_learner_config(s));
+    out.step = s.step;
+    out.evaluations = s.evaluations;
+    const LearnerConfig config = checkpoint_learner_config(s);
+    out.run_seed = config.seed;
+    Learner learner(config);
     learner.load_state(s.learner);
     out.policy = std::make_unique<Policy>(learner.policy_snapshot());
     return out;
@@ -76,6 +80,10 @@ PolicyController::PolicyController(std::unique_ptr<MujocoTask> task, std::unique
   }
   data_.reset(mj_makeData(m));
   history_ = task_->make_history();
+  for (int j : task_->position_actuator_joints()) {
+    const char* name = j >= 0 ? mj_id2name(m, mjOBJ_JOINT, j) : nullptr;
+    position_joint_names_.push_back(name != nullptr ? name : "");
+  }
   measured_.assign(info.act_dim, 0.0);
   has_measured_.assign(info.act_dim, false);
   previous_action_.assign(info.act_dim, 0.0);
@@ -102,14 +110,10 @@ bool PolicyController::has_position_actuators() const {
 }
 
 void PolicyController::remember_positions(const std::vector<std::string>& names, const std::vector<double>& positions) {
-  const mjModel* m = task_->model();
-  const std::vector<int>& joints = task_->position_actuator_joints();
   for (size_t i = 0; i < names.size() && i < positions.size(); ++i) {
     if (!std::isfinite(positions[i])) continue;
-    for (size_t a = 0; a < joints.size(); ++a) {
-      if (joints[a] < 0) continue;
-      const char* name = mj_id2name(m, mjOBJ_JOINT, joints[a]);
-      if (name != nullptr && names[i] == name) {
+    for (size_t a = 0; a < position_joint_names_.size(); ++a) {
+      if (!position_joint_names_[a].empty() && names[i] == position_joint_names_[a]) {
         measured_[a] = positions[i];
         has_measured_[a] = true;
       }

@@ -11,15 +11,15 @@
 namespace opac {
 namespace {
 
-EvaluationResult evaluate_one(const TaskSpec& spec, Policy policy, uint64_t run_seed, const Perturbation& p,
-                              int episodes) {
-  // The base body's name, from the nominal task.
-  std::string base;
-  {
-    MujocoTask nominal(spec);
-    const char* name = mj_id2name(nominal.model(), mjOBJ_BODY, nominal.base_body());
-    base = name != nullptr ? name : "";
-  }
+// The name of the spec's base body (what pushes act on), from the nominal task.
+std::string base_body_name(const TaskSpec& spec) {
+  MujocoTask nominal(spec);
+  const char* name = mj_id2name(nominal.model(), mjOBJ_BODY, nominal.base_body());
+  return name != nullptr ? name : "";
+}
+
+EvaluationResult evaluate_one(const TaskSpec& spec, const std::string& base, Policy policy, uint64_t run_seed,
+                              const Perturbation& p, int episodes) {
   TaskOptions options;
   options.randomize = true;
   MujocoTask task(perturbed_spec(spec, p, base), options);
@@ -54,13 +54,14 @@ std::vector<RobustnessRow> evaluate_robustness(const TaskSpec& spec, const Polic
                                                const std::vector<Perturbation>& grid, int episodes, int threads) {
   if (episodes < 1) throw std::invalid_argument("robustness: episodes must be at least 1");
   if (threads < 1) throw std::invalid_argument("robustness: threads must be at least 1");
+  const std::string base = base_body_name(spec);
   std::vector<RobustnessRow> rows(grid.size());
   std::vector<std::exception_ptr> errors(grid.size());
   std::atomic<size_t> next{0};
   auto work = [&] {
     for (size_t k = next.fetch_add(1); k < grid.size(); k = next.fetch_add(1)) {
       try {
-        rows[k] = {grid[k], evaluate_one(spec, policy, run_seed, grid[k], episodes)};
+        rows[k] = {grid[k], evaluate_one(spec, base, policy, run_seed, grid[k], episodes)};
       } catch (...) {
         errors[k] = std::current_exception();
       }

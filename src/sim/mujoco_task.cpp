@@ -122,10 +122,7 @@ MujocoTask::MujocoTask(const TaskSpec& spec, const TaskOptions& options) : spec_
   }
   for (int i = 0; i < model_->nu; ++i) {
     const mjModel* m = model_.get();
-    const bool position = m->actuator_trntype[i] == mjTRN_JOINT && m->actuator_gaintype[i] == mjGAIN_FIXED &&
-                          m->actuator_biastype[i] == mjBIAS_AFFINE && m->actuator_biasprm[mjNBIAS * i] == 0 &&
-                          m->actuator_biasprm[mjNBIAS * i + 1] == -m->actuator_gainprm[mjNGAIN * i] &&
-                          m->actuator_gainprm[mjNGAIN * i] > 0;
+    const bool position = m->actuator_trntype[i] == mjTRN_JOINT && terms::is_position_servo(m, i);
     const int joint = position ? m->actuator_trnid[2 * i] : -1;
     const bool hinge_or_slide = joint >= 0 && (m->jnt_type[joint] == mjJNT_HINGE || m->jnt_type[joint] == mjJNT_SLIDE);
     position_joints_.push_back(hinge_or_slide ? joint : -1);
@@ -173,9 +170,7 @@ const std::vector<double>& MujocoTask::reset(uint64_t seed) {
   // spec without it draws exactly what it did before.
   if (randomize_) terms_->randomization.reset(model_.get(), rng_, hold_control(data_.get()));
   previous_action_.assign(info_.act_dim, 0.0);
-  mj_forward(model_.get(), data_.get());
-  mj_rnePostConstraint(model_.get(), data_.get());
-  observation_of(data_.get(), previous_action_, targets_, obs_);
+  compute_observation();
   observe(true);
   steps_ = 0;
   started_ = true;
@@ -277,10 +272,14 @@ void MujocoTask::set_state(const std::vector<double>& qpos, const std::vector<do
   refresh_observation();
 }
 
-void MujocoTask::refresh_observation() {
+void MujocoTask::compute_observation() {
   mj_forward(model_.get(), data_.get());
   mj_rnePostConstraint(model_.get(), data_.get());
   observation_of(data_.get(), previous_action_, targets_, obs_);
+}
+
+void MujocoTask::refresh_observation() {
+  compute_observation();
   terms_->history.write(obs_);
 }
 

@@ -48,16 +48,12 @@ TaskSpec perturbed_spec(const TaskSpec& spec, const Perturbation& p, const std::
   YAML::Node root = YAML::Load(spec.text);
   root.remove("randomize");
   YAML::Node randomize(YAML::NodeType::Sequence);
-  if (p.axis == "mass") {
-    if (!(v >= 0)) throw std::invalid_argument("a mass scale must not be negative");
-    YAML::Node t = term("body_mass");
-    t["bodies"] = "all";
-    t["scale"] = flow_pair(v, v);
-    randomize.push_back(t);
-  } else if (p.axis == "friction") {
-    if (!(v >= 0)) throw std::invalid_argument("a friction scale must not be negative");
-    YAML::Node t = term("friction");
-    t["geoms"] = "all";
+  if (p.axis == "mass" || p.axis == "friction") {
+    // Every body's mass, or every geom's friction, scaled by v.
+    if (!(v >= 0)) throw std::invalid_argument("a " + p.axis + " scale must not be negative");
+    const bool mass = p.axis == "mass";
+    YAML::Node t = term(mass ? "body_mass" : "friction");
+    t[mass ? "bodies" : "geoms"] = "all";
     t["scale"] = flow_pair(v, v);
     randomize.push_back(t);
   } else if (p.axis == "latency") {

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <set>
 #include <string>
 
 namespace opac {
@@ -12,10 +11,10 @@ namespace {
 
 using spec::Node;
 
-// [low, high] of finite numbers, low <= high; a scale's low is not negative.
+// [low, high], low <= high (get_numbers refuses non-finite numbers); a
+// scale's low is not negative.
 Range read_range(const Node& t, const std::string& key, bool scale) {
   const std::vector<double> v = spec::get_numbers(t, key, 2);
-  if (!std::isfinite(v[0]) || !std::isfinite(v[1])) spec::fail(t[key], "'" + key + "' must be two finite numbers");
   if (v[0] > v[1]) spec::fail(t[key], "'" + key + "' is [low, high]: low must not exceed high");
   if (scale && v[0] < 0) spec::fail(t[key], "a scale must not be negative");
   return Range{v[0], v[1]};
@@ -25,7 +24,7 @@ Range read_range(const Node& t, const std::string& key, bool scale) {
 double read_interval(const Node& t) {
   if (!t.has("interval")) return 0;
   const double s = spec::get_number(t, "interval");
-  if (!(s > 0) || !std::isfinite(s)) spec::fail(t["interval"], "'interval' must be a positive number of seconds");
+  if (!(s > 0)) spec::fail(t["interval"], "'interval' must be a positive number of seconds");
   return s;
 }
 
@@ -39,21 +38,6 @@ const std::map<std::string, ModelTerm::Kind> kModelTerms = {
 const char* kTermList =
     "body_mass, body_com, friction, joint_damping, joint_armature, joint_frictionloss, actuator_gain, actuator_kp, "
     "actuator_kv, joint_offset, push, action_latency";
-
-// A position actuator: a fixed gain kp and an affine bias -kp q - kv qdot.
-bool position_actuator(const mjModel* m, int i) {
-  return m->actuator_gaintype[i] == mjGAIN_FIXED && m->actuator_biastype[i] == mjBIAS_AFFINE &&
-         m->actuator_biasprm[mjNBIAS * i] == 0 && m->actuator_biasprm[mjNBIAS * i + 1] == -m->actuator_gainprm[mjNGAIN * i];
-}
-
-std::vector<int> dofs_of(const mjModel* m, const std::vector<int>& joints) {
-  std::vector<int> dofs;
-  for (int j : joints) {
-    const int n = m->jnt_type[j] == mjJNT_FREE ? 6 : m->jnt_type[j] == mjJNT_BALL ? 3 : 1;
-    for (int k = 0; k < n; ++k) dofs.push_back(m->jnt_dofadr[j] + k);
-  }
-  return dofs;
-}
 
 ModelTerm model_term(ModelTerm::Kind kind, const std::string& name, const Node& t, const mjModel* m) {
   ModelTerm term;
@@ -92,7 +76,7 @@ ModelTerm model_term(ModelTerm::Kind kind, const std::string& name, const Node& 
     case ModelTerm::kJointArmature:
     case ModelTerm::kJointFrictionLoss:
       spec::check_keys(t, {"term", "joints", "scale", "interval", "shared"}, "randomize term " + name);
-      term.ids = dofs_of(m, object_ids(m, mjOBJ_JOINT, t, "joints"));
+      term.ids = qvel_addresses(m, object_ids(m, mjOBJ_JOINT, t, "joints"));
       term.range = read_range(t, "scale", true);
       break;
     case ModelTerm::kActuatorGain:
@@ -103,7 +87,7 @@ ModelTerm model_term(ModelTerm::Kind kind, const std::string& name, const Node& 
       term.range = read_range(t, "scale", true);
       if (kind != ModelTerm::kActuatorGain) {
         for (int i : term.ids) {
-          if (!position_actuator(m, i)) {
+          if (!is_position_servo(m, i)) {
             const char* a = mj_id2name(m, mjOBJ_ACTUATOR, i);
             spec::fail(t, name + " scales a position actuator's gains; actuator " +
                               std::string(a != nullptr && *a != '\0' ? a : std::to_string(i)) + " is not one");
@@ -127,7 +111,7 @@ Push push_term(const Node& t, const mjModel* m, double control_period) {
   const std::string key = p.velocity ? "velocity" : "force";
   const std::vector<double> size = spec::get_numbers(t, key, 3);
   for (int k = 0; k < 3; ++k) {
-    if (!(size[k] >= 0) || !std::isfinite(size[k])) spec::fail(t[key], "a push's size is three finite numbers, none negative");
+    if (!(size[k] >= 0)) spec::fail(t[key], "a push's size is three numbers, none negative");
     p.size[static_cast<size_t>(k)] = size[k];
   }
   const Node iv = require(t, "interval");
@@ -137,7 +121,7 @@ Push push_term(const Node& t, const mjModel* m, double control_period) {
     const double s = spec::get_number(t, "interval");
     p.interval = Range{s, s};
   }
-  if (!(p.interval.low > 0) || !std::isfinite(p.interval.high)) spec::fail(iv, "a push's interval must be positive seconds");
+  if (!(p.interval.low > 0)) spec::fail(iv, "a push's interval must be positive seconds");
   if (p.velocity) {
     if (t.has("duration")) spec::fail(t["duration"], "a velocity push is an impulse: it has no duration");
   } else {
@@ -213,7 +197,6 @@ Randomization Randomization::compile(const Node& root, const mjModel* m, const C
   if (!root.has("randomize")) return r;
   const Node list = root["randomize"];
   if (!list.is_sequence()) spec::fail(list, "'randomize' must be a list of terms");
-  std::set<std::string> once;
   for (size_t n = 0; n < list.size(); ++n) {
     const Node t = list.at(n);
     if (!t.is_map()) spec::fail(t, "each item of 'randomize' is a map with 'term:'");

@@ -114,9 +114,9 @@ void read_position_actuator(const Node& a, const UrdfJoint& joint, UrdfActuator&
   check_keys(a, {"joint", "type", "kp", "kv", "ctrl_range"}, "a position actuator");
   act.position = true;
   act.kp = get_number(a, "kp");
-  if (!(act.kp > 0) || !std::isfinite(act.kp)) fail(a["kp"], "a position actuator's kp must be a positive number");
+  if (!(act.kp > 0)) fail(a["kp"], "a position actuator's kp must be a positive number");
   act.kv = get_number(a, "kv", 0.0);
-  if (!(act.kv >= 0) || !std::isfinite(act.kv)) fail(a["kv"], "a position actuator's kv must not be negative");
+  if (!(act.kv >= 0)) fail(a["kv"], "a position actuator's kv must not be negative");
   if (a.has("ctrl_range")) {
     const auto r = get_numbers(a, "ctrl_range", 2);
     act.low = r[0];
@@ -154,7 +154,7 @@ std::vector<UrdfActuator> urdf_actuators(const Node& urdf, const std::map<std::s
     } else {
       check_keys(a, {"joint", "type", "gear", "ctrl_range"}, "a motor");
       act.gear = get_number(a, "gear", 1.0);
-      if (!(act.gear > 0) || !std::isfinite(act.gear)) fail(a, "an actuator's gear must be positive");
+      if (!(act.gear > 0)) fail(a, "an actuator's gear must be positive");
       if (a.has("ctrl_range")) {
         const auto r = get_numbers(a, "ctrl_range", 2);
         act.low = r[0];

@@ -27,7 +27,9 @@ const char* type_word(mjtObj type) {
 
 // The id of a named object; an unknown name is an error that lists the
 // names of that type.
-int find_id(const mjModel* m, mjtObj type, const std::string& name, const Node& at) {
+}  // namespace
+
+int lookup(const mjModel* m, mjtObj type, const std::string& name, const Node& at) {
   const int id = mj_name2id(m, type, name.c_str());
   if (id < 0) {
     const std::string word = type_word(type);
@@ -36,6 +38,8 @@ int find_id(const mjModel* m, mjtObj type, const std::string& name, const Node& 
   }
   return id;
 }
+
+namespace {
 
 int qpos_width(int type) { return type == mjJNT_FREE ? 7 : type == mjJNT_BALL ? 4 : 1; }
 int qvel_width(int type) { return type == mjJNT_FREE ? 6 : type == mjJNT_BALL ? 3 : 1; }
@@ -60,17 +64,6 @@ int root_translation(const mjModel* m, int j, int k) {
     if (a[i] == 1.0 && a[(i + 1) % 3] == 0.0 && a[(i + 2) % 3] == 0.0) return i;
   }
   return -1;
-}
-
-std::vector<int> joint_ids(const mjModel* m, const Node& map, const std::string& key) {
-  const spec::NameList list = spec::get_names(map, key);
-  std::vector<int> ids;
-  if (list.all) {
-    for (int j = 0; j < m->njnt; ++j) ids.push_back(j);
-    return ids;
-  }
-  for (size_t i = 0; i < list.names.size(); ++i) ids.push_back(lookup(m, mjOBJ_JOINT, list.names[i], map[key]));
-  return ids;
 }
 
 std::vector<int> all_bodies(const mjModel* m) {
@@ -107,13 +100,6 @@ std::vector<int> qpos_addresses(const mjModel* m, const std::vector<int>& joints
       out.push_back(m->jnt_qposadr[j] + k);
     }
   }
-  return out;
-}
-
-std::vector<int> qvel_addresses(const mjModel* m, const std::vector<int>& joints) {
-  std::vector<int> out;
-  for (int j : joints)
-    for (int k = 0; k < qvel_width(m->jnt_type[j]); ++k) out.push_back(m->jnt_dofadr[j] + k);
   return out;
 }
 
@@ -325,7 +311,7 @@ std::unique_ptr<ObservationTerm> observation_term(const std::string& kind, const
   };
   if (kind == "joint_positions") {
     keys({"joints", "exclude_root", "clip"});
-    const std::vector<int> joints = joint_ids(m, t, "joints");
+    const std::vector<int> joints = object_ids(m, mjOBJ_JOINT, t, "joints");
     const std::vector<int> adr = qpos_addresses(m, joints, excluded_axes(t));
     const double c = optional_clip(t);
     out = std::make_unique<Observation>(static_cast<int>(adr.size()), [adr, c](const State& s, double* o) {
@@ -339,7 +325,7 @@ std::unique_ptr<ObservationTerm> observation_term(const std::string& kind, const
     }
   } else if (kind == "joint_velocities") {
     keys({"joints", "clip"});
-    const std::vector<int> joints = joint_ids(m, t, "joints");
+    const std::vector<int> joints = object_ids(m, mjOBJ_JOINT, t, "joints");
     const std::vector<int> adr = qvel_addresses(m, joints);
     const double c = optional_clip(t);
     out = std::make_unique<Observation>(static_cast<int>(adr.size()), [adr, c](const State& s, double* o) {
@@ -767,33 +753,54 @@ void each_term(const Node& root, const std::string& list, Make make) {
 
 }  // namespace
 
-int lookup(const mjModel* m, mjtObj type, const std::string& name, const Node& at) { return find_id(m, type, name, at); }
-
 NoiseKind read_noise(const Node& n, const std::string& what, double& scale) {
   spec::check_keys(n, {"uniform", "normal"}, what);
   if (n.has("uniform") == n.has("normal")) spec::fail(n, what + " is {uniform: scale} or {normal: scale}");
   const bool uniform = n.has("uniform");
   scale = spec::get_number(n, uniform ? "uniform" : "normal");
-  if (!(scale >= 0) || !std::isfinite(scale)) spec::fail(n, "a noise scale must be a finite number, not negative");
+  if (!(scale >= 0)) spec::fail(n, "a noise scale must not be negative");
   return uniform ? NoiseKind::kUniform : NoiseKind::kNormal;
+}
+
+std::vector<int> qvel_addresses(const mjModel* m, const std::vector<int>& joints) {
+  std::vector<int> out;
+  for (int j : joints)
+    for (int k = 0; k < qvel_width(m->jnt_type[j]); ++k) out.push_back(m->jnt_dofadr[j] + k);
+  return out;
+}
+
+bool is_position_servo(const mjModel* m, int i) {
+  return m->actuator_gaintype[i] == mjGAIN_FIXED && m->actuator_biastype[i] == mjBIAS_AFFINE &&
+         m->actuator_gainprm[mjNGAIN * i] > 0 && m->actuator_biasprm[mjNBIAS * i] == 0 &&
+         m->actuator_biasprm[mjNBIAS * i + 1] == -m->actuator_gainprm[mjNGAIN * i];
+}
+
+// How many objects of a type the model has (the types specs name).
+int object_count(const mjModel* m, mjtObj type) {
+  switch (type) {
+    case mjOBJ_JOINT: return m->njnt;
+    case mjOBJ_BODY: return m->nbody;
+    case mjOBJ_SITE: return m->nsite;
+    case mjOBJ_SENSOR: return m->nsensor;
+    case mjOBJ_ACTUATOR: return m->nu;
+    case mjOBJ_GEOM: return m->ngeom;
+    default: return 0;
+  }
 }
 
 std::vector<int> object_ids(const mjModel* m, mjtObj type, const Node& map, const std::string& key) {
   const spec::NameList list = spec::get_names(map, key);
   std::vector<int> ids;
   if (list.all) {
-    const int n = static_cast<int>(type == mjOBJ_JOINT ? m->njnt : type == mjOBJ_BODY ? m->nbody : type == mjOBJ_GEOM ? m->ngeom
-                                   : type == mjOBJ_ACTUATOR ? m->nu : 0);
-    for (int i = type == mjOBJ_BODY ? 1 : 0; i < n; ++i) ids.push_back(i);
+    for (int i = type == mjOBJ_BODY ? 1 : 0; i < object_count(m, type); ++i) ids.push_back(i);
     return ids;
   }
-  for (const auto& name : list.names) ids.push_back(find_id(m, type, name, map[key]));
+  for (const auto& name : list.names) ids.push_back(lookup(m, type, name, map[key]));
   return ids;
 }
 
 std::vector<std::string> object_names(const mjModel* m, mjtObj type) {
-  const int n = type == mjOBJ_JOINT ? m->njnt : type == mjOBJ_BODY ? m->nbody : type == mjOBJ_SITE ? m->nsite
-                : type == mjOBJ_SENSOR ? m->nsensor : type == mjOBJ_ACTUATOR ? m->nu : type == mjOBJ_GEOM ? m->ngeom : 0;
+  const int n = object_count(m, type);
   std::vector<std::string> names;
   for (int i = 0; i < n; ++i) {
     const char* s = mj_id2name(m, type, i);
@@ -843,7 +850,7 @@ CompiledTerms compile_terms(const Node& root, const mjModel* m) {
       const Node g = list.at(i);
       spec::check_keys(g, {"joints", "position", "velocity"}, "a reset noise group");
       ResetNoise r;
-      const std::vector<int> joints = joint_ids(m, g, "joints");
+      const std::vector<int> joints = object_ids(m, mjOBJ_JOINT, g, "joints");
       r.qpos = qpos_addresses(m, joints, std::vector<bool>(3, false));
       r.qvel = qvel_addresses(m, joints);
       r.position = noise(g, "position", r.position_scale);

@@ -128,7 +128,14 @@ int lookup(const mjModel* m, mjtObj type, const std::string& name, const spec::N
 // `all` skips the world body.
 std::vector<int> object_ids(const mjModel* m, mjtObj type, const spec::Node& map, const std::string& key);
 
-// A noise given as {uniform: scale} or {normal: scale} (scale >= 0, finite).
+// The qvel addresses (dofs) of joints, in order.
+std::vector<int> qvel_addresses(const mjModel* m, const std::vector<int>& joints);
+
+// A position servo: a fixed gain kp > 0 and an affine bias -kp q - kv qdot
+// (MuJoCo's position actuator, and a spec's `type: position`).
+bool is_position_servo(const mjModel* m, int actuator);
+
+// A noise given as {uniform: scale} or {normal: scale} (scale >= 0).
 NoiseKind read_noise(const spec::Node& n, const std::string& what, double& scale);
 
 }  // namespace terms

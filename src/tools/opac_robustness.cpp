@@ -22,10 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "opac/io/checkpoint_file.hpp"
 #include "opac/rl/policy_controller.hpp"
 #include "opac/rl/robustness.hpp"
-#include "opac/rl/run_state.hpp"
 
 namespace {
 
@@ -115,21 +113,18 @@ int main(int argc, char** argv) {
     csv << "label,checkpoint,step,axis,value,mean,std,min,max,episodes,nominal_mean,fraction\n";
     for (const auto& [label, path] : o.checkpoints) {
       // Everything is read and checked before anything is written.
-      const opac::RunStateSummary summary = opac::summarize_run_state(opac::read_checkpoint_file(path));
-      const opac::LearnerConfig learner = opac::checkpoint_learner_config(summary.state);
       opac::CheckpointPolicy cp = opac::read_checkpoint_policy(path);
       const int episodes = o.episodes > 0 ? o.episodes
-                           : summary.state.evaluations.empty()
-                               ? 20
-                               : static_cast<int>(summary.state.evaluations.back().returns.size());
-      std::cerr << "opac_robustness: " << path << " (" << cp.task << ", " << cp.preset << ", step "
-                << summary.state.step << "): " << grid.size() << " conditions x " << episodes << " episodes\n";
+                           : cp.evaluations.empty() ? 20
+                                                    : static_cast<int>(cp.evaluations.back().returns.size());
+      std::cerr << "opac_robustness: " << path << " (" << cp.task << ", " << cp.preset << ", step " << cp.step
+                << "): " << grid.size() << " conditions x " << episodes << " episodes\n";
       const std::vector<opac::RobustnessRow> rows =
-          opac::evaluate_robustness(cp.spec, *cp.policy, learner.seed, grid, episodes, o.threads);
+          opac::evaluate_robustness(cp.spec, *cp.policy, cp.run_seed, grid, episodes, o.threads);
       const double nominal = rows.front().result.mean;
-      if (!summary.state.evaluations.empty() && summary.state.evaluations.back().step == summary.state.step) {
-        std::cerr << "opac_robustness: nominal " << nominal << "; the run's own evaluation at step "
-                  << summary.state.step << ": " << summary.state.evaluations.back().mean << "\n";
+      if (!cp.evaluations.empty() && cp.evaluations.back().step == cp.step) {
+        std::cerr << "opac_robustness: nominal " << nominal << "; the run's own evaluation at step " << cp.step << ": "
+                  << cp.evaluations.back().mean << "\n";
       }
       for (const std::string& axis : opac::perturbation_axes()) {
         if (!o.axes.empty() && !o.axes.count(axis)) continue;
@@ -140,7 +135,7 @@ int main(int argc, char** argv) {
         std::sort(line.begin(), line.end(),
                   [](const auto& a, const auto& b) { return a.perturbation.value < b.perturbation.value; });
         for (const auto& r : line) {
-          csv << csv_field(label) << ',' << csv_field(path) << ',' << summary.state.step << ',' << axis << ','
+          csv << csv_field(label) << ',' << csv_field(path) << ',' << cp.step << ',' << axis << ','
               << r.perturbation.value << ',' << r.result.mean << ',' << r.result.std << ',' << r.result.min << ','
               << r.result.max << ',' << r.result.returns.size() << ',' << nominal << ','
               << (nominal != 0 ? r.result.mean / nominal : 0.0) << '\n';

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "opac/rl/evaluation.hpp"
 #include "opac/rl/policy.hpp"
 #include "opac/sim/mujoco_task.hpp"
 
@@ -36,6 +37,9 @@ struct CheckpointPolicy {
   std::unique_ptr<Policy> policy;
   std::string task;
   std::string preset;
+  uint64_t run_seed = 0;                      // its learner's (and run's) seed
+  int64_t step = 0;                           // the training step it was written at
+  std::vector<EvaluationResult> evaluations;  // its run's periodic evaluations up to then
 };
 
 // Reads a checkpoint's policy and spec (for a checkpoint written before
@@ -102,6 +106,7 @@ class PolicyController {
   std::vector<double> previous_action_, action_, command_, obs_;
   ObservationHistory history_;
   bool history_fresh_ = true;
+  std::vector<std::string> position_joint_names_;  // per actuator: its servo's joint ("" for a motor)
   std::vector<double> measured_;       // per actuator: its joint's last position (position actuators)
   std::vector<bool> has_measured_;
 };

@@ -101,6 +101,10 @@ class MujocoTask : public Environment {
   std::vector<UnavailableTerm> terms_a_robot_cannot_give() const;
 
  private:
+  // The kinematics of the current state and its observation (history slots
+  // as they are).
+  void compute_observation();
+  // compute_observation, then the history's slots (set_state).
   void refresh_observation();
   // The observation after a reset or a step: perturbed (with
   // randomisation), then the history's slots.
