@@ -155,4 +155,11 @@ class SlurmCluster:
         return None
 
     def job_gone(self, job):
-        return self.run("squeue", "-h", "-r", "-j", str(job), "-o", "%i", check=False).strip() == ""
+        """True once SLURM has no pending or running task of `job`. A query
+        that fails for another reason (slurmctld busy scheduling, a socket
+        timeout) says nothing: it is not taken for the job's end."""
+        proc = subprocess.run(["squeue", "-h", "-r", "-j", str(job), "-o", "%i"], env=self.env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=60)
+        if proc.returncode == 0:
+            return proc.stdout.decode().strip() == ""
+        return "Invalid job id" in proc.stderr.decode(errors="replace")

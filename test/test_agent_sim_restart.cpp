@@ -40,6 +40,7 @@ using opac_test::wait_for;
 constexpr double kNoticeTimeout = 10.0;  // wall seconds for the agent to notice a dead sim
 constexpr double kTrainTimeout = 150.0;
 constexpr uint64_t kTotalSteps = 6000;   // as agent_sim_restart.test sets it
+constexpr uint64_t kFirstSteps = 1500;   // trained before the kill
 // Episodes of the evaluation that loses its sim: enough (about 1400 steps)
 // that the kill, a few steps into the first, lands inside the evaluation
 // even when the test's own process runs late on a loaded machine.
@@ -129,12 +130,17 @@ AgentClient* SimRestart::agent_ = nullptr;
 AgentLog* SimRestart::log_ = nullptr;
 
 TEST_F(SimRestart, TrainingSimRestart) {
-  ASSERT_TRUE(agent_->train(0).success);
-  ASSERT_TRUE(agent_->wait_status([](const opac::Status& s) { return s.training && s.step >= 1500; }, kTrainTimeout))
+  // The first 1500 steps, then the rest in a second call, with the kill at
+  // once after it: the 4500 steps still to go take seconds, the kill
+  // milliseconds, so it lands in mid-training however fast the machine.
+  ASSERT_TRUE(agent_->train(kFirstSteps).success);
+  ASSERT_TRUE(agent_->wait_status([](const opac::Status& s) { return !s.training && s.step == kFirstSteps; },
+                                  kTrainTimeout))
       << describe(agent_->status());
   EXPECT_EQ(agent_->status().train_sim_interruptions, 0u);
 
   SimTakedown sim("/train/sim");
+  ASSERT_TRUE(agent_->train(0).success);
   const ros::WallTime killed = ros::WallTime::now();
   sim.take_down_and_await_respawn();
   EXPECT_TRUE(agent_->wait_status([](const opac::Status& s) { return s.train_sim_interruptions == 1; }, kNoticeTimeout))

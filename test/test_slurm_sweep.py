@@ -167,9 +167,10 @@ class SweepTest(unittest.TestCase):
         self.wait_gone(job)
         with open(os.path.join(run, "log.txt")) as f:
             log = f.read()
-        self.assertIn("=== interrupted", log)
-        self.assertIn("resume: ", log)
-        self.assertTrue(os.path.exists(os.path.join(run, "DONE")))
+        said = log[-2000:] + "\nslurmctld log:\n" + CLUSTER.tail("slurmctld.log", 40)
+        self.assertIn("=== interrupted", log, said)
+        self.assertIn("resume: ", log, said)
+        self.assertTrue(os.path.exists(os.path.join(run, "DONE")), said)
         self.local(local, *sweep, *extra)
         self.assert_same_runs(slurm, local, ["inverted_pendulum/opac_mean/seed5"])
 
@@ -190,9 +191,10 @@ class SweepTest(unittest.TestCase):
         self.wait_gone(job)
         with open(os.path.join(run, "log.txt")) as f:
             log = f.read()
-        self.assertIn(rx.REQUEUED_MARK, log)
-        self.assertIn("resume: ", log)
-        self.assertTrue(os.path.exists(os.path.join(run, "DONE")), log[-2000:])
+        said = log[-2000:] + "\nslurmctld log:\n" + CLUSTER.tail("slurmctld.log", 40)
+        self.assertIn(rx.REQUEUED_MARK, log, said)
+        self.assertIn("resume: ", log, said)
+        self.assertTrue(os.path.exists(os.path.join(run, "DONE")), said)
         rc, status = self.driver("--status", "--out", slurm, *sweep)
         self.assertIn("inverted_pendulum/opac_mean/seed7: done, step 150000", status)
         self.local(local, *sweep, *extra)
