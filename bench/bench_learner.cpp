@@ -28,7 +28,7 @@
 
 #include "random_transitions.hpp"
 #include "opac/nn/gemm_bf16.hpp"
-#include "opac/rl/learner.hpp"
+#include "opac/learner/learner.hpp"
 #include "opac/util/blas_threads.hpp"
 
 namespace {

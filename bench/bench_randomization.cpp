@@ -21,9 +21,9 @@
 #include <vector>
 
 #include "random_transitions.hpp"
-#include "opac/rl/learner.hpp"
-#include "opac/rl/replay_buffer.hpp"
-#include "opac/rl/run_defaults.hpp"
+#include "opac/learner/learner.hpp"
+#include "opac/learner/replay_buffer.hpp"
+#include "opac/training/run_defaults.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/blas_threads.hpp"
 

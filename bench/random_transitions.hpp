@@ -5,7 +5,7 @@
 
 #include <vector>
 
-#include "opac/rl/replay_buffer.hpp"
+#include "opac/learner/replay_buffer.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac_bench {

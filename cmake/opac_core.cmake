@@ -18,27 +18,27 @@ set(OPAC_CORE_SOURCES
   src/nn/gemm_bf16_xsmm.cpp
   src/nn/gemm_bf16_avx512.cpp
   src/nn/update_avx512.cpp
-  src/rl/actors.cpp
-  src/rl/critic_ensemble.cpp
-  src/rl/replay_buffer.cpp
-  src/rl/learner_config.cpp
-  src/rl/learner.cpp
-  src/rl/update_rule.cpp
-  src/rl/learner_state.cpp
-  src/rl/gradient_steps_fp32.cpp
-  src/rl/gradient_steps_bf16.cpp
-  src/rl/policy.cpp
-  src/rl/policy_controller.cpp
-  src/rl/trainer_config.cpp
-  src/rl/evaluation.cpp
-  src/rl/run_state.cpp
-  src/rl/run_defaults.cpp
-  src/rl/checkpoint_description.cpp
-  src/rl/training_state.cpp
-  src/rl/trainer.cpp
-  src/rl/progress_line.cpp
-  src/rl/value_diagnostics.cpp
-  src/rl/robustness.cpp
+  src/learner/actors.cpp
+  src/learner/critic_ensemble.cpp
+  src/learner/replay_buffer.cpp
+  src/learner/learner_config.cpp
+  src/learner/learner.cpp
+  src/learner/update_rule.cpp
+  src/learner/learner_state.cpp
+  src/learner/gradient_steps_fp32.cpp
+  src/learner/gradient_steps_bf16.cpp
+  src/learner/policy.cpp
+  src/training/trainer_config.cpp
+  src/training/evaluation.cpp
+  src/training/run_state.cpp
+  src/training/run_defaults.cpp
+  src/training/checkpoint_description.cpp
+  src/training/training_state.cpp
+  src/training/trainer.cpp
+  src/training/progress_line.cpp
+  src/training/value_diagnostics.cpp
+  src/deployment/policy_controller.cpp
+  src/deployment/robustness.cpp
   src/io/durable_file.cpp
   src/io/checkpoint_generations.cpp
   src/io/checkpoint_file.cpp

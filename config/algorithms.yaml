@@ -4,7 +4,7 @@
 #
 # It is empty on purpose. Every setting already has its value in one place,
 # the code, which the agent node and the headless trainer opac_train both
-# start from (include/opac/rl/run_defaults.hpp), so that the two can never
+# start from (include/opac/training/run_defaults.hpp), so that the two can never
 # train different things:
 #   - the learner's settings belong to the preset (opac_mean, opac_median,
 #     sac, td3): LearnerConfig::preset_config, each baseline with its own

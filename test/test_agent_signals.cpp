@@ -10,7 +10,7 @@
 #include "agent_client.hpp"
 #include "node_process.hpp"
 #include "opac/io/checkpoint_file.hpp"
-#include "opac/rl/run_state.hpp"
+#include "opac/training/run_state.hpp"
 #include "ros_test_support.hpp"
 
 namespace {

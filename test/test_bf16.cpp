@@ -21,7 +21,7 @@
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
 #include "opac/nn/mlp.hpp"
-#include "opac/rl/learner.hpp"
+#include "opac/learner/learner.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac {

@@ -24,8 +24,8 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/io/checkpoint_file.hpp"
-#include "opac/rl/run_state.hpp"
-#include "opac/rl/trainer.hpp"
+#include "opac/training/run_state.hpp"
+#include "opac/training/trainer.hpp"
 #include "opac/util/random.hpp"
 #include "core_test_support.hpp"
 #include "trainer_rig.hpp"

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "opac/io/checkpoint_file.hpp"
-#include "opac/rl/trainer.hpp"
+#include "opac/training/trainer.hpp"
 #include "child_process.hpp"
 #include "core_test_support.hpp"
 #include "trainer_rig.hpp"

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "opac/rl/trainer.hpp"
+#include "opac/training/trainer.hpp"
 #include "core_test_support.hpp"
 #include "trainer_rig.hpp"
 

@@ -16,11 +16,11 @@
 #include <vector>
 
 #include "opac/nn/mlp.hpp"
-#include "opac/rl/actors.hpp"
-#include "opac/rl/critic_ensemble.hpp"
-#include "opac/rl/learner.hpp"
-#include "opac/rl/learner_config.hpp"
-#include "opac/rl/replay_buffer.hpp"
+#include "opac/learner/actors.hpp"
+#include "opac/learner/critic_ensemble.hpp"
+#include "opac/learner/learner.hpp"
+#include "opac/learner/learner_config.hpp"
+#include "opac/learner/replay_buffer.hpp"
 #include "opac/util/random.hpp"
 #include "gradient_check.hpp"
 

@@ -2,7 +2,7 @@
 """rostest: train.launch and opac_train train the same thing (test/launch_config.test).
 
 The learner's settings belong to the preset and the trainer's to the code
-(include/opac/rl/run_defaults.hpp); config/algorithms.yaml and the launch
+(include/opac/training/run_defaults.hpp); config/algorithms.yaml and the launch
 files only override them. For each preset the test launches the training of
 InvertedPendulum and waits for the agent's config.yaml (written when
 training starts), then asks opac_train --print-config for the same task,

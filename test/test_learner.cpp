@@ -24,7 +24,7 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
-#include "opac/rl/learner.hpp"
+#include "opac/learner/learner.hpp"
 #include "opac/util/blas_threads.hpp"
 
 // ---------------------------------------------------------------------------

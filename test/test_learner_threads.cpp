@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "opac/rl/learner.hpp"
+#include "opac/learner/learner.hpp"
 #include "opac/util/fork_join.hpp"
 
 namespace opac {

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "opac/nn/gemm_bf16.hpp"
-#include "opac/rl/learner.hpp"
+#include "opac/learner/learner.hpp"
 
 namespace opac {
 namespace {

@@ -28,8 +28,8 @@
 
 #include "opac/io/checkpoint_file.hpp"
 #include "opac/nn/gemm_bf16.hpp"
-#include "opac/rl/run_defaults.hpp"
-#include "opac/rl/run_state.hpp"
+#include "opac/training/run_defaults.hpp"
+#include "opac/training/run_state.hpp"
 #include "child_process.hpp"
 #include "core_test_support.hpp"
 #include "trainer_rig.hpp"

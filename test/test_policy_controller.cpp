@@ -1,4 +1,4 @@
-// A checkpoint's policy as a robot's controller (opac/rl/policy_controller.hpp)
+// A checkpoint's policy as a robot's controller (opac/deployment/policy_controller.hpp)
 // and the controller's watchdog (opac/util/state_watchdog.hpp).
 //
 //   PolicyController  from a JointState in any joint order it builds the
@@ -26,9 +26,9 @@
 
 #include "core_test_support.hpp"
 #include "opac/io/checkpoint_file.hpp"
-#include "opac/rl/learner.hpp"
-#include "opac/rl/policy_controller.hpp"
-#include "opac/rl/run_state.hpp"
+#include "opac/learner/learner.hpp"
+#include "opac/deployment/policy_controller.hpp"
+#include "opac/training/run_state.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/state_watchdog.hpp"
 #include "trainer_rig.hpp"

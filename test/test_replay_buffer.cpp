@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "opac/io/byte_stream.hpp"
-#include "opac/rl/replay_buffer.hpp"
+#include "opac/learner/replay_buffer.hpp"
 
 namespace opac {
 namespace {

@@ -1,5 +1,5 @@
-// The policy to deploy (best.bin, src/rl/trainer.cpp) and the robustness
-// evaluation of a checkpoint (src/rl/robustness.cpp,
+// The policy to deploy (best.bin, src/training/trainer.cpp) and the robustness
+// evaluation of a checkpoint (src/deployment/robustness.cpp,
 // src/sim/perturbed_spec.cpp).
 //
 //   BestPolicy     best.bin holds the step of the highest periodic
@@ -19,9 +19,9 @@
 
 #include "core_test_support.hpp"
 #include "opac/io/checkpoint_file.hpp"
-#include "opac/rl/policy_controller.hpp"
-#include "opac/rl/robustness.hpp"
-#include "opac/rl/run_state.hpp"
+#include "opac/deployment/policy_controller.hpp"
+#include "opac/deployment/robustness.hpp"
+#include "opac/training/run_state.hpp"
 #include "opac/sim/mujoco_task.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "trainer_rig.hpp"

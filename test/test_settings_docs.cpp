@@ -10,8 +10,8 @@
 
 #include "opac/ros/mujoco_sim_node.hpp"
 #include "opac/ros/settings_docs.hpp"
-#include "opac/rl/learner_config.hpp"
-#include "opac/rl/trainer_config.hpp"
+#include "opac/learner/learner_config.hpp"
+#include "opac/training/trainer_config.hpp"
 
 #ifndef OPAC_SOURCE_DIR
 #error "OPAC_SOURCE_DIR must name the package root"

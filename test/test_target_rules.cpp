@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "opac/rl/critic_ensemble.hpp"
+#include "opac/learner/critic_ensemble.hpp"
 
 namespace opac {
 namespace {

@@ -32,7 +32,7 @@
 
 #include "core_test_support.hpp"
 #include "gym_reference_tasks.hpp"
-#include "opac/rl/checkpoint_description.hpp"
+#include "opac/training/checkpoint_description.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "trainer_rig.hpp"
 

@@ -1,4 +1,4 @@
-// The trainer loop (src/rl/trainer.cpp) and the checkpoint container
+// The trainer loop (src/training/trainer.cpp) and the checkpoint container
 // (src/io/checkpoint_file.cpp) on the in-process InvertedPendulum task with
 // small networks and short runs.
 //
@@ -34,9 +34,9 @@
 #include <vector>
 
 #include "opac/io/checkpoint_file.hpp"
-#include "opac/rl/learner.hpp"
-#include "opac/rl/learner_config.hpp"
-#include "opac/rl/trainer.hpp"
+#include "opac/learner/learner.hpp"
+#include "opac/learner/learner_config.hpp"
+#include "opac/training/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/code_version.hpp"
 #include "core_test_support.hpp"

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "opac/rl/trainer.hpp"
+#include "opac/training/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
 
 namespace opac {

@@ -22,8 +22,8 @@
 #include <utility>
 #include <vector>
 
-#include "opac/rl/run_state.hpp"
-#include "opac/rl/trainer.hpp"
+#include "opac/training/run_state.hpp"
+#include "opac/training/trainer.hpp"
 #include "opac/sim/environment.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "core_test_support.hpp"

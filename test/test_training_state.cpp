@@ -1,10 +1,10 @@
-// The run state of a training run (src/rl/training_state.cpp), as the agent's
+// The run state of a training run (src/training/training_state.cpp), as the agent's
 // Status.state reports it.
 #include <gtest/gtest.h>
 
 #include <string>
 
-#include "opac/rl/training_state.hpp"
+#include "opac/training/training_state.hpp"
 
 namespace opac {
 namespace {

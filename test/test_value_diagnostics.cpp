@@ -1,4 +1,4 @@
-// The value-bias diagnostics (src/rl/value_diagnostics.cpp) and their place
+// The value-bias diagnostics (src/training/value_diagnostics.cpp) and their place
 // in the trainer (values.csv).
 //
 //   SoftReturns    G_t on a hand-built episode, with and without the entropy term
@@ -19,8 +19,8 @@
 #include <string>
 #include <vector>
 
-#include "opac/rl/trainer.hpp"
-#include "opac/rl/value_diagnostics.hpp"
+#include "opac/training/trainer.hpp"
+#include "opac/training/value_diagnostics.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/random.hpp"
 #include "core_test_support.hpp"

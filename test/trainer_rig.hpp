@@ -8,8 +8,8 @@
 #include <utility>
 #include <vector>
 
-#include "opac/rl/learner_config.hpp"
-#include "opac/rl/trainer.hpp"
+#include "opac/learner/learner_config.hpp"
+#include "opac/training/trainer.hpp"
 #include "opac/sim/environment.hpp"
 #include "opac/sim/task_registry.hpp"
 

@@ -28,10 +28,10 @@
 
 #include "opac/Status.h"
 #include "opac/io/checkpoint_sandbox.hpp"
-#include "opac/rl/progress_line.hpp"
-#include "opac/rl/training_state.hpp"
+#include "opac/training/progress_line.hpp"
+#include "opac/training/training_state.hpp"
 #include "opac/ros/config_params.hpp"
-#include "opac/rl/run_defaults.hpp"
+#include "opac/training/run_defaults.hpp"
 #include "opac/util/printable.hpp"
 #include "opac/ros/ros_task.hpp"
 #include "opac/sim/task_registry.hpp"

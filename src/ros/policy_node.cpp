@@ -1,5 +1,5 @@
 // opac_policy: a trained policy as a ROS controller, from a checkpoint's
-// policy and the checkpoint's task spec (opac/rl/policy_controller.hpp).
+// policy and the checkpoint's task spec (opac/deployment/policy_controller.hpp).
 //
 // Parameters (private):
 //   checkpoint       (required) a checkpoint file of opac_train or opac_agent

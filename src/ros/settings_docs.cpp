@@ -4,8 +4,8 @@
 #include <utility>
 
 #include "opac/ros/mujoco_sim_node.hpp"
-#include "opac/rl/learner_config.hpp"
-#include "opac/rl/trainer_config.hpp"
+#include "opac/learner/learner_config.hpp"
+#include "opac/training/trainer_config.hpp"
 
 namespace opac {
 

@@ -29,8 +29,8 @@
 
 #include "opac/io/checkpoint_file.hpp"
 #include "opac/nn/gemm_bf16.hpp"
-#include "opac/rl/learner.hpp"
-#include "opac/rl/run_state.hpp"
+#include "opac/learner/learner.hpp"
+#include "opac/training/run_state.hpp"
 #include "opac/util/random.hpp"
 
 namespace {

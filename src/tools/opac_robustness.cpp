@@ -1,4 +1,4 @@
-// opac_robustness: how robust checkpoints' policies are (rl/robustness.hpp).
+// opac_robustness: how robust checkpoints' policies are (deployment/robustness.hpp).
 //
 // usage: opac_robustness --out FILE.csv [--episodes N] [--threads N]
 //                        [--axes mass,friction,latency,noise,push]
@@ -22,8 +22,8 @@
 #include <string>
 #include <vector>
 
-#include "opac/rl/policy_controller.hpp"
-#include "opac/rl/robustness.hpp"
+#include "opac/deployment/policy_controller.hpp"
+#include "opac/deployment/robustness.hpp"
 
 namespace {
 

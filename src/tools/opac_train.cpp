@@ -1,15 +1,22 @@
 // opac_train: the headless trainer. The same trainer loop as the opac_agent
 // node, over the in-process MuJoCo task, with no ROS master.
 //
-// usage: opac_train --task NAME [--preset opac_mean] [--seed 0] [--steps N]
-//          [--random-steps 10000] [--eval-interval 5000] [--eval-episodes 20]
-//          [--value-episodes 5] [--value-horizon 300]
-//          [--threads 2] [--output DIR] [--checkpoint-interval N]
-//          [--checkpoint-buffer] [--checkpoint-keep K] [--resume CHECKPOINT]
-//          [--model PATH] [--set learner_field=value ...] [--progress-interval S]
-//          [--print-config]
+// usage: opac_train --task NAME|SPEC.yaml [--preset opac_mean] [--model PATH] [--resume CHECKPOINT]
+//          [--TRAINER-SETTING VALUE ...] [--set [trainer.|learner.]field=value ...]
+//          [--print-config [--json]]
 //        opac_train --config RUN/config.yaml --output DIR [any option above]
 //        opac_train --describe CHECKPOINT
+//        opac_train --list-presets
+//
+// Every option that sets something names a setting of the trainer's or the
+// learner's table (TrainerConfig::settings(), LearnerConfig::settings()):
+// each trainer setting is an option of its name with dashes (--random-steps,
+// --eval-interval, --updates-per-step, --replay-capacity, ...), with the
+// short forms --steps (total_steps), --output (output_dir),
+// --checkpoint-buffer (checkpoint_replay_buffer = true) and
+// --progress-interval (progress_interval_s); --threads is the learner's.
+// --set takes any field of either table ("trainer.seed", "learner.hidden",
+// or a bare name: the learner's where it has one). --help lists them all.
 //
 // --config remakes a run as it was made: every trainer and learner setting
 // of that run's config.yaml (its task, preset, seed, budget, precision,
@@ -18,8 +25,10 @@
 //
 // Defaults: the preset's learner settings with 2 threads, the task's paper
 // budget (--steps), a checkpoint every 50,000 steps: the same as the agent
-// node's (opac/rl/run_defaults.hpp). --print-config prints the trainer and
-// learner sections of the config.yaml the run would write, and exits.
+// node's (run_defaults.hpp). --print-config prints the trainer and learner
+// sections of the config.yaml the run would write (with --json, the same as
+// one JSON object {"trainer": {...}, "learner": {...}}, every value typed),
+// and exits. --list-presets prints the presets' names, one a line.
 //
 // --describe prints what a checkpoint holds as JSON (its container, task,
 // preset, learner settings, counters, evaluations and replay buffer) and
@@ -43,13 +52,14 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
-#include "opac/rl/checkpoint_description.hpp"
-#include "opac/rl/progress_line.hpp"
-#include "opac/rl/run_defaults.hpp"
-#include "opac/rl/run_state.hpp"
-#include "opac/rl/trainer.hpp"
+#include "opac/training/checkpoint_description.hpp"
+#include "opac/training/progress_line.hpp"
+#include "opac/training/run_defaults.hpp"
+#include "opac/training/run_state.hpp"
+#include "opac/training/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/stop_signals.hpp"
 
@@ -64,7 +74,7 @@ struct Options {
   std::vector<std::pair<std::string, std::string>> trainer_fields;  // over run_trainer_config(task)
   std::vector<std::pair<std::string, std::string>> learner_fields;  // over run_learner_config(preset)
   bool print_config = false;
-  std::string threads;  // "": the run default (kRunLearnerThreads)
+  bool json = false;  // --print-config as JSON
 };
 
 // A bad command line: main() prints it with the usage and exits 2.
@@ -74,16 +84,108 @@ struct UsageError : std::runtime_error {
 
 [[noreturn]] void usage(const std::string& error) { throw UsageError(error); }
 
+// An option that sets one setting: every trainer setting as --NAME with
+// dashes (--random-steps N), the short forms runs have always used, and the
+// learner's --threads. `value` is what a switch sets (--checkpoint-buffer);
+// "" for an option that takes one.
+struct SettingOption {
+  std::string flag;
+  bool learner;
+  std::string key;
+  std::string value;
+};
+
+std::string dashed(std::string name) {
+  std::replace(name.begin(), name.end(), '_', '-');
+  return name;
+}
+
+const std::vector<SettingOption>& setting_options() {
+  static const std::vector<SettingOption> options = [] {
+    std::vector<SettingOption> o = {{"--steps", false, "total_steps", ""},
+                                    {"--output", false, "output_dir", ""},
+                                    {"--checkpoint-buffer", false, "checkpoint_replay_buffer", "true"},
+                                    {"--progress-interval", false, "progress_interval_s", ""},
+                                    {"--threads", true, "threads", ""}};
+    // --task names a task or a spec file; the trainer's task is that spec's name.
+    for (const auto& s : opac::TrainerConfig::settings().settings()) {
+      if (s.name != "task") o.push_back({"--" + dashed(s.name), false, s.name, ""});
+    }
+    return o;
+  }();
+  return options;
+}
+
+const SettingOption* find_setting_option(const std::string& flag) {
+  for (const SettingOption& o : setting_options()) {
+    if (o.flag == flag) return &o;
+  }
+  return nullptr;
+}
+
+// Learner fields a run sets itself: the task's sizes, and the seed, which
+// is the trainer's (--seed).
+bool run_sets_learner_field(const std::string& key) { return key == "obs_dim" || key == "act_dim" || key == "seed"; }
+
+// --set KEY=VALUE: "trainer.KEY", "learner.KEY", or a bare KEY, which is
+// the learner's when it has one (but seed, the run's), else the trainer's.
+void add_set(Options& o, const std::string& kv) {
+  const auto eq = kv.find('=');
+  if (eq == std::string::npos) usage("--set takes field=value, got '" + kv + "'");
+  std::string key = kv.substr(0, eq);
+  const std::string value = kv.substr(eq + 1);
+  const auto& learner = opac::LearnerConfig::settings();
+  const auto& trainer = opac::TrainerConfig::settings();
+  int section = 0;  // 1 learner, 2 trainer
+  if (key.rfind("learner.", 0) == 0) {
+    key.erase(0, 8);
+    section = 1;
+  } else if (key.rfind("trainer.", 0) == 0) {
+    key.erase(0, 8);
+    section = 2;
+  } else {
+    section = learner.find(key) != nullptr && !run_sets_learner_field(key) ? 1 : trainer.find(key) != nullptr ? 2 : 1;
+  }
+  if (section == 1 && run_sets_learner_field(key)) {
+    usage("--set learner." + key + ": a run sets it (the task's sizes; the seed is the trainer's: --seed)");
+  }
+  if (section == 2 && key == "task") usage("--set trainer.task: the task is --task's");
+  (section == 1 ? o.learner_fields : o.trainer_fields).emplace_back(key, value);
+}
+
+template <typename Config>
+void print_setting_lines(std::ostream& out, const opac::SettingTable<Config>& table, bool options) {
+  for (const auto& s : table.settings()) {
+    std::string flags;
+    for (const SettingOption& o : setting_options()) {
+      if (options && o.key == s.name && o.learner == std::is_same<Config, opac::LearnerConfig>::value) {
+        flags += (flags.empty() ? "" : ", ") + o.flag + (o.value.empty() ? "" : " (= " + o.value + ")");
+      }
+    }
+    out << "  " << s.name << (flags.empty() ? "" : " [" + flags + "]") << ": " << s.kind << "; " << s.help << "\n";
+  }
+}
+
 void print_usage(const std::string& error) {
   std::cerr << "opac_train: " << error << "\n"
-            << "usage: opac_train --task NAME [--preset opac_mean|opac_median|sac|td3] [--seed S] [--steps N]\n"
+            << "usage: opac_train --task NAME|SPEC.yaml [--preset " << [] {
+                 std::string names;
+                 for (const auto& p : opac::LearnerConfig::preset_names()) names += (names.empty() ? "" : "|") + p;
+                 return names;
+               }() << "] [--model FILE] [--resume FILE]\n"
                "         [--config RUN/config.yaml (a run's settings, remade; then the options over them)]\n"
-               "         [--random-steps N] [--eval-interval N] [--eval-episodes N] [--threads N]\n"
-               "         [--value-episodes N] [--value-horizon N]\n"
-               "         [--output DIR] [--checkpoint-interval N] [--checkpoint-buffer] [--checkpoint-keep K]\n"
-               "         [--resume FILE]\n"
-               "         [--model FILE] [--set learner_field=value ...] [--progress-interval S] [--print-config]\n"
-               "       opac_train --describe CHECKPOINT\n";
+               "         [--TRAINER-SETTING VALUE ...] [--set [trainer.|learner.]field=value ...]\n"
+               "         [--print-config [--json]]\n"
+               "       opac_train --describe CHECKPOINT\n"
+               "       opac_train --list-presets\n";
+  if (error != "help") {
+    std::cerr << "(--help lists every setting)\n";
+    return;
+  }
+  std::cerr << "trainer settings (--set trainer.NAME=VALUE, or its option):\n";
+  print_setting_lines(std::cerr, opac::TrainerConfig::settings(), true);
+  std::cerr << "learner settings (--set NAME=VALUE; the preset's, then these):\n";
+  print_setting_lines(std::cerr, opac::LearnerConfig::settings(), true);
 }
 
 // A run's config.yaml (as open_logs writes it): its trainer and learner
@@ -98,36 +200,36 @@ ConfigFile read_config_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) usage("--config: cannot read '" + path + "'");
   ConfigFile c;
-  std::string section;
+  std::string section, lines;
   int n = 0;
+  // Split into sections; each section's lines are read as settings.
+  const auto end_section = [&] {
+    for (const auto& [key, value] : opac::read_setting_lines(lines, 2)) {
+      if (section == "trainer") {
+        c.trainer.emplace_back(key, value);
+      } else if (section == "learner") {
+        if (key == "preset") c.preset = value;
+        c.learner_lines += key + ": " + value + "\n";
+      }
+    }
+    lines.clear();
+  };
   for (std::string line; std::getline(in, line);) {
     ++n;
     if (line.empty() || line[0] == '#') continue;
     if (line[0] != ' ') {
+      end_section();
       section = line.substr(0, line.find(':'));
       continue;
     }
-    const auto colon = line.find(':');
-    if (line.compare(0, 2, "  ") != 0 || colon == std::string::npos) {
+    if (line.compare(0, 2, "  ") != 0 || line.find(':') == std::string::npos) {
       usage("--config: " + path + ":" + std::to_string(n) + " is not a 'key: value' line of config.yaml");
     }
-    const std::string key = line.substr(2, colon - 2);
-    std::string value = line.substr(colon + 1);
-    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
-    if (section == "trainer") {
-      c.trainer.emplace_back(key, value);
-    } else if (section == "learner") {
-      if (key == "preset") c.preset = value;
-      c.learner_lines += key + ": " + value + "\n";
-    }
+    lines += line + "\n";
   }
+  end_section();
   if (c.trainer.empty() || c.preset.empty()) usage("--config: " + path + " has no trainer and learner sections");
   return c;
-}
-
-std::string unquoted(std::string s) {
-  if (s.size() >= 2 && s.front() == '"' && s.back() == '"') s = s.substr(1, s.size() - 2);
-  return s;
 }
 
 // The config's settings go first, so that every other option overrides
@@ -137,7 +239,7 @@ void apply_config_file(Options& o) {
   std::vector<std::pair<std::string, std::string>> trainer;
   for (const auto& [key, value] : c.trainer) {
     if (key == "task") {
-      if (o.task.empty()) o.task = unquoted(value);
+      if (o.task.empty()) o.task = opac::trim_setting_text(value);
     } else if (key != "output_dir") {
       trainer.emplace_back(key, value);
     }
@@ -153,15 +255,8 @@ void apply_config_file(Options& o) {
   // Every learner setting as the run had it (the precision variant and
   // threads included), then --threads and --set over them.
   std::vector<std::pair<std::string, std::string>> fields;
-  std::istringstream yaml(learner.to_yaml());
-  for (std::string line; std::getline(yaml, line);) {
-    const auto colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    const std::string key = line.substr(0, colon);
-    if (key == "preset" || key == "obs_dim" || key == "act_dim" || key == "seed") continue;
-    std::string value = line.substr(colon + 1);
-    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
-    fields.emplace_back(key, value);
+  for (const auto& s : opac::LearnerConfig::settings().settings()) {
+    if (!run_sets_learner_field(s.name)) fields.emplace_back(s.name, opac::LearnerConfig::settings().text(learner, s.name));
   }
   o.learner_fields.insert(o.learner_fields.begin(), fields.begin(), fields.end());
 }
@@ -174,33 +269,21 @@ Options parse(int argc, char** argv) {
   };
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--config") o.config = value(i);
+    if (const SettingOption* s = find_setting_option(a)) {
+      const std::string v = s->value.empty() ? value(i) : s->value;
+      (s->learner ? o.learner_fields : o.trainer_fields).emplace_back(s->key, v);
+    } else if (a == "--config") o.config = value(i);
     else if (a == "--task") o.task = value(i);
     else if (a == "--preset") o.preset = value(i);
     else if (a == "--model") o.model = value(i);
     else if (a == "--resume") o.resume = value(i);
-    else if (a == "--seed") o.trainer_fields.emplace_back("seed", value(i));
-    else if (a == "--steps") o.trainer_fields.emplace_back("total_steps", value(i));
-    else if (a == "--random-steps") o.trainer_fields.emplace_back("random_steps", value(i));
-    else if (a == "--eval-interval") o.trainer_fields.emplace_back("eval_interval", value(i));
-    else if (a == "--eval-episodes") o.trainer_fields.emplace_back("eval_episodes", value(i));
-    else if (a == "--value-episodes") o.trainer_fields.emplace_back("value_episodes", value(i));
-    else if (a == "--value-horizon") o.trainer_fields.emplace_back("value_horizon", value(i));
-    else if (a == "--output") o.trainer_fields.emplace_back("output_dir", value(i));
-    else if (a == "--checkpoint-interval") o.trainer_fields.emplace_back("checkpoint_interval", value(i));
-    else if (a == "--checkpoint-buffer") o.trainer_fields.emplace_back("checkpoint_replay_buffer", "true");
     else if (a == "--print-config") o.print_config = true;
-    else if (a == "--checkpoint-keep") o.trainer_fields.emplace_back("checkpoint_keep", value(i));
-    else if (a == "--progress-interval") o.trainer_fields.emplace_back("progress_interval_s", value(i));
-    else if (a == "--threads") o.threads = value(i);
-    else if (a == "--set") {
-      const std::string kv = value(i);
-      const auto eq = kv.find('=');
-      if (eq == std::string::npos) usage("--set takes field=value, got '" + kv + "'");
-      o.learner_fields.emplace_back(kv.substr(0, eq), kv.substr(eq + 1));
-    } else if (a == "-h" || a == "--help") usage("help");
+    else if (a == "--json") o.json = true;
+    else if (a == "--set") add_set(o, value(i));
+    else if (a == "-h" || a == "--help") usage("help");
     else usage("unknown option '" + a + "'");
   }
+  if (o.json && !o.print_config) usage("--json goes with --print-config");
   if (!o.config.empty()) apply_config_file(o);
   if (o.task.empty()) usage("--task is required");
   return o;
@@ -224,6 +307,10 @@ void resume(opac::Trainer& trainer, const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc == 2 && std::string(argv[1]) == "--list-presets") {
+    for (const auto& name : opac::LearnerConfig::preset_names()) std::cout << name << "\n";
+    return 0;
+  }
   if (argc >= 2 && std::string(argv[1]) == "--describe") {
     if (argc != 3) {
       print_usage("--describe takes one checkpoint file");
@@ -246,7 +333,6 @@ int main(int argc, char** argv) {
     // The same defaults as the agent node's (run_defaults.hpp), then the options.
     opac::LearnerConfig learner = opac::run_learner_config(o.preset, train_env->info().obs_dim, train_env->info().act_dim);
     for (const auto& [key, val] : o.learner_fields) learner.set(key, val);
-    if (!o.threads.empty()) learner.set("threads", o.threads);
     if (!o.resume.empty() && std::none_of(o.learner_fields.begin(), o.learner_fields.end(),
                                           [](const auto& kv) { return kv.first == "precision"; })) {
       opac::resume_precision(o.resume, learner);
@@ -256,7 +342,8 @@ int main(int argc, char** argv) {
     if (o.print_config) {
       learner.validate();
       config.validate();
-      std::cout << opac::run_config_yaml(config, opac::fit_learner_config(learner, train_env->info(), config));
+      const opac::LearnerConfig fitted = opac::fit_learner_config(learner, train_env->info(), config);
+      std::cout << (o.json ? opac::run_config_json(config, fitted) : opac::run_config_yaml(config, fitted));
       return 0;
     }
     // Evaluations run on as many environments as the learner has threads

@@ -1,6 +1,7 @@
 #include "opac/util/settings.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 namespace opac {
@@ -11,10 +12,30 @@ std::string trim_setting_text(const std::string& s) {
   return b == std::string::npos ? "" : s.substr(b, e - b + 1);
 }
 
+namespace {
+
+// The items of "a,b" or "[a, b]", untrimmed.
+std::vector<std::string> list_items(const std::string& text) {
+  std::string v = trim_setting_text(text);
+  if (!v.empty() && v.front() == '[') v.erase(0, 1);
+  if (!v.empty() && v.back() == ']') v.pop_back();
+  std::vector<std::string> out;
+  std::stringstream in(v);
+  for (std::string item; std::getline(in, item, ',');) out.push_back(item);
+  return out;
+}
+
+}  // namespace
+
 bool parse_setting_bool(const std::string& text) {
   const std::string v = trim_setting_text(text);
-  if (v == "true" || v == "True" || v == "1" || v == "yes") return true;
-  if (v == "false" || v == "False" || v == "0" || v == "no") return false;
+  // YAML's words for the two (as yaml-cpp reads a spec's), and 1 and 0.
+  for (const char* yes : {"true", "True", "TRUE", "yes", "Yes", "YES", "y", "Y", "on", "On", "ON", "1"}) {
+    if (v == yes) return true;
+  }
+  for (const char* no : {"false", "False", "FALSE", "no", "No", "NO", "n", "N", "off", "Off", "OFF", "0"}) {
+    if (v == no) return false;
+  }
   throw SettingParseError("true or false");
 }
 
@@ -45,19 +66,70 @@ double parse_setting_number(const std::string& text) {
 }
 
 std::vector<long long> parse_setting_integer_list(const std::string& text) {
-  std::string v = trim_setting_text(text);
-  if (!v.empty() && v.front() == '[') v.erase(0, 1);
-  if (!v.empty() && v.back() == ']') v.pop_back();
   std::vector<long long> out;
-  std::stringstream in(v);
-  std::string item;
   try {
-    while (std::getline(in, item, ',')) out.push_back(parse_setting_integer(item));
+    for (const std::string& item : list_items(text)) out.push_back(parse_setting_integer(item));
   } catch (const SettingParseError&) {
     throw SettingParseError("a list of integers");
   }
   if (out.empty()) throw SettingParseError("a list of integers");
   return out;
+}
+
+
+std::vector<double> parse_setting_number_list(const std::string& text) {
+  std::vector<double> out;
+  try {
+    for (const std::string& item : list_items(text)) out.push_back(parse_setting_number(item));
+  } catch (const SettingParseError&) {
+    throw SettingParseError("a list of numbers");
+  }
+  if (out.empty()) throw SettingParseError("a list of numbers");
+  return out;
+}
+
+std::vector<std::string> parse_setting_text_list(const std::string& text) {
+  std::vector<std::string> out;
+  for (const std::string& item : list_items(text)) {
+    const std::string v = trim_setting_text(item);
+    if (v.empty()) throw SettingParseError("a list of names, none empty");
+    out.push_back(v);
+  }
+  if (out.empty()) throw SettingParseError("a list of names");
+  return out;
+}
+
+std::vector<std::pair<std::string, std::string>> read_setting_lines(const std::string& text, size_t indent) {
+  std::vector<std::pair<std::string, std::string>> out;
+  std::istringstream lines(text);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.size() < indent || line.find_first_not_of(' ') < indent) continue;
+    line.erase(0, indent);
+    if (line.empty() || line[0] == '#') continue;
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    std::string value = line.substr(colon + 1);
+    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
+    out.emplace_back(line.substr(0, colon), value);
+  }
+  return out;
+}
+
+std::string json_quote(const std::string& text) {
+  std::string out = "\"";
+  for (const unsigned char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
 }
 
 namespace setting_detail {

@@ -7,7 +7,7 @@
 //   "OPACCKPT"            8 bytes magic
 //   uint32 version        kCheckpointVersion
 //   uint64 payload size
-//   payload               the trainer's run state (see rl/run_state.hpp)
+//   payload               the trainer's run state (see training/run_state.hpp)
 //   uint32 CRC-32         of everything before it
 #pragma once
 

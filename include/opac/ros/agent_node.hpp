@@ -22,7 +22,7 @@
 #include "opac/Train.h"
 #include "opac/io/checkpoint_sandbox.hpp"
 #include "opac/ros/ros_environment.hpp"
-#include "opac/rl/trainer.hpp"
+#include "opac/training/trainer.hpp"
 #include "opac/sim/task_spec.hpp"
 
 namespace opac {

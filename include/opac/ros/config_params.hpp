@@ -10,8 +10,8 @@
 
 #include <string>
 
-#include "opac/rl/learner_config.hpp"
-#include "opac/rl/trainer.hpp"
+#include "opac/learner/learner_config.hpp"
+#include "opac/training/trainer.hpp"
 #include "opac/util/settings.hpp"
 
 namespace opac {

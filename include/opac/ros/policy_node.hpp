@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "opac/rl/policy_controller.hpp"
+#include "opac/deployment/policy_controller.hpp"
 #include "opac/util/state_watchdog.hpp"
 
 namespace opac {

@@ -45,6 +45,17 @@ long long parse_setting_integer(const std::string& text);
 double parse_setting_number(const std::string& text);
 // "256,256" or "[256, 256]".
 std::vector<long long> parse_setting_integer_list(const std::string& text);
+// "0.1,0.2" or "[0.1, 0.2]": finite numbers.
+std::vector<double> parse_setting_number_list(const std::string& text);
+// "a,b" or "[a, b]": each item trimmed; at least one.
+std::vector<std::string> parse_setting_text_list(const std::string& text);
+
+// The "key: value" lines of a settings text (config.yaml's sections, a
+// checkpoint's learner settings): each line's key and its value without the
+// spaces after the colon, in order. Lines without a colon, empty lines and
+// "#" comments are skipped; `indent` spaces are taken off each line first
+// (a line with fewer is skipped).
+std::vector<std::pair<std::string, std::string>> read_setting_lines(const std::string& text, size_t indent = 0);
 
 // A closed or open interval of numbers, for a range check and its message.
 struct NumberRange {
@@ -75,7 +86,11 @@ struct Setting {
   std::function<std::string(const Config&, int precision)> get;  // its text, as config.yaml writes it
   std::function<void(Config&, const std::string&)> set;          // throws SettingParseError
   std::function<std::string(const Config&)> check;               // "" when in range, else why not
+  bool json_text = false;  // a JSON string (text, a named choice), else the text is JSON as it is
 };
+
+// A JSON string of `text`: quotes, backslashes and control bytes escaped.
+std::string json_quote(const std::string& text);
 
 template <typename Config>
 class SettingTable {
@@ -132,6 +147,21 @@ class SettingTable {
   std::string to_yaml(const Config& config) const {
     std::string out;
     for (const auto& s : settings_) out += s.name + ": " + s.get(config, precision_) + "\n";
+    return out;
+  }
+
+  // The members of a JSON object, every setting typed: numbers, booleans,
+  // lists, and strings for text and named choices ("\"a\": 1, \"b\": true").
+  std::string json_members(const Config& config) const {
+    std::string out;
+    for (const auto& s : settings_) {
+      std::string v = s.get(config, precision_);
+      if (s.json_text) {
+        if (v.size() >= 2 && v.front() == '"' && v.back() == '"') v = v.substr(1, v.size() - 2);
+        v = json_quote(v);
+      }
+      out += (out.empty() ? "" : ", ") + json_quote(s.name) + ": " + v;
+    }
     return out;
   }
 
@@ -254,7 +284,8 @@ Setting<Config> choice_setting(std::string name, T Config::*member, std::vector<
             }
             throw SettingParseError(kind);
           },
-          [](const Config&) { return std::string(); }};
+          [](const Config&) { return std::string(); },
+          true};
 }
 
 // A list of integers, each at least `lo`, at least one.
@@ -302,6 +333,48 @@ Setting<Config> text_setting(std::string name, std::string Config::*member, bool
             c.*member = text.size() >= 2 && text.front() == '"' && text.back() == '"' ? text.substr(1, text.size() - 2)
                                                                                      : text;
           },
+          [](const Config&) { return std::string(); },
+          true};
+}
+
+// A list of numbers, each in `range`, of `size` entries (0: any number, at
+// least one).
+template <typename Config>
+Setting<Config> number_list_setting(std::string name, std::vector<double> Config::*member, NumberRange range,
+                                    std::string help) {
+  const std::string kind = "a list of numbers";
+  return {name,
+          kind,
+          std::move(help),
+          [member](const Config& c, int precision) {
+            std::string out = "[";
+            for (size_t i = 0; i < (c.*member).size(); ++i) {
+              out += (i ? ", " : "") + setting_detail::number_text((c.*member)[i], precision);
+            }
+            return out + "]";
+          },
+          [member, range](Config& c, const std::string& text) {
+            const std::vector<double> v = parse_setting_number_list(text);
+            for (double x : v) {
+              if (!range.contains(x)) throw SettingParseError("a list of numbers, each " + range.describe());
+            }
+            c.*member = v;
+          },
+          [](const Config&) { return std::string(); }};
+}
+
+// A list of text items ("[a, b]"); empty by default.
+template <typename Config>
+Setting<Config> text_list_setting(std::string name, std::vector<std::string> Config::*member, std::string help) {
+  return {name,
+          "a list of names",
+          std::move(help),
+          [member](const Config& c, int) {
+            std::string out = "[";
+            for (size_t i = 0; i < (c.*member).size(); ++i) out += (i ? ", " : "") + json_quote((c.*member)[i]);
+            return out + "]";
+          },
+          [member](Config& c, const std::string& text) { c.*member = parse_setting_text_list(text); },
           [](const Config&) { return std::string(); }};
 }
 

@@ -1,0 +1,111 @@
+// Every hyperparameter of the learner, with the paper's defaults, and the
+// four presets. The presets differ in the fields marked "preset", and td3
+// also in its network and optimizer (hidden, actor_lr, critic_lr,
+// batch_size): each baseline has its own paper's settings, the defaults
+// below are the SAC paper's.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "opac/nn/precision.hpp"
+#include "opac/learner/critic_ensemble.hpp"
+#include "opac/util/settings.hpp"
+
+namespace opac {
+
+enum class ActorKind {
+  kGaussian,       // tanh-squashed Gaussian (OPAC, SAC)
+  kDeterministic,  // tanh(network) with Gaussian exploration noise (TD3)
+};
+
+enum class PolicyCritics {
+  kFirst,  // actor loss uses Q_1 only (OPAC's Equation 6, TD3)
+  kMin,    // actor loss uses min_i Q_i (SAC)
+};
+
+
+struct LearnerConfig {
+  std::string preset = "opac_mean";  // name of the preset this came from
+  int obs_dim = 0;                   // task
+  int act_dim = 0;                   // task
+  std::vector<int> hidden = {256, 256};
+
+  int num_critics = 3;                                 // preset
+  TargetRule target_rule = TargetRule::kMeanOfSmallerTwo;  // preset
+  ActorKind actor_kind = ActorKind::kGaussian;         // preset
+  bool actor_target = true;                            // preset: keep and use pi'
+  double target_noise = 0.2;                           // preset: sigma of target smoothing (0 = none)
+  double target_noise_clip = 0.5;                      // preset: c
+  int policy_delay = 2;                                // preset
+  bool entropy = true;                                 // preset: entropy term and learned temperature
+  PolicyCritics policy_critics = PolicyCritics::kFirst;  // preset
+  double exploration_noise = 0.1;                      // deterministic actor only: sigma added to mu
+
+  double gamma = 0.99;
+  double tau = 0.005;
+  double critic_lr = 3e-4;
+  double actor_lr = 3e-4;
+  double alpha_lr = 3e-4;
+  double adam_beta1 = 0.9;
+  double adam_beta2 = 0.999;
+  double adam_epsilon = 1e-8;
+  int batch_size = 256;
+  double initial_log_alpha = 0.0;
+  double target_entropy = 0.0;  // -act_dim, set by the presets
+  double log_std_min = -5.0;    // log-std squashed into [min, max] by tanh
+  double log_std_max = 2.0;
+
+  // Products of every forward and backward pass: fp32, or bf16 inputs with
+  // float accumulation (weights, gradients, Adam, biases, losses and the
+  // replay buffer stay float). bf16 needs a CPU with AVX512-BF16; the
+  // learner refuses it at construction otherwise.
+  Precision precision = Precision::kFp32;
+  // Under bf16, the products kept in fp32 (to find which rounding costs
+  // return, and to keep a small product exact): every network's first layer
+  // (the observations and actions as they are), the critics' output layer,
+  // and the critics' input-gradient pass into the actor's loss. The
+  // `precision` setting names precision and the first two at once (fp32,
+  // bf16, bf16_fp32_edges, bf16_fp32_first_layer, bf16_fp32_critic_output:
+  // precision_name), so that config.yaml and a checkpoint hold the whole
+  // variant in one word; the third is a setting of its own.
+  bool bf16_fp32_first_layer = false;
+  bool bf16_fp32_critic_output = false;
+  bool bf16_fp32_actor_gradient = false;
+
+  uint64_t seed = 0;
+  int threads = 1;  // threads of one update: the same update rule, but the
+                    // gradients are summed in another order, so a run with
+                    // another thread count follows another trajectory
+
+  // Throws std::invalid_argument naming the first bad field.
+  void validate() const;
+
+  // "opac_mean", "opac_median", "sac" or "td3"; throws on any other name.
+  static LearnerConfig preset_config(const std::string& name, int obs_dim, int act_dim);
+  static std::vector<std::string> preset_names();
+
+  // "key: value" lines of every field, for run logs and config.yaml.
+  std::string to_yaml() const;
+  // The same fields as the members of a JSON object, typed.
+  std::string json_members() const;
+
+  // Sets the field named `key` from its text form (as to_yaml writes it;
+  // hidden as "256,256" or "[256, 256]"). Throws std::invalid_argument for an
+  // unknown key or a value that does not parse, naming both.
+  void set(const std::string& key, const std::string& value);
+  static std::vector<std::string> field_names();
+
+  // The one description of every settable field (name, member, parser,
+  // range, help): set, validate, to_yaml, field_names and the docs' table
+  // all read it.
+  static const SettingTable<LearnerConfig>& settings();
+};
+
+// The name of a configuration's precision variant (the `precision`
+// setting's text): fp32, bf16, bf16_fp32_edges, bf16_fp32_first_layer or
+// bf16_fp32_critic_output.
+std::string precision_name(const LearnerConfig& config);
+
+}  // namespace opac

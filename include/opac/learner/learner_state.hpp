@@ -1,0 +1,45 @@
+// The learner's state: its byte form (BasicLearner::save_state and
+// load_state, in src/learner/learner_state.cpp) and LearnerState, the state as it
+// stands read and checked but not yet applied (BasicLearner::read_state,
+// adopt_state).
+//
+// Format 2, little-endian; strings and arrays are a uint64 count and the
+// elements; "scalar" is the learner's float or double:
+//   "OPACLRN2", uint32 sizeof(scalar), uint8 the precision it was trained in
+//   (0 fp32, 1 bf16), string preset, int32 obs_dim, int32 act_dim, int32
+//   array hidden, int32 num_critics, uint8 actor kind, uint8 actor target
+//   (0 or 1), every network (Mlp::save) in networks()' order (critics,
+//   target critics, actor, actor target), every critic's Adam (Adam::save),
+//   the actor's Adam, scalar log_alpha, log_alpha's Adam, int64 updates,
+//   scalar last actor loss, scalar last mean log-probability, the generator
+//   (io/random_bytes.hpp).
+// Format 1 ("OPACLRN1") is format 2 without the precision byte. The builds
+// before commit 0b159ef wrote it, those of 30 of the 58 runs under
+// results/runs, whose checkpoints scripts/run_experiments.py resumes; it
+// loads as fp32 (test_learner: LearnerStateFormat1, on a state the format-1
+// writer wrote).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "opac/nn/adam.hpp"
+#include "opac/nn/precision.hpp"
+#include "opac/nn/tensor.hpp"
+#include "opac/util/random.hpp"
+
+namespace opac {
+
+template <typename T>
+struct LearnerState {
+  Precision precision = Precision::kFp32;  // the precision it was trained in
+  std::vector<VectorT<T>> parameters;      // every network's, in networks()' order
+  std::vector<Adam<T>> optimizers;         // every critic's, the actor's, log_alpha's
+  T log_alpha = 0;
+  int64_t updates = 0;
+  T last_actor_loss = 0;
+  T last_mean_log_prob = 0;
+  Random rng;
+};
+
+}  // namespace opac

@@ -1,0 +1,84 @@
+// The trainer's state as a checkpoint's payload holds it, and its byte form
+// (inside the container of io/checkpoint_file.hpp, format version 1), in
+// this order:
+//   string "opac-trainer", string task, string preset, string the learner
+//   configuration as YAML (for people; read, never used), byte array the
+//   learner state (BasicLearner::save_state), int64 step, episodes,
+//   learning_starts, updates, double last episode return, int32 last episode
+//   length, double wall seconds, the generator (io/random_bytes.hpp), uint64 n and
+//   n evaluations (int64 step, double mean, std, min, max, wall_s, double
+//   array returns, int32 array lengths), uint8 replay flag (0 or 1) and with
+//   1 the replay buffer (ReplayBuffer::save). Checkpoints written since task
+//   specs put before the replay flag a byte 2, then the spec's hash, file
+//   and YAML as strings (one without them loads on the task's name alone).
+// Strings and arrays are a uint64 count and the elements.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "opac/training/evaluation.hpp"
+#include "opac/learner/learner_config.hpp"
+#include "opac/learner/replay_buffer.hpp"
+#include "opac/util/random.hpp"
+
+namespace opac {
+
+struct RunState {
+  std::string task;
+  std::string preset;
+  std::string learner_yaml;
+  std::vector<uint8_t> learner;  // BasicLearner::save_state()
+  int64_t step = 0;
+  int64_t episodes = 0;          // finished training episodes
+  int64_t learning_starts = 0;   // first step that updates
+  int64_t updates = 0;
+  double last_episode_return = 0;
+  int32_t last_episode_length = 0;
+  double wall_s = 0;
+  Random rng;                    // the trainer's (random actions)
+  std::vector<EvaluationResult> evaluations;
+  std::shared_ptr<ReplayBuffer> replay_buffer;  // null: not stored
+  std::string spec_hash;  // the task spec's (""  in older checkpoints)
+  std::string spec_file;
+  std::string spec_text;
+};
+
+std::vector<uint8_t> encode_run_state(const RunState& state);
+
+// Parses a payload. Throws std::runtime_error, saying what is wrong, for a
+// payload that is truncated, has trailing bytes, holds a non-finite or
+// impossible value (a negative counter, a flag other than 0 or 1, more
+// finished episodes than steps), or a replay buffer of another shape than
+// obs_dim x act_dim x replay_capacity. The learner bytes are not parsed
+// here (BasicLearner::load_state checks them).
+RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int act_dim, size_t replay_capacity);
+
+// What a payload holds, for describing a checkpoint without the task it was
+// made for: every field of the state but the replay buffer, of which only
+// its header (shape and size) is read. Throws std::runtime_error as
+// decode_run_state does for what it reads.
+struct RunStateSummary {
+  RunState state;  // replay_buffer stays null
+  bool has_replay_buffer = false;
+  int replay_obs_dim = 0;
+  int replay_act_dim = 0;
+  uint64_t replay_capacity = 0;
+  uint64_t replay_size = 0;
+};
+RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload);
+
+// The learner's configuration from "key: value" lines (a checkpoint's
+// learner_yaml, config.yaml's learner section unindented) over `preset`'s.
+// Lines written before `precision` named the whole variant (its two bf16
+// layers as fields of their own) read as that variant. A key this build does
+// not know, or a bad value, throws std::invalid_argument naming it.
+LearnerConfig learner_config_from_lines(const std::string& preset, const std::string& lines);
+
+// learner_config_from_lines of a checkpoint's learner_yaml, on one thread.
+LearnerConfig checkpoint_learner_config(const RunState& s);
+
+}  // namespace opac

@@ -1,0 +1,355 @@
+// The learner around its update rule: construction and initialisation, the
+// batch cut into one slice per thread (scatter), the divergence diagnostics,
+// the parts of update() on a whole batch for the tests, act(), and the
+// networks. The update rule itself (Algorithm 1) is update_rule.cpp, the
+// gradient steps gradient_steps_fp32.cpp and gradient_steps_bf16.cpp, the
+// state's bytes learner_state.cpp.
+#include "opac/learner/learner.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <type_traits>
+
+#include "opac/nn/gemm_bf16.hpp"
+#include "opac/util/blas_threads.hpp"
+#include "opac/util/finite.hpp"
+
+namespace opac {
+namespace {
+
+template <typename T>
+const LearnerConfig& validated(const LearnerConfig& c) {
+  c.validate();
+  if (c.precision == Precision::kBf16) {
+    if (!std::is_same<T, float>::value) {
+      throw std::invalid_argument("learner config: precision bf16 needs the float learner");
+    }
+    bf16::require_support();
+  }
+  return c;
+}
+
+// The gradient steps of the configuration's precision (bf16: float only,
+// refused before by validated()).
+template <typename T>
+std::unique_ptr<GradientSteps<T>> make_gradient_steps(const LearnerConfig& c, ForkJoin& team) {
+  if constexpr (std::is_same<T, float>::value) {
+    if (c.precision == Precision::kBf16) return make_bf16_gradient_steps(team, c.threads);
+  }
+  return make_fp32_gradient_steps<T>(c.threads);
+}
+
+Eigen::Index actor_param_count(const LearnerConfig& c) {
+  std::vector<int> sizes{c.obs_dim};
+  sizes.insert(sizes.end(), c.hidden.begin(), c.hidden.end());
+  sizes.push_back(c.actor_kind == ActorKind::kGaussian ? 2 * c.act_dim : c.act_dim);
+  Eigen::Index n = 0;
+  for (size_t l = 0; l + 1 < sizes.size(); ++l) n += static_cast<Eigen::Index>(sizes[l]) * sizes[l + 1] + sizes[l + 1];
+  return n;
+}
+
+}  // namespace
+
+template <typename T>
+BasicLearner<T>::BasicLearner(const LearnerConfig& config)
+    : config_(validated<T>(config)),
+      rng_(config.seed),
+      critics_(config.num_critics, config.obs_dim, config.act_dim, config.hidden),
+      actor_optimizer_(actor_param_count(config), adam_config(config, config.actor_lr)),
+      log_alpha_(VectorT<T>::Constant(1, static_cast<T>(config.initial_log_alpha))),
+      d_log_alpha_(VectorT<T>::Zero(1)),
+      alpha_optimizer_(1, adam_config(config, config.alpha_lr)) {
+  critics_.initialize(rng_);
+  for (int i = 0; i < config_.num_critics; ++i) {
+    critic_optimizers_.emplace_back(critics_.critic(i).parameters().size(), adam_config(config_, config_.critic_lr));
+  }
+  if (gaussian()) {
+    gaussian_.emplace(config_.obs_dim, config_.act_dim, config_.hidden, static_cast<T>(config_.log_std_min),
+                      static_cast<T>(config_.log_std_max));
+    gaussian_->network().initialize(rng_);
+    if (config_.actor_target) gaussian_target_ = gaussian_;
+  } else {
+    deterministic_.emplace(config_.obs_dim, config_.act_dim, config_.hidden);
+    deterministic_->network().initialize(rng_);
+    if (config_.actor_target) deterministic_target_ = deterministic_;
+  }
+  set_network_precision();
+  // The learner runs its own threads (config.threads), each with
+  // single-threaded products: at these sizes OpenBLAS's threads are no
+  // faster, and its threaded driver allocates on every call.
+  set_blas_threads(1);
+  team_ = std::make_unique<ForkJoin>(config_.threads);
+  gradient_steps_ = make_gradient_steps<T>(config_, *team_);
+  for (int i = 0; i < config_.threads; ++i) {
+    LearnerSlice<T> s;
+    s.critics = critics_.make_workspace();
+    s.actor_gradients = VectorT<T>::Zero(actor_network().parameters().size());
+    slices_.push_back(std::move(s));
+  }
+  probe_.critics = critics_.make_workspace();
+  probe_.actor_gradients = VectorT<T>::Zero(actor_network().parameters().size());
+}
+
+template <typename T>
+AdamConfig BasicLearner<T>::adam_config(const LearnerConfig& c, double learning_rate) {
+  AdamConfig a;
+  a.learning_rate = learning_rate;
+  a.beta1 = c.adam_beta1;
+  a.beta2 = c.adam_beta2;
+  a.epsilon = c.adam_epsilon;
+  return a;
+}
+
+template <typename T>
+T BasicLearner<T>::alpha() const {
+  return alpha_of(log_alpha_(0));
+}
+
+template <typename T>
+T BasicLearner<T>::alpha_of(T log_alpha) const {
+  return config_.entropy ? std::exp(log_alpha) : T(0);
+}
+
+template <typename T>
+int BasicLearner<T>::policy_critic_count() const {
+  return config_.policy_critics == PolicyCritics::kFirst ? 1 : critics_.size();
+}
+
+template <typename T>
+void BasicLearner<T>::fill_normal(MatrixT<T>& m, Eigen::Index rows, Eigen::Index cols) {
+  ensure_shape(m, rows, cols);
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i) m(i, j) = static_cast<T>(rng_.normal());
+}
+
+template <typename T>
+void BasicLearner<T>::scatter(const Batch<T>& batch) {
+  const Eigen::Index n = batch.size();
+  const Eigen::Index parts = static_cast<Eigen::Index>(slices_.size());
+  for (Eigen::Index k = 0; k < parts; ++k) {
+    LearnerSlice<T>& s = slices_[k];
+    const Eigen::Index begin = n * k / parts;
+    const Eigen::Index cols = n * (k + 1) / parts - begin;
+    s.begin = begin;
+    s.batch.obs = batch.obs.middleCols(begin, cols);
+    s.batch.action = batch.action.middleCols(begin, cols);
+    s.batch.reward = batch.reward.middleCols(begin, cols);
+    s.batch.next_obs = batch.next_obs.middleCols(begin, cols);
+    s.batch.done = batch.done.middleCols(begin, cols);
+    if (gaussian()) {
+      s.target_sample.noise = policy_noise_.middleCols(begin, cols);
+      if (updates_ % config_.policy_delay == 0) s.policy_sample.noise = actor_noise_.middleCols(begin, cols);
+    }
+    if (config_.target_noise > 0) s.smoothing_noise = smoothing_noise_.middleCols(begin, cols);
+  }
+}
+
+template <typename T>
+void BasicLearner<T>::check_critic_pass() const {
+  const T alpha_value = alpha();
+  for (const auto& s : slices_) {
+    if (!s.y.allFinite()) {
+      if (!std::isfinite(alpha_value)) throw DivergenceError("log_alpha", "its temperature is " + non_finite_name(alpha_value));
+      if (!s.target_action.allFinite() || !s.target_log_prob.allFinite()) {
+        throw DivergenceError(config_.actor_target ? "actor target" : "actor", "its action at s' is not finite");
+      }
+      for (int i = 0; i < critics_.size(); ++i) {
+        if (!s.target_q.row(i).allFinite()) {
+          throw DivergenceError("target critic " + std::to_string(i + 1), "its value at (s', a') is not finite");
+        }
+      }
+      throw DivergenceError("target", "y is not finite");
+    }
+    if (!std::isfinite(s.critic_loss)) {
+      for (int i = 0; i < critics_.size(); ++i) {
+        const T loss = (s.critics.loss_tapes[i].output() - s.y).squaredNorm();
+        if (!std::isfinite(loss)) {
+          throw DivergenceError("critic " + std::to_string(i + 1), "its loss is " + non_finite_name(loss));
+        }
+      }
+      throw DivergenceError("critics", "their loss is " + non_finite_name(s.critic_loss));
+    }
+  }
+}
+
+template <typename T>
+void BasicLearner<T>::check_actor_pass() const {
+  for (const auto& s : slices_) {
+    if (std::isfinite(s.actor_loss)) continue;
+    // The critics' values of the policy's actions, then the actor itself.
+    for (Eigen::Index i = 0; i < s.policy_q.rows(); ++i) {
+      if (!s.policy_q.row(i).allFinite()) {
+        throw DivergenceError("critic " + std::to_string(i + 1), "its value at (s, pi(s)) is not finite");
+      }
+    }
+    throw DivergenceError("actor", "its loss is " + non_finite_name(s.actor_loss));
+  }
+}
+
+template <typename T>
+void BasicLearner<T>::sync_low_precision() {
+  for (int i = 0; i < critics_.size(); ++i) {
+    critics_.critic(i).sync_low_precision();
+    critics_.target(i).sync_low_precision();
+  }
+  actor_network().sync_low_precision();
+  if (Mlp<T>* target = actor_target_network()) target->sync_low_precision();
+}
+
+template <typename T>
+void BasicLearner<T>::set_network_precision() {
+  const Precision p = config_.precision;
+  for (int i = 0; i < critics_.size(); ++i) {
+    critics_.critic(i).set_precision(p);
+    critics_.target(i).set_precision(p, /*forward_only=*/true);
+  }
+  actor_network().set_precision(p);
+  if (Mlp<T>* target = actor_target_network()) target->set_precision(p, /*forward_only=*/true);
+  if (p != Precision::kBf16) return;
+  // The products bf16 keeps in fp32 (config.bf16_fp32_*).
+  auto layers = [this](const Mlp<T>& net, bool output) {
+    std::vector<bool> keep(static_cast<size_t>(net.num_layers()), false);
+    keep.front() = config_.bf16_fp32_first_layer;
+    if (output) keep.back() = keep.back() || config_.bf16_fp32_critic_output;
+    return keep;
+  };
+  for (int i = 0; i < critics_.size(); ++i) {
+    critics_.critic(i).keep_fp32(layers(critics_.critic(i), true), config_.bf16_fp32_actor_gradient);
+    critics_.target(i).keep_fp32(layers(critics_.target(i), true), false);
+  }
+  actor_network().keep_fp32(layers(actor_network(), false), false);
+  if (Mlp<T>* target = actor_target_network()) target->keep_fp32(layers(*target, false), false);
+}
+
+template <typename T>
+void BasicLearner<T>::compute_target(const Batch<T>& batch, const MatrixT<T>& policy_noise,
+                                     const MatrixT<T>& smoothing_noise, RowVectorT<T>& y) {
+  sync_low_precision();
+  probe_.batch = batch;
+  if (gaussian()) probe_.target_sample.noise = policy_noise;
+  probe_.smoothing_noise = smoothing_noise;
+  slice_target(probe_);
+  y = probe_.y;
+}
+
+template <typename T>
+T BasicLearner<T>::critic_loss_and_gradients(const Batch<T>& batch, const RowVectorT<T>& y) {
+  sync_low_precision();
+  probe_.batch = batch;
+  probe_.y = y;
+  slice_critic_loss(probe_, T(1) / T(batch.size()));
+  for (int i = 0; i < critics_.size(); ++i) critics_.critic(i).gradients() = probe_.critics.gradients[i];
+  return probe_.critic_loss;
+}
+
+template <typename T>
+T BasicLearner<T>::actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& noise) {
+  sync_low_precision();
+  probe_.batch.obs = obs;
+  if (gaussian()) probe_.policy_sample.noise = noise;
+  slice_actor_loss(probe_, T(1) / T(obs.cols()));
+  actor_network().gradients() = probe_.actor_gradients;
+  log_prob_ = probe_.log_prob;
+  return probe_.actor_loss;
+}
+
+template <typename T>
+void BasicLearner<T>::act(const T* obs, T* action, bool deterministic) {
+  const int n_obs = config_.obs_dim;
+  const int n_act = config_.act_dim;
+  sync_low_precision();
+  if (gaussian()) {
+    ensure_shape(act_sample_.tape.input(), n_obs, 1);
+    std::memcpy(act_sample_.tape.input().data(), obs, sizeof(T) * n_obs);
+    if (deterministic) {
+      gaussian_->deterministic(act_sample_.tape, act_out_);
+    } else {
+      fill_normal(act_sample_.noise, n_act, 1);
+      gaussian_->sample(act_sample_);
+      act_out_ = act_sample_.action;
+    }
+  } else {
+    ensure_shape(act_tape_.input(), n_obs, 1);
+    std::memcpy(act_tape_.input().data(), obs, sizeof(T) * n_obs);
+    deterministic_->forward(act_tape_, act_out_);
+    if (!deterministic) {
+      const T sigma = static_cast<T>(config_.exploration_noise);
+      for (int k = 0; k < n_act; ++k) {
+        act_out_(k, 0) = std::min(T(1), std::max(T(-1), act_out_(k, 0) + sigma * static_cast<T>(rng_.normal())));
+      }
+    }
+  }
+  std::memcpy(action, act_out_.data(), sizeof(T) * n_act);
+}
+
+template <typename T>
+Mlp<T>& BasicLearner<T>::actor_network() {
+  return gaussian() ? gaussian_->network() : deterministic_->network();
+}
+
+template <typename T>
+const Mlp<T>& BasicLearner<T>::actor_network() const {
+  return gaussian() ? gaussian_->network() : deterministic_->network();
+}
+
+template <typename T>
+Mlp<T>* BasicLearner<T>::actor_target_network() {
+  if (gaussian_target_) return &gaussian_target_->network();
+  if (deterministic_target_) return &deterministic_target_->network();
+  return nullptr;
+}
+
+template <typename T>
+Policy BasicLearner<T>::policy_snapshot() const {
+  Mlp<float> net(actor_network().sizes());
+  net.parameters() = actor_network().parameters().template cast<float>();
+  return Policy(net, config_.actor_kind, config_.act_dim);
+}
+
+template <typename T>
+std::vector<const Mlp<T>*> BasicLearner<T>::networks() const {
+  std::vector<const Mlp<T>*> nets;
+  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.critic(i));
+  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.target(i));
+  nets.push_back(&actor_network());
+  if (gaussian_target_) nets.push_back(&gaussian_target_->network());
+  if (deterministic_target_) nets.push_back(&deterministic_target_->network());
+  return nets;
+}
+
+template <typename T>
+std::vector<std::string> BasicLearner<T>::network_names() const {
+  std::vector<std::string> names;
+  for (int i = 0; i < critics_.size(); ++i) names.push_back("critic " + std::to_string(i + 1));
+  for (int i = 0; i < critics_.size(); ++i) names.push_back("target critic " + std::to_string(i + 1));
+  names.push_back("actor");
+  if (config_.actor_target) names.push_back("actor target");
+  return names;
+}
+
+template <typename T>
+std::string BasicLearner<T>::non_finite_part() const {
+  auto finite = [](const VectorT<T>& v) { return v.allFinite(); };
+  const std::vector<const Mlp<T>*> nets = networks();
+  const std::vector<std::string> names = network_names();
+  for (size_t k = 0; k < nets.size(); ++k) {
+    if (!finite(nets[k]->parameters())) return names[k];
+  }
+  for (size_t i = 0; i < critic_optimizers_.size(); ++i) {
+    if (!finite(critic_optimizers_[i].first_moment()) || !finite(critic_optimizers_[i].second_moment())) {
+      return names[i] + " optimiser";
+    }
+  }
+  if (!finite(actor_optimizer_.first_moment()) || !finite(actor_optimizer_.second_moment())) return "actor optimiser";
+  if (!std::isfinite(log_alpha_(0)) || !std::isfinite(alpha()) || !finite(alpha_optimizer_.first_moment()) ||
+      !finite(alpha_optimizer_.second_moment())) {
+    return "log_alpha";
+  }
+  return "";
+}
+
+template class BasicLearner<float>;
+template class BasicLearner<double>;
+
+}  // namespace opac

@@ -1,0 +1,228 @@
+#include "opac/learner/learner_config.hpp"
+
+#include <climits>
+#include <sstream>
+#include <stdexcept>
+
+#include "opac/util/settings.hpp"
+
+namespace opac {
+namespace {
+
+void require(bool ok, const std::string& field, const std::string& why) {
+  if (!ok) throw std::invalid_argument("learner config: " + field + " " + why);
+}
+
+}  // namespace
+
+
+namespace {
+
+// Every precision of the networks' products, by one name: where bf16 runs,
+// and which layers stay in fp32 under it.
+struct PrecisionVariant {
+  const char* name;
+  Precision precision;
+  bool first_layer, critic_output;
+};
+const PrecisionVariant kPrecisionVariants[] = {
+    {"fp32", Precision::kFp32, false, false},
+    {"bf16", Precision::kBf16, false, false},
+    {"bf16_fp32_edges", Precision::kBf16, true, true},
+    {"bf16_fp32_first_layer", Precision::kBf16, true, false},
+    {"bf16_fp32_critic_output", Precision::kBf16, false, true},
+};
+
+Setting<LearnerConfig> precision_setting() {
+  std::string kind;
+  const size_t n = sizeof(kPrecisionVariants) / sizeof(kPrecisionVariants[0]);
+  for (size_t i = 0; i < n; ++i) kind += (i == 0 ? "" : i + 1 == n ? " or " : ", ") + std::string(kPrecisionVariants[i].name);
+  return {"precision",
+          kind,
+          "products of the networks: fp32; bf16 (bf16 inputs, float sums; needs AVX512-BF16); bf16_fp32_edges (bf16 "
+          "with every network's first layer and the critics' output layer in fp32: the run default where bf16 "
+          "runs); bf16_fp32_first_layer, bf16_fp32_critic_output (one of the two)",
+          [](const LearnerConfig& c, int) { return precision_name(c); },
+          [kind](LearnerConfig& c, const std::string& text) {
+            const std::string v = trim_setting_text(text);
+            for (const PrecisionVariant& p : kPrecisionVariants) {
+              if (v == p.name) {
+                c.precision = p.precision;
+                c.bf16_fp32_first_layer = p.first_layer;
+                c.bf16_fp32_critic_output = p.critic_output;
+                return;
+              }
+            }
+            throw SettingParseError(kind);
+          },
+          [](const LearnerConfig&) { return std::string(); },
+          true};
+}
+
+}  // namespace
+
+std::string precision_name(const LearnerConfig& c) {
+  if (c.precision == Precision::kFp32) return "fp32";
+  for (const PrecisionVariant& p : kPrecisionVariants) {
+    if (p.precision == c.precision && p.first_layer == c.bf16_fp32_first_layer &&
+        p.critic_output == c.bf16_fp32_critic_output) {
+      return p.name;
+    }
+  }
+  return "?";
+}
+
+const SettingTable<LearnerConfig>& LearnerConfig::settings() {
+  using C = LearnerConfig;
+  const auto any = NumberRange::any();
+  const auto nonneg = NumberRange::at_least(0);
+  const auto positive = NumberRange::positive();
+  static const SettingTable<C> table(
+      "learner config", kRoundTripDigits,
+      {
+          integer_list_setting("hidden", &C::hidden, 1, "widths of the hidden layers of every network (ReLU)"),
+          integer_setting("num_critics", &C::num_critics, 1, 3, "preset: critics in the ensemble"),
+          choice_setting("target_rule", &C::target_rule,
+                         {{"min", TargetRule::kMin}, {"mean_of_smaller_two", TargetRule::kMeanOfSmallerTwo},
+                          {"median", TargetRule::kMedian}},
+                         "preset: how the target combines the critics' values (mean_of_smaller_two and median need "
+                         "3 critics)"),
+          choice_setting("actor_kind", &C::actor_kind,
+                         {{"gaussian", ActorKind::kGaussian}, {"deterministic", ActorKind::kDeterministic}},
+                         "preset: tanh-squashed Gaussian, or tanh(network) with exploration noise"),
+          bool_setting("actor_target", &C::actor_target, "preset: keep a Polyak copy of the actor for the target"),
+          number_setting("target_noise", &C::target_noise, nonneg,
+                         "preset: std of the target policy smoothing noise (0: none)"),
+          number_setting("target_noise_clip", &C::target_noise_clip, nonneg, "preset: that noise clipped to +-c"),
+          integer_setting("policy_delay", &C::policy_delay, 1, LLONG_MAX,
+                          "preset: critic steps per actor, temperature and target step"),
+          bool_setting("entropy", &C::entropy,
+                       "preset: the entropy term and a learned temperature (needs the gaussian actor)"),
+          choice_setting("policy_critics", &C::policy_critics,
+                         {{"first", PolicyCritics::kFirst}, {"min", PolicyCritics::kMin}},
+                         "preset: the actor's loss on Q_1, or on the minimum over the critics"),
+          number_setting("exploration_noise", &C::exploration_noise, nonneg,
+                         "std of the noise added to a deterministic actor's action when collecting data"),
+          number_setting("gamma", &C::gamma, NumberRange::closed(0, 1), "discount"),
+          number_setting("tau", &C::tau, NumberRange::open_closed(0, 1), "Polyak rate of the target networks"),
+          number_setting("critic_lr", &C::critic_lr, positive, "Adam learning rate of the critics"),
+          number_setting("actor_lr", &C::actor_lr, positive, "Adam learning rate of the actor"),
+          number_setting("alpha_lr", &C::alpha_lr, positive, "Adam learning rate of the log-temperature"),
+          number_setting("adam_beta1", &C::adam_beta1, NumberRange::half_open(0, 1), "Adam's beta1"),
+          number_setting("adam_beta2", &C::adam_beta2, NumberRange::half_open(0, 1), "Adam's beta2"),
+          number_setting("adam_epsilon", &C::adam_epsilon, positive, "Adam's epsilon"),
+          integer_setting("batch_size", &C::batch_size, 1, LLONG_MAX, "transitions of one gradient step"),
+          number_setting("initial_log_alpha", &C::initial_log_alpha, any, "log-temperature at the start"),
+          number_setting("target_entropy", &C::target_entropy, any,
+                         "the temperature's entropy target (the presets set -act_dim)"),
+          number_setting("log_std_min", &C::log_std_min, any,
+                         "the gaussian actor's log-std is squashed into [log_std_min, log_std_max]"),
+          number_setting("log_std_max", &C::log_std_max, any, "see log_std_min"),
+          precision_setting(),
+          bool_setting("bf16_fp32_actor_gradient", &C::bf16_fp32_actor_gradient,
+                       "under bf16: the critics' backward pass into the actor's loss in fp32"),
+          integer_setting("seed", &C::seed, 0, LLONG_MAX, "seed of the networks' initialisation and the noise"),
+          integer_setting("threads", &C::threads, 1, 64,
+                          "threads of one update (another count sums the gradients in another order)"),
+      });
+  return table;
+}
+
+void LearnerConfig::validate() const {
+  require(obs_dim > 0, "obs_dim", "must be positive, got " + std::to_string(obs_dim));
+  require(act_dim > 0, "act_dim", "must be positive, got " + std::to_string(act_dim));
+  settings().validate(*this);
+  // The rules across settings.
+  try {
+    check_target_rule(target_rule, num_critics);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("learner config: ") + e.what());
+  }
+  require(!(entropy && actor_kind == ActorKind::kDeterministic), "entropy",
+          "needs the gaussian actor (a deterministic actor has no log-probability)");
+  require(threads <= batch_size, "threads", "must not exceed batch_size");
+  require(log_std_min < log_std_max, "log_std_min", "must be below log_std_max");
+}
+
+std::vector<std::string> LearnerConfig::preset_names() { return {"opac_mean", "opac_median", "sac", "td3"}; }
+
+namespace {
+
+// The TD3 paper's network and optimizer (Fujimoto et al. 2018): 400-300
+// networks, Adam at 1e-3 for actor and critics, batches of 100. td3's own,
+// and OPAC's by the settings study (results/study.md): against the SAC
+// paper's 256-256, 3e-4 and 256 on Walker2d and Hopper, five seeds each, the
+// 95% intervals of the IQM overlap, and by the rule fixed before the runs
+// the cheaper setting wins; this one costs 30% fewer multiply-adds an
+// update.
+void use_td3_paper_network(LearnerConfig& c) {
+  c.hidden = {400, 300};
+  c.actor_lr = 1e-3;
+  c.critic_lr = 1e-3;
+  c.batch_size = 100;
+}
+
+}  // namespace
+
+LearnerConfig LearnerConfig::preset_config(const std::string& name, int obs_dim, int act_dim) {
+  LearnerConfig c;
+  c.preset = name;
+  c.obs_dim = obs_dim;
+  c.act_dim = act_dim;
+  c.target_entropy = -static_cast<double>(act_dim);
+  if (name == "opac_mean" || name == "opac_median") {
+    c.num_critics = 3;
+    c.target_rule = name == "opac_mean" ? TargetRule::kMeanOfSmallerTwo : TargetRule::kMedian;
+    c.actor_kind = ActorKind::kGaussian;
+    c.actor_target = true;
+    c.target_noise = 0.2;
+    c.target_noise_clip = 0.5;
+    c.policy_delay = 2;
+    c.entropy = true;
+    c.policy_critics = PolicyCritics::kFirst;
+    use_td3_paper_network(c);
+  } else if (name == "sac") {
+    c.num_critics = 2;
+    c.target_rule = TargetRule::kMin;
+    c.actor_kind = ActorKind::kGaussian;
+    c.actor_target = false;
+    c.target_noise = 0.0;
+    c.target_noise_clip = 0.0;
+    c.policy_delay = 1;
+    c.entropy = true;
+    c.policy_critics = PolicyCritics::kMin;
+  } else if (name == "td3") {
+    c.num_critics = 2;
+    c.target_rule = TargetRule::kMin;
+    c.actor_kind = ActorKind::kDeterministic;
+    c.actor_target = true;
+    c.target_noise = 0.2;
+    c.target_noise_clip = 0.5;
+    c.policy_delay = 2;
+    c.entropy = false;
+    c.policy_critics = PolicyCritics::kFirst;
+    use_td3_paper_network(c);
+  } else {
+    throw std::invalid_argument("learner config: preset '" + name + "' is unknown (opac_mean, opac_median, sac, td3)");
+  }
+  return c;
+}
+
+std::string LearnerConfig::to_yaml() const {
+  std::ostringstream o;
+  o << "preset: " << preset << "\n";
+  o << "obs_dim: " << obs_dim << "\n";
+  o << "act_dim: " << act_dim << "\n";
+  return o.str() + settings().to_yaml(*this);
+}
+
+std::string LearnerConfig::json_members() const {
+  return "\"preset\": " + json_quote(preset) + ", \"obs_dim\": " + std::to_string(obs_dim) +
+         ", \"act_dim\": " + std::to_string(act_dim) + ", " + settings().json_members(*this);
+}
+
+std::vector<std::string> LearnerConfig::field_names() { return settings().names(); }
+
+void LearnerConfig::set(const std::string& key, const std::string& value) { settings().set(*this, key, value); }
+
+}  // namespace opac

@@ -1,0 +1,215 @@
+// The learner's state as bytes and back (the format: learner_state.hpp).
+// Loading reads and checks everything into a LearnerState of this learner's
+// shapes before it changes anything, then moves it in: no other learner is
+// built.
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "opac/io/random_bytes.hpp"
+#include "opac/io/byte_stream.hpp"
+#include "opac/learner/learner.hpp"
+#include "opac/util/printable.hpp"
+
+namespace opac {
+namespace {
+
+constexpr char kMagic[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '2'};
+// Format 1, before the precision byte: read as fp32.
+constexpr char kMagicV1[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '1'};
+
+}  // namespace
+
+template <typename T>
+void BasicLearner<T>::save(ByteWriter& out) const {
+  out.put_bytes(kMagic, sizeof(kMagic));
+  out.put<uint32_t>(sizeof(T));
+  out.put<uint8_t>(static_cast<uint8_t>(config_.precision));
+  out.put_string(config_.preset);
+  out.put<int32_t>(config_.obs_dim);
+  out.put<int32_t>(config_.act_dim);
+  out.put_array(config_.hidden.data(), config_.hidden.size());
+  out.put<int32_t>(config_.num_critics);
+  out.put<uint8_t>(static_cast<uint8_t>(config_.actor_kind));
+  out.put<uint8_t>(config_.actor_target ? 1 : 0);
+  for (const Mlp<T>* net : networks()) net->save(out);
+  for (const auto& opt : critic_optimizers_) opt.save(out);
+  actor_optimizer_.save(out);
+  out.put(log_alpha_(0));
+  alpha_optimizer_.save(out);
+  out.put(updates_);
+  out.put(last_actor_loss_);
+  out.put(last_mean_log_prob_);
+  write_random(out, rng_);
+}
+
+template <typename T>
+LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
+  // The header: format, scalar, precision, and the layout, which must be
+  // this learner's.
+  char magic[sizeof(kMagic)];
+  in.get_bytes(magic, sizeof(magic));
+  const bool v2 = std::memcmp(magic, kMagic, sizeof(kMagic)) == 0;
+  if (!v2 && std::memcmp(magic, kMagicV1, sizeof(kMagicV1)) != 0) {
+    throw std::runtime_error("not a learner state (bad magic)");
+  }
+  const auto scalar = in.get<uint32_t>();
+  if (scalar != sizeof(T)) throw std::runtime_error("learner state was saved with another scalar type");
+  LearnerState<T> state;
+  state.precision = Precision::kFp32;
+  if (v2) {
+    const auto p = in.get<uint8_t>();
+    if (p > static_cast<uint8_t>(Precision::kBf16)) {
+      throw std::runtime_error("learner state has an unknown precision code " + std::to_string(p));
+    }
+    state.precision = static_cast<Precision>(p);
+  }
+  const std::string preset = in.get_string(kMaxNameBytes);
+  if (preset != config_.preset) {
+    throw std::runtime_error("learner state is of preset " + printable(preset) + ", this learner is " + config_.preset);
+  }
+  const auto obs_dim = in.get<int32_t>();
+  const auto act_dim = in.get<int32_t>();
+  if (obs_dim != config_.obs_dim || act_dim != config_.act_dim) {
+    throw std::runtime_error("learner state has obs_dim " + std::to_string(obs_dim) + " and act_dim " +
+                             std::to_string(act_dim) + ", this learner " + std::to_string(config_.obs_dim) + " and " +
+                             std::to_string(config_.act_dim));
+  }
+  const uint64_t layers = in.get<uint64_t>();
+  if (layers != config_.hidden.size()) {
+    throw std::runtime_error("learner state has " + std::to_string(layers) + " hidden layers, this learner " +
+                             std::to_string(config_.hidden.size()));
+  }
+  std::vector<int> hidden(layers);
+  in.get_bytes(hidden.data(), sizeof(int) * layers);
+  if (hidden != config_.hidden) {
+    auto sizes = [](const std::vector<int>& h) {
+      std::string out;
+      for (int x : h) out += (out.empty() ? "" : ",") + std::to_string(x);
+      return out;
+    };
+    throw std::runtime_error("learner state has hidden layers " + sizes(hidden) + ", this learner " +
+                             sizes(config_.hidden) + " (train on with the state's: hidden=" + sizes(hidden) + ")");
+  }
+  const auto num_critics = in.get<int32_t>();
+  const auto actor_kind = in.get<uint8_t>();
+  const auto actor_target = in.get<uint8_t>();
+  if (num_critics != config_.num_critics || actor_kind != static_cast<uint8_t>(config_.actor_kind) ||
+      actor_target != (config_.actor_target ? 1 : 0)) {
+    throw std::runtime_error("learner state has another critic count or actor layout");
+  }
+
+  // The body, into networks of this learner's layer sizes and optimisers of
+  // their parameter counts.
+  const std::vector<const Mlp<T>*> nets = networks();
+  const std::vector<std::string> names = network_names();
+  for (size_t k = 0; k < nets.size(); ++k) {
+    Mlp<T> net(nets[k]->sizes());
+    net.load(in, names[k]);
+    state.parameters.push_back(std::move(net.parameters()));
+  }
+  auto read_adam = [this, &in, &state](Eigen::Index count, double learning_rate, const std::string& name) {
+    state.optimizers.emplace_back(count, adam_config(config_, learning_rate));
+    state.optimizers.back().load(in, name);
+  };
+  const int critics = config_.num_critics;
+  for (int i = 0; i < critics; ++i) read_adam(state.parameters[i].size(), config_.critic_lr, names[i]);
+  read_adam(state.parameters[2 * critics].size(), config_.actor_lr, "actor");  // after critics, targets
+  state.log_alpha = in.get<T>();
+  read_adam(1, config_.alpha_lr, "log_alpha");
+  state.updates = in.get<int64_t>();
+  state.last_actor_loss = in.get<T>();
+  state.last_mean_log_prob = in.get<T>();
+  read_random(in, state.rng);
+  if (state.updates < 0) throw std::runtime_error("learner state has a negative update count");
+  if (!std::isfinite(state.log_alpha) || !std::isfinite(alpha_of(state.log_alpha))) {
+    throw std::runtime_error("learner state has a log_alpha whose temperature is not finite");
+  }
+  if (!std::isfinite(state.last_actor_loss) || !std::isfinite(state.last_mean_log_prob)) {
+    throw std::runtime_error("learner state has a non-finite last actor loss or log-probability");
+  }
+  return state;
+}
+
+template <typename T>
+LearnerState<T> BasicLearner<T>::read_state(const std::vector<uint8_t>& bytes) const {
+  ByteReader in(bytes);
+  LearnerState<T> state = read_state(in);
+  if (in.remaining() != 0) throw std::runtime_error("learner state has trailing bytes");
+  return state;
+}
+
+template <typename T>
+void BasicLearner<T>::adopt_state(LearnerState<T>&& state) {
+  std::vector<Mlp<T>*> nets;
+  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.critic(i));
+  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.target(i));
+  nets.push_back(&actor_network());
+  if (Mlp<T>* t = actor_target_network()) nets.push_back(t);
+  // A state read by another learner may not fit; refuse it whole.
+  bool fits = state.parameters.size() == nets.size() && state.optimizers.size() == critic_optimizers_.size() + 2;
+  for (size_t k = 0; fits && k < nets.size(); ++k) {
+    fits = state.parameters[k].size() == nets[k]->parameters().size();
+  }
+  for (size_t i = 0; fits && i < critic_optimizers_.size(); ++i) {
+    fits = state.optimizers[i].first_moment().size() == critic_optimizers_[i].first_moment().size();
+  }
+  if (fits) {
+    fits = state.optimizers[critic_optimizers_.size()].first_moment().size() == actor_optimizer_.first_moment().size();
+  }
+  if (!fits) throw std::invalid_argument("adopt_state: the state does not fit this learner's networks");
+
+  for (size_t k = 0; k < nets.size(); ++k) nets[k]->parameters() = std::move(state.parameters[k]);
+  for (size_t i = 0; i < critic_optimizers_.size(); ++i) critic_optimizers_[i] = std::move(state.optimizers[i]);
+  actor_optimizer_ = std::move(state.optimizers[critic_optimizers_.size()]);
+  alpha_optimizer_ = std::move(state.optimizers[critic_optimizers_.size() + 1]);
+  log_alpha_(0) = state.log_alpha;
+  updates_ = state.updates;
+  last_actor_loss_ = state.last_actor_loss;
+  last_mean_log_prob_ = state.last_mean_log_prob;
+  rng_ = state.rng;
+  load_note_.clear();
+  if (state.precision != config_.precision) {
+    load_note_ = "the learner state was trained in " + to_string(state.precision) + " and continues in " +
+                 to_string(config_.precision) +
+                 " (its float weights, Adam moments and counters load as they are; only the rounding of "
+                 "the products changes)";
+  }
+  sync_low_precision();
+}
+
+template <typename T>
+void BasicLearner<T>::load(ByteReader& in) {
+  adopt_state(read_state(in));
+}
+
+template <typename T>
+std::vector<uint8_t> BasicLearner<T>::save_state() const {
+  ByteWriter out;
+  save(out);
+  return out.take();
+}
+
+template <typename T>
+void BasicLearner<T>::load_state(const std::vector<uint8_t>& bytes) {
+  adopt_state(read_state(bytes));
+}
+
+// The members defined here (learner.cpp instantiates the rest of the class).
+template void BasicLearner<float>::save(ByteWriter&) const;
+template void BasicLearner<double>::save(ByteWriter&) const;
+template LearnerState<float> BasicLearner<float>::read_state(const std::vector<uint8_t>&) const;
+template LearnerState<double> BasicLearner<double>::read_state(const std::vector<uint8_t>&) const;
+template void BasicLearner<float>::adopt_state(LearnerState<float>&&);
+template void BasicLearner<double>::adopt_state(LearnerState<double>&&);
+template void BasicLearner<float>::load(ByteReader&);
+template void BasicLearner<double>::load(ByteReader&);
+template std::vector<uint8_t> BasicLearner<float>::save_state() const;
+template std::vector<uint8_t> BasicLearner<double>::save_state() const;
+template void BasicLearner<float>::load_state(const std::vector<uint8_t>&);
+template void BasicLearner<double>::load_state(const std::vector<uint8_t>&);
+
+}  // namespace opac

@@ -1,0 +1,94 @@
+#include "opac/training/checkpoint_description.hpp"
+
+#include <cstdio>
+#include <sstream>
+#include <stdexcept>
+
+#include "opac/io/checkpoint_file.hpp"
+#include "opac/training/run_state.hpp"
+
+namespace opac {
+namespace {
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out + "\"";
+}
+
+std::string json_number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+// The learner's "key: value" lines as a JSON object of strings.
+std::string json_settings(const std::string& yaml) {
+  std::string out = "{";
+  std::istringstream lines(yaml);
+  std::string line;
+  bool first = true;
+  while (std::getline(lines, line)) {
+    const auto colon = line.find(": ");
+    if (colon == std::string::npos) continue;
+    out += (first ? "" : ", ") + json_string(line.substr(0, colon)) + ": " + json_string(line.substr(colon + 2));
+    first = false;
+  }
+  return out + "}";
+}
+
+}  // namespace
+
+std::string describe_checkpoint_json(const std::string& path) {
+  const std::vector<uint8_t> payload = read_checkpoint_file(path);
+  RunStateSummary summary;
+  try {
+    summary = summarize_run_state(payload);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("checkpoint " + path + " is not a trainer checkpoint: " + e.what());
+  }
+  const RunState& s = summary.state;
+  std::ostringstream o;
+  o << "{\"file\": " << json_string(path) << ", \"format_version\": " << kCheckpointVersion
+    << ", \"payload_bytes\": " << payload.size() << ",\n";
+  o << " \"task\": " << json_string(s.task) << ", \"preset\": " << json_string(s.preset) << ",\n";
+  o << " \"task_spec\": {\"hash\": " << json_string(s.spec_hash) << ", \"file\": " << json_string(s.spec_file)
+    << "},\n";
+  o << " \"step\": " << s.step << ", \"episodes\": " << s.episodes << ", \"learning_starts\": " << s.learning_starts
+    << ", \"updates\": " << s.updates << ",\n";
+  o << " \"last_episode_return\": " << json_number(s.last_episode_return)
+    << ", \"last_episode_length\": " << s.last_episode_length << ", \"wall_s\": " << json_number(s.wall_s) << ",\n";
+  o << " \"learner\": " << json_settings(s.learner_yaml) << ",\n";
+  o << " \"learner_state_bytes\": " << s.learner.size() << ",\n";
+  o << " \"evaluations\": [";
+  for (size_t i = 0; i < s.evaluations.size(); ++i) {
+    const auto& e = s.evaluations[i];
+    o << (i ? ",\n   " : "\n   ") << "{\"step\": " << e.step << ", \"mean\": " << json_number(e.mean)
+      << ", \"std\": " << json_number(e.std) << ", \"min\": " << json_number(e.min)
+      << ", \"max\": " << json_number(e.max) << ", \"wall_s\": " << json_number(e.wall_s)
+      << ", \"episodes\": " << e.returns.size() << "}";
+  }
+  o << "],\n";
+  o << " \"replay_buffer\": ";
+  if (summary.has_replay_buffer) {
+    o << "{\"obs_dim\": " << summary.replay_obs_dim << ", \"act_dim\": " << summary.replay_act_dim
+      << ", \"capacity\": " << summary.replay_capacity << ", \"size\": " << summary.replay_size << "}";
+  } else {
+    o << "null";
+  }
+  o << "}\n";
+  return o.str();
+}
+
+}  // namespace opac
