@@ -20,7 +20,7 @@ settings study (see rl_statistics.py for the methods).
                       runs (the higher aggregate IQM; where the intervals
                       overlap, the cheaper setting)
 
-Reads the runs through plot_results' readers; pure apart from reading.
+Reads the runs through reports/run_folders.py; pure apart from reading.
 """
 import collections
 import math
@@ -29,6 +29,7 @@ import os
 import numpy as np
 
 import rl_statistics as st
+from reports import figures, run_folders
 
 THRESHOLD_STEP = 300000
 THRESHOLD_UNIT = 500
@@ -61,19 +62,19 @@ def thresholds(td3_curves):
     return out
 
 
-def read_run(pr, seed, run_dir, threshold):
-    """RunStats of one run folder (plot_results `pr`'s readers); None
-    without evaluations."""
+def read_run(seed, run_dir, threshold):
+    """RunStats of one run folder (run_folders.read_eval_csv); None without
+    evaluations."""
     path = os.path.join(run_dir, "eval.csv")
     if not os.path.exists(path):
         return None
-    steps, means, info = pr.read_eval_csv(path)
+    steps, means, info = run_folders.read_eval_csv(path)
     if not steps:
         return None
     walls = [info["wall_s"].get(s, float("nan")) for s in steps]
     step, wall = (None, None) if threshold is None else st.first_reach(steps, means, threshold, walls)
     if wall is not None and not math.isfinite(wall):
-        wall = None  # a wall time that means nothing (pr.WALL_RULE): steps only
+        wall = None  # a wall time that means nothing (run_folders.WALL_RULE): steps only
     return RunStats(seed, run_dir, np.array(steps), np.array(means), np.array(walls), st.run_score(steps, means), step, wall,
                     os.path.exists(os.path.join(run_dir, "DONE")))
 
@@ -84,10 +85,10 @@ def full_run(run):
     return run is not None and run.done and run.steps[-1] >= THRESHOLD_STEP
 
 
-def cell_setting(pr, runs):
+def cell_setting(runs):
     """The learner setting (setting_of) the runs of a cell ran with, or the
     settings joined with " / " when they differ."""
-    return " / ".join(sorted({setting_of(pr.read_learner_settings(r.dir)) for r in runs}))
+    return " / ".join(sorted({setting_of(run_folders.read_learner_settings(r.dir)) for r in runs}))
 
 
 def cell_statistics(runs, setting=""):
@@ -165,7 +166,7 @@ def setting_of(settings):
     return SETTING_NAMES.get(key, ", ".join("%s=%s" % kv for kv in zip(SETTING_KEYS, key)))
 
 
-def collect_study(pr, trees, task_thresholds, tasks=STUDY_TASKS):
+def collect_study(trees, task_thresholds, tasks=STUDY_TASKS):
     """{(task, preset, setting): [RunStats]} of the finished 300,000-step
     runs of `trees` (folders <task>/<preset>/seed<N>) on the study's tasks
     that differ from the first tree's runs of their task and preset in
@@ -173,16 +174,17 @@ def collect_study(pr, trees, task_thresholds, tasks=STUDY_TASKS):
     seed found twice in one setting counts once (the first tree's)."""
     found, reference = {}, {}
     for tree in trees:
-        for task, presets in pr.find_runs(tree).items():
+        for task, presets in run_folders.find_runs(tree).items():
             if task not in tasks:
                 continue
             for preset, seeds in presets.items():
                 for seed, run_dir in sorted(seeds.items()):
-                    settings = pr.read_learner_settings(run_dir)
+                    settings = run_folders.read_learner_settings(run_dir)
                     base = reference.setdefault((task, preset), settings)
-                    if [c for c in pr.setting_changes(base, settings) if c.partition("=")[0] not in SETTING_KEYS]:
+                    if [c for c in run_folders.setting_changes(base, settings)
+                            if c.partition("=")[0] not in SETTING_KEYS]:
                         continue
-                    run = read_run(pr, seed, run_dir, task_thresholds.get(task))
+                    run = read_run(seed, run_dir, task_thresholds.get(task))
                     if not full_run(run):
                         continue
                     cell = found.setdefault((task, preset, setting_of(settings)), {})
@@ -205,7 +207,7 @@ def normalised_scores(runs, td3_curve):
 
 
 def median_run_minutes(runs):
-    """The median of the runs' wall times in minutes, "—" when a run has none (pr.WALL_RULE)."""
+    """The median of the runs' wall times in minutes, "—" when a run has none (run_folders.WALL_RULE)."""
     walls = [float(r.walls[-1]) for r in runs]
     if not walls or not all(math.isfinite(w) for w in walls):
         return "—"
@@ -309,7 +311,7 @@ def study_complete(aggregate):
     return all(n >= len(STUDY_SEEDS) for x in aggregate.values() for n in x["seeds"])
 
 
-def study_aggregate(pr, study, td3_curves):
+def study_aggregate(study, td3_curves):
     """{setting name: dict(name, iqm, interval, normed, minutes, cost,
     seeds)} of opac_mean's settings with finished runs on every study task:
     the IQM of the scores normalised by the TD3 paper's curve over the
@@ -326,7 +328,7 @@ def study_aggregate(pr, study, td3_curves):
         point, interval = st.iqm_with_interval(normed)
         aggregate[setting] = {"name": setting, "iqm": point, "interval": interval, "normed": normed,
                               "minutes": median_run_minutes([r for runs in per_task for r in runs]),
-                              "cost": update_cost(pr.read_learner_settings(per_task[0][0].dir)),
+                              "cost": update_cost(run_folders.read_learner_settings(per_task[0][0].dir)),
                               "seeds": [len(r) for r in per_task]}
     return aggregate
 
@@ -368,10 +370,10 @@ def study_summary_lines(study, aggregate, task_thresholds, title_of, link):
     return lines
 
 
-def plot_study(pr, task, study, path, title_of):
+def plot_study(task, study, path, title_of):
     """One task's study figure: each configuration's mean return over its
     seeds against steps (left) and against the mean wall time (right)."""
-    plt = pr.pyplot()
+    plt = figures.pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 4.4), sharey=True)
     cells = sorted(k for k in study if k[0] == task)
     for i, key in enumerate(cells):
@@ -382,7 +384,7 @@ def plot_study(pr, task, study, path, title_of):
         label = "%s, %s (%d)" % (key[1], key[2], len(runs))
         style = "-" if key[1] == STUDY_PRESET else "--"
         left.plot(runs[0].steps[:n], mean, style, label=label, color="C%d" % i)
-        if np.isfinite(walls).all():  # only runs with a wall time that means something (pr.WALL_RULE)
+        if np.isfinite(walls).all():  # only runs with a wall time that means something (run_folders.WALL_RULE)
             right.plot(walls.mean(axis=0) / 60.0, mean, style, label=label, color="C%d" % i)
     if not right.lines:
         right.text(0.5, 0.5, "no wall times: these runs' machine\nwas not recorded quiet", ha="center", va="center",
@@ -394,7 +396,7 @@ def plot_study(pr, task, study, path, title_of):
         ax.grid(True, alpha=0.3)
     left.legend(loc="best", fontsize="x-small")
     fig.suptitle("%s: the settings study" % title_of(task))
-    pr.save_figure(plt, fig, path)
+    figures.save_figure(plt, fig, path)
 
 
 # ---------------------------------------------------------------------------
@@ -543,7 +545,7 @@ def launch_sets_line(sets):
 
 def precision_of_settings(settings):
     """A run's precision variant and threads from its learner settings
-    (plot_results.read_learner_settings): "bf16_fp32_edges, 2 threads"."""
+    (run_folders.read_learner_settings): "bf16_fp32_edges, 2 threads"."""
     precision = settings.get("precision", "?")
     if precision == "bf16":
         first = settings.get("bf16_fp32_first_layer") == "true"
@@ -554,7 +556,7 @@ def precision_of_settings(settings):
     return "%s, %s thread%s" % (precision, threads, "" if threads == "1" else "s")
 
 
-def launch_sets_table(pr, sets, details):
+def launch_sets_table(sets, details):
     """The timed sets of the default launch as a short table: a row per set
     [(source, timings)], with when it ran, the seeds at 3000, the median
     minutes from roslaunch to it, whether the goal holds, the runs'
@@ -579,7 +581,7 @@ def launch_sets_table(pr, sets, details):
         lines.append("| [%s](%s) | %s | %d of %d | %s | %s | %s | %s |" % (
             os.path.basename(os.path.normpath(source)), source, dates[0] if dates else "?", reached, len(seeds),
             "—" if median is None else "%.2f" % median, goal,
-            precision_of_settings(pr.read_learner_settings(run_dir)) if os.path.isdir(run_dir) else "?",
+            precision_of_settings(run_folders.read_learner_settings(run_dir)) if os.path.isdir(run_dir) else "?",
             first.get("machine", "?")))
     return lines
 

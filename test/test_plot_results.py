@@ -18,6 +18,9 @@ sys.path.insert(0, SCRIPTS)
 import numpy as np  # noqa: E402
 
 import plot_results as pr  # noqa: E402
+import run_statistics as rs  # noqa: E402
+from reports import (ablations, cell_summary, markdown, precision, published, results_index,  # noqa: E402
+                     run_folders, summary)
 
 REPO = os.path.dirname(SCRIPTS)
 REFERENCE_CURVES = os.path.join(REPO, "data", "td3_paper_curves")
@@ -70,9 +73,9 @@ class TempDirTest(unittest.TestCase):
         return rc, printed.getvalue(), err.getvalue()
 
     def cell(self, task="hopper", preset="sac"):
-        runs = pr.find_runs(self.runs)
-        curves, _, notes = pr.load_cell(runs[task][preset])
-        return pr.summarize(curves), notes
+        runs = run_folders.find_runs(self.runs)
+        curves, _, notes = run_folders.load_cell(runs[task][preset])
+        return cell_summary.summarize(curves), notes
 
 
 class SummarizeTest(TempDirTest):
@@ -95,13 +98,13 @@ class SummarizeTest(TempDirTest):
 
     def test_population_std_at_the_maximum(self):
         # seeds 0, 2, 4 at the best step: mean 2, population std sqrt(8/3), not the sample std 2
-        s = pr.summarize({0: ([5, 10], [0, 0]), 1: ([5, 10], [2, 1]), 2: ([5, 10], [4, 0])})
+        s = cell_summary.summarize({0: ([5, 10], [0, 0]), 1: ([5, 10], [2, 1]), 2: ([5, 10], [4, 0])})
         self.assertEqual(s["best_step"], 5)
         self.assertAlmostEqual(s["best_mean"], 2.0)
         self.assertAlmostEqual(s["best_std"], np.sqrt(8.0 / 3.0))
 
     def test_ties_take_the_first_maximum(self):
-        s = pr.summarize({0: ([1, 2, 3], [1000, 1000, 1000])})
+        s = cell_summary.summarize({0: ([1, 2, 3], [1000, 1000, 1000])})
         self.assertEqual(s["best_step"], 1)
         self.assertEqual(s["best_std"], 0.0)
 
@@ -117,29 +120,29 @@ class SummarizeTest(TempDirTest):
         self.assertEqual(s["seed_last_steps"], {0: 3, 1: 2})
         self.assertEqual(s["dropped"], {0: 1, 1: 0})
         self.assertTrue(any("seed 1 not finished" in n for n in notes))
-        text = pr.summary_markdown({("hopper", "sac"): s}, ["hopper"], ["sac"])
+        text = summary.summary_markdown({("hopper", "sac"): s}, ["hopper"], ["sac"])
         self.assertIn("truncated to the 2 evaluation steps common to all seeds, up to step 2", text)
 
     def test_only_steps_in_every_seed_count(self):
         # seed 1 lacks step 2, where seed 0 alone would give the maximum
-        s = pr.summarize({0: ([1, 2, 3], [1, 100, 2]), 1: ([1, 3], [1, 4])})
+        s = cell_summary.summarize({0: ([1, 2, 3], [1, 100, 2]), 1: ([1, 3], [1, 4])})
         self.assertEqual(list(s["steps"]), [1, 3])
         self.assertEqual(s["best_step"], 3)
         self.assertAlmostEqual(s["best_mean"], 3.0)
         self.assertTrue(s["truncated"])
 
     def test_no_common_step_and_no_seed(self):
-        s = pr.summarize({0: ([1], [5]), 1: ([2], [6])})
+        s = cell_summary.summarize({0: ([1], [5]), 1: ([2], [6])})
         self.assertIsNone(s["best_mean"])
         self.assertIsNone(s["final_step"])
         self.assertEqual(len(s["steps"]), 0)
-        empty = pr.summarize({})
+        empty = cell_summary.summarize({})
         self.assertEqual(empty["n_seeds"], 0)
         self.assertIsNone(empty["best_mean"])
 
     def test_duplicate_steps_keep_the_last_value(self):
         d = write_eval(self.runs, "hopper", "sac", 0, [(1, 1), (2, 3), (2, 7), (3, 2)])
-        steps, means, info = pr.read_eval_csv(os.path.join(d, "eval.csv"))
+        steps, means, info = run_folders.read_eval_csv(os.path.join(d, "eval.csv"))
         self.assertEqual(steps, [1, 2, 3])
         self.assertEqual(means, [1.0, 7.0, 2.0])
         self.assertEqual(info["duplicates"], 1)
@@ -148,7 +151,7 @@ class SummarizeTest(TempDirTest):
         d = write_eval(self.runs, "hopper", "sac", 0, [(1, 1), (2, 3)])
         with open(os.path.join(d, "eval.csv"), "a") as f:
             f.write("3,4")  # a crash in the middle of a line
-        steps, means, info = pr.read_eval_csv(os.path.join(d, "eval.csv"))
+        steps, means, info = run_folders.read_eval_csv(os.path.join(d, "eval.csv"))
         self.assertEqual(steps, [1, 2])
         self.assertEqual(info["bad_rows"], 1)
 
@@ -157,7 +160,7 @@ class SummarizeTest(TempDirTest):
         write_eval(self.runs, "hopper", "sac", 200, [(1, 1)])
         write_eval(self.runs, "walker2d", "td3", 872, [(1, 1)])
         os.makedirs(os.path.join(self.runs, "hopper", "sac", "not_a_seed"))
-        runs = pr.find_runs(self.runs)
+        runs = run_folders.find_runs(self.runs)
         self.assertEqual(sorted(runs), ["hopper", "walker2d"])
         self.assertEqual(sorted(runs["hopper"]["sac"]), [0, 200])
         self.assertEqual(list(runs["walker2d"]["td3"]), [872])
@@ -176,9 +179,9 @@ class ReadValuesTest(TempDirTest):
                           "2000,nan,nan,nan,nan,0.1,nan\n"
                           "3000,-nan,4,-nan,0.5,0,nan\n"
                           "4000,7.25,8,-0.75,0.125,0,nan\n")
-        steps, cols = pr.read_values_csv(path)
+        steps, cols = run_folders.read_values_csv(path)
         self.assertEqual(steps.tolist(), [1000, 2000, 3000, 4000])
-        self.assertEqual(sorted(cols), sorted(pr.VALUE_COLUMNS[1:]))
+        self.assertEqual(sorted(cols), sorted(run_folders.VALUE_COLUMNS[1:]))
         np.testing.assert_array_equal(cols["estimate"], [12.5, np.nan, np.nan, 7.25])
         np.testing.assert_array_equal(cols["return"], [10, np.nan, 4, 8])
         np.testing.assert_array_equal(cols["bias"], [2.5, np.nan, np.nan, -0.75])
@@ -188,12 +191,12 @@ class ReadValuesTest(TempDirTest):
     def test_truncated_last_line_is_dropped(self):
         rows = [(1000, 5, 4), (2000, 6, 4)]
         path = write_values(self.runs, "hopper", "sac", 0, rows, tail="3000,7.1,")
-        steps, cols = pr.read_values_csv(path)
+        steps, cols = run_folders.read_values_csv(path)
         self.assertEqual(steps.tolist(), [1000, 2000])
         np.testing.assert_allclose(cols["bias"], [1, 2])
         # cut after a whole number of fields: the last one may be cut short, dropped too
         path = write_values(self.runs, "hopper", "sac", 0, rows, tail="3000,7.1,4,3.1,1.5,0.2,-3.0")
-        self.assertEqual(pr.read_values_csv(path)[0].tolist(), [1000, 2000])
+        self.assertEqual(run_folders.read_values_csv(path)[0].tolist(), [1000, 2000])
 
     def test_malformed_row_is_an_error_with_path_and_line(self):
         header = "step,estimate,return,bias,critic_std,alpha,entropy\n"
@@ -202,34 +205,34 @@ class ReadValuesTest(TempDirTest):
                     "2000.5,5,4,1,1.5,0.2,-3\n", "nan,5,4,1,1.5,0.2,-3\n"):
             path = self.write(header + good + bad + good.replace("1000", "3000"))
             with self.assertRaises(ValueError) as caught:
-                pr.read_values_csv(path)
+                run_folders.read_values_csv(path)
             self.assertIn("%s:3:" % path, str(caught.exception), bad)
         # a short last row with its newline was not cut by a crash: an error too
         path = self.write(header + good + "2000,5,4\n")
         with self.assertRaises(ValueError):
-            pr.read_values_csv(path)
+            run_folders.read_values_csv(path)
         with self.assertRaises(ValueError):
-            pr.read_values_csv(self.write("step,mean,std\n1,2,3\n"))  # not a values.csv
+            run_folders.read_values_csv(self.write("step,mean,std\n1,2,3\n"))  # not a values.csv
 
     def test_missing_empty_and_header_only_files_have_no_rows(self):
         for path in (os.path.join(self.tmp, "absent.csv"), self.write(""),
                      self.write("step,estimate,return,bias,critic_std,alpha,entropy\n")):
-            steps, cols = pr.read_values_csv(path)
+            steps, cols = run_folders.read_values_csv(path)
             self.assertEqual(len(steps), 0, path)
-            self.assertEqual(sorted(cols), sorted(pr.VALUE_COLUMNS[1:]))
+            self.assertEqual(sorted(cols), sorted(run_folders.VALUE_COLUMNS[1:]))
             self.assertTrue(all(len(c) == 0 for c in cols.values()))
 
     def test_duplicate_steps_keep_the_last_row(self):
         path = write_values(self.runs, "hopper", "sac", 0, [(1000, 5, 4), (2000, 6, 4), (2000, 9, 4), (3000, 1, 1)])
-        steps, cols = pr.read_values_csv(path)
+        steps, cols = run_folders.read_values_csv(path)
         self.assertEqual(steps.tolist(), [1000, 2000, 3000])
         np.testing.assert_allclose(cols["estimate"], [5, 9, 1])
 
 
 class ValueBiasTest(TempDirTest):
     def values(self, task="hopper", preset="sac"):
-        cell, notes = pr.load_values_cell(pr.find_runs(self.runs)[task][preset])
-        return pr.summarize_values(cell), notes
+        cell, notes = run_folders.load_values_cell(run_folders.find_runs(self.runs)[task][preset])
+        return cell_summary.summarize_values(cell), notes
 
     def test_bias_at_the_last_shared_step(self):
         # seed 0 bias 10 and seed 1 bias 20 at step 2000, the last step both have
@@ -324,23 +327,23 @@ class MarkdownTest(TempDirTest):
         lines = text.splitlines()
         table1 = lines[lines.index("## Maximum average return (the paper's Table 1)") + 2:]
         self.assertEqual(table1[0], "| task | SAC (`sac`) | TD3 (`td3`) |")
-        self.assertEqual(table1[2], "| Hopper | 4.00 +- 1.00 (at 2) | %s |" % pr.MISSING)
-        self.assertEqual(table1[3], "| Walker2d | %s | 20.00 +- 0.00 (at 2) |" % pr.MISSING)
+        self.assertEqual(table1[2], "| Hopper | 4.00 +- 1.00 (at 2) | %s |" % markdown.MISSING)
+        self.assertEqual(table1[3], "| Walker2d | %s | 20.00 +- 0.00 (at 2) |" % markdown.MISSING)
         final = lines[lines.index("## Final average return") + 4:]
-        self.assertEqual(final[2], "| Hopper | 1.00 +- 1.00 (n=2, step 3) | %s |" % pr.MISSING)
+        self.assertEqual(final[2], "| Hopper | 1.00 +- 1.00 (n=2, step 3) | %s |" % markdown.MISSING)
         # the paper's Table 1 value of each preset, per task
         self.assertIn("| SAC (`sac`) | 4.00 +- 1.00 (at 2) | 1.00 +- 1.00 | 2 | 3 | 3200.85 +- 373.81 |", text)
-        self.assertIn("| TD3 (`td3`) | %s | %s | 0 | %s | 2716.47 +- 16.74 |" % ((pr.MISSING,) * 3), text)
+        self.assertIn("| TD3 (`td3`) | %s | %s | 0 | %s | 2716.47 +- 16.74 |" % ((markdown.MISSING,) * 3), text)
         self.assertIn("- hopper/td3: no runs", text)
 
     def test_only_a_quiet_machines_run_gives_a_wall_time(self):
         write_eval(self.runs, "hopper", "sac", 0, [(300, 1), (600, 2)], load=1.2)   # quiet
         write_eval(self.runs, "hopper", "sac", 1, [(300, 1), (600, 2)], load=2.1)   # a busy machine
         write_eval(self.runs, "hopper", "sac", 2, [(300, 1), (600, 2)], load=None)  # not recorded
-        runs = pr.find_runs(self.runs)
-        _, walls, _ = pr.load_cell(runs["hopper"]["sac"])
+        runs = run_folders.find_runs(self.runs)
+        _, walls, _ = run_folders.load_cell(runs["hopper"]["sac"])
         self.assertEqual(walls, {0: 300.0})
-        _, _, info = pr.read_eval_csv(os.path.join(self.runs, "hopper", "sac", "seed1", "eval.csv"))
+        _, _, info = run_folders.read_eval_csv(os.path.join(self.runs, "hopper", "sac", "seed1", "eval.csv"))
         self.assertEqual(info["load_per_core"], 2.1)
         self.assertFalse(info["quiet"])
         self.assertEqual(info["wall_s"], {})
@@ -350,8 +353,8 @@ class MarkdownTest(TempDirTest):
         # seed 1 at step 600 after 120 s per 100 steps = 12 min: mean 9 min
         write_eval(self.runs, "hopper", "sac", 0, [(300, 1), (600, 2)], wall_per_step=0.6)
         write_eval(self.runs, "hopper", "sac", 1, [(300, 1), (600, 2)], wall_per_step=1.2)
-        runs = pr.find_runs(self.runs)
-        _, walls, _ = pr.load_cell(runs["hopper"]["sac"])
+        runs = run_folders.find_runs(self.runs)
+        _, walls, _ = run_folders.load_cell(runs["hopper"]["sac"])
         self.assertEqual(walls, {0: 360.0, 1: 720.0})
         out = os.path.join(self.tmp, "out")
         rc, _, _ = self.main_output(["--runs", self.runs, "--out", out, "--no-plots"])
@@ -361,13 +364,13 @@ class MarkdownTest(TempDirTest):
         self.assertIn("| 9.0 min (6.0 min to 12.0 min, 2 runs) |", text)
 
     def test_durations_switch_to_hours_at_two_hours(self):
-        self.assertEqual(pr.fmt_duration(7199), "120.0 min")
-        self.assertEqual(pr.fmt_duration(9000), "2.5 h")
-        self.assertEqual(pr.fmt_walls({}), pr.MISSING)
-        self.assertEqual(pr.fmt_walls({3: 90.0}), "1.5 min")
+        self.assertEqual(markdown.fmt_duration(7199), "120.0 min")
+        self.assertEqual(markdown.fmt_duration(9000), "2.5 h")
+        self.assertEqual(markdown.fmt_walls({}), markdown.MISSING)
+        self.assertEqual(markdown.fmt_walls({3: 90.0}), "1.5 min")
 
     def test_inverted_pendulum_paper_value_has_no_std(self):
-        self.assertEqual(pr.fmt_pm(*pr.PAPER_TABLE1["inverted_pendulum"]["sac"]), "1000.00")
+        self.assertEqual(markdown.fmt_pm(*published.PAPER_TABLE1["inverted_pendulum"]["sac"]), "1000.00")
 
 
 class Td3CurveTest(TempDirTest):
@@ -383,50 +386,51 @@ class Td3CurveTest(TempDirTest):
 
     def test_value_at_a_step(self):
         d = self.write_curves("Hopper", [[0, 10, 30, 20], [0, 30, 50, 0]])  # steps 0, 5000, 10000, 15000
-        steps, returns = pr.load_td3_curves(d, "hopper")
+        steps, returns = published.load_td3_curves(d, "hopper")
         self.assertEqual(list(steps), [0, 5000, 10000, 15000])
         self.assertEqual(returns.shape, (2, 4))
-        v = pr.td3_value_at(steps, returns, 10000)
+        v = published.td3_value_at(steps, returns, 10000)
         self.assertEqual(v["step"], 10000)
         self.assertTrue(v["exact"])
         self.assertAlmostEqual(v["mean"], 40.0)
         self.assertAlmostEqual(v["std"], 10.0)
         self.assertEqual(v["n_seeds"], 2)
         # between evaluations: the last point at or before the step
-        v = pr.td3_value_at(steps, returns, 12000)
+        v = published.td3_value_at(steps, returns, 12000)
         self.assertEqual(v["step"], 10000)
         self.assertFalse(v["exact"])
         self.assertFalse(v["beyond_end"])
         self.assertAlmostEqual(v["mean"], 40.0)
         # the maximum of the mean curve only up to the step
-        v = pr.td3_value_at(steps, returns, 7000)
+        v = published.td3_value_at(steps, returns, 7000)
         self.assertEqual((v["step"], v["mean"], v["max_mean"], v["max_mean_step"]), (5000, 20.0, 20.0, 5000))
         # past the curve's end: its last point, flagged
-        v = pr.td3_value_at(steps, returns, 3000000)
+        v = published.td3_value_at(steps, returns, 3000000)
         self.assertEqual(v["step"], 15000)
         self.assertTrue(v["beyond_end"])
         self.assertAlmostEqual(v["mean"], 10.0)
         self.assertAlmostEqual(v["max_mean"], 40.0)
-        self.assertIsNone(pr.td3_value_at(steps, returns, -1))
-        self.assertIsNone(pr.load_td3_curves(d, "walker2d"))
+        self.assertIsNone(published.td3_value_at(steps, returns, -1))
+        self.assertIsNone(published.load_td3_curves(d, "walker2d"))
 
     def test_report_states_the_step_used(self):
         d = self.write_curves("Hopper", [[0, 10, 30, 20], [0, 30, 50, 0]])
         write_eval(self.runs, "hopper", "sac", 0, [(6000, 1), (12000, 3)])
         s, _ = self.cell()
-        text = pr.summary_markdown({("hopper", "sac"): s}, ["hopper"], ["sac"], td3={"hopper": pr.load_td3_curves(d, "hopper")})
+        text = summary.summary_markdown({("hopper", "sac"): s}, ["hopper"], ["sac"],
+                                        td3={"hopper": published.load_td3_curves(d, "hopper")})
         self.assertIn("40.00 +- 10.00 at step 10000, last curve point <= 12000 | 40.00 (at 10000) |", text)
 
     def test_the_published_curves_match_the_papers_figures(self):
         # The TD3 paper's Hopper curve: mean 659 at 100k, 3391 at 1M, max of the mean curve 3564
-        steps, returns = pr.load_td3_curves(REFERENCE_CURVES, "hopper")
+        steps, returns = published.load_td3_curves(REFERENCE_CURVES, "hopper")
         self.assertEqual(returns.shape, (10, 201))
         self.assertEqual(int(steps[-1]), 1000000)
-        self.assertEqual(round(pr.td3_value_at(steps, returns, 100000)["mean"]), 659)
-        v = pr.td3_value_at(steps, returns, 1000000)
+        self.assertEqual(round(published.td3_value_at(steps, returns, 100000)["mean"]), 659)
+        v = published.td3_value_at(steps, returns, 1000000)
         self.assertEqual(round(v["mean"]), 3391)
         self.assertEqual(round(v["max_mean"]), 3564)
-        self.assertIsNone(pr.load_td3_curves(REFERENCE_CURVES, "humanoid"))
+        self.assertIsNone(published.load_td3_curves(REFERENCE_CURVES, "humanoid"))
 
 
 class PrecisionTest(TempDirTest):
@@ -435,8 +439,9 @@ class PrecisionTest(TempDirTest):
         self.runs16 = os.path.join(self.tmp, "runs_bf16")
 
     def summaries(self):
-        s32 = pr.summarize(pr.load_cell(pr.find_runs(self.runs)["hopper"]["opac_mean"])[0])
-        s16 = pr.summarize(pr.load_cell(pr.find_runs(self.runs16)["hopper"]["opac_mean"])[0])
+        s32 = cell_summary.summarize(run_folders.load_cell(run_folders.find_runs(self.runs)["hopper"]["opac_mean"])[0])
+        s16 = cell_summary.summarize(
+            run_folders.load_cell(run_folders.find_runs(self.runs16)["hopper"]["opac_mean"])[0])
         return s32, s16
 
     def test_bf16_mean_against_the_fp32_range_at_common_steps(self):
@@ -445,7 +450,7 @@ class PrecisionTest(TempDirTest):
         # bf16 means: 12 (in [10, 14]), 29 (above 28), 30 (in [30, 50]); no step 4000
         write_eval(self.runs16, "hopper", "opac_mean", 0, [(1000, 11), (2000, 29), (3000, 20)])
         write_eval(self.runs16, "hopper", "opac_mean", 1, [(1000, 13), (2000, 29), (3000, 40)])
-        c = pr.compare_precisions(*self.summaries())
+        c = precision.compare_precisions(*self.summaries())
         self.assertEqual(list(c["steps"]), [1000, 2000, 3000])
         self.assertEqual(list(c["low"]), [10, 20, 30])
         self.assertEqual(list(c["high"]), [14, 28, 50])
@@ -455,11 +460,11 @@ class PrecisionTest(TempDirTest):
     def test_within_when_inside_everywhere_and_no_verdict_without_spread(self):
         write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 10), (2000, 20)])
         write_eval(self.runs16, "hopper", "opac_mean", 0, [(1000, 10), (2000, 20)])
-        c = pr.compare_precisions(*self.summaries())
+        c = precision.compare_precisions(*self.summaries())
         self.assertIsNone(c["within"])  # one fp32 seed: no range
         write_eval(self.runs, "hopper", "opac_mean", 1, [(1000, 12), (2000, 30)])
         write_eval(self.runs16, "hopper", "opac_mean", 0, [(1000, 11), (2000, 20)])
-        c = pr.compare_precisions(*self.summaries())
+        c = precision.compare_precisions(*self.summaries())
         self.assertEqual((c["n_inside"], c["within"]), (2, True))
 
     def test_precision_md_and_figure(self):
@@ -509,15 +514,15 @@ class AblationTest(TempDirTest):
     def test_learner_settings_and_their_changes(self):
         d = write_eval(self.runs, "hopper", "opac_mean", 0, [(1000, 1)])
         write_config(d, preset="opac_mean", actor_target="true", hidden="[256, 256]", seed=0)
-        settings = pr.read_learner_settings(d)
+        settings = run_folders.read_learner_settings(d)
         self.assertEqual(settings, {"preset": "opac_mean", "actor_target": "true", "hidden": "[256, 256]",
                                     "seed": "0"})  # the trainer's seed and task are not the learner's
-        self.assertEqual(pr.read_learner_settings(os.path.join(self.tmp, "none")), {})
+        self.assertEqual(run_folders.read_learner_settings(os.path.join(self.tmp, "none")), {})
         variant = dict(settings, actor_target="false", seed="200", threads="1", policy_delay="1")
         del variant["hidden"]
         # hidden is missing from the variant, policy_delay from the default (a
         # later opac_train): neither is compared
-        self.assertEqual(pr.setting_changes(settings, variant), ["actor_target=false"])
+        self.assertEqual(run_folders.setting_changes(settings, variant), ["actor_target=false"])
 
     def test_bias_share_per_seed_over_the_last_evaluations(self):
         # seed 0: 12 evaluations; the last 10 have bias -10 and return 100 -> -0.1
@@ -525,8 +530,8 @@ class AblationTest(TempDirTest):
                      [(1000 * i, 0.0 if i <= 2 else 90.0, 50.0 if i <= 2 else 100.0) for i in range(1, 13)])
         # seed 1: bias +30 on return 60 -> +0.5
         write_values(self.runs, "hopper", "opac_mean", 1, [(1000 * i, 90.0, 60.0) for i in range(1, 13)])
-        values, _ = pr.load_values_cell(pr.find_runs(self.runs)["hopper"]["opac_mean"])
-        shares = pr.bias_shares(pr.summarize_values(values))
+        values, _ = run_folders.load_values_cell(run_folders.find_runs(self.runs)["hopper"]["opac_mean"])
+        shares = ablations.bias_shares(cell_summary.summarize_values(values))
         self.assertAlmostEqual(shares[0], -0.1)
         self.assertAlmostEqual(shares[1], 0.5)
 
@@ -767,8 +772,8 @@ class StudyTest(TempDirTest):
         settings = {"hidden": "[4, 3]", "obs_dim": "2", "act_dim": "1", "batch_size": "10", "num_critics": "2",
                     "actor_kind": "deterministic"}
         # critic: 3.4 + 4.3 + 3.1 = 27, twice; actor: 2.4 + 4.3 + 3.1 = 23; times the batch
-        self.assertAlmostEqual(pr.rs.update_cost(settings), 10 * (2 * 27 + 23) / 1e6)
-        self.assertIsNone(pr.rs.update_cost({"hidden": "[4]"}))
+        self.assertAlmostEqual(rs.update_cost(settings), 10 * (2 * 27 + 23) / 1e6)
+        self.assertIsNone(rs.update_cost({"hidden": "[4]"}))
 
 
 class PrecisionRuleTest(StudyTest):
@@ -903,7 +908,7 @@ class LaunchTimingTest(TempDirTest):
         root = os.path.join(self.tmp, "default_launch")
         for seed, minutes in minutes_by_seed.items():
             write_launch_timing(root, seed, minutes)
-        return pr.rs.launch_timing_lines(pr.rs.read_launch_timings(root), "default_launch")
+        return rs.launch_timing_lines(rs.read_launch_timings(root), "default_launch")
 
     def test_four_of_five_within_ten_minutes_meet_the_goal(self):
         lines = self.lines({0: 8.0, 200: 9.0, 872: 9.5, 2359: 12.0, 6574: None})
@@ -937,21 +942,21 @@ class LaunchTimingTest(TempDirTest):
         root = os.path.join(self.tmp, "default_launch")
         write_launch_timing(root, 0, 9.0, date="2026-12-18 11:45")
         write_launch_timing(root, 200, 6.0, date="2026-12-18 09:58")
-        lines = pr.rs.launch_timing_lines(pr.rs.read_launch_timings(root), "default_launch")
+        lines = rs.launch_timing_lines(rs.read_launch_timings(root), "default_launch")
         self.assertIn("alone on Test CPU, 2 cores, from 2026-12-18 09:58 to 2026-12-18 11:45; code abc1234;", lines[0])
 
     def test_each_timed_set_is_found_and_reported(self):
         root = os.path.join(self.tmp, "default_launch")
-        self.assertEqual(pr.rs.launch_timing_sets(root), [])
+        self.assertEqual(rs.launch_timing_sets(root), [])
         for seed, minutes in {0: 11.0, 200: 12.0, 872: 13.0, 2359: 9.0, 6574: 8.0}.items():
             write_launch_timing(os.path.join(root, "2026-12-18"), seed, minutes)
         for seed, minutes in {0: 7.0, 200: 6.0, 872: 8.0, 2359: 9.0, 6574: 8.5}.items():
             write_launch_timing(os.path.join(root, "2026-12-19"), seed, minutes)
         os.makedirs(os.path.join(root, "notes"))  # a folder that is no set
-        self.assertEqual(pr.rs.launch_timing_sets(root),
+        self.assertEqual(rs.launch_timing_sets(root),
                          [os.path.join(root, "2026-12-18"), os.path.join(root, "2026-12-19")])
         # A set's own folder is that one set.
-        self.assertEqual(pr.rs.launch_timing_sets(os.path.join(root, "2026-12-19")), [os.path.join(root, "2026-12-19")])
+        self.assertEqual(rs.launch_timing_sets(os.path.join(root, "2026-12-19")), [os.path.join(root, "2026-12-19")])
         write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0)])
         readme = os.path.join(self.tmp, "README.md")
         with open(readme, "w") as f:
@@ -978,7 +983,7 @@ class LaunchTimingTest(TempDirTest):
         self.assertIn("- Over the 2 timed sets, the goal is met in 1 (`../default_launch/2026-12-19`); their medians "
                       "range from 8.00 to 11.00 min.\n", text)
         # One set alone has no line across sets.
-        self.assertIsNone(pr.rs.launch_sets_line([("a", pr.rs.read_launch_timings(os.path.join(root, "2026-12-18")))]))
+        self.assertIsNone(rs.launch_sets_line([("a", rs.read_launch_timings(os.path.join(root, "2026-12-18")))]))
 
     def test_the_lines_go_into_the_readme(self):
         write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0)])
@@ -1044,22 +1049,23 @@ class ResultsIndexTest(TempDirTest):
                     "actor_target_false": dict(old, actor_target="false"),
                     "target_noise_0": dict(new, actor_target="false")}
         # Runs that set actor_target on the preset of their day: against that day's setting.
-        self.assertEqual(pr.baseline_of("actor_target_false", settings, {"actor_target"}), "sac_paper_network")
+        self.assertEqual(ablations.baseline_of("actor_target_false", settings, {"actor_target"}), "sac_paper_network")
         # Runs of today's preset with the same change: against the default.
-        self.assertEqual(pr.baseline_of("target_noise_0", settings, {"actor_target"}), "default")
+        self.assertEqual(ablations.baseline_of("target_noise_0", settings, {"actor_target"}), "default")
         # Runs that set nothing (an earlier day's preset itself): against the default.
-        self.assertEqual(pr.baseline_of("sac_paper_network", settings, set()), "default")
+        self.assertEqual(ablations.baseline_of("sac_paper_network", settings, set()), "default")
 
     def test_a_field_set_against_runs_made_before_it_existed_is_a_change(self):
         # fp32 runs of an earlier day, made before the precision field (no key in their config.yaml)
         old = {"hidden": "[256, 256]", "batch_size": "256"}
         settings = {"default": {"hidden": "[400, 300]", "batch_size": "100", "precision": "fp32"},
                     "sac_paper_network": old, "sac_paper_network_bf16": dict(old, precision="bf16")}
-        self.assertEqual(pr.baseline_of("sac_paper_network_bf16", settings, {"precision"}), "sac_paper_network")
-        self.assertEqual(pr.changes_against(old, settings["sac_paper_network_bf16"], {"precision"}), ["precision=bf16"])
+        self.assertEqual(ablations.baseline_of("sac_paper_network_bf16", settings, {"precision"}), "sac_paper_network")
+        self.assertEqual(ablations.changes_against(old, settings["sac_paper_network_bf16"], {"precision"}),
+                         ["precision=bf16"])
         # A field the runs did not set is not a change, present or not.
-        self.assertEqual(pr.changes_against(old, settings["sac_paper_network_bf16"], set()), [])
-        self.assertEqual(pr.changes_against(old, dict(old, batch_size="100"), {"precision"}), ["batch_size=100"])
+        self.assertEqual(ablations.changes_against(old, settings["sac_paper_network_bf16"], set()), [])
+        self.assertEqual(ablations.changes_against(old, dict(old, batch_size="100"), {"precision"}), ["batch_size=100"])
 
     def test_bf16_runs_are_compared_with_fp32_runs_of_their_setting(self):
         rows = [(5000, 1.0), (10000, 2.0)]
@@ -1070,27 +1076,28 @@ class ResultsIndexTest(TempDirTest):
         write_study_config(old, *SAC_SETTING)
         write_study_config(write_eval(bf16, "hopper", "opac_mean", 0, rows), *SAC_SETTING, precision="bf16")
         args = pr.parse_args(["--runs", self.runs, "--compare-ablations", ablations, "--compare-precision", bf16])
-        dirs16 = pr.find_runs(bf16)["hopper"]["opac_mean"]
-        runs32 = pr.find_runs(self.runs)
-        trees = pr.ablation_trees(args.compare_ablations)
-        self.assertEqual(pr.fp32_counterpart(trees, runs32, "hopper", "opac_mean", dirs16), {0: old})
+        dirs16 = run_folders.find_runs(bf16)["hopper"]["opac_mean"]
+        runs32 = run_folders.find_runs(self.runs)
+        trees = run_folders.ablation_trees(args.compare_ablations)
+        self.assertEqual(precision.fp32_counterpart(trees, runs32, "hopper", "opac_mean", dirs16), {0: old})
         # Without a run of the same setting, --runs' own.
         shutil.rmtree(ablations)
-        self.assertEqual(pr.ablation_trees(args.compare_ablations), {})
-        self.assertEqual(pr.fp32_counterpart({}, runs32, "hopper", "opac_mean", dirs16),
+        self.assertEqual(run_folders.ablation_trees(args.compare_ablations), {})
+        self.assertEqual(precision.fp32_counterpart({}, runs32, "hopper", "opac_mean", dirs16),
                          runs32["hopper"]["opac_mean"])
 
     def test_figures_say_what_they_show(self):
-        self.assertIn("runs/walker2d/", pr.figure_description("walker2d.png", []))
-        self.assertIn("value bias", pr.figure_description("half_cheetah_bias.png", []))
+        self.assertIn("runs/walker2d/", results_index.figure_description("walker2d.png", []))
+        self.assertIn("value bias", results_index.figure_description("half_cheetah_bias.png", []))
         self.assertIn("ablations/*/half_cheetah/opac_mean/",
-                      pr.figure_description("half_cheetah_opac_mean_ablations.png", []))
-        self.assertIn("not by `./opac plot`", pr.figure_description("hopper_rviz.png", []))
+                      results_index.figure_description("half_cheetah_opac_mean_ablations.png", []))
+        self.assertIn("not by `./opac plot`", results_index.figure_description("hopper_rviz.png", []))
 
     def test_settings_options_leave_out_the_place_and_length(self):
         command = ["bin", "--task", "t", "--preset", "p", "--seed", "1", "--steps", "9", "--output", "o",
                    "--threads", "1", "--checkpoint-buffer", "--set", "hidden=400,300"]
-        self.assertEqual(pr.settings_options(command), "--threads 1 --checkpoint-buffer --set hidden=400,300")
+        self.assertEqual(results_index.settings_options(command),
+                         "--threads 1 --checkpoint-buffer --set hidden=400,300")
 
 
 class CommittedResultsTest(unittest.TestCase):

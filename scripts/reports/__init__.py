@@ -1,0 +1,29 @@
+"""The reports of scripts/plot_results.py (./opac plot), one module each,
+and what they share.
+
+Shared:
+  run_folders    the reader of opac_train's run folders (eval.csv,
+                 values.csv, config.yaml, DONE, log.txt) and of trees of them
+  published      the published numbers: the OPAC paper's Table 1 and run
+                 lengths, the TD3 paper's curves (data/)
+  cell_summary   a cell's seeds summarised: across-seed mean and std curves
+  tasks_presets  the tasks and presets: their order and titles
+  markdown       the tables' cell formats; writing a report
+  figures        matplotlib and the parts every figure draws
+
+Reports (each writes into --out):
+  summary          summary.md: the paper's Table 1, final returns, the
+                   published numbers, the value bias, the statistics
+  curves           <task>.png and <task>_bias.png
+  precision        precision.md and <task>_precision.png: bf16 against fp32
+  ablations        ablations.md and <task>_<preset>_ablations.png
+  study            study.md and <task>_study.png: the settings study
+  default_setting  the default's section: the timed default launches, the
+                   study's outcome and the bf16 rule's
+  results_index    results/README.md, and the headline table and default
+                   section of the front README
+
+Every module here takes scripts/ as the folder of top-level modules (as
+plot_results.py does): they import each other as reports.<module> and the
+statistics as run_statistics.
+"""
