@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """PyTorch reference of our learner's update, for `./opac bench learner`.
 
-This is the update of src/rl/update_rule.cpp (BasicLearner::update), one preset
+This is the update of src/learner/update_rule.cpp (BasicLearner::update), one preset
 at a time, written in plain PyTorch (CPU, float32, autograd, torch.optim.Adam)
 so that the speed ratio `./opac bench learner` prints compares like with
 like: the same networks, the same batch, the same random draws, the same
@@ -9,36 +9,70 @@ losses, the same optimiser steps, in the same order. It is also the
 documentation of that comparison; `--self-check` shows that it computes the
 update of the definition (see "Self-check" below).
 
-usage: torch_update.py [--algo opac|opac_mean|opac_median|sac|td3] [--threads N]
-                       [--steps N | --seconds S] [--obs 17] [--act 6] [--batch N]
-                       [--hidden H1,H2] [--seed 0] [--foreach | --no-foreach]
-       torch_update.py --self-check
+usage: torch_update.py [--opac-train PATH | --config-json FILE|-] [--algo PRESET]
+                       [--set KEY=VALUE ...] [--threads N] [--steps N | --seconds S]
+                       [--batch N] [--hidden H1,H2] [--obs N] [--act N] [--seed N]
+                       [--foreach | --no-foreach]
+       torch_update.py [--opac-train PATH | --config-json FILE|-] [--algo PRESET] --self-check
 prints one line:
   <algo> torch preset=<preset> hidden=<h1,h2> batch=<n> threads=<n> updates_per_s=<x>
-(`--algo opac` is opac_mean, the name ./opac passes.) `--self-check` prints a
-line per preset and "self-check passed", or exits 1.
+(`--algo opac` is opac_mean, the name ./opac passes, and the default.)
+`--self-check` prints a line per preset and "self-check passed", or exits 1.
+Without a configuration (see below), or given one it does not implement, it
+says why and exits 2.
+
+Where the configuration comes from: the C++ trainer, never this file. The
+file holds no preset and no default of any setting; it runs
+  opac_train --task walker2d --preset <algo> --threads 1 --print-config --json
+(--opac-train PATH, by default <repo>/.ws/devel/lib/opac/opac_train found from
+this file's place, so built by ./opac setup), with --set precision=fp32 (the
+presets' own; a run's default is bf16 where the CPU runs it), --set
+hidden=..., --set batch_size=... for --hidden and --batch, and --set
+KEY=VALUE passed on, and reads the "learner" object of the JSON it prints:
+the preset's own settings, from LearnerConfig::preset_config
+(src/learner/learner_config.cpp).
+Or --config-json FILE (- for stdin) reads such an already printed JSON, of
+one preset; --hidden and --batch then override its sizes here (--set needs
+opac_train). `--self-check` takes the presets from `opac_train
+--list-presets` (or only --algo's, or the one of --config-json).
+  - read, each by its name in config.yaml's learner settings (READS below):
+    preset, obs_dim, act_dim, hidden, num_critics, target_rule, actor_kind,
+    actor_target, target_noise, target_noise_clip, policy_delay, entropy,
+    policy_critics, gamma, tau, critic_lr, actor_lr, alpha_lr, adam_beta1,
+    adam_beta2, adam_epsilon, batch_size, initial_log_alpha, target_entropy,
+    log_std_min, log_std_max; a missing one or one of another type is an
+    error. seed and threads, where present, are the defaults of --seed
+    (torch.manual_seed) and --threads.
+  - explicit arguments over them: --hidden, --batch (also through opac_train,
+    which validates them), --obs and --act (the shapes only: target_entropy
+    stays the printed one), --threads, --seed.
+  - refused: a choice the reference does not implement (target_rule other
+    than min, mean_of_smaller_two, median; actor_kind other than gaussian,
+    deterministic; policy_critics other than first, min), and precision
+    other than fp32 (the reference is float32 only; a JSON for --config-json
+    is printed with --set precision=fp32 on a CPU that runs bf16).
+  - ignored: exploration_noise (it acts when collecting data, not in the
+    update), bf16_fp32_actor_gradient (bf16 only), the "trainer" object, and
+    any learner key not named here (a newer option), with a note on stderr
+    naming it and its value: check such a note before trusting a ratio.
 
 How it mirrors our update, line by line (ours -> here):
 
-  Configuration (src/rl/learner_config.cpp, LearnerConfig::preset_config)
-  - the four presets and the defaults are PRESETS and DEFAULTS below, field by
-    field: gamma 0.99, tau 0.005, critic/actor/alpha lr 3e-4, Adam betas
-    (0.9, 0.999), epsilon 1e-8, batch 256, log_alpha starts at 0,
-    target_entropy = -act_dim, log_std in [-5, 2]; hidden 256-256 (sac's;
-    the other three presets take the TD3 paper's 400-300, lr 1e-3 and batch
-    100); --hidden and --batch give another network and batch.
-  - opac_mean / opac_median: 3 critics, target = mean of the two smallest /
-    median of the three, Gaussian actor with a target copy pi', smoothing
-    noise sigma 0.2 clipped at 0.5, policy_delay 2, entropy on, actor loss
-    on Q_1.
-  - sac: 2 critics, target = min, Gaussian actor without a target copy (a'
-    comes from pi itself), no smoothing, policy_delay 1, entropy on, actor
-    loss on min(Q_1, Q_2).
-  - td3: 2 critics, target = min, deterministic actor tanh(mu(s)) with a
-    target copy, smoothing 0.2 clipped at 0.5, policy_delay 2, no entropy
-    (alpha = 0), actor loss on Q_1.
+  Configuration, by setting (the values are the printed ones)
+  - num_critics critics; target_rule min, mean_of_smaller_two (the mean of
+    the two smallest of three) or median (of three).
+  - actor_kind gaussian (tanh-squashed Gaussian) or deterministic
+    (tanh(mu(s))); actor_target: whether a target copy pi' is kept and gives
+    a' (otherwise a' comes from pi itself).
+  - target_noise sigma, clipped at +-target_noise_clip (0: no smoothing);
+    policy_delay; entropy: the alpha log pi terms and a learned temperature
+    (without it alpha = 0 and log_alpha never moves); policy_critics: the
+    actor's loss on Q_1 (first) or on min_i Q_i (min).
+  - gamma, tau, Adam's learning rates (critic_lr, actor_lr, alpha_lr),
+    betas and epsilon, batch_size, initial_log_alpha, target_entropy,
+    log_std in [log_std_min, log_std_max], hidden.
 
-  Networks (src/nn/mlp.cpp, src/rl/critic_ensemble.cpp, src/rl/actors.cpp)
+  Networks (src/nn/mlp.cpp, src/learner/critic_ensemble.cpp, src/learner/actors.cpp)
   - Mlp: Linear layers with ReLU between them, none after the last; every
     weight and bias initialised U(-1/sqrt(fan_in), 1/sqrt(fan_in)) (ours:
     Mlp::initialize; here mlp(), explicitly, the same law as nn.Linear's).
@@ -61,13 +95,14 @@ How it mirrors our update, line by line (ours -> here):
   - the random draws of the step, in our order, each act x n standard
     normal: the target policy's eps (Gaussian actors), the smoothing eps
     (target_noise > 0), the actor's eps (policy steps, Gaussian actors).
-  - line 1: a', log pi'(a'|s') from pi' on s' (pi for sac; tanh(mu'(s'))
-    and log pi' = 0 for td3); then target smoothing
+  - line 1: a', log pi'(a'|s') from pi' on s' (pi without actor_target;
+    tanh(mu'(s')) and log pi' = 0 for the deterministic actor); then target
+    smoothing
     a' = clip(a' + clip(sigma eps, -c, c), -1, 1), with log pi' taken before
     the smoothing (ours: slice_target, the paper's open point settled so).
-  - line 2: Q'_i(s', a') of every target critic, combined per transition:
-    min (sac, td3), mean of the two smallest of three (opac_mean), median
-    of three (opac_median) (ours: combine_target_values, by sorting).
+  - line 2: Q'_i(s', a') of every target critic, combined per transition
+    by target_rule: min, mean of the two smallest of three, median of three
+    (ours: combine_target_values, by sorting).
   - line 3: y = r + gamma (1 - d) (combined - alpha log pi'), no gradient.
   - line 4: critic loss sum_i mean_b (Q_i(s_b, a_b) - y_b)^2, its gradient
     with respect to every critic, a finiteness check (ours throws
@@ -79,8 +114,9 @@ How it mirrors our update, line by line (ours -> here):
   - line 5, on policy steps only, after the critic step (so with the
     updated critics, as ours):
     * actor loss mean_b(alpha log pi(a~_b|s_b) - Q(s_b, a~_b)), a~ the
-      reparameterised sample of pi (mu(s) for td3), Q = Q_1 (opac, td3) or
-      min_i Q_i (sac; the gradient goes to the critic that gives the min);
+      reparameterised sample of pi (tanh(mu(s)) for the deterministic
+      actor), Q = Q_1 (policy_critics first) or min_i Q_i (min; the gradient
+      goes to the critic that gives the min);
       its gradient with respect to the actor only (ours computes no critic
       parameter gradient there: here backward(inputs=actor parameters)),
       the finiteness check, one Adam step on the actor (lr actor_lr);
@@ -96,10 +132,11 @@ How it mirrors our update, line by line (ours -> here):
     multi-tensor kernels; --no-foreach for its per-tensor loop).
 
   The benchmark (bench/bench_learner.cpp)
-  - Walker2d shapes: obs 17, act 6, the preset's batch; a synthetic buffer of 10000
-    transitions (s, s' ~ N(0, 1), a ~ U(-1, 1), r ~ N(0, 1), done with
-    probability 0.01), one batch drawn uniformly with replacement per update
-    and gathered into its own tensors, inside the timed loop as ours;
+  - Walker2d's shapes (the printed obs_dim and act_dim), the preset's
+    batch_size; a synthetic buffer of 10000 transitions (s, s' ~ N(0, 1),
+    a ~ U(-1, 1), r ~ N(0, 1), done with probability 0.01), one batch
+    drawn uniformly with replacement per update and gathered into its own
+    tensors, inside the timed loop as ours;
     20 warm-up updates; then --steps updates, or rounds of 10 updates until
     --seconds have passed (ours: 3 s by default).
   - threads: torch.set_num_threads(threads) and, as torch does not do it
@@ -125,8 +162,10 @@ Not mirrored exactly (none changes the work of an update measurably):
   - ours keeps the batch column-major (features x batch) and multiplies
     W x; torch keeps it row-major and multiplies x W^T: the same products.
 
-Self-check (--self-check): for every preset, a tiny float64 learner (obs 3,
-act 2, hidden 5-4, batch 7) whose target networks are perturbed away from
+Self-check (--self-check): for every preset opac_train lists, its printed
+configuration as a tiny float64 learner (obs 3, act 2, hidden 5-4, batch 7:
+the last two through opac_train's --set; target_entropy stays the printed
+one) whose target networks are perturbed away from
 the online ones (so that using the wrong network shows), on a fixed batch
 with fixed draws (scaled to reach the smoothing and action clips), runs
 three updates. Around each, from the networks before it, numpy code written
@@ -144,59 +183,201 @@ few seconds of CPU.
 import argparse
 import copy
 import ctypes
+import json
 import math
+import os
+import subprocess
 import sys
 import time
+from pathlib import Path
 
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
 # ---------------------------------------------------------------------------
-# The configuration: LearnerConfig's defaults and its four presets.
+# The configuration: the learner section of `opac_train --print-config --json`.
+# No setting's value is written here; only which settings the reference reads.
 
-DEFAULTS = dict(
-    gamma=0.99,
-    tau=0.005,
-    critic_lr=3e-4,
-    actor_lr=3e-4,
-    alpha_lr=3e-4,
-    adam_beta1=0.9,
-    adam_beta2=0.999,
-    adam_epsilon=1e-8,
-    batch_size=256,
-    initial_log_alpha=0.0,
-    log_std_min=-5.0,
-    log_std_max=2.0,
-    hidden=(256, 256),
-)
-
-# The TD3 paper's network and optimizer: td3's, and OPAC's by the settings
-# study, as ours (sac keeps the SAC paper's, DEFAULTS).
-TD3_PAPER_NETWORK = dict(hidden=(400, 300), actor_lr=1e-3, critic_lr=1e-3, batch_size=100)
-
-PRESETS = {
-    "opac_mean": dict(num_critics=3, target_rule="mean_of_smaller_two", actor_kind="gaussian", actor_target=True,
-                      target_noise=0.2, target_noise_clip=0.5, policy_delay=2, entropy=True, policy_critics="first",
-                      **TD3_PAPER_NETWORK),
-    "opac_median": dict(num_critics=3, target_rule="median", actor_kind="gaussian", actor_target=True,
-                        target_noise=0.2, target_noise_clip=0.5, policy_delay=2, entropy=True,
-                        policy_critics="first", **TD3_PAPER_NETWORK),
-    "sac": dict(num_critics=2, target_rule="min", actor_kind="gaussian", actor_target=False, target_noise=0.0,
-                target_noise_clip=0.0, policy_delay=1, entropy=True, policy_critics="min"),
-    "td3": dict(num_critics=2, target_rule="min", actor_kind="deterministic", actor_target=True, target_noise=0.2,
-                target_noise_clip=0.5, policy_delay=2, entropy=False, policy_critics="first",
-                **TD3_PAPER_NETWORK),
-}
-
+REPO = Path(__file__).resolve().parent.parent
+DEFAULT_OPAC_TRAIN = REPO / ".ws" / "devel" / "lib" / "opac" / "opac_train"
+TASK = "walker2d"  # bench_learner.cpp's shapes
 ALIASES = {"opac": "opac_mean"}  # the name ./opac bench passes
 
+# The learner settings the reference reads, each with the JSON type it takes.
+READS = dict(
+    preset=str, obs_dim=int, act_dim=int, hidden=list, num_critics=int, target_rule=str, actor_kind=str,
+    actor_target=bool, target_noise=float, target_noise_clip=float, policy_delay=int, entropy=bool,
+    policy_critics=str, gamma=float, tau=float, critic_lr=float, actor_lr=float, alpha_lr=float, adam_beta1=float,
+    adam_beta2=float, adam_epsilon=float, batch_size=int, initial_log_alpha=float, target_entropy=float,
+    log_std_min=float, log_std_max=float,
+)
+# Two more it reads when present, as the defaults of --seed (torch.manual_seed)
+# and --threads (the torch and OpenBLAS thread count).
+ARGUMENT_DEFAULTS = dict(seed=int, threads=int)
+# The named choices it implements (another value: refused).
+CHOICES = dict(target_rule=("min", "mean_of_smaller_two", "median"), actor_kind=("gaussian", "deterministic"),
+               policy_critics=("first", "min"))
+# Settings it does not implement, each at the value that changes nothing;
+# another value is refused.
+NEUTRAL = dict(precision="fp32")
+# Settings that do not reach an fp32 update (exploration_noise acts when
+# collecting data; the bf16_* ones under bf16 only): ignored.
+INERT = ("exploration_noise", "bf16_fp32_actor_gradient", "bf16_fp32_first_layer", "bf16_fp32_critic_output")
+# Any other key (a learner option newer than this file) is ignored, with a
+# note on stderr naming it.
 
-def preset_config(name, obs_dim, act_dim, **overrides):
-    c = dict(DEFAULTS)
-    c.update(PRESETS[ALIASES.get(name, name)])
-    c.update(preset=ALIASES.get(name, name), obs_dim=obs_dim, act_dim=act_dim, target_entropy=-float(act_dim))
-    c.update(overrides)
+HOW_TO_CONFIGURE = ("the reference takes its configuration from opac_train: build it (./opac setup) or point "
+                    "--opac-train PATH at it; or give an already printed configuration with --config-json FILE "
+                    "(- for stdin), the output of `opac_train --task walker2d --preset NAME --threads 1 "
+                    "--print-config --json`")
+
+
+class ConfigError(RuntimeError):
+    """No usable configuration: main() prints it and exits 2."""
+
+
+def run_opac_train(binary, arguments):
+    binary = Path(binary)
+    if not binary.is_file() or not os.access(binary, os.X_OK):
+        raise ConfigError(f"{binary} is not an executable; {HOW_TO_CONFIGURE}")
+    command = [str(binary)] + list(arguments)
+    try:
+        done = subprocess.run(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, timeout=120)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        raise ConfigError(f"`{' '.join(command)}` failed: {e}")
+    if done.returncode != 0:
+        said = done.stderr.strip() or done.stdout.strip()
+        hint = ""
+        if "unknown option" in said:
+            hint = ("\n(this opac_train predates --print-config --json or --list-presets: rebuild it, or give an "
+                    "already printed configuration with --config-json FILE)")
+        raise ConfigError(f"`{' '.join(command)}` exited {done.returncode}" + (f": {said}" if said else "") + hint)
+    return done.stdout
+
+
+def list_presets(binary):
+    names = [line.strip() for line in run_opac_train(binary, ["--list-presets"]).splitlines() if line.strip()]
+    if not names:
+        raise ConfigError(f"`{binary} --list-presets` printed no preset")
+    return names
+
+
+def printed_config(binary, preset, sets):
+    """The JSON object opac_train prints for `preset` on walker2d, one learner thread, with --set KEY=VALUE."""
+    arguments = ["--task", TASK, "--preset", preset, "--threads", "1", "--print-config", "--json"]
+    for kv in sets:
+        arguments += ["--set", kv]
+    text = run_opac_train(binary, arguments)
+    try:
+        return json.loads(text)
+    except ValueError as e:
+        raise ConfigError(f"`{binary} {' '.join(arguments)}` did not print one JSON object ({e}); "
+                          "does it take --json?")
+
+
+def read_config_json(path):
+    try:
+        text = sys.stdin.read() if path == "-" else Path(path).read_text()
+    except OSError as e:
+        raise ConfigError(f"--config-json: {e}")
+    try:
+        return json.loads(text)
+    except ValueError as e:
+        raise ConfigError(f"--config-json {path}: not one JSON object ({e})")
+
+
+_noted = set()
+
+
+def learner_config(printed, source):
+    """The reference's configuration from a printed {"trainer": ..., "learner": ...} object (or its learner part)."""
+    learner = printed.get("learner", printed) if isinstance(printed, dict) else None
+    if not isinstance(learner, dict):
+        raise ConfigError(f"{source}: no learner object")
+
+    def typed(key, kind):
+        v = learner[key]
+        ok = {int: isinstance(v, int) and not isinstance(v, bool),
+              float: isinstance(v, (int, float)) and not isinstance(v, bool),
+              bool: isinstance(v, bool),
+              str: isinstance(v, str),
+              list: isinstance(v, list) and len(v) > 0 and all(isinstance(h, int) and not isinstance(h, bool)
+                                                             for h in v)}[kind]
+        if not ok:
+            raise ConfigError(f"{source}: learner.{key} = {json.dumps(v)} is not "
+                              + {int: "an integer", float: "a number", bool: "a boolean", str: "a string",
+                                 list: "a non-empty list of integers"}[kind])
+        return float(v) if kind is float else tuple(v) if kind is list else v
+
+    missing = [k for k in READS if k not in learner]
+    if missing:
+        raise ConfigError(f"{source}: learner lacks {', '.join(missing)}")
+    c = {k: typed(k, kind) for k, kind in READS.items()}
+    c.update({k: typed(k, kind) for k, kind in ARGUMENT_DEFAULTS.items() if k in learner})
+    for key, allowed in CHOICES.items():
+        if c[key] not in allowed:
+            raise ConfigError(f"{source}: learner.{key} = {c[key]} is not implemented by the reference "
+                              f"(it implements {', '.join(allowed)})")
+    for key, neutral in NEUTRAL.items():
+        if key in learner and learner[key] != neutral:
+            raise ConfigError(f"{source}: learner.{key} = {json.dumps(learner[key])} is not implemented by the "
+                              f"reference (only {json.dumps(neutral)}; print it with --set {key}={neutral})")
+    if c["target_rule"] != "min" and c["num_critics"] != 3:
+        raise ConfigError(f"{source}: target_rule {c['target_rule']} needs num_critics = 3")
+    if c["entropy"] and c["actor_kind"] != "gaussian":
+        raise ConfigError(f"{source}: entropy needs the gaussian actor")
+    ignored = sorted(set(learner) - set(READS) - set(ARGUMENT_DEFAULTS) - set(NEUTRAL) - set(INERT) - _noted)
+    if ignored:
+        _noted.update(ignored)
+        print("torch_update.py: note: the reference does not implement, and ignores, learner "
+              + ", ".join(f"{k}={json.dumps(learner[k])}" for k in ignored), file=sys.stderr, flush=True)
+    return c
+
+
+def parse_hidden(text):
+    try:
+        hidden = tuple(int(h) for h in text.split(","))
+    except ValueError:
+        hidden = ()
+    if not hidden or min(hidden) < 1:
+        raise ConfigError(f"--hidden takes positive widths like 400,300, got '{text}'")
+    return hidden
+
+
+def load_config(args, preset, hidden=None, batch=None):
+    """The configuration of `preset` (None: the JSON's own), with hidden and batch_size overridden where given.
+
+    From --config-json when given (hidden and batch_size then set here), else
+    from --opac-train (through its --set, with args.set, so that opac_train
+    validates them)."""
+    if args.config_json is not None:
+        if args.set:
+            raise ConfigError("--set goes to opac_train; with --config-json, edit the JSON instead")
+        source = "--config-json " + args.config_json
+        c = learner_config(read_config_json(args.config_json), source)
+        if preset is not None and c["preset"] != preset:
+            raise ConfigError(f"{source} holds preset {c['preset']}, not {preset}")
+        if hidden is not None:
+            c["hidden"] = hidden
+        if batch is not None:
+            c["batch_size"] = batch
+        return c
+    binary = args.opac_train or DEFAULT_OPAC_TRAIN
+    preset = preset or ALIASES["opac"]
+    # The reference is the fp32 update (as are the presets; a run's default
+    # precision is bf16 where the CPU runs it).
+    sets = ["precision=fp32"] + list(args.set)
+    if hidden is not None:
+        sets.append("hidden=" + ",".join(str(h) for h in hidden))
+    if batch is not None:
+        sets.append(f"batch_size={batch}")
+    c = learner_config(printed_config(binary, preset, sets), f"{binary} --preset {preset}")
+    if c["preset"] != preset:
+        raise ConfigError(f"{binary} --preset {preset} printed preset {c['preset']}")
+    if (hidden is not None and c["hidden"] != hidden) or (batch is not None and c["batch_size"] != batch):
+        raise ConfigError(f"{binary} printed hidden={list(c['hidden'])} batch_size={c['batch_size']} for "
+                          f"--set hidden/batch_size {hidden} {batch}")
     return c
 
 
@@ -432,17 +613,25 @@ def set_threads(threads):
 
 
 def bench(args):
-    set_threads(args.threads)
-    torch.manual_seed(args.seed)
-    overrides = {}
-    if args.hidden:
-        overrides["hidden"] = tuple(int(h) for h in args.hidden.split(","))
-    if args.batch:
-        overrides["batch_size"] = args.batch
-    c = preset_config(args.algo, args.obs, args.act, **overrides)
+    preset = None if args.algo is None else ALIASES.get(args.algo, args.algo)
+    hidden = parse_hidden(args.hidden) if args.hidden is not None else None
+    c = load_config(args, preset, hidden, args.batch)
+    algo = args.algo or c["preset"]
+    # Explicit arguments over the configuration: the task's shapes (the
+    # configuration's target_entropy stays), threads and seed.
+    if args.obs is not None:
+        c["obs_dim"] = args.obs
+    if args.act is not None:
+        c["act_dim"] = args.act
+    threads = args.threads if args.threads is not None else c.get("threads", 1)
+    seed = args.seed if args.seed is not None else c.get("seed", 0)
+    if threads < 1:
+        raise ConfigError(f"threads must be positive, got {threads}")
+    set_threads(threads)
+    torch.manual_seed(seed)
     args.batch = c["batch_size"]
     learner = Reference(c, foreach=args.foreach)
-    buffer = SyntheticBuffer(args.obs, args.act)
+    buffer = SyntheticBuffer(c["obs_dim"], c["act_dim"])
     for _ in range(20):  # warm-up, as ours
         learner.update(buffer.sample(args.batch))
     updates = 0
@@ -460,19 +649,30 @@ def bench(args):
                 break
     elapsed = time.perf_counter() - start
     hidden = ",".join(str(h) for h in c["hidden"])
-    print(f"{args.algo} torch preset={c['preset']} hidden={hidden} batch={c['batch_size']} threads={args.threads} "
+    print(f"{algo} torch preset={c['preset']} hidden={hidden} batch={c['batch_size']} threads={threads} "
           f"updates_per_s={updates / elapsed:.1f}", flush=True)
 
 
 # ---------------------------------------------------------------------------
 # Self-check: the definition in numpy, finite differences, hand-written Adam.
 
-def self_check():
+def self_check(args):
     import numpy as np
 
-    torch.set_num_threads(1)
     dtype = torch.float64
     obs_dim, act_dim, hidden, n = 3, 2, (5, 4), 7
+    # Every preset opac_train lists (or --algo's, or the one of --config-json),
+    # as it prints it, with the small sizes above: hidden and batch_size
+    # through opac_train's --set, the task's shapes here (target_entropy stays
+    # the printed one).
+    if args.config_json is not None:
+        configs = [load_config(args, None, hidden, n)]
+    else:
+        names = list_presets(args.opac_train or DEFAULT_OPAC_TRAIN)
+        if args.algo is not None:
+            names = [ALIASES.get(args.algo, args.algo)]
+        configs = [load_config(args, name, hidden, n) for name in names]
+    torch.set_num_threads(1)
     fd_step, grad_tol, exact_tol = 1e-6, 1e-6, 1e-10
     failures = []
 
@@ -616,8 +816,9 @@ def self_check():
             step = self.lr / (1 - self.b1 ** self.t)
             return p - step * self.m / (np.sqrt(self.v) / math.sqrt(1 - self.b2 ** self.t) + self.eps)
 
-    for name in PRESETS:
-        c = preset_config(name, obs_dim, act_dim, batch_size=n, hidden=hidden)
+    for c in configs:
+        name = c["preset"]
+        c = dict(c, obs_dim=obs_dim, act_dim=act_dim)
         torch.manual_seed(1234)
         R = Reference(c, dtype=dtype)
         with torch.no_grad():
@@ -687,7 +888,7 @@ def self_check():
 
         ok = (worst["target"] < exact_tol and worst["critic_grad"] < grad_tol and worst["actor_grad"] < grad_tol
               and worst["alpha_grad"] < exact_tol and worst["adam"] < exact_tol and worst["polyak"] < exact_tol
-              and worst["frozen"] == 0.0 and policy_steps == (3 if c["policy_delay"] == 1 else 2))
+              and worst["frozen"] == 0.0 and policy_steps == len(range(0, 3, c["policy_delay"])))
         if c["target_noise"] > 0 and (clips["noise"] == 0 or clips["action"] == 0):
             ok = False  # the clips were not exercised
         print(f"self-check preset={name} policy_steps={policy_steps}/3 target_rel_err={worst['target']:.1e} "
@@ -706,24 +907,41 @@ def self_check():
 
 def main():
     ap = argparse.ArgumentParser(description="PyTorch reference of our learner's update (see the module docstring).")
-    ap.add_argument("--algo", "--preset", dest="algo", default="opac", choices=sorted(list(PRESETS) + list(ALIASES)))
-    ap.add_argument("--threads", type=int, default=1)
+    source = ap.add_mutually_exclusive_group()
+    source.add_argument("--opac-train", metavar="PATH", default=None,
+                        help="opac_train, run with --print-config --json for the configuration "
+                             "(default: <repo>/.ws/devel/lib/opac/opac_train)")
+    source.add_argument("--config-json", metavar="FILE", default=None,
+                        help="an already printed `opac_train --print-config --json` (- for stdin) instead")
+    ap.add_argument("--algo", "--preset", dest="algo", default=None,
+                    help="preset, as opac_train --list-presets names it, or opac (= opac_mean; the default with "
+                         "opac_train); with --config-json, the JSON's")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a learner setting, passed to opac_train's --set (repeatable)")
+    ap.add_argument("--threads", type=int, default=None, help="threads (default: the configuration's, 1)")
     ap.add_argument("--steps", type=int, default=None, help="timed updates (default: --seconds)")
     ap.add_argument("--seconds", type=float, default=3.0, help="time to measure for, without --steps")
-    ap.add_argument("--obs", type=int, default=17)
-    ap.add_argument("--act", type=int, default=6)
+    ap.add_argument("--obs", type=int, default=None, help="observation size (default: the configuration's obs_dim)")
+    ap.add_argument("--act", type=int, default=None, help="action size (default: the configuration's act_dim)")
     ap.add_argument("--batch", type=int, default=None, help="batch size (default: the preset's)")
     ap.add_argument("--hidden", default=None, help="hidden sizes, e.g. 400,300 (default: the preset's)")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=int, default=None, help="torch's seed (default: the configuration's)")
     ap.add_argument("--foreach", action=argparse.BooleanOptionalAction, default=True,
                     help="Adam's multi-tensor implementation (default on)")
     ap.add_argument("--self-check", action="store_true", help="check the update against its definition, then exit")
     args = ap.parse_args()
-    if args.self_check:
-        return self_check()
-    if args.threads < 1 or (args.steps is not None and args.steps < 1) or args.seconds <= 0:
-        ap.error("--threads and --steps must be positive, --seconds above 0")
-    bench(args)
+    if args.config_json is None and args.algo is None and not args.self_check:
+        args.algo = "opac"
+    if ((args.threads is not None and args.threads < 1) or (args.steps is not None and args.steps < 1)
+            or args.seconds <= 0 or any(x is not None and x < 1 for x in (args.obs, args.act, args.batch))):
+        ap.error("--threads, --steps, --obs, --act and --batch must be positive, --seconds above 0")
+    try:
+        if args.self_check:
+            return self_check(args)
+        bench(args)
+    except ConfigError as e:
+        print(f"torch_update.py: error: {e}", file=sys.stderr)
+        return 2
     return 0
 
 
