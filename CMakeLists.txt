@@ -57,6 +57,7 @@ opac_add_core_library()
 # ---------------------------------------------------------------------------
 add_library(opac_ros
   src/ros/scene_messages.cpp
+  src/ros/task_messages.cpp
   src/ros/mujoco_sim_node.cpp
   src/ros/ros_environment.cpp
   src/ros/config_params.cpp
@@ -150,10 +151,13 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_settings_docs test/test_settings_docs.cpp)
   target_link_libraries(test_settings_docs opac_ros gtest_main)
   target_compile_definitions(test_settings_docs PRIVATE OPAC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  catkin_add_gtest(test_task_messages test/test_task_messages.cpp)
+  target_link_libraries(test_task_messages opac_ros gtest_main)
 
   # Python: the results summariser and its statistics, the multi-run driver,
   # and the repository's own checks (no path outside it, no broken link).
-  catkin_add_nosetests(test/test_plot_results.py)
+  catkin_add_nosetests(test/test_plot_results.py DEPENDENCIES opac_train)
+  catkin_add_nosetests(test/test_opac_train_options.py DEPENDENCIES opac_train)
   catkin_add_nosetests(test/test_rl_statistics.py)
   catkin_add_nosetests(test/test_run_experiments.py)
   # The driver's SLURM sweeps on a real single-node SLURM the test starts.

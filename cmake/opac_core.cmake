@@ -35,6 +35,9 @@ set(OPAC_CORE_SOURCES
   src/training/checkpoint_description.cpp
   src/training/training_state.cpp
   src/training/trainer.cpp
+  src/training/trainer_evaluation.cpp
+  src/training/trainer_checkpoints.cpp
+  src/training/run_log.cpp
   src/training/progress_line.cpp
   src/training/value_diagnostics.cpp
   src/deployment/policy_controller.cpp
@@ -62,6 +65,7 @@ set(OPAC_CORE_SOURCES
 # The core's gtests: each test/<name>.cpp, linked with opac_core and gtest_main.
 set(OPAC_CORE_TESTS
   test_random
+  test_settings
   test_layers
   test_adam
   test_update_kernels

@@ -29,18 +29,17 @@ import os
 import numpy as np
 
 import rl_statistics as st
-from reports import figures, run_folders
+from reports import figures, printed_config, run_folders
 
 THRESHOLD_STEP = 300000
 THRESHOLD_UNIT = 500
 
-# The settings that tell the study's configurations apart, as config.yaml
-# writes them, and the short names of the two settings the study compares.
+# The settings that tell the study's configurations apart, and the names of
+# the two settings the study compares, each that of a preset: their values
+# are the preset's, as opac_train prints them (printed_config).
 SETTING_KEYS = ("hidden", "critic_lr", "actor_lr", "batch_size")
-SETTING_NAMES = {
-    ("[256, 256]", "0.00029999999999999997", "0.00029999999999999997", "256"): "SAC paper (256-256, 3e-4, batch 256)",
-    ("[400, 300]", "0.001", "0.001", "100"): "TD3 paper (400-300, 1e-3, batch 100)",
-}
+SETTING_PRESETS = (("sac", "SAC paper (256-256, 3e-4, batch 256)"), ("td3", "TD3 paper (400-300, 1e-3, batch 100)"))
+SETTING_NAMES = tuple(name for _, name in SETTING_PRESETS)
 STUDY_TASKS = ("walker2d", "hopper")
 STUDY_PRESET = "opac_mean"
 STUDY_SEEDS = (0, 200, 872, 2359, 6574)
@@ -159,11 +158,16 @@ def threshold_lines(task_thresholds, td3_curves, tasks, title_of):
 # The settings study
 # ---------------------------------------------------------------------------
 def setting_of(settings):
-    """The study's name of a run's learner setting (SETTING_NAMES; settings
-    as read_learner_settings gives them), or the key=value list of it when it
-    is neither of the two."""
-    key = tuple(settings.get(k, "?") for k in SETTING_KEYS)
-    return SETTING_NAMES.get(key, ", ".join("%s=%s" % kv for kv in zip(SETTING_KEYS, key)))
+    """The study's name of a run's learner setting (the name of the preset in
+    SETTING_PRESETS whose SETTING_KEYS it has, compared as typed values;
+    settings as read_learner_settings gives them), or the key=value list of
+    it when it is neither of the two."""
+    texts = tuple(settings.get(k, "?") for k in SETTING_KEYS)
+    values = tuple(printed_config.typed_setting(t) for t in texts)
+    for preset, name in SETTING_PRESETS:
+        if values == tuple(printed_config.preset_learner(preset)[k] for k in SETTING_KEYS):
+            return name
+    return ", ".join("%s=%s" % kv for kv in zip(SETTING_KEYS, texts))
 
 
 def collect_study(trees, task_thresholds, tasks=STUDY_TASKS):
@@ -316,7 +320,7 @@ def study_aggregate(study, td3_curves):
     seeds)} of opac_mean's settings with finished runs on every study task:
     the IQM of the scores normalised by the TD3 paper's curve over the
     tasks, and what the rule weighs."""
-    settings = sorted({s for (t, p, s) in study if p == STUDY_PRESET and s in SETTING_NAMES.values()})
+    settings = sorted({s for (t, p, s) in study if p == STUDY_PRESET and s in SETTING_NAMES})
     aggregate = {}
     for setting in settings:
         per_task = [study.get((t, STUDY_PRESET, setting)) for t in STUDY_TASKS]

@@ -144,67 +144,77 @@ void LearnerConfig::validate() const {
   require(log_std_min < log_std_max, "log_std_min", "must be below log_std_max");
 }
 
-std::vector<std::string> LearnerConfig::preset_names() { return {"opac_mean", "opac_median", "sac", "td3"}; }
-
 namespace {
 
-// The TD3 paper's network and optimizer (Fujimoto et al. 2018): 400-300
-// networks, Adam at 1e-3 for actor and critics, batches of 100. td3's own,
-// and OPAC's by the settings study (results/study.md): against the SAC
-// paper's 256-256, 3e-4 and 256 on Walker2d and Hopper, five seeds each, the
-// 95% intervals of the IQM overlap, and by the rule fixed before the runs
-// the cheaper setting wins; this one costs 30% fewer multiply-adds an
-// update.
-void use_td3_paper_network(LearnerConfig& c) {
-  c.hidden = {400, 300};
-  c.actor_lr = 1e-3;
-  c.critic_lr = 1e-3;
-  c.batch_size = 100;
+using FieldChanges = std::vector<std::pair<std::string, std::string>>;
+
+// A preset: its name and its settings' changes from the base
+// (LearnerConfig's defaults, the SAC paper's learner), in the settings' own
+// text, applied in order through the learner's setting table.
+struct Preset {
+  std::string name;
+  FieldChanges changes;
+};
+
+FieldChanges joined(FieldChanges a, const FieldChanges& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// The one table of presets, in the order they are listed.
+const std::vector<Preset>& presets() {
+  // TD3's target (Fujimoto et al. 2018): a target actor, clipped smoothing
+  // noise, the actor and targets every second critic step, the actor's loss
+  // on the first critic.
+  static const FieldChanges td3_target = {{"actor_target", "true"}, {"target_noise", "0.2"},
+                                          {"target_noise_clip", "0.5"}, {"policy_delay", "2"},
+                                          {"policy_critics", "first"}};
+  // The TD3 paper's network and optimizer: 400-300 networks, Adam at 1e-3
+  // for actor and critics, batches of 100. td3's own, and OPAC's by the
+  // settings study (results/study.md): against the SAC paper's 256-256,
+  // 3e-4 and 256 on Walker2d and Hopper, five seeds each, the 95% intervals
+  // of the IQM overlap, and by the rule fixed before the runs the cheaper
+  // setting wins; this one costs 30% fewer multiply-adds an update.
+  static const FieldChanges td3_paper_network = {
+      {"hidden", "400,300"}, {"actor_lr", "1e-3"}, {"critic_lr", "1e-3"}, {"batch_size", "100"}};
+  // OPAC (the paper's Algorithm 1): three critics, TD3's target, the
+  // Gaussian actor with its entropy term, and a rule over the critics.
+  const auto opac = [&](const std::string& rule) {
+    return joined(joined({{"num_critics", "3"}, {"target_rule", rule}}, td3_target), td3_paper_network);
+  };
+  static const std::vector<Preset> table = {
+      {"opac_mean", opac("mean_of_smaller_two")},
+      {"opac_median", opac("median")},
+      {"sac", {}},
+      {"td3", joined(joined({{"actor_kind", "deterministic"}, {"entropy", "false"}}, td3_target), td3_paper_network)},
+  };
+  return table;
 }
 
 }  // namespace
 
+std::vector<std::string> LearnerConfig::preset_names() {
+  std::vector<std::string> names;
+  for (const Preset& p : presets()) names.push_back(p.name);
+  return names;
+}
+
+std::vector<std::pair<std::string, std::string>> LearnerConfig::preset_changes(const std::string& name) {
+  for (const Preset& p : presets()) {
+    if (p.name == name) return p.changes;
+  }
+  std::string known;
+  for (const auto& n : preset_names()) known += (known.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("learner config: preset '" + name + "' is unknown (" + known + ")");
+}
+
 LearnerConfig LearnerConfig::preset_config(const std::string& name, int obs_dim, int act_dim) {
   LearnerConfig c;
+  for (const auto& [key, value] : preset_changes(name)) c.set(key, value);
   c.preset = name;
   c.obs_dim = obs_dim;
   c.act_dim = act_dim;
-  c.target_entropy = -static_cast<double>(act_dim);
-  if (name == "opac_mean" || name == "opac_median") {
-    c.num_critics = 3;
-    c.target_rule = name == "opac_mean" ? TargetRule::kMeanOfSmallerTwo : TargetRule::kMedian;
-    c.actor_kind = ActorKind::kGaussian;
-    c.actor_target = true;
-    c.target_noise = 0.2;
-    c.target_noise_clip = 0.5;
-    c.policy_delay = 2;
-    c.entropy = true;
-    c.policy_critics = PolicyCritics::kFirst;
-    use_td3_paper_network(c);
-  } else if (name == "sac") {
-    c.num_critics = 2;
-    c.target_rule = TargetRule::kMin;
-    c.actor_kind = ActorKind::kGaussian;
-    c.actor_target = false;
-    c.target_noise = 0.0;
-    c.target_noise_clip = 0.0;
-    c.policy_delay = 1;
-    c.entropy = true;
-    c.policy_critics = PolicyCritics::kMin;
-  } else if (name == "td3") {
-    c.num_critics = 2;
-    c.target_rule = TargetRule::kMin;
-    c.actor_kind = ActorKind::kDeterministic;
-    c.actor_target = true;
-    c.target_noise = 0.2;
-    c.target_noise_clip = 0.5;
-    c.policy_delay = 2;
-    c.entropy = false;
-    c.policy_critics = PolicyCritics::kFirst;
-    use_td3_paper_network(c);
-  } else {
-    throw std::invalid_argument("learner config: preset '" + name + "' is unknown (opac_mean, opac_median, sac, td3)");
-  }
+  c.target_entropy = -static_cast<double>(act_dim);  // every preset's: -act_dim (the SAC paper's)
   return c;
 }
 

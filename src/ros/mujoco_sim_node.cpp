@@ -61,6 +61,7 @@
 #include "opac/ros/inline_callback_queue.hpp"
 #include "opac/ros/scene_messages.hpp"
 #include "opac/ros/ros_task.hpp"
+#include "opac/ros/task_messages.hpp"
 #include "opac/sim/task_registry.hpp"
 
 namespace opac {
@@ -241,12 +242,7 @@ void MujocoSimNode::start_episode(uint64_t seed) {
 
   const ros::Time stamp(sim_time());
   ++obs_msg_.episode;
-  obs_msg_.header.stamp = stamp;
-  obs_msg_.step = 0;
-  obs_msg_.reward = 0.0;
-  obs_msg_.terminal = false;
-  obs_msg_.truncated = false;
-  std::copy(obs.begin(), obs.end(), obs_msg_.observation.begin());
+  set_reset(obs_msg_, stamp, obs);
 
   publish_observation();
   publish_clock(stamp);
@@ -263,13 +259,7 @@ void MujocoSimNode::step(const std::vector<double>& action) {
     return;
   }
   const ros::Time stamp(sim_time());
-  obs_msg_.header.stamp = stamp;
-  obs_msg_.step = static_cast<uint32_t>(task_->steps());
-  obs_msg_.reward = r.reward;
-  obs_msg_.terminal = r.terminal;
-  obs_msg_.truncated = r.truncated;
-  const std::vector<double>& obs = task_->observation();
-  std::copy(obs.begin(), obs.end(), obs_msg_.observation.begin());
+  set_step(obs_msg_, stamp, static_cast<uint32_t>(task_->steps()), r, task_->observation());
 
   publish_observation();  // first: a lockstep client is waiting for it
   publish_clock(stamp);
@@ -416,21 +406,9 @@ bool MujocoSimNode::on_reset(opac::Reset::Request& req, opac::Reset::Response& r
 }
 
 bool MujocoSimNode::on_get_task_info(opac::GetTaskInfo::Request&, opac::GetTaskInfo::Response& res) {
-  const EnvironmentInfo& info = task_->info();
   res.success = true;
   res.message = "";
-  res.task = info.name;
-  res.spec_hash = info.spec_hash;
-  res.spec_file = info.spec_file;
-  res.spec = info.spec_text;
-  res.obs_dim = static_cast<uint32_t>(info.obs_dim);
-  res.act_dim = static_cast<uint32_t>(info.act_dim);
-  res.ctrl_low = info.ctrl_low;
-  res.ctrl_high = info.ctrl_high;
-  res.joint_names = info.joint_names;
-  res.actuator_names = info.actuator_names;
-  res.dt = info.dt;
-  res.episode_limit = static_cast<uint32_t>(info.episode_limit);
+  to_message(task_->info(), res);
   res.mode = to_string(config_.mode);
   res.node = ros::this_node::getName();
   return true;

@@ -11,6 +11,7 @@
 #include "opac/GetTaskInfo.h"
 #include "opac/Reset.h"
 #include "opac/ros/inline_callback_queue.hpp"
+#include "opac/ros/task_messages.hpp"
 #include "opac/util/printable.hpp"
 
 namespace opac {
@@ -112,18 +113,7 @@ void RosEnvironment::read_task_info(double timeout_s) {
     }
     return;
   }
-  info_.name = r.task;
-  info_.obs_dim = static_cast<int>(r.obs_dim);
-  info_.act_dim = static_cast<int>(r.act_dim);
-  info_.ctrl_low = r.ctrl_low;
-  info_.ctrl_high = r.ctrl_high;
-  info_.joint_names = r.joint_names;
-  info_.actuator_names = r.actuator_names;
-  info_.dt = r.dt;
-  info_.episode_limit = static_cast<int>(r.episode_limit);
-  info_.spec_hash = r.spec_hash;
-  info_.spec_file = r.spec_file;
-  info_.spec_text = r.spec;
+  info_ = from_message(r);
 }
 
 bool RosEnvironment::connected() const {
@@ -287,10 +277,7 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
       obs_ = msg->observation;
       rejected_ = msg->rejected_commands;
       ++steps_;
-      StepResult result;
-      result.reward = msg->reward;
-      result.terminal = msg->terminal;
-      result.truncated = msg->truncated;
+      const StepResult result = step_result(*msg);
       over_ = result.done();
       return result;
     }

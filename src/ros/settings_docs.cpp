@@ -19,8 +19,17 @@ std::string settings_markdown(const std::string& name) {
   if (name == "learner") {
     // Each preset's values, for Walker2d's sizes (17 observations, 6 actions).
     std::vector<std::pair<std::string, LearnerConfig>> presets;
-    for (const auto& p : LearnerConfig::preset_names()) presets.emplace_back(p, LearnerConfig::preset_config(p, 17, 6));
-    return "Each preset's value of every field (for Walker2d: `target_entropy` is -act_dim). A run (`opac_train`, "
+    std::string changes;
+    for (const auto& p : LearnerConfig::preset_names()) {
+      presets.emplace_back(p, LearnerConfig::preset_config(p, 17, 6));
+      std::string list;
+      for (const auto& [key, value] : LearnerConfig::preset_changes(p)) list += (list.empty() ? "" : ", ") + key + "=" + value;
+      changes += "- `" + p + "`: " + (list.empty() ? std::string("the base as it is") : "`" + list + "`") + "\n";
+    }
+    return "Each preset is the base, `LearnerConfig`'s defaults (the SAC paper's learner), with a few changes "
+           "(`learner_config.cpp`'s one table of presets), and `target_entropy` -act_dim:\n\n" +
+           changes +
+           "\nEach preset's value of every field (for Walker2d: `target_entropy` is -act_dim). A run (`opac_train`, "
            "the agent) starts from these and changes two things (`run_defaults.hpp`; `--print-config` shows a run's "
            "settings): `threads` 2, and on a CPU with AVX512-BF16 `precision` bf16_fp32_edges.\n\n" +
            settings_markdown(LearnerConfig::settings(), presets);

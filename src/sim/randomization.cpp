@@ -1,9 +1,12 @@
 #include "randomization.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <map>
 #include <string>
+
+#include "opac/util/settings.hpp"
 
 namespace opac {
 namespace terms {
@@ -213,11 +216,15 @@ Randomization Randomization::compile(const Node& root, const mjModel* m, const C
       if (!p.is_sequence() || p.size() != 2) spec::fail(p, "'periods' is [low, high], whole control periods");
       int v[2];
       for (size_t i = 0; i < 2; ++i) {
+        long long x = 0;
+        bool whole = p.at(i).is_scalar();
         try {
-          v[i] = p.at(i).yaml.as<int>();
-        } catch (const YAML::Exception&) {
-          spec::fail(p.at(i), "'periods' holds whole numbers of control periods");
+          if (whole) x = parse_setting_integer(p.at(i).yaml.as<std::string>());
+        } catch (const SettingParseError&) {
+          whole = false;
         }
+        if (!whole || x < INT_MIN || x > INT_MAX) spec::fail(p.at(i), "'periods' holds whole numbers of control periods");
+        v[i] = static_cast<int>(x);
       }
       if (v[0] < 0 || v[0] > v[1] || v[1] > 100) spec::fail(p, "'periods' is [low, high] with 0 <= low <= high <= 100");
       r.has_latency_ = true;

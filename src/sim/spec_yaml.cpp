@@ -1,7 +1,10 @@
 #include "spec_yaml.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
+
+#include "opac/util/settings.hpp"
 
 namespace opac {
 namespace spec {
@@ -35,15 +38,28 @@ std::string as_string(const Node& value, const std::string& what) {
 
 double as_number(const Node& value, const std::string& what) {
   if (!value.is_scalar()) fail(value, what + " must be a number");
+  const std::string text = value.yaml.as<std::string>();
   double x = 0;
   try {
-    x = value.yaml.as<double>();
-  } catch (const YAML::Exception&) {
-    fail(value, what + " must be a number, got '" + value.yaml.as<std::string>() + "'");
+    x = parse_setting_number(text);
+  } catch (const SettingParseError&) {
+    fail(value, what + " must be a number, got '" + text + "'");
   }
   // No number of a spec means NaN or infinity (null is how a bound is left out).
-  if (!std::isfinite(x)) fail(value, what + " must be a finite number, got '" + value.yaml.as<std::string>() + "'");
+  if (!std::isfinite(x)) fail(value, what + " must be a finite number, got '" + text + "'");
   return x;
+}
+
+int as_int(const Node& value, const std::string& what) {
+  long long x = 0;
+  try {
+    if (!value.is_scalar()) throw SettingParseError("an integer");
+    x = parse_setting_integer(value.yaml.as<std::string>());
+  } catch (const SettingParseError&) {
+    fail(value, what + " must be an integer");
+  }
+  if (x < INT_MIN || x > INT_MAX) fail(value, what + " must be an integer of at most 9 digits");
+  return static_cast<int>(x);
 }
 
 std::string get_string(const Node& map, const std::string& key) { return as_string(require(map, key), "'" + key + "'"); }
@@ -55,20 +71,15 @@ double get_number(const Node& map, const std::string& key, double fallback) {
   return map.has(key) ? get_number(map, key) : fallback;
 }
 int get_int(const Node& map, const std::string& key, int fallback) {
-  if (!map.has(key)) return fallback;
-  const Node v = map[key];
-  try {
-    return v.yaml.as<int>();
-  } catch (const YAML::Exception&) {
-    fail(v, "'" + key + "' must be an integer");
-  }
+  return map.has(key) ? as_int(map[key], "'" + key + "'") : fallback;
 }
 bool get_bool(const Node& map, const std::string& key, bool fallback) {
   if (!map.has(key)) return fallback;
   const Node v = map[key];
   try {
-    return v.yaml.as<bool>();
-  } catch (const YAML::Exception&) {
+    if (!v.is_scalar()) throw SettingParseError("true or false");
+    return parse_setting_bool(v.yaml.as<std::string>());
+  } catch (const SettingParseError&) {
     fail(v, "'" + key + "' must be true or false");
   }
 }

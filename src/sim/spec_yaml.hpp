@@ -48,7 +48,10 @@ double get_number(const Node& map, const std::string& key);
 double get_number(const Node& map, const std::string& key, double fallback);
 int get_int(const Node& map, const std::string& key, int fallback);
 bool get_bool(const Node& map, const std::string& key, bool fallback);
+// A scalar read by the settings' one parser (opac/util/settings.hpp):
+// numbers (finite ones: NaN and infinity are refused), integers, booleans.
 double as_number(const Node& value, const std::string& what);
+int as_int(const Node& value, const std::string& what);
 std::string as_string(const Node& value, const std::string& what);
 // A sequence of n numbers (n = 0: any length).
 std::vector<double> get_numbers(const Node& map, const std::string& key, size_t n);

@@ -5,6 +5,8 @@
 #include <functional>
 #include <map>
 
+#include "opac/util/settings.hpp"
+
 namespace opac {
 namespace terms {
 namespace {
@@ -208,8 +210,8 @@ int coordinate_index(const mjModel* m, int j, const Node& map) {
   }
   if (k < 0 || k >= width) {
     try {
-      k = c.yaml.as<int>();
-    } catch (const YAML::Exception&) {
+      k = static_cast<int>(parse_setting_integer(s));
+    } catch (const SettingParseError&) {
       k = -1;
     }
   }

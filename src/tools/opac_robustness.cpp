@@ -24,6 +24,7 @@
 
 #include "opac/deployment/policy_controller.hpp"
 #include "opac/deployment/robustness.hpp"
+#include "opac/util/settings.hpp"
 
 namespace {
 
@@ -44,10 +45,9 @@ struct Options {
 
 int positive(const std::string& flag, const std::string& text) {
   try {
-    size_t used = 0;
-    const int v = std::stoi(text, &used);
-    if (used == text.size() && v >= 1 && v <= 10000) return v;
-  } catch (const std::exception&) {
+    const long long v = opac::parse_setting_integer(text);
+    if (v >= 1 && v <= 10000) return static_cast<int>(v);
+  } catch (const opac::SettingParseError&) {
   }
   usage(flag + " takes a whole number from 1 to 10000, got '" + text + "'");
 }

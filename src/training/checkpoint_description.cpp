@@ -6,26 +6,10 @@
 
 #include "opac/io/checkpoint_file.hpp"
 #include "opac/training/run_state.hpp"
+#include "opac/util/settings.hpp"
 
 namespace opac {
 namespace {
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const unsigned char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += static_cast<char>(c);
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += static_cast<char>(c);
-    }
-  }
-  return out + "\"";
-}
 
 std::string json_number(double x) {
   char buf[32];
@@ -35,17 +19,11 @@ std::string json_number(double x) {
 
 // The learner's "key: value" lines as a JSON object of strings.
 std::string json_settings(const std::string& yaml) {
-  std::string out = "{";
-  std::istringstream lines(yaml);
-  std::string line;
-  bool first = true;
-  while (std::getline(lines, line)) {
-    const auto colon = line.find(": ");
-    if (colon == std::string::npos) continue;
-    out += (first ? "" : ", ") + json_string(line.substr(0, colon)) + ": " + json_string(line.substr(colon + 2));
-    first = false;
+  std::string out;
+  for (const auto& [key, value] : read_setting_lines(yaml)) {
+    out += (out.empty() ? "" : ", ") + json_quote(key) + ": " + json_quote(value);
   }
-  return out + "}";
+  return "{" + out + "}";
 }
 
 }  // namespace
@@ -60,10 +38,10 @@ std::string describe_checkpoint_json(const std::string& path) {
   }
   const RunState& s = summary.state;
   std::ostringstream o;
-  o << "{\"file\": " << json_string(path) << ", \"format_version\": " << kCheckpointVersion
+  o << "{\"file\": " << json_quote(path) << ", \"format_version\": " << kCheckpointVersion
     << ", \"payload_bytes\": " << payload.size() << ",\n";
-  o << " \"task\": " << json_string(s.task) << ", \"preset\": " << json_string(s.preset) << ",\n";
-  o << " \"task_spec\": {\"hash\": " << json_string(s.spec_hash) << ", \"file\": " << json_string(s.spec_file)
+  o << " \"task\": " << json_quote(s.task) << ", \"preset\": " << json_quote(s.preset) << ",\n";
+  o << " \"task_spec\": {\"hash\": " << json_quote(s.spec_hash) << ", \"file\": " << json_quote(s.spec_file)
     << "},\n";
   o << " \"step\": " << s.step << ", \"episodes\": " << s.episodes << ", \"learning_starts\": " << s.learning_starts
     << ", \"updates\": " << s.updates << ",\n";

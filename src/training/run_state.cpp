@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 #include <stdexcept>
 
@@ -168,19 +169,18 @@ RunStateSummary summarize_run_state(const std::vector<uint8_t>& payload) {
 }
 
 LearnerConfig learner_config_from_lines(const std::string& preset, const std::string& text) {
-  std::istringstream lines(text);
-  std::vector<std::pair<std::string, std::string>> fields;
-  for (std::string line; std::getline(lines, line);) {
-    const auto colon = line.find(':');
-    if (colon == std::string::npos) continue;
-    std::string key = line.substr(0, colon), value = line.substr(colon + 1);
-    while (!value.empty() && value.front() == ' ') value.erase(value.begin());
-    fields.emplace_back(key, value);
-  }
+  const std::vector<std::pair<std::string, std::string>> fields = read_setting_lines(text);
   int obs_dim = 0, act_dim = 0;
   for (const auto& [k, v] : fields) {
-    if (k == "obs_dim") obs_dim = std::stoi(v);
-    if (k == "act_dim") act_dim = std::stoi(v);
+    if (k != "obs_dim" && k != "act_dim") continue;
+    long long dim = 0;
+    try {
+      dim = parse_setting_integer(v);
+    } catch (const SettingParseError& e) {
+      throw std::invalid_argument("learner config: " + k + " = '" + v + "' is not " + e.what());
+    }
+    if (dim < 0 || dim > INT32_MAX) throw std::invalid_argument("learner config: " + k + " = '" + v + "' is out of range");
+    (k == "obs_dim" ? obs_dim : act_dim) = static_cast<int>(dim);
   }
   LearnerConfig c = LearnerConfig::preset_config(preset, obs_dim, act_dim);
   for (const auto& [k, v] : fields) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <sstream>
 
 namespace opac {
@@ -54,6 +55,16 @@ long long parse_setting_integer(const std::string& text) {
 
 double parse_setting_number(const std::string& text) {
   const std::string v = trim_setting_text(text);
+  // YAML's spellings of infinity and NaN (a range check refuses them later).
+  for (const char* inf : {".inf", ".Inf", ".INF", "+.inf", "+.Inf", "+.INF"}) {
+    if (v == inf) return std::numeric_limits<double>::infinity();
+  }
+  for (const char* inf : {"-.inf", "-.Inf", "-.INF"}) {
+    if (v == inf) return -std::numeric_limits<double>::infinity();
+  }
+  for (const char* nan : {".nan", ".NaN", ".NAN"}) {
+    if (v == nan) return std::numeric_limits<double>::quiet_NaN();
+  }
   size_t used = 0;
   double x = 0;
   try {

@@ -1,12 +1,15 @@
-// Every hyperparameter of the learner, with the paper's defaults, and the
-// four presets. The presets differ in the fields marked "preset", and td3
-// also in its network and optimizer (hidden, actor_lr, critic_lr,
-// batch_size): each baseline has its own paper's settings, the defaults
-// below are the SAC paper's.
+// Every hyperparameter of the learner, and its presets. The defaults below
+// are the base every preset starts from: the SAC paper's learner (Haarnoja
+// et al. 2018: two critics and their minimum, the Gaussian actor with a
+// learned temperature, 256-256 networks, Adam at 3e-4, batches of 256).
+// Each preset is a list of changes to it (learner_config.cpp's one table:
+// sac changes nothing; td3 and the OPAC presets take TD3's target and the
+// TD3 paper's network and optimizer), and sets target_entropy to -act_dim.
 #pragma once
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "opac/nn/precision.hpp"
@@ -27,20 +30,20 @@ enum class PolicyCritics {
 
 
 struct LearnerConfig {
-  std::string preset = "opac_mean";  // name of the preset this came from
-  int obs_dim = 0;                   // task
-  int act_dim = 0;                   // task
+  std::string preset = "sac";  // name of the preset this came from (the base is sac's)
+  int obs_dim = 0;             // task
+  int act_dim = 0;             // task
   std::vector<int> hidden = {256, 256};
 
-  int num_critics = 3;                                 // preset
-  TargetRule target_rule = TargetRule::kMeanOfSmallerTwo;  // preset
-  ActorKind actor_kind = ActorKind::kGaussian;         // preset
-  bool actor_target = true;                            // preset: keep and use pi'
-  double target_noise = 0.2;                           // preset: sigma of target smoothing (0 = none)
-  double target_noise_clip = 0.5;                      // preset: c
-  int policy_delay = 2;                                // preset
-  bool entropy = true;                                 // preset: entropy term and learned temperature
-  PolicyCritics policy_critics = PolicyCritics::kFirst;  // preset
+  int num_critics = 2;                               // preset
+  TargetRule target_rule = TargetRule::kMin;         // preset
+  ActorKind actor_kind = ActorKind::kGaussian;       // preset
+  bool actor_target = false;                         // preset: keep and use pi'
+  double target_noise = 0.0;                         // preset: sigma of target smoothing (0 = none)
+  double target_noise_clip = 0.0;                    // preset: c
+  int policy_delay = 1;                              // preset
+  bool entropy = true;                               // preset: entropy term and learned temperature
+  PolicyCritics policy_critics = PolicyCritics::kMin;  // preset
   double exploration_noise = 0.1;                      // deterministic actor only: sigma added to mu
 
   double gamma = 0.99;
@@ -82,9 +85,12 @@ struct LearnerConfig {
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
 
-  // "opac_mean", "opac_median", "sac" or "td3"; throws on any other name.
+  // The base with a preset's changes (preset_names(): opac_mean,
+  // opac_median, sac, td3); throws std::invalid_argument on another name.
   static LearnerConfig preset_config(const std::string& name, int obs_dim, int act_dim);
   static std::vector<std::string> preset_names();
+  // A preset's changes to the base, (field, text) in the order applied.
+  static std::vector<std::pair<std::string, std::string>> preset_changes(const std::string& name);
 
   // "key: value" lines of every field, for run logs and config.yaml.
   std::string to_yaml() const;

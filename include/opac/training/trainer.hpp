@@ -21,7 +21,6 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
-#include <fstream>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -29,13 +28,14 @@
 #include <utility>
 #include <vector>
 
-#include "opac/training/evaluation.hpp"
 #include "opac/learner/learner.hpp"
 #include "opac/learner/replay_buffer.hpp"
+#include "opac/sim/environment.hpp"
+#include "opac/training/evaluation.hpp"
+#include "opac/training/run_log.hpp"
 #include "opac/training/run_state.hpp"
 #include "opac/training/trainer_config.hpp"
 #include "opac/training/value_diagnostics.hpp"
-#include "opac/sim/environment.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac {
@@ -302,7 +302,7 @@ class Trainer {
   std::function<void(const TrainerProgress&)> progress_callback_;
   std::function<void(const EvaluationResult&)> evaluation_callback_;
   std::function<void(const CheckpointReport&)> checkpoint_callback_;
-  std::ofstream eval_log_, episode_log_, values_log_;
+  RunLog run_log_;
 };
 
 }  // namespace opac
