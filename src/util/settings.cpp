@@ -76,38 +76,41 @@ double parse_setting_number(const std::string& text) {
   return x;
 }
 
-std::vector<long long> parse_setting_integer_list(const std::string& text) {
-  std::vector<long long> out;
+namespace {
+
+// Each item of a list read by `parse_item`; at least one. Throws
+// SettingParseError `what` for an item that does not read or no item.
+template <typename T, typename Parse>
+std::vector<T> parse_list(const std::string& text, Parse parse_item, const char* what) {
+  std::vector<T> out;
   try {
-    for (const std::string& item : list_items(text)) out.push_back(parse_setting_integer(item));
+    for (const std::string& item : list_items(text)) out.push_back(parse_item(item));
   } catch (const SettingParseError&) {
-    throw SettingParseError("a list of integers");
+    throw SettingParseError(what);
   }
-  if (out.empty()) throw SettingParseError("a list of integers");
+  if (out.empty()) throw SettingParseError(what);
   return out;
 }
 
+}  // namespace
+
+std::vector<long long> parse_setting_integer_list(const std::string& text) {
+  return parse_list<long long>(text, parse_setting_integer, "a list of integers");
+}
 
 std::vector<double> parse_setting_number_list(const std::string& text) {
-  std::vector<double> out;
-  try {
-    for (const std::string& item : list_items(text)) out.push_back(parse_setting_number(item));
-  } catch (const SettingParseError&) {
-    throw SettingParseError("a list of numbers");
-  }
-  if (out.empty()) throw SettingParseError("a list of numbers");
-  return out;
+  return parse_list<double>(text, parse_setting_number, "a list of numbers");
 }
 
 std::vector<std::string> parse_setting_text_list(const std::string& text) {
-  std::vector<std::string> out;
-  for (const std::string& item : list_items(text)) {
-    const std::string v = trim_setting_text(item);
-    if (v.empty()) throw SettingParseError("a list of names, none empty");
-    out.push_back(v);
-  }
-  if (out.empty()) throw SettingParseError("a list of names");
-  return out;
+  return parse_list<std::string>(
+      text,
+      [](const std::string& item) {
+        const std::string v = trim_setting_text(item);
+        if (v.empty()) throw SettingParseError("a name");
+        return v;
+      },
+      "a list of names, none empty");
 }
 
 std::vector<std::pair<std::string, std::string>> read_setting_lines(const std::string& text, size_t indent) {

@@ -243,7 +243,7 @@ Setting<Config> number_setting(std::string name, double Config::*member, NumberR
           },
           [member, range](const Config& c) -> std::string {
             if (range.contains(c.*member)) return "";
-            return "must be " + range.describe() + ", got " + setting_detail::number_text(c.*member, 17);
+            return "must be " + range.describe() + ", got " + setting_detail::number_text(c.*member, kRoundTripDigits);
           }};
 }
 
