@@ -21,6 +21,7 @@ set(OPAC_CORE_SOURCES
   src/learner/actors.cpp
   src/learner/critic_ensemble.cpp
   src/learner/replay_buffer.cpp
+  src/learner/priority_tree.cpp
   src/learner/learner_config.cpp
   src/learner/learner.cpp
   src/learner/update_rule.cpp
@@ -72,6 +73,7 @@ set(OPAC_CORE_TESTS
   test_target_rules
   test_gradients
   test_replay_buffer
+  test_priority_tree
   test_learner
   test_learning
   test_learner_threads
