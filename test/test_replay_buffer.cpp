@@ -518,6 +518,113 @@ long resident_bytes() {
   return resident_pages * sysconf(_SC_PAGESIZE);
 }
 
+// ---------------------------------------------------------------------------
+// LAP: sampling in proportion to priorities
+
+TEST(ReplayBuffer, PrioritizedSamplingFollowsThePrioritiesTheTdErrorsSet) {
+  ReplayBuffer buf(kObs, kAct, 16, 9);
+  buf.use_priorities(0.4, 1.0);
+  for (int id = 0; id < 10; ++id) add_id(buf, id);
+  // Every new transition enters at the highest priority so far: 1.
+  for (size_t i = 0; i < 10; ++i) EXPECT_EQ(buf.priority(i), 1.0);
+  // TD errors of 0.5 (below min_priority: 1), 2, 10 and 32 for slots 0..3.
+  buf.update_priorities({0, 1, 2, 3}, {0.5f, -2.0f, 10.0f, 32.0f});
+  EXPECT_EQ(buf.priority(0), 1.0);
+  EXPECT_DOUBLE_EQ(buf.priority(1), std::pow(2.0, 0.4));
+  EXPECT_DOUBLE_EQ(buf.priority(3), std::pow(32.0, 0.4));
+  EXPECT_DOUBLE_EQ(buf.max_priority(), std::pow(32.0, 0.4));
+  add_id(buf, 10);
+  EXPECT_DOUBLE_EQ(buf.priority(10), std::pow(32.0, 0.4));  // at the highest so far
+  // Frequencies over 200,000 draws against priority / total: chi-square over
+  // 11 slots (10 degrees of freedom; 29.6 is its 0.999 quantile).
+  std::vector<double> p;
+  double total = 0;
+  for (size_t i = 0; i < 11; ++i) total += p.emplace_back(buf.priority(i));
+  std::vector<int> counts(11, 0);
+  Batch<float> batch;
+  const int rounds = 20000, per = 10;
+  for (int r = 0; r < rounds; ++r) {
+    buf.sample(per, batch);
+    for (Eigen::Index b = 0; b < batch.size(); ++b) {
+      const size_t slot = batch.slots[static_cast<size_t>(b)];
+      ASSERT_LT(slot, 11u);
+      EXPECT_EQ(expect_consistent_column(batch, b), static_cast<int>(buf.reward(slot)));
+      ++counts[slot];
+    }
+  }
+  double chi2 = 0;
+  for (size_t i = 0; i < 11; ++i) {
+    const double expected = rounds * per * p[i] / total;
+    chi2 += (counts[i] - expected) * (counts[i] - expected) / expected;
+  }
+  EXPECT_LT(chi2, 29.6);
+  // Back to the highest priority stored.
+  buf.update_priorities({3, 10}, {0.0f, 0.0f});
+  EXPECT_DOUBLE_EQ(buf.max_priority(), std::pow(32.0, 0.4));
+  buf.reset_max_priority();
+  EXPECT_DOUBLE_EQ(buf.max_priority(), std::pow(10.0, 0.4));
+}
+
+TEST(ReplayBuffer, PrioritiesAreRefusedWhenTheyCannotApply) {
+  ReplayBuffer buf(kObs, kAct, 8, 1);
+  EXPECT_THROW(buf.use_priorities(0.0, 1.0), std::invalid_argument);
+  EXPECT_THROW(buf.use_priorities(1.5, 1.0), std::invalid_argument);
+  EXPECT_THROW(buf.use_priorities(0.4, 0.0), std::invalid_argument);
+  EXPECT_FALSE(buf.prioritized());
+  add_id(buf, 0);
+  EXPECT_THROW(buf.update_priorities({0}, {1.0f}), std::logic_error);  // a uniform buffer
+  EXPECT_THROW(buf.use_priorities(0.4, 1.0), std::logic_error);       // after an add
+  ReplayBuffer lap(kObs, kAct, 8, 1);
+  lap.use_priorities(0.4, 1.0);
+  add_id(lap, 0);
+  add_id(lap, 1);
+  const std::vector<uint8_t> before = saved(lap);
+  EXPECT_THROW(lap.update_priorities({0, 5}, {1.0f, 1.0f}), std::invalid_argument);  // slot 5 not stored
+  EXPECT_THROW(lap.update_priorities({0, 1}, {1.0f, std::nanf("")}), std::invalid_argument);
+  EXPECT_THROW(lap.update_priorities({0}, {1.0f, 2.0f}), std::invalid_argument);
+  EXPECT_EQ(saved(lap), before);
+}
+
+TEST(ReplayBuffer, APrioritizedBufferSavesAndLoadsItsPriorities) {
+  for (int count : {0, 6, 13}) {  // empty, partly filled, wrapped (capacity 9)
+    SCOPED_TRACE("count " + std::to_string(count));
+    ReplayBuffer a(kObs, kAct, 9, 77);
+    a.use_priorities(0.4, 1.0);
+    Batch<float> ba, bb;
+    for (int id = 0; id < count; ++id) {
+      add_id(a, id);
+      if (a.size() >= 3) {
+        a.sample(3, ba);
+        a.update_priorities(ba.slots, {1.5f * id, 4.0f, 0.25f});
+      }
+    }
+    const std::vector<uint8_t> bytes = saved(a);
+    ReplayBuffer b(kObs, kAct, 9, 5);
+    b.use_priorities(0.4, 1.0);
+    ByteReader in(bytes);
+    b.load(in);
+    EXPECT_EQ(in.remaining(), 0u);
+    EXPECT_EQ(saved(b), bytes);
+    EXPECT_EQ(b.max_priority(), a.max_priority());
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(b.priority(i), a.priority(i));
+    if (count > 0) {
+      for (int k = 0; k < 10; ++k) {
+        a.sample(4, ba);
+        b.sample(4, bb);
+        EXPECT_TRUE(same_batch(ba, bb)) << "batch " << k;
+        EXPECT_EQ(ba.slots, bb.slots);
+      }
+    }
+    // A uniform buffer reads no priorities: the bytes are another buffer's.
+    if (count > 0) {
+      ReplayBuffer uniform(kObs, kAct, 9, 5);
+      ByteReader again(bytes);
+      uniform.load(again);
+      EXPECT_GT(again.remaining(), 0u);
+    }
+  }
+}
+
 TEST(ReplayBuffer, FullMillionTransitionBufferResidentMemory) {
   int fds[2];
   ASSERT_EQ(pipe(fds), 0);

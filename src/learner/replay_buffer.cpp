@@ -1,6 +1,7 @@
 #include "opac/io/random_bytes.hpp"
 #include "opac/learner/replay_buffer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -56,6 +57,7 @@ void ReplayBuffer::add(const float* obs, const float* action, float reward, cons
   std::memcpy(next_obs_.get() + next_ * obs_dim_, next_obs, sizeof(float) * obs_dim_);
   terminal_[next_] = terminal ? 1 : 0;
   truncated_[next_] = truncated ? 1 : 0;
+  if (priorities_) priorities_->set(next_, max_priority_);
   next_ = (next_ + 1) % capacity_;
   if (size_ < capacity_) ++size_;
 }
@@ -71,14 +73,57 @@ void ReplayBuffer::sample(int batch_size, Batch<float>& batch) {
   ensure_shape(batch.reward, 1, batch_size);
   ensure_shape(batch.next_obs, obs_dim_, batch_size);
   ensure_shape(batch.done, 1, batch_size);
+  batch.slots.resize(static_cast<size_t>(batch_size));
   for (int b = 0; b < batch_size; ++b) {
-    const size_t i = rng_.uniform_index(size_);
+    const size_t i = priorities_ ? priorities_->find(rng_.uniform() * priorities_->total()) : rng_.uniform_index(size_);
+    batch.slots[static_cast<size_t>(b)] = i;
     std::memcpy(batch.obs.col(b).data(), obs(i), sizeof(float) * obs_dim_);
     std::memcpy(batch.action.col(b).data(), action(i), sizeof(float) * act_dim_);
     batch.reward(b) = reward_[i];
     std::memcpy(batch.next_obs.col(b).data(), next_obs(i), sizeof(float) * obs_dim_);
     batch.done(b) = terminal_[i] ? 1.0f : 0.0f;
   }
+}
+
+void ReplayBuffer::use_priorities(double alpha, double min_priority) {
+  if (size_ > 0) throw std::logic_error("ReplayBuffer::use_priorities: the buffer already holds transitions");
+  if (!(alpha > 0 && alpha <= 1)) {
+    throw std::invalid_argument("ReplayBuffer::use_priorities: alpha must be in (0, 1], got " + std::to_string(alpha));
+  }
+  if (!(min_priority > 0) || !std::isfinite(min_priority)) {
+    throw std::invalid_argument("ReplayBuffer::use_priorities: min_priority must be a finite number > 0, got " +
+                                std::to_string(min_priority));
+  }
+  priorities_ = std::make_unique<PriorityTree>(capacity_);
+  alpha_ = alpha;
+  min_priority_ = min_priority;
+  max_priority_ = 1;
+}
+
+void ReplayBuffer::update_priorities(const std::vector<size_t>& slots, const std::vector<float>& td) {
+  if (!priorities_) throw std::logic_error("ReplayBuffer::update_priorities: the buffer samples uniformly");
+  if (slots.size() != td.size()) throw std::invalid_argument("ReplayBuffer::update_priorities: slots and td differ");
+  for (size_t b = 0; b < slots.size(); ++b) {
+    if (slots[b] >= size_) {
+      throw std::invalid_argument("ReplayBuffer::update_priorities: slot " + std::to_string(slots[b]) +
+                                  " is not stored");
+    }
+    if (!std::isfinite(td[b])) throw std::invalid_argument("ReplayBuffer::update_priorities: a TD error is not finite");
+  }
+  for (size_t b = 0; b < slots.size(); ++b) {
+    const double p = std::pow(std::max(static_cast<double>(std::fabs(td[b])), min_priority_), alpha_);
+    priorities_->set(slots[b], p);
+    max_priority_ = std::max(max_priority_, p);
+  }
+}
+
+void ReplayBuffer::reset_max_priority() {
+  if (priorities_ && size_ > 0) max_priority_ = priorities_->max();
+}
+
+double ReplayBuffer::priority(size_t slot) const {
+  if (!priorities_ || slot >= size_) throw std::out_of_range("ReplayBuffer::priority: no such prioritized slot");
+  return priorities_->priority(slot);
 }
 
 size_t ReplayBuffer::storage_index(size_t age_rank) const {
@@ -100,6 +145,11 @@ void ReplayBuffer::save(ByteWriter& out) const {
   out.put_array(next_obs_.get(), size_ * obs_dim_);
   out.put_array(terminal_.get(), size_);
   out.put_array(truncated_.get(), size_);
+  if (priorities_) {
+    const std::vector<double> p = priorities_->all();
+    out.put_array(p.data(), size_);
+    out.put<double>(max_priority_);
+  }
 }
 
 void ReplayBuffer::load(ByteReader& in) {
@@ -133,6 +183,24 @@ void ReplayBuffer::load(ByteReader& in) {
   require_finite(staged.reward_.get(), size, "serialised replay rewards");
   require_finite(staged.next_obs_.get(), size * obs_dim_, "serialised replay next observations");
   check_flags(staged.terminal_.get(), staged.truncated_.get(), size);
+  if (priorities_) {
+    std::vector<double> p(capacity_, 0.0);
+    in.get_array(p.data(), size, "replay priorities");
+    const double max_priority = in.get<double>();
+    staged.use_priorities(alpha_, min_priority_);
+    try {
+      staged.priorities_->set_all(p);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(std::string("serialised replay priorities: ") + e.what());
+    }
+    if (!(max_priority > 0) || !std::isfinite(max_priority)) {
+      throw std::runtime_error("serialised replay buffer's highest priority is not a finite number > 0");
+    }
+    for (size_t i = 0; i < size; ++i) {
+      if (!(p[i] > 0)) throw std::runtime_error("serialised replay priority " + std::to_string(i) + " is not > 0");
+    }
+    staged.max_priority_ = max_priority;
+  }
   staged.size_ = size;
   staged.next_ = next;
   *this = std::move(staged);
