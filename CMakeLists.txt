@@ -150,6 +150,8 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_settings_docs test/test_settings_docs.cpp)
   target_link_libraries(test_settings_docs opac_ros gtest_main)
   target_compile_definitions(test_settings_docs PRIVATE OPAC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+  catkin_add_gtest(test_node_configs test/test_node_configs.cpp)
+  target_link_libraries(test_node_configs opac_ros gtest_main)
 
   # Python: the results summariser and its statistics, the multi-run driver,
   # and the repository's own checks (no path outside it, no broken link).

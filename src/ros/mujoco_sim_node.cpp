@@ -53,7 +53,6 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
-#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -73,22 +72,6 @@ constexpr double kMinRealtimeTick = 0.001;
 
 [[noreturn]] void bad_parameter(const std::string& name, const std::string& what) {
   throw std::invalid_argument("parameter ~" + name + " " + what);
-}
-
-void warn_unknown_parameters(const ros::NodeHandle& private_nh) {
-  std::vector<std::string> all;
-  if (!ros::param::getParamNames(all)) return;
-  const std::string prefix = private_nh.getNamespace() + "/";
-  const std::vector<std::string> known = SimNodeConfig::settings().names();
-  std::set<std::string> unknown;
-  for (const std::string& full : all) {
-    if (full.compare(0, prefix.size(), prefix) != 0) continue;
-    const std::string name = full.substr(prefix.size(), full.find('/', prefix.size()) - prefix.size());
-    if (std::find(known.begin(), known.end(), name) == known.end()) unknown.insert(name);
-  }
-  for (const std::string& name : unknown) {
-    ROS_WARN("mujoco_sim: unknown parameter ~%s is ignored", name.c_str());
-  }
 }
 
 }  // namespace
@@ -156,16 +139,13 @@ void validate_sim_node_config(const SimNodeConfig& c) {
     for (const std::string& t : tasks) known += (known.empty() ? "" : ", ") + t;
     bad_parameter("task", "is '" + c.task + "'; known tasks: " + known);
   }
-  if (c.world_frame.empty()) bad_parameter("world_frame", "is empty; it must name a frame");
-  if (c.world_frame[0] == '/') bad_parameter("world_frame", "is '" + c.world_frame + "'; tf2 frames do not start with '/'");
-  if (!c.frame_prefix.empty() && c.frame_prefix[0] == '/') {
-    bad_parameter("frame_prefix", "is '" + c.frame_prefix + "'; tf2 frames do not start with '/'");
-  }
+  check_frame_param("world_frame", c.world_frame);
+  check_frame_param("frame_prefix", c.frame_prefix, /*may_be_empty=*/true);
 }
 
 MujocoSimNode::MujocoSimNode(ros::NodeHandle nh, ros::NodeHandle private_nh)
     : config_(read_sim_node_config(private_nh)), nh_(nh) {
-  warn_unknown_parameters(private_nh);
+  warn_unknown_params(private_nh, SimNodeConfig::settings().names(), "mujoco_sim");
   task_ = make_task_of_node(nh_, config_.task, config_.model_path, config_.episode_limit, config_.randomize);
   const EnvironmentInfo& info = task_->info();
   const mjModel* m = task_->model();

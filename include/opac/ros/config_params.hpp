@@ -1,14 +1,16 @@
-// Reads the learner's and the trainer's fields from the ROS parameter server
-// (what the launch files load from config/*.yaml): every field the core
-// knows, under <ns>/learner/<field> and <ns>/trainer/<field>, is applied on
-// top of the preset's defaults. A parameter of the wrong type or value, or
-// an unknown field under those namespaces, throws std::invalid_argument
-// naming it.
+// The nodes' parameters on the ROS parameter server: a setting table's
+// private parameters (apply_setting_params), the learner's and the trainer's
+// fields (what the launch files load from config/*.yaml: every field the
+// core knows, under <ns>/learner/<field> and <ns>/trainer/<field>, applied
+// on top of the preset's defaults), and the warning about private parameters
+// no node reads. A parameter of the wrong type or value, or an unknown field
+// under learner/ or trainer/, throws std::invalid_argument naming it.
 #pragma once
 
 #include <ros/ros.h>
 
 #include <string>
+#include <vector>
 
 #include "opac/learner/learner_config.hpp"
 #include "opac/training/trainer.hpp"
@@ -31,5 +33,21 @@ void apply_setting_params(const ros::NodeHandle& nh, const SettingTable<Config>&
 
 void apply_learner_params(const ros::NodeHandle& nh, LearnerConfig& config);
 void apply_trainer_params(const ros::NodeHandle& nh, TrainerConfig& config);
+
+// The private parameters among `all` (full names, as getParamNames gives
+// them) under namespace `ns` whose first name below it is not in `known`
+// ("learner" stands for ~learner/hidden too): each once, sorted.
+std::vector<std::string> unknown_params(const std::vector<std::string>& all, const std::string& ns,
+                                        const std::vector<std::string>& known);
+
+// ROS_WARN "<node>: unknown parameter ~NAME is ignored" for each private
+// parameter of `private_nh` not in `known`.
+void warn_unknown_params(const ros::NodeHandle& private_nh, const std::vector<std::string>& known,
+                         const std::string& node);
+
+// Throws std::invalid_argument unless `frame` (the value of parameter
+// ~`name`) can name a tf2 frame: not empty (unless `may_be_empty`) and not
+// starting with '/'.
+void check_frame_param(const std::string& name, const std::string& frame, bool may_be_empty = false);
 
 }  // namespace opac
