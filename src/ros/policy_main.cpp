@@ -11,8 +11,12 @@
 int main(int argc, char** argv) {
   opac::line_buffer_stdio();
   ros::init(argc, argv, "opac_policy");
+  // Outside the try: the last NodeHandle's end shuts ROS down, and with it
+  // the logging the catch needs.
+  ros::NodeHandle nh;
+  ros::NodeHandle pnh("~");
   try {
-    opac::PolicyNode node{ros::NodeHandle(), ros::NodeHandle("~")};
+    opac::PolicyNode node{nh, pnh};
     ros::spin();
   } catch (const std::exception& e) {
     ROS_FATAL("opac_policy: %s", e.what());
