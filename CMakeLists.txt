@@ -60,6 +60,7 @@ add_library(opac_ros
   src/ros/mujoco_sim_node.cpp
   src/ros/ros_environment.cpp
   src/ros/config_params.cpp
+  src/ros/agent_node_config.cpp
   src/ros/agent_node.cpp
   src/ros/ros_task.cpp
   src/ros/policy_node.cpp

@@ -1,19 +1,172 @@
-// The nodes' private parameters, without a master: the checks the nodes
-// share (config_params.hpp): which private names are unknown, and what can
-// name a tf frame.
+// The agent's private parameters (AgentNodeConfig), without a master: the
+// table's defaults, every kind of bad value refused by set() naming the
+// parameter and its value and changing nothing, validate()'s ranges, and
+// the names the node reads (the rest are warned about: unknown_params).
+//
+//   Agent*     AgentNodeConfig
+//   NodeParams the shared checks of config_params.hpp
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "core_test_support.hpp"
+#include "opac/ros/agent_node_config.hpp"
 #include "opac/ros/config_params.hpp"
 
 namespace opac {
 namespace {
 
 using opac_test::expect_throw_with;
+
+struct BadValue {
+  std::string name, value;
+  std::string allowed;  // a part of what the message says is allowed
+};
+
+// Each of `bad` is refused by set(), the message naming the parameter, the
+// value and what is allowed, and `config` stays as it was.
+template <typename Config>
+void expect_refused(const SettingTable<Config>& table, const Config& config, const std::vector<BadValue>& bad) {
+  for (const BadValue& b : bad) {
+    SCOPED_TRACE(b.name + " = " + b.value);
+    Config c = config;
+    expect_throw_with<std::invalid_argument>([&] { table.set(c, b.name, b.value); },
+                                             {"~" + b.name, "'" + b.value + "'", b.allowed});
+    EXPECT_EQ(table.to_yaml(c), table.to_yaml(config));
+  }
+}
+
+// What to_yaml writes, set() reads back into a default config.
+template <typename Config>
+void expect_round_trip(const SettingTable<Config>& table, const Config& source) {
+  Config copy;
+  for (const auto& s : table.settings()) table.set(copy, s.name, s.get(source, 17));
+  EXPECT_EQ(table.to_yaml(copy), table.to_yaml(source));
+}
+
+// ---------------------------------------------------------------------------
+// AgentNodeConfig
+// ---------------------------------------------------------------------------
+TEST(AgentNodeConfig, DefaultsAreTheNodesOfOld) {
+  const AgentNodeConfig c;
+  EXPECT_EQ(c.task, "walker2d");
+  EXPECT_EQ(c.preset, "opac_mean");
+  EXPECT_EQ(c.seed, 0u);
+  EXPECT_EQ(c.train_namespace, "train");
+  EXPECT_EQ(c.eval_namespace, "eval");
+  EXPECT_EQ(c.service_namespace, "/opac");
+  EXPECT_EQ(c.log_dir, "");
+  EXPECT_EQ(c.checkpoint_dir, "");
+  EXPECT_EQ(c.checkpoint, "");
+  EXPECT_FALSE(c.autostart);
+  EXPECT_EQ(c.mode, "train");
+  EXPECT_EQ(c.sim_timeout, 30.0);
+  EXPECT_EQ(c.status_rate, 1.0);
+  EXPECT_NO_THROW(validate_agent_node_config(c));
+}
+
+TEST(AgentNodeConfig, TableNamesEveryParameterOnce) {
+  EXPECT_EQ(AgentNodeConfig::settings().names(),
+            (std::vector<std::string>{"task", "preset", "seed", "train_namespace", "eval_namespace",
+                                      "service_namespace", "log_dir", "checkpoint_dir", "checkpoint", "autostart",
+                                      "mode", "sim_timeout", "status_rate"}));
+  // The node reads the groups learner/ and trainer/ too.
+  std::vector<std::string> all = AgentNodeConfig::settings().names();
+  all.insert(all.end(), {"learner", "trainer"});
+  EXPECT_EQ(AgentNodeConfig::parameter_names(), all);
+}
+
+TEST(AgentNodeConfig, SetReadsEveryParameterAndRoundTrips) {
+  const auto& table = AgentNodeConfig::settings();
+  AgentNodeConfig c;
+  table.set(c, "task", "hopper");
+  table.set(c, "preset", "sac");
+  table.set(c, "seed", "42");
+  table.set(c, "train_namespace", "train2");
+  table.set(c, "eval_namespace", "eval2");
+  table.set(c, "service_namespace", "/opac2");
+  table.set(c, "log_dir", "~/runs/a");
+  table.set(c, "checkpoint_dir", "\"/tmp/ckpt\"");
+  table.set(c, "checkpoint", "/tmp/ckpt/best.bin");
+  table.set(c, "autostart", "true");
+  table.set(c, "mode", "train");
+  table.set(c, "sim_timeout", "2.5");
+  table.set(c, "status_rate", "20");
+  EXPECT_EQ(c.task, "hopper");
+  EXPECT_EQ(c.preset, "sac");
+  EXPECT_EQ(c.seed, 42u);
+  EXPECT_EQ(c.train_namespace, "train2");
+  EXPECT_EQ(c.eval_namespace, "eval2");
+  EXPECT_EQ(c.service_namespace, "/opac2");
+  EXPECT_EQ(c.log_dir, "~/runs/a");
+  EXPECT_EQ(c.checkpoint_dir, "/tmp/ckpt");  // the quotes of a YAML string are not part of it
+  EXPECT_EQ(c.checkpoint, "/tmp/ckpt/best.bin");
+  EXPECT_TRUE(c.autostart);
+  EXPECT_EQ(c.sim_timeout, 2.5);
+  EXPECT_EQ(c.status_rate, 20.0);
+  EXPECT_NO_THROW(validate_agent_node_config(c));
+  expect_round_trip(table, c);
+  expect_round_trip(table, AgentNodeConfig{});
+}
+
+TEST(AgentNodeConfig, BadValuesAreRefusedAndChangeNothing) {
+  expect_refused(AgentNodeConfig::settings(), AgentNodeConfig{},
+                 {
+                     {"seed", "-1", "an integer >= 0"},
+                     {"seed", "1.5", "an integer"},
+                     {"seed", "many", "an integer"},
+                     {"sim_timeout", "0", "a finite number > 0"},
+                     {"sim_timeout", "-3", "a finite number > 0"},
+                     {"sim_timeout", "inf", "a finite number > 0"},
+                     {"sim_timeout", "soon", "a number"},
+                     {"status_rate", "0", "a finite number > 0"},
+                     {"status_rate", "nan", "a finite number > 0"},
+                     {"preset", "ppo", "opac_mean, opac_median, sac or td3"},
+                     {"autostart", "maybe", "true or false"},
+                 });
+}
+
+TEST(AgentNodeConfig, ModeOtherThanTrainSaysWhereAPolicyRuns) {
+  const auto& table = AgentNodeConfig::settings();
+  AgentNodeConfig c;
+  table.set(c, "mode", "train");
+  for (const std::string mode : {"play", "eval", ""}) {
+    SCOPED_TRACE(mode);
+    expect_throw_with<std::invalid_argument>(
+        [&] { table.set(c, "mode", mode); },
+        {"~mode = '" + mode + "'", "the agent only trains", "opac_policy _checkpoint:=FILE", "evaluate.launch"});
+    EXPECT_EQ(c.mode, "train");
+  }
+}
+
+TEST(AgentNodeConfig, ValidateRefusesOutOfRangeNamingTheParameter) {
+  AgentNodeConfig c;
+  c.sim_timeout = 0.0;
+  expect_throw_with<std::invalid_argument>([&] { validate_agent_node_config(c); }, {"~sim_timeout", "got 0"});
+  c = AgentNodeConfig{};
+  c.status_rate = -1.0;
+  expect_throw_with<std::invalid_argument>([&] { validate_agent_node_config(c); }, {"~status_rate", "got -1"});
+  c = AgentNodeConfig{};
+  c.sim_timeout = std::nan("");
+  expect_throw_with<std::invalid_argument>([&] { validate_agent_node_config(c); }, {"~sim_timeout"});
+}
+
+TEST(AgentNodeConfig, UnknownNamesAreRefusedNamingTheKnownOnes) {
+  AgentNodeConfig c;
+  expect_throw_with<std::invalid_argument>([&] { AgentNodeConfig::settings().set(c, "sim_timout", "3"); },
+                                           {"~sim_timout", "known: task, preset", "status_rate"});
+  // The node's warning: a private name outside the table and the groups.
+  const std::vector<std::string> params = {
+      "/opac_agent/task",          "/opac_agent/learner/hidden", "/opac_agent/trainer/total_steps",
+      "/opac_agent/sim_timout",    "/opac_agent/checkpionts/x",  "/opac_agent2/nope",
+      "/opac_agent/sim_timout",    "/train/sim/task",
+  };
+  EXPECT_EQ(unknown_params(params, "/opac_agent", AgentNodeConfig::parameter_names()),
+            (std::vector<std::string>{"checkpionts", "sim_timout"}));
+}
 
 // ---------------------------------------------------------------------------
 // The shared checks

@@ -7,10 +7,14 @@
 
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
+#include "opac/learner/learner_config.hpp"
+#include "opac/ros/agent_node_config.hpp"
 #include "opac/ros/mujoco_sim_node.hpp"
 #include "opac/ros/settings_docs.hpp"
-#include "opac/learner/learner_config.hpp"
 #include "opac/training/trainer_config.hpp"
 
 #ifndef OPAC_SOURCE_DIR
@@ -27,6 +31,9 @@ std::string read_file(const std::string& path) {
 }
 
 TEST(SettingsDocs, CommittedTablesAreTheGeneratedOnes) {
+  std::vector<std::string> names;
+  for (const auto& doc : opac::settings_docs()) names.push_back(doc.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"learner", "trainer", "sim", "agent"}));
   for (const auto& doc : opac::settings_docs()) {
     const std::string text = read_file(std::string(OPAC_SOURCE_DIR) + "/" + doc.file);
     ASSERT_FALSE(text.empty()) << doc.file;
@@ -37,12 +44,16 @@ TEST(SettingsDocs, CommittedTablesAreTheGeneratedOnes) {
 }
 
 TEST(SettingsDocs, EveryTableNamesEverySetting) {
-  const std::string learner = opac::settings_markdown("learner");
-  for (const auto& n : opac::LearnerConfig::field_names()) EXPECT_NE(learner.find("| `" + n + "` |"), std::string::npos) << n;
-  const std::string trainer = opac::settings_markdown("trainer");
-  for (const auto& n : opac::TrainerConfig::settings().names()) EXPECT_NE(trainer.find("| `" + n + "` |"), std::string::npos) << n;
-  const std::string sim = opac::settings_markdown("sim");
-  for (const auto& n : opac::SimNodeConfig::settings().names()) EXPECT_NE(sim.find("| `" + n + "` |"), std::string::npos) << n;
+  const std::vector<std::pair<std::string, std::vector<std::string>>> tables = {
+      {"learner", opac::LearnerConfig::field_names()},
+      {"trainer", opac::TrainerConfig::settings().names()},
+      {"sim", opac::SimNodeConfig::settings().names()},
+      {"agent", opac::AgentNodeConfig::settings().names()},
+  };
+  for (const auto& [table, names] : tables) {
+    const std::string text = opac::settings_markdown(table);
+    for (const auto& n : names) EXPECT_NE(text.find("| `" + n + "` |"), std::string::npos) << table << ": " << n;
+  }
   EXPECT_THROW(opac::settings_markdown("nope"), std::invalid_argument);
 }
 

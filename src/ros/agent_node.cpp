@@ -1,25 +1,16 @@
-// opac_agent parameters (private, ~name), defaults in brackets:
-//   task              [walker2d] a task's name or a spec's path; must equal
-//                               the sims' task (a trained policy runs as a
-//                               controller in opac_policy, not here)
-//   preset            [opac_mean] opac_mean | opac_median | sac | td3
-//   seed              [0]       run seed (environments, exploration, replay)
-//   train_namespace   [train]   namespace of the training sim
-//   eval_namespace    [eval]    namespace of the evaluation sim
-//   service_namespace [/opac]   where train/pause/evaluate/save_checkpoint/
-//                               load_checkpoint and status live
-//   log_dir           [~/.ros/opac/<task>_<preset>_seed<seed>] eval.csv,
-//                               episodes.csv, config.yaml, checkpoints
-//   checkpoint_dir    [log_dir] the only folder /opac/save_checkpoint and
-//                               /opac/load_checkpoint serve: relative paths
-//                               resolve inside it, paths outside, .. escapes
-//                               and symlinks leading out are refused
-//   checkpoint        [""]      a checkpoint to load at start-up
-//   autostart         [false]   start training to trainer/total_steps at once
-//   sim_timeout       [30.0]    seconds to wait for a sim (start-up and each step)
-//   status_rate       [1.0]     Hz of /opac/status
-//   learner/<field>             any LearnerConfig field (config/algorithms.yaml)
-//   trainer/<field>             any TrainerConfig field (over run_trainer_config)
+// opac_agent: the core's Trainer over a training and an evaluation sim.
+//
+// Parameters (private, ~name; every one optional): AgentNodeConfig::settings()
+// (agent_node_config.cpp) describes each, once; docs/ros_api.md's table is
+// generated from it. Besides them, ~learner/<field> is any LearnerConfig
+// field (over the preset's, config/algorithms.yaml) and ~trainer/<field> any
+// TrainerConfig field (over run_trainer_config). A leading ~ of log_dir,
+// checkpoint_dir, checkpoint and the services' paths is the home folder.
+//
+// An invalid parameter (wrong type or value, a mode other than train, a task
+// that is not the sims') or a sim that does not come up is logged with
+// ROS_FATAL and the node exits with status 1. Unknown private parameters are
+// warned about.
 #include "opac/ros/agent_node.hpp"
 
 #include <chrono>
@@ -30,6 +21,7 @@
 #include "opac/io/checkpoint_sandbox.hpp"
 #include "opac/training/progress_line.hpp"
 #include "opac/training/training_state.hpp"
+#include "opac/ros/agent_node_config.hpp"
 #include "opac/ros/config_params.hpp"
 #include "opac/training/run_defaults.hpp"
 #include "opac/util/printable.hpp"
@@ -55,31 +47,25 @@ std::string expand_home(const std::string& path) {
 }  // namespace
 
 AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
-  if (pnh_.hasParam("mode") && pnh_.param<std::string>("mode", "") != "train") {
-    throw std::invalid_argument("~mode: the agent only trains; a checkpoint's policy runs as a controller in "
-                                "opac_policy (rosrun opac opac_policy _checkpoint:=FILE, or evaluate.launch)");
-  }
+  const AgentNodeConfig config = read_agent_node_config(pnh_);
+  warn_unknown_params(pnh_, AgentNodeConfig::parameter_names(), "opac_agent");
   // A task's name or a spec's path; the task is the spec's name.
-  task_spec_ = find_task_spec(pnh_.param<std::string>("task", "walker2d"));
+  task_spec_ = find_task_spec(config.task);
   task_ = task_spec_.name;
-  preset_ = pnh_.param<std::string>("preset", "opac_mean");
-  const int seed = pnh_.param("seed", 0);
-  if (seed < 0) throw std::invalid_argument("~seed must be >= 0");
-  const double timeout = pnh_.param("sim_timeout", 30.0);
-  if (!(timeout > 0)) throw std::invalid_argument("~sim_timeout must be positive");
-  log_dir_ = expand_home(pnh_.param<std::string>("log_dir", ""));
-  if (log_dir_.empty()) log_dir_ = default_log_dir(task_, preset_, static_cast<uint64_t>(seed));
-  const std::string checkpoint = expand_home(pnh_.param<std::string>("checkpoint", ""));
-  std::string checkpoint_dir = expand_home(pnh_.param<std::string>("checkpoint_dir", ""));
+  preset_ = config.preset;
+  log_dir_ = expand_home(config.log_dir);
+  if (log_dir_.empty()) log_dir_ = default_log_dir(task_, preset_, config.seed);
+  const std::string checkpoint = expand_home(config.checkpoint);
+  std::string checkpoint_dir = expand_home(config.checkpoint_dir);
   if (checkpoint_dir.empty()) checkpoint_dir = log_dir_;
   sandbox_ = std::make_unique<CheckpointSandbox>(checkpoint_dir);
 
   // A child of nh: the services and the status timer run on nh's callback
   // queue (the nodelet gives the agent one of its own).
-  services_ = ros::NodeHandle(nh_, pnh_.param<std::string>("service_namespace", "/opac"));
+  services_ = ros::NodeHandle(nh_, config.service_namespace);
   {
-    auto train = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("train_namespace", "train"), timeout);
-    auto eval = std::make_unique<RosEnvironment>(nh_, pnh_.param<std::string>("eval_namespace", "eval"), timeout);
+    auto train = std::make_unique<RosEnvironment>(nh_, config.train_namespace, config.sim_timeout);
+    auto eval = std::make_unique<RosEnvironment>(nh_, config.eval_namespace, config.sim_timeout);
     train_sim_ = train.get();
     eval_sim_ = eval.get();
     train_env_ = std::move(train);
@@ -98,7 +84,7 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
     resume_precision(checkpoint, learner);
   }
   TrainerConfig trainer = run_trainer_config(task_);
-  trainer.seed = static_cast<uint64_t>(seed);
+  trainer.seed = config.seed;
   trainer.output_dir = log_dir_;
   apply_trainer_params(pnh_, trainer);
   trainer_ = std::make_unique<Trainer>(trainer, learner, *train_env_, *eval_env_);
@@ -122,14 +108,12 @@ AgentNode::AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pn
   save_srv_ = services_.advertiseService("save_checkpoint", &AgentNode::on_save, this);
   load_srv_ = services_.advertiseService("load_checkpoint", &AgentNode::on_load, this);
   status_pub_ = services_.advertise<opac::Status>("status", 10);
-  const double status_rate = pnh_.param("status_rate", 1.0);
-  if (!(status_rate > 0)) throw std::invalid_argument("~status_rate must be positive");
-  status_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / status_rate), [this](const ros::WallTimerEvent&) {
+  status_timer_ = nh_.createWallTimer(ros::WallDuration(1.0 / config.status_rate), [this](const ros::WallTimerEvent&) {
     publish_status();
   });
 
   ROS_INFO("opac_agent: %s on %s, logs in %s", preset_.c_str(), task_.c_str(), log_dir_.c_str());
-  if (pnh_.param("autostart", false)) {
+  if (config.autostart) {
     std::string message;
     if (!start_training(0, message)) throw std::runtime_error("autostart: " + message);
     ROS_INFO("opac_agent: %s", message.c_str());

@@ -1,5 +1,5 @@
-// opac_agent: see include/opac/ros/agent_node.hpp and the parameter table at
-// the top of src/ros/agent_node.cpp.
+// opac_agent: see include/opac/ros/agent_node.hpp, and for its parameters
+// include/opac/ros/agent_node_config.hpp.
 #include <ros/ros.h>
 
 #include <memory>

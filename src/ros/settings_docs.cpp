@@ -3,15 +3,17 @@
 #include <stdexcept>
 #include <utility>
 
-#include "opac/ros/mujoco_sim_node.hpp"
 #include "opac/learner/learner_config.hpp"
+#include "opac/ros/agent_node_config.hpp"
+#include "opac/ros/mujoco_sim_node.hpp"
 #include "opac/training/trainer_config.hpp"
 
 namespace opac {
 
 const std::vector<SettingsDoc>& settings_docs() {
   static const std::vector<SettingsDoc> docs = {
-      {"learner", "docs/trainer.md"}, {"trainer", "docs/trainer.md"}, {"sim", "docs/ros_api.md"}};
+      {"learner", "docs/trainer.md"}, {"trainer", "docs/trainer.md"}, {"sim", "docs/ros_api.md"},
+      {"agent", "docs/ros_api.md"}};
   return docs;
 }
 
@@ -27,7 +29,10 @@ std::string settings_markdown(const std::string& name) {
   }
   if (name == "trainer") return settings_markdown(TrainerConfig::settings(), {{"default", TrainerConfig{}}});
   if (name == "sim") return settings_markdown(SimNodeConfig::settings(), {{"default", SimNodeConfig{}}});
-  throw std::invalid_argument("no settings table '" + name + "' (learner, trainer, sim)");
+  if (name == "agent") return settings_markdown(AgentNodeConfig::settings(), {{"default", AgentNodeConfig{}}});
+  std::string known;
+  for (const auto& doc : settings_docs()) known += (known.empty() ? "" : ", ") + doc.name;
+  throw std::invalid_argument("no settings table '" + name + "' (" + known + ")");
 }
 
 std::string with_settings_table(const std::string& text, const std::string& name, const std::string& table) {

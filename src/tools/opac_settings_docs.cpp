@@ -1,8 +1,9 @@
 // opac_settings_docs: prints the docs' tables of settings, or writes them
 // into the docs files between their markers (see opac/ros/settings_docs.hpp).
 //
-// usage: opac_settings_docs [learner|trainer|sim]   print one table (or all)
-//        opac_settings_docs --write PACKAGE_ROOT    rewrite the docs' tables
+// usage: opac_settings_docs [NAME]                print one table (learner,
+//                                                 trainer, sim, agent) or all
+//        opac_settings_docs --write PACKAGE_ROOT  rewrite the docs' tables
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -47,7 +48,8 @@ int main(int argc, char** argv) {
     } else if (argc == 1) {
       for (const auto& doc : opac::settings_docs()) std::cout << opac::settings_markdown(doc.name) << "\n";
     } else {
-      throw std::invalid_argument("usage: opac_settings_docs [learner|trainer|sim] | --write PACKAGE_ROOT");
+      throw std::invalid_argument("usage: opac_settings_docs [learner|trainer|sim|agent] | "
+                                  "--write PACKAGE_ROOT");
     }
   } catch (const std::exception& e) {
     std::cerr << "opac_settings_docs: " << e.what() << "\n";

@@ -33,10 +33,9 @@ class AgentNode {
   // its thread for seconds): opac_agent's spinner and the nodelet's.
   static constexpr int kServiceThreads = 4;
 
-  // Reads the parameters (see the table at the top of agent_node.cpp),
-  // connects to the sims and advertises the services. Throws
-  // std::runtime_error / std::invalid_argument on a bad parameter or a sim
-  // that does not come up.
+  // Reads the parameters (AgentNodeConfig, agent_node_config.hpp), connects
+  // to the sims and advertises the services. Throws std::runtime_error /
+  // std::invalid_argument on a bad parameter or a sim that does not come up.
   AgentNode(ros::NodeHandle nh, ros::NodeHandle pnh);
   ~AgentNode();
 

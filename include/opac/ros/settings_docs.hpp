@@ -1,6 +1,6 @@
 // The docs' tables of settings, generated from the settings' one
-// description (LearnerConfig::settings(), TrainerConfig::settings(),
-// SimNodeConfig::settings()). Each table stands in a docs file between
+// description (LearnerConfig::settings(), TrainerConfig::settings(), and
+// the nodes' SimNodeConfig and AgentNodeConfig). Each table stands in a docs file between
 // "<!-- settings:NAME:begin -->" and "<!-- settings:NAME:end -->";
 // opac_settings_docs --write rewrites them, and test_settings_docs fails when
 // a committed table differs from the generated one.
@@ -12,14 +12,14 @@
 namespace opac {
 
 struct SettingsDoc {
-  std::string name;  // the marker's NAME: learner, trainer, sim
+  std::string name;  // the marker's NAME: learner, trainer, sim, agent
   std::string file;  // the docs file, relative to the package root
 };
 
 // The tables and where each goes.
 const std::vector<SettingsDoc>& settings_docs();
 
-// The Markdown table of `name` (learner, trainer or sim); throws
+// The Markdown table of `name` (one of settings_docs()' names); throws
 // std::invalid_argument for another name.
 std::string settings_markdown(const std::string& name);
 
