@@ -63,6 +63,7 @@ add_library(opac_ros
   src/ros/agent_node_config.cpp
   src/ros/agent_node.cpp
   src/ros/ros_task.cpp
+  src/ros/policy_node_config.cpp
   src/ros/policy_node.cpp
   src/ros/settings_docs.cpp
 )

@@ -1,9 +1,12 @@
-// The agent's private parameters (AgentNodeConfig), without a master: the
-// table's defaults, every kind of bad value refused by set() naming the
-// parameter and its value and changing nothing, validate()'s ranges, and
-// the names the node reads (the rest are warned about: unknown_params).
+// The agent's and the policy node's private parameters (AgentNodeConfig,
+// PolicyNodeConfig), without a master: each table's defaults, every kind of
+// bad value refused by set() naming the parameter and its value and
+// changing nothing, validate()'s ranges and the policy's cross-setting
+// rules, and the names the nodes read (the rest are warned about:
+// unknown_params).
 //
 //   Agent*     AgentNodeConfig
+//   Policy*    PolicyNodeConfig
 //   NodeParams the shared checks of config_params.hpp
 #include <gtest/gtest.h>
 
@@ -15,6 +18,7 @@
 #include "core_test_support.hpp"
 #include "opac/ros/agent_node_config.hpp"
 #include "opac/ros/config_params.hpp"
+#include "opac/ros/policy_node_config.hpp"
 
 namespace opac {
 namespace {
@@ -166,6 +170,119 @@ TEST(AgentNodeConfig, UnknownNamesAreRefusedNamingTheKnownOnes) {
   };
   EXPECT_EQ(unknown_params(params, "/opac_agent", AgentNodeConfig::parameter_names()),
             (std::vector<std::string>{"checkpionts", "sim_timout"}));
+}
+
+// ---------------------------------------------------------------------------
+// PolicyNodeConfig
+// ---------------------------------------------------------------------------
+PolicyNodeConfig with_checkpoint() {
+  PolicyNodeConfig c;
+  c.checkpoint = "/tmp/best.bin";
+  return c;
+}
+
+TEST(PolicyNodeConfig, DefaultsAreTheNodesOfOld) {
+  const PolicyNodeConfig c;
+  EXPECT_EQ(c.checkpoint, "");
+  EXPECT_EQ(c.model_path, "");
+  EXPECT_EQ(c.realtime_factor, 1.0);
+  EXPECT_EQ(c.stale_periods, 3.0);
+  EXPECT_TRUE(c.safe_command.empty());   // all zero
+  EXPECT_EQ(c.world_frame, "world");
+  EXPECT_EQ(c.base_frame, "");           // the spec's base body
+  EXPECT_TRUE(c.target_frames.empty());  // the targets' names
+  EXPECT_EQ(PolicyNodeConfig::settings().names(),
+            (std::vector<std::string>{"checkpoint", "model_path", "realtime_factor", "stale_periods", "safe_command",
+                                      "world_frame", "base_frame", "target_frames"}));
+}
+
+TEST(PolicyNodeConfig, CheckpointIsRequired) {
+  expect_throw_with<std::invalid_argument>([] { validate_policy_node_config(PolicyNodeConfig{}); },
+                                           {"~checkpoint is required", "the checkpoint file whose policy to run"});
+  EXPECT_NO_THROW(validate_policy_node_config(with_checkpoint()));
+}
+
+TEST(PolicyNodeConfig, SetReadsEveryParameterAndRoundTrips) {
+  const auto& table = PolicyNodeConfig::settings();
+  PolicyNodeConfig c;
+  table.set(c, "checkpoint", "/tmp/run/best.bin");
+  table.set(c, "model_path", "/tmp/arm.urdf");
+  table.set(c, "realtime_factor", "0.5");
+  table.set(c, "stale_periods", "1");
+  // As param_text gives a YAML list ([0.5, -0.25]), and as written by hand.
+  table.set(c, "safe_command", "0.5,-0.25");
+  EXPECT_EQ(c.safe_command, (std::vector<double>{0.5, -0.25}));
+  table.set(c, "safe_command", "[0.5, -0.25, 3]");
+  table.set(c, "world_frame", "map");
+  table.set(c, "base_frame", "base_link");
+  table.set(c, "target_frames", "goal,obstacle");
+  EXPECT_EQ(c.checkpoint, "/tmp/run/best.bin");
+  EXPECT_EQ(c.model_path, "/tmp/arm.urdf");
+  EXPECT_EQ(c.realtime_factor, 0.5);
+  EXPECT_EQ(c.stale_periods, 1.0);
+  EXPECT_EQ(c.safe_command, (std::vector<double>{0.5, -0.25, 3.0}));
+  EXPECT_EQ(c.world_frame, "map");
+  EXPECT_EQ(c.base_frame, "base_link");
+  EXPECT_EQ(c.target_frames, (std::vector<std::string>{"goal", "obstacle"}));
+  EXPECT_NO_THROW(validate_policy_node_config(c));
+  expect_round_trip(table, c);
+  // An empty list (YAML's [], which param_text gives as "") is the default.
+  table.set(c, "safe_command", "[]");
+  table.set(c, "target_frames", "");
+  EXPECT_TRUE(c.safe_command.empty());
+  EXPECT_TRUE(c.target_frames.empty());
+  expect_round_trip(table, c);
+}
+
+TEST(PolicyNodeConfig, BadValuesAreRefusedAndChangeNothing) {
+  PolicyNodeConfig c = with_checkpoint();
+  c.safe_command = {0.1, 0.2};
+  c.target_frames = {"goal"};
+  expect_refused(PolicyNodeConfig::settings(), c,
+                 {
+                     {"realtime_factor", "0", "a finite number > 0"},
+                     {"realtime_factor", "-1", "a finite number > 0"},
+                     {"realtime_factor", "inf", "a finite number > 0"},
+                     {"realtime_factor", "fast", "a number"},
+                     {"stale_periods", "0.5", "a finite number >= 1"},
+                     {"stale_periods", "nan", "a finite number >= 1"},
+                     {"safe_command", "0,zero", "a list of numbers"},
+                     {"safe_command", "0,nan", "a list of numbers, each a finite number"},
+                     {"safe_command", "[0, ]", "a list of numbers"},
+                     {"target_frames", "goal,,obstacle", "a list of names, none empty"},
+                 });
+}
+
+TEST(PolicyNodeConfig, ValidateRefusesOutOfRangeAndBadFrames) {
+  struct Case {
+    std::string name;  // what the message names
+    void (*spoil)(PolicyNodeConfig&);
+  };
+  const std::vector<Case> cases = {
+      {"~realtime_factor", [](PolicyNodeConfig& c) { c.realtime_factor = 0; }},
+      {"~realtime_factor", [](PolicyNodeConfig& c) { c.realtime_factor = INFINITY; }},
+      {"~stale_periods", [](PolicyNodeConfig& c) { c.stale_periods = 0.9; }},
+      {"~world_frame is empty", [](PolicyNodeConfig& c) { c.world_frame = ""; }},
+      {"~world_frame is '/world'", [](PolicyNodeConfig& c) { c.world_frame = "/world"; }},
+      {"~base_frame is '/torso'", [](PolicyNodeConfig& c) { c.base_frame = "/torso"; }},
+      {"~target_frames[1] is '/goal'", [](PolicyNodeConfig& c) { c.target_frames = {"a", "/goal"}; }},
+  };
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.name);
+    PolicyNodeConfig c = with_checkpoint();
+    k.spoil(c);
+    expect_throw_with<std::invalid_argument>([&] { validate_policy_node_config(c); }, {k.name});
+  }
+}
+
+TEST(PolicyNodeConfig, UnknownNamesAreRefusedNamingTheKnownOnes) {
+  PolicyNodeConfig c;
+  expect_throw_with<std::invalid_argument>([&] { PolicyNodeConfig::settings().set(c, "safe_commands", "0"); },
+                                           {"~safe_commands", "known: checkpoint", "target_frames"});
+  const std::vector<std::string> params = {"/play/policy/checkpoint", "/play/policy/stale_period",
+                                           "/play/policy/safe_command", "/play/sim/mode"};
+  EXPECT_EQ(unknown_params(params, "/play/policy", PolicyNodeConfig::settings().names()),
+            (std::vector<std::string>{"stale_period"}));
 }
 
 // ---------------------------------------------------------------------------

@@ -14,6 +14,7 @@
 #include "opac/learner/learner_config.hpp"
 #include "opac/ros/agent_node_config.hpp"
 #include "opac/ros/mujoco_sim_node.hpp"
+#include "opac/ros/policy_node_config.hpp"
 #include "opac/ros/settings_docs.hpp"
 #include "opac/training/trainer_config.hpp"
 
@@ -33,7 +34,7 @@ std::string read_file(const std::string& path) {
 TEST(SettingsDocs, CommittedTablesAreTheGeneratedOnes) {
   std::vector<std::string> names;
   for (const auto& doc : opac::settings_docs()) names.push_back(doc.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"learner", "trainer", "sim", "agent"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"learner", "trainer", "sim", "agent", "policy"}));
   for (const auto& doc : opac::settings_docs()) {
     const std::string text = read_file(std::string(OPAC_SOURCE_DIR) + "/" + doc.file);
     ASSERT_FALSE(text.empty()) << doc.file;
@@ -49,6 +50,7 @@ TEST(SettingsDocs, EveryTableNamesEverySetting) {
       {"trainer", opac::TrainerConfig::settings().names()},
       {"sim", opac::SimNodeConfig::settings().names()},
       {"agent", opac::AgentNodeConfig::settings().names()},
+      {"policy", opac::PolicyNodeConfig::settings().names()},
   };
   for (const auto& [table, names] : tables) {
     const std::string text = opac::settings_markdown(table);

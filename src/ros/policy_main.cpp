@@ -1,5 +1,6 @@
 // opac_policy: a trained policy as a ROS controller (see
-// src/ros/policy_node.cpp for its parameters and topics).
+// src/ros/policy_node.cpp for its topics, include/opac/ros/policy_node_config.hpp
+// for its parameters).
 #include <ros/ros.h>
 
 #include <cstdlib>

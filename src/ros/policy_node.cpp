@@ -1,24 +1,14 @@
 // opac_policy: a trained policy as a ROS controller, from a checkpoint's
 // policy and the checkpoint's task spec (opac/deployment/policy_controller.hpp).
 //
-// Parameters (private):
-//   checkpoint       (required) a checkpoint file of opac_train or opac_agent
-//   model_path       the robot's model instead of the spec's ("" = the spec's;
-//                    a spec's `model: param:NAME` is read from the server)
-//   realtime_factor  simulated seconds per wall second of the robot (default
-//                    1; a sim running faster or slower: its factor): the
-//                    control period in wall time is the spec's over it
-//   stale_periods    joint states older than this many control periods are
-//                    stale (default 3)
-//   safe_command     what is sent while the states are stale or unusable, one
-//                    value per actuator in its units (default all zero); a
-//                    position actuator's value is not used: it holds its
-//                    joint's last measured position (see below)
-//   world_frame      the world's tf frame (default "world")
-//   base_frame       the floating base's tf frame (default the spec's base
-//                    body's name): its pose in world_frame is the free joint's
-//   target_frames    one tf frame per spec target, in the spec's order
-//                    (default the targets' names)
+// Parameters (private, ~name): PolicyNodeConfig::settings()
+// (policy_node_config.cpp) describes each, once; docs/ros_api.md's table is
+// generated from it. ~checkpoint is required. An invalid parameter (wrong
+// type or value, a safe_command or target_frames of the wrong length for the
+// checkpoint's task, a safe value outside its actuator's control range, an
+// empty world_frame, a frame starting with '/'), a checkpoint that cannot be
+// read or a task a robot cannot run is logged with ROS_FATAL and the node
+// exits with status 1. Unknown private parameters are warned about.
 //
 // Topics (relative: remap them onto a robot's):
 //   joint_states  (subscribed) sensor_msgs/JointState: every hinge and slide
@@ -56,6 +46,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "opac/ros/config_params.hpp"
+#include "opac/ros/policy_node_config.hpp"
 #include "opac/ros/ros_task.hpp"
 
 namespace opac {
@@ -65,51 +57,59 @@ double steady_now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
+// ~safe_command for the controller's task: all zero when not given, else one
+// value per actuator, each motor's within its control range (a position
+// actuator's value is not used: it holds its joint's position).
+std::vector<double> safe_command_of(const PolicyNodeConfig& config, const PolicyController& controller) {
+  const EnvironmentInfo& info = controller.info();
+  if (config.safe_command.empty()) return std::vector<double>(info.act_dim, 0.0);
+  const std::vector<double>& safe = config.safe_command;
+  if (safe.size() != static_cast<size_t>(info.act_dim)) {
+    throw std::invalid_argument("~safe_command is " + PolicyNodeConfig::settings().text(config, "safe_command") +
+                                ", " + std::to_string(safe.size()) + " values; it needs " +
+                                std::to_string(info.act_dim) + ", one per actuator");
+  }
+  for (int i = 0; i < info.act_dim; ++i) {
+    if (controller.task().position_actuator_joints()[static_cast<size_t>(i)] >= 0) continue;  // holds its position
+    if (!(safe[i] >= info.ctrl_low[i] && safe[i] <= info.ctrl_high[i])) {
+      throw std::invalid_argument("~safe_command[" + std::to_string(i) + "] (" + info.actuator_names[i] + ") is " +
+                                  std::to_string(safe[i]) + ", outside its control range [" +
+                                  std::to_string(info.ctrl_low[i]) + ", " + std::to_string(info.ctrl_high[i]) + "]");
+    }
+  }
+  return safe;
+}
+
+// ~target_frames for the controller's task: the targets' names when not
+// given, else one frame per target.
+std::vector<std::string> target_frames_of(const PolicyNodeConfig& config, const PolicyController& controller) {
+  const std::vector<std::string> targets = controller.target_names();
+  if (config.target_frames.empty()) return targets;
+  if (config.target_frames.size() != targets.size()) {
+    throw std::invalid_argument("~target_frames is " + PolicyNodeConfig::settings().text(config, "target_frames") +
+                                ", " + std::to_string(config.target_frames.size()) + " frames; it needs " +
+                                std::to_string(targets.size()) + ", one tf frame per target of the spec");
+  }
+  return config.target_frames;
+}
+
 }  // namespace
 
 PolicyNode::PolicyNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(pnh) {
-  if (!pnh_.getParam("checkpoint", checkpoint_) || checkpoint_.empty()) {
-    throw std::invalid_argument("~checkpoint is required: the checkpoint file whose policy to run");
-  }
+  const PolicyNodeConfig config = read_policy_node_config(pnh_);
+  warn_unknown_params(pnh_, PolicyNodeConfig::settings().names(), "opac_policy");
+  checkpoint_ = config.checkpoint;
   CheckpointPolicy cp = read_checkpoint_policy(checkpoint_);
-  const std::string model_path = pnh_.param<std::string>("model_path", "");
-  auto task = make_task_of_node(nh_, cp.spec, model_path);
+  auto task = make_task_of_node(nh_, cp.spec, config.model_path);
   controller_ = std::make_unique<PolicyController>(std::move(task), std::move(cp.policy));
   const EnvironmentInfo& info = controller_->info();
-  const double factor = pnh_.param("realtime_factor", 1.0);
-  if (!(factor > 0) || !std::isfinite(factor)) throw std::invalid_argument("~realtime_factor must be positive");
-  period_ = info.dt / factor;
+  period_ = info.dt / config.realtime_factor;
 
-  const double stale_periods = pnh_.param("stale_periods", 3.0);
-  watchdog_ = std::make_unique<StateWatchdog>(period_, stale_periods);
-  safe_command_.assign(info.act_dim, 0.0);
-  if (pnh_.hasParam("safe_command")) {
-    std::vector<double> safe;
-    if (!pnh_.getParam("safe_command", safe) || safe.size() != static_cast<size_t>(info.act_dim)) {
-      throw std::invalid_argument("~safe_command must be a list of " + std::to_string(info.act_dim) +
-                                  " numbers (one per actuator)");
-    }
-    for (int i = 0; i < info.act_dim; ++i) {
-      if (controller_->task().position_actuator_joints()[static_cast<size_t>(i)] >= 0) continue;  // holds its position
-      if (!(safe[i] >= info.ctrl_low[i] && safe[i] <= info.ctrl_high[i])) {
-        throw std::invalid_argument("~safe_command[" + std::to_string(i) + "] (" + info.actuator_names[i] +
-                                    ") is outside its control range [" + std::to_string(info.ctrl_low[i]) + ", " +
-                                    std::to_string(info.ctrl_high[i]) + "]");
-      }
-    }
-    safe_command_ = safe;
-  }
-  world_frame_ = pnh_.param<std::string>("world_frame", "world");
-  base_frame_ = pnh_.param<std::string>("base_frame", controller_->base_body_name());
-  target_frames_ = controller_->target_names();
-  if (pnh_.hasParam("target_frames")) {
-    std::vector<std::string> frames;
-    if (!pnh_.getParam("target_frames", frames) || frames.size() != target_frames_.size()) {
-      throw std::invalid_argument("~target_frames must list " + std::to_string(target_frames_.size()) +
-                                  " tf frames, one per target of the spec");
-    }
-    target_frames_ = frames;
-  }
+  watchdog_ = std::make_unique<StateWatchdog>(period_, config.stale_periods);
+  safe_command_ = safe_command_of(config, *controller_);
+  world_frame_ = config.world_frame;
+  base_frame_ = config.base_frame.empty() ? controller_->base_body_name() : config.base_frame;
+  target_frames_ = target_frames_of(config, *controller_);
   if (controller_->needs_base_pose() || !target_frames_.empty()) {
     tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
     tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh_);
@@ -123,7 +123,7 @@ PolicyNode::PolicyNode(ros::NodeHandle nh, ros::NodeHandle pnh) : nh_(nh), pnh_(
   ROS_INFO("opac_policy: %s (%s, trained %s) at %.4f s a step; joints: %zu, actuators: %d, stale after %g periods; "
            "topics %s, %s",
            info.name.c_str(), checkpoint_.c_str(), cp.preset.c_str(), period_, controller_->needed_joints().size(),
-           info.act_dim, stale_periods, state_sub_.getTopic().c_str(), command_pub_.getTopic().c_str());
+           info.act_dim, config.stale_periods, state_sub_.getTopic().c_str(), command_pub_.getTopic().c_str());
   if (controller_->has_position_actuators()) {
     ROS_INFO("opac_policy: position actuators: the command is joint targets (JointGroupPositionController); the safe "
              "command holds the last measured positions");

@@ -6,6 +6,7 @@
 #include "opac/learner/learner_config.hpp"
 #include "opac/ros/agent_node_config.hpp"
 #include "opac/ros/mujoco_sim_node.hpp"
+#include "opac/ros/policy_node_config.hpp"
 #include "opac/training/trainer_config.hpp"
 
 namespace opac {
@@ -13,7 +14,7 @@ namespace opac {
 const std::vector<SettingsDoc>& settings_docs() {
   static const std::vector<SettingsDoc> docs = {
       {"learner", "docs/trainer.md"}, {"trainer", "docs/trainer.md"}, {"sim", "docs/ros_api.md"},
-      {"agent", "docs/ros_api.md"}};
+      {"agent", "docs/ros_api.md"}, {"policy", "docs/ros_api.md"}};
   return docs;
 }
 
@@ -30,6 +31,7 @@ std::string settings_markdown(const std::string& name) {
   if (name == "trainer") return settings_markdown(TrainerConfig::settings(), {{"default", TrainerConfig{}}});
   if (name == "sim") return settings_markdown(SimNodeConfig::settings(), {{"default", SimNodeConfig{}}});
   if (name == "agent") return settings_markdown(AgentNodeConfig::settings(), {{"default", AgentNodeConfig{}}});
+  if (name == "policy") return settings_markdown(PolicyNodeConfig::settings(), {{"default", PolicyNodeConfig{}}});
   std::string known;
   for (const auto& doc : settings_docs()) known += (known.empty() ? "" : ", ") + doc.name;
   throw std::invalid_argument("no settings table '" + name + "' (" + known + ")");

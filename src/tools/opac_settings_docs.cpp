@@ -2,7 +2,8 @@
 // into the docs files between their markers (see opac/ros/settings_docs.hpp).
 //
 // usage: opac_settings_docs [NAME]                print one table (learner,
-//                                                 trainer, sim, agent) or all
+//                                                 trainer, sim, agent, policy)
+//                                                 or all
 //        opac_settings_docs --write PACKAGE_ROOT  rewrite the docs' tables
 #include <fstream>
 #include <iostream>
@@ -48,7 +49,7 @@ int main(int argc, char** argv) {
     } else if (argc == 1) {
       for (const auto& doc : opac::settings_docs()) std::cout << opac::settings_markdown(doc.name) << "\n";
     } else {
-      throw std::invalid_argument("usage: opac_settings_docs [learner|trainer|sim|agent] | "
+      throw std::invalid_argument("usage: opac_settings_docs [learner|trainer|sim|agent|policy] | "
                                   "--write PACKAGE_ROOT");
     }
   } catch (const std::exception& e) {

@@ -1,6 +1,6 @@
 // The docs' tables of settings, generated from the settings' one
 // description (LearnerConfig::settings(), TrainerConfig::settings(), and
-// the nodes' SimNodeConfig and AgentNodeConfig). Each table stands in a docs file between
+// the nodes' SimNodeConfig, AgentNodeConfig and PolicyNodeConfig). Each table stands in a docs file between
 // "<!-- settings:NAME:begin -->" and "<!-- settings:NAME:end -->";
 // opac_settings_docs --write rewrites them, and test_settings_docs fails when
 // a committed table differs from the generated one.
@@ -12,7 +12,7 @@
 namespace opac {
 
 struct SettingsDoc {
-  std::string name;  // the marker's NAME: learner, trainer, sim, agent
+  std::string name;  // the marker's NAME: learner, trainer, sim, agent, policy
   std::string file;  // the docs file, relative to the package root
 };
 
