@@ -61,8 +61,10 @@ add_library(opac_ros
   src/ros/mujoco_sim_node.cpp
   src/ros/ros_environment.cpp
   src/ros/config_params.cpp
+  src/ros/agent_node_config.cpp
   src/ros/agent_node.cpp
   src/ros/ros_task.cpp
+  src/ros/policy_node_config.cpp
   src/ros/policy_node.cpp
   src/ros/settings_docs.cpp
 )
@@ -153,6 +155,8 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_definitions(test_settings_docs PRIVATE OPAC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
   catkin_add_gtest(test_task_messages test/test_task_messages.cpp)
   target_link_libraries(test_task_messages opac_ros gtest_main)
+  catkin_add_gtest(test_node_configs test/test_node_configs.cpp)
+  target_link_libraries(test_node_configs opac_ros gtest_main)
 
   # Python: the results summariser and its statistics, the multi-run driver,
   # and the repository's own checks (no path outside it, no broken link).
