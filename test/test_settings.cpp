@@ -45,6 +45,8 @@ TEST(SettingParser, Lists) {
   EXPECT_THROW(parse_setting_integer_list("[]"), SettingParseError);
   EXPECT_THROW(parse_setting_number_list("[1, x]"), SettingParseError);
   EXPECT_THROW(parse_setting_text_list("[a, , b]"), SettingParseError);
+  EXPECT_THROW(parse_setting_text_list("goal,"), SettingParseError);
+  EXPECT_THROW(parse_setting_integer_list("256,"), SettingParseError);
 }
 
 TEST(SettingLines, KeysAndValuesInOrderWithTheirIndent) {

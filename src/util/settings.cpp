@@ -23,6 +23,7 @@ std::vector<std::string> list_items(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream in(v);
   for (std::string item; std::getline(in, item, ',');) out.push_back(item);
+  if (!v.empty() && v.back() == ',') out.emplace_back();  // "a," ends in an empty item, which no list takes
   return out;
 }
 
