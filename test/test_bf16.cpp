@@ -80,7 +80,7 @@ struct LayerPair {
   Mlp<float> fp32, bf16;
   explicit LayerPair(const Shape& s, Random& rng) : fp32({s.in, s.out}), bf16({s.in, s.out}) {
     fp32.initialize(rng);
-    bf16.parameters() = fp32.parameters();
+    bf16.set_parameters(fp32.parameters());
     bf16.set_precision(Precision::kBf16);
   }
 };
@@ -252,15 +252,16 @@ TEST(Bf16KeepFp32, AKeptLayerIsTheFp32LayerBitForBit) {
   const int in = 17, hidden = 40, out = 3, batch = 33;
   Mlp<float> mixed({in, hidden, out}), lower({in, hidden}), upper({hidden, out});
   mixed.initialize(rng);
-  lower.weight(0) = mixed.weight(0);
-  lower.bias(0) = mixed.bias(0);
-  upper.weight(0) = mixed.weight(1);
-  upper.bias(0) = mixed.bias(1);
+  {
+    Mlp<float>::ParameterEdit l = lower.edit_parameters(), u = upper.edit_parameters();
+    l.weight(0) = mixed.weight(0);
+    l.bias(0) = mixed.bias(0);
+    u.weight(0) = mixed.weight(1);
+    u.bias(0) = mixed.bias(1);
+  }
   mixed.set_precision(Precision::kBf16);
   mixed.keep_fp32({true, false}, false);
-  mixed.sync_low_precision();
   upper.set_precision(Precision::kBf16);
-  upper.sync_low_precision();
   const Matrix x = random_matrix(rng, in, batch), dy = random_matrix(rng, out, batch);
 
   MlpTape<float> t, tl, tu;
@@ -274,8 +275,6 @@ TEST(Bf16KeepFp32, AKeptLayerIsTheFp32LayerBitForBit) {
 
   Vector g = Vector::Zero(mixed.parameters().size());
   Vector gl = Vector::Zero(lower.parameters().size()), gu = Vector::Zero(upper.parameters().size());
-  mixed.sync_low_precision();  // parameters() above marked the bf16 copies stale
-  upper.sync_low_precision();
   Matrix dx, dh, dxl;
   mixed.backward_into(t, dy, &dx, &g, false);
   upper.backward_into(tu, dy, &dh, &gu, false);
@@ -304,7 +303,6 @@ TEST(Bf16KeepFp32, EverythingKeptIsFp32AndTheInputGradientPassAlone) {
   Mlp<float> b = f;
   b.set_precision(Precision::kBf16);
   b.keep_fp32({true, true, true}, true);
-  b.sync_low_precision();
   const Matrix x = random_matrix(rng, 23, 50), dq = random_matrix(rng, 1, 50);
   MlpTape<float> tf, tb;
   tf.input() = x;
@@ -314,7 +312,6 @@ TEST(Bf16KeepFp32, EverythingKeptIsFp32AndTheInputGradientPassAlone) {
   EXPECT_TRUE(tf.output() == tb.output());
   Matrix dxf, dxb;
   Vector gf = Vector::Zero(f.parameters().size()), gb = Vector::Zero(b.parameters().size());
-  b.sync_low_precision();  // parameters() above marked the bf16 copies stale
   f.backward_into(tf, dq, &dxf, &gf, false);
   b.backward_into(tb, dq, &dxb, &gb, false);
   EXPECT_TRUE(gf == gb);
@@ -326,7 +323,6 @@ TEST(Bf16KeepFp32, EverythingKeptIsFp32AndTheInputGradientPassAlone) {
   Mlp<float> c = f;
   c.set_precision(Precision::kBf16);
   c.keep_fp32({}, true);
-  c.sync_low_precision();
   MlpTape<float> tc;
   tc.input() = x;
   c.forward(tc);
@@ -336,7 +332,6 @@ TEST(Bf16KeepFp32, EverythingKeptIsFp32AndTheInputGradientPassAlone) {
   f.backward_into(tc, dq, &dx_on_same_tape, nullptr);
   EXPECT_TRUE(dxc == dx_on_same_tape);
   Vector gc = Vector::Zero(c.parameters().size());
-  c.sync_low_precision();
   Matrix dxc2;
   c.backward_into(tc, dq, &dxc2, &gc, false);
   EXPECT_FALSE(dxc2 == dx_on_same_tape);
@@ -609,12 +604,29 @@ TEST(Bf16Mlp, StaleWeightCopiesAreRefusedNotUsed) {
   tape.input() = random_matrix(rng, 4, 3);
   net.forward(tape);
   const Matrix before = tape.output();
-  net.parameters() *= 2.0f;  // non-const access: the bf16 copies may be stale
-  EXPECT_TRUE(net.low_precision_stale());
-  EXPECT_THROW(net.forward(tape), std::logic_error);
-  net.sync_low_precision();
+  EXPECT_FALSE(net.low_precision_stale());
+  {
+    Mlp<float>::ParameterEdit edit = net.edit_parameters();
+    edit.values() *= 2.0f;  // the bf16 copies are stale while the edit lives
+    EXPECT_TRUE(net.low_precision_stale());
+    EXPECT_THROW(net.forward(tape), std::logic_error);
+  }
+  EXPECT_FALSE(net.low_precision_stale());  // its end refreshed them
   net.forward(tape);
-  EXPECT_FALSE(tape.output().isApprox(before));
+  const Matrix doubled = tape.output();
+  EXPECT_FALSE(doubled.isApprox(before));
+  // finish() ends an edit before its destructor, which then does nothing.
+  Mlp<float>::ParameterEdit edit = net.edit_parameters();
+  edit.values() *= 0.5f;
+  edit.finish();
+  EXPECT_FALSE(net.low_precision_stale());
+  net.forward(tape);
+  EXPECT_TRUE(tape.output() == before);
+  // set_parameters refreshes them too, and refuses another count.
+  net.set_parameters(2.0f * net.parameters());
+  net.forward(tape);
+  EXPECT_TRUE(tape.output() == doubled);
+  EXPECT_THROW(net.set_parameters(Vector::Zero(3)), std::invalid_argument);
   // Forward-only networks refuse backward passes.
   Mlp<float> target({4, 8, 2});
   target.set_precision(Precision::kBf16, /*forward_only=*/true);
@@ -638,10 +650,8 @@ TEST(Bf16Mlp, ALayerNoLongerKeptGetsItsCopiesBack) {
   plain.set_precision(Precision::kBf16);
   kept.set_precision(Precision::kBf16);
   kept.keep_fp32({true, false}, false);
-  kept.parameters() *= 0.5f;  // the first layer's stale copy is not refreshed while kept
-  plain.parameters() *= 0.5f;
-  kept.sync_low_precision();
-  plain.sync_low_precision();
+  kept.edit_parameters().values() *= 0.5f;  // the first layer's copy is not refreshed while kept
+  plain.edit_parameters().values() *= 0.5f;
   kept.keep_fp32({}, false);
   EXPECT_FALSE(kept.low_precision_stale());
   MlpTape<float> a, b;

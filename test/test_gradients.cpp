@@ -44,6 +44,11 @@ Mat forward(const Mlp<double>& net, const Mat& input) {
   return tape.output();
 }
 
+// Adds N(0, scale^2) draws to every parameter of `net`.
+void perturb(Mlp<double>& net, Random& rng, double scale) {
+  net.edit_parameters().values() += random_normal(rng, net.parameters().size(), 1, scale);
+}
+
 Mat concat_rows(const Mat& top, const Mat& bottom) {
   Mat m(top.rows() + bottom.rows(), top.cols());
   m.topRows(top.rows()) = top;
@@ -177,7 +182,8 @@ TEST_F(CriticGradients, LossAndEveryCriticsGradientsMatchFiniteDifferences) {
   for (int i = 0; i < critics.size(); ++i) analytic.push_back(critics.critic(i).gradients());
   const auto f = [&]() { return critics.loss_and_gradients(obs, act, y); };
   for (int i = 0; i < critics.size(); ++i) {
-    EXPECT_TRUE(gradients_match(analytic[i], numeric_gradient(critics.critic(i).parameters(), f))) << "critic " << i;
+    const Vec numeric = numeric_gradient(critics.critic(i).edit_parameters().values(), f);
+    EXPECT_TRUE(gradients_match(analytic[i], numeric)) << "critic " << i;
     EXPECT_GT(analytic[i].norm(), 0.01) << "critic " << i;
   }
   // The critics differ, and so do their gradients.
@@ -263,7 +269,7 @@ class ActorLoss : public ::testing::Test {
     EXPECT_TRUE(gradients_match(l.actor_network().gradients(), analytic, 1e-14, 1e-16));
 
     const auto f = [&]() { return l.actor_loss_and_gradients(obs, noise); };
-    EXPECT_TRUE(gradients_match(analytic, numeric_gradient(l.actor_network().parameters(), f)));
+    EXPECT_TRUE(gradients_match(analytic, numeric_gradient(l.actor_network().edit_parameters().values(), f)));
     EXPECT_GT(analytic.norm(), 1e-3);
   }
 
@@ -295,14 +301,10 @@ TEST_F(ActorLoss, OpacMeanUsesOnlyTheFirstCritic) {
   const Vec reference = gradient();
   const double loss = learner->actor_loss_and_gradients(obs, noise);
   Random rng(5);
-  for (int i = 1; i < 3; ++i) {
-    Vec& p = learner->critics().critic(i).parameters();
-    p += random_normal(rng, p.size(), 1, 0.5);
-  }
+  for (int i = 1; i < 3; ++i) perturb(learner->critics().critic(i), rng, 0.5);
   EXPECT_EQ(gradient(), reference);
   EXPECT_EQ(learner->actor_loss_and_gradients(obs, noise), loss);
-  Vec& p0 = learner->critics().critic(0).parameters();
-  p0 += random_normal(rng, p0.size(), 1, 0.5);
+  perturb(learner->critics().critic(0), rng, 0.5);
   EXPECT_GT((gradient() - reference).norm(), 1e-4);
 }
 
@@ -318,7 +320,7 @@ TEST_F(ActorLoss, SacMinOfTwoCriticsMatchesFiniteDifferences) {
   for (int b = 0; b < kBatch; ++b) diff[b] = q(1, b) - q(0, b);
   std::sort(diff.begin(), diff.end());
   Mlp<double>& second = learner->critics().critic(1);
-  second.bias(second.num_layers() - 1)(0) -= 0.5 * (diff[1] + diff[2]);
+  second.edit_parameters().bias(second.num_layers() - 1)(0) -= 0.5 * (diff[1] + diff[2]);
   q = naive_critic_values(*learner, 2, obs, action);
   int second_is_min = 0;
   double gap = 1e300;
@@ -339,23 +341,23 @@ TEST_F(ActorLoss, SacRoutesTheGradientThroughTheArgminCritic) {
   for (const double offset : {-1e3, 1e3}) {
     Mlp<double>& second = learner->critics().critic(1);
     const double saved_bias = second.bias(second.num_layers() - 1)(0);
-    second.bias(second.num_layers() - 1)(0) += offset;
+    second.edit_parameters().bias(second.num_layers() - 1)(0) += offset;
     const int argmin = offset < 0 ? 1 : 0;
     const Vec reference = gradient();
-    const Vec saved_other = learner->critics().critic(1 - argmin).parameters();
-    const Vec saved_min = learner->critics().critic(argmin).parameters();
+    Mlp<double>& other = learner->critics().critic(1 - argmin);
+    Mlp<double>& min_critic = learner->critics().critic(argmin);
+    const Vec saved_other = other.parameters();
+    const Vec saved_min = min_critic.parameters();
 
     // The other critic's weights do not matter...
-    Vec& other = learner->critics().critic(1 - argmin).parameters();
-    other += random_normal(rng, other.size(), 1, 0.3);
+    perturb(other, rng, 0.3);
     EXPECT_EQ(gradient(), reference) << "offset " << offset;
-    other = saved_other;
+    other.set_parameters(saved_other);
     // ...the argmin critic's do.
-    Vec& min_critic = learner->critics().critic(argmin).parameters();
-    min_critic += random_normal(rng, min_critic.size(), 1, 0.3);
+    perturb(min_critic, rng, 0.3);
     EXPECT_GT((gradient() - reference).norm(), 1e-4) << "offset " << offset;
-    min_critic = saved_min;
-    second.bias(second.num_layers() - 1)(0) = saved_bias;
+    min_critic.set_parameters(saved_min);
+    second.edit_parameters().bias(second.num_layers() - 1)(0) = saved_bias;
   }
 }
 
@@ -372,8 +374,7 @@ TEST_F(ActorLoss, Td3DeterministicActorMatchesFiniteDifferences) {
   learner->actor_loss_and_gradients(obs, other_noise);
   EXPECT_EQ(learner->actor_network().gradients(), reference);
   Random rng(7);
-  Vec& p1 = learner->critics().critic(1).parameters();
-  p1 += random_normal(rng, p1.size(), 1, 0.5);
+  perturb(learner->critics().critic(1), rng, 0.5);
   EXPECT_EQ(gradient(), reference);
 }
 
@@ -408,11 +409,11 @@ class GaussianActorTest : public ::testing::Test {
 
   // Moves the means to about `mean0` (dimension 0) and `mean1` (dimension 1).
   void shift_means(double mean0, double mean1) {
-    Mlp<double>& net = actor.network();
-    const int last = net.num_layers() - 1;
-    net.weight(last).topRows(kAct) *= 0.1;
-    net.bias(last)(0) = mean0;
-    net.bias(last)(1) = mean1;
+    Mlp<double>::ParameterEdit edit = actor.network().edit_parameters();
+    const int last = actor.network().num_layers() - 1;
+    edit.weight(last).topRows(kAct) *= 0.1;
+    edit.bias(last)(0) = mean0;
+    edit.bias(last)(1) = mean1;
   }
 
   void check_backward(double h = kStep) {
@@ -422,7 +423,7 @@ class GaussianActorTest : public ::testing::Test {
     actor.backward(s, w_action, w_log_prob);
     const Vec analytic = actor.network().gradients() - start;
     const auto f = [&]() { return loss(); };
-    EXPECT_TRUE(gradients_match(analytic, numeric_gradient(actor.network().parameters(), f, h)));
+    EXPECT_TRUE(gradients_match(analytic, numeric_gradient(actor.network().edit_parameters().values(), f, h)));
     EXPECT_GT(analytic.norm(), 1e-2);
 
     // backward_into adds the same into another buffer.
@@ -539,7 +540,7 @@ TEST(DeterministicActorTest, BackwardMatchesFiniteDifferences) {
   actor.network().gradients() = start;
   actor.backward(tape, action, w, scratch);
   const Vec analytic = actor.network().gradients() - start;
-  EXPECT_TRUE(gradients_match(analytic, numeric_gradient(actor.network().parameters(), loss)));
+  EXPECT_TRUE(gradients_match(analytic, numeric_gradient(actor.network().edit_parameters().values(), loss)));
   EXPECT_GT(analytic.norm(), 1e-2);
 }
 
@@ -586,18 +587,13 @@ class ComputeTarget : public ::testing::Test {
     Random rng(seed + 77);
     // Target networks that differ from the online ones, so that using the
     // wrong network shows.
-    for (int i = 0; i < learner->critics().size(); ++i) {
-      Vec& p = learner->critics().target(i).parameters();
-      p += random_normal(rng, p.size(), 1, 0.1);
-    }
-    if (Mlp<double>* target = learner->actor_target_network()) {
-      target->parameters() += random_normal(rng, target->parameters().size(), 1, 0.1);
-    }
+    for (int i = 0; i < learner->critics().size(); ++i) perturb(learner->critics().target(i), rng, 0.1);
+    if (Mlp<double>* target = learner->actor_target_network()) perturb(*target, rng, 0.1);
     // Push action dimension 0 of the acting policy towards +1 so that the
     // final clip to [-1, 1] is exercised.
     Mlp<double>& acting = learner->actor_target_network() != nullptr ? *learner->actor_target_network()
                                                                        : learner->actor_network();
-    acting.bias(acting.num_layers() - 1)(0) += 2.0;
+    acting.edit_parameters().bias(acting.num_layers() - 1)(0) += 2.0;
 
     batch.obs = random_normal(rng, kObs, kBatch);
     batch.action = random_normal(rng, kAct, kBatch, 0.5);

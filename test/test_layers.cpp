@@ -177,7 +177,7 @@ TEST_F(MlpGradient, ParameterAndInputGradientsMatchFiniteDifferences) {
   ASSERT_EQ(d_input.cols(), 4);
 
   const auto f = [&]() { return loss(); };
-  EXPECT_TRUE(gradients_match(analytic, numeric_gradient(net.parameters(), f)));
+  EXPECT_TRUE(gradients_match(analytic, numeric_gradient(net.edit_parameters().values(), f)));
   EXPECT_TRUE(gradients_match(d_input, numeric_gradient(input, f)));
   EXPECT_GT(analytic.norm(), 0.1);
   EXPECT_GT(d_input.norm(), 0.01);
@@ -249,7 +249,7 @@ TEST_F(MlpGradient, TwoBackwardCallsSumTheirGradients) {
   // The sum is also the gradient of the summed loss, by finite differences.
   g = g + g2;
   const auto f = [&]() { return loss(); };
-  EXPECT_TRUE(gradients_match(Vec(first + second), numeric_gradient(net.parameters(), f)));
+  EXPECT_TRUE(gradients_match(Vec(first + second), numeric_gradient(net.edit_parameters().values(), f)));
 }
 
 TEST_F(MlpGradient, SeparateTapesDoNotInterfere) {

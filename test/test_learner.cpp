@@ -857,18 +857,20 @@ TEST_P(PerPreset, LoadStateRefusesNonFiniteValuesNamingTheNetwork) {
     std::vector<std::string> parts;
   };
   std::vector<Case> cases = {
-      {"critic 2", [](Learner& l, float n, float) { l.critics().critic(1).parameters()(7) = n; },
+      {"critic 2", [](Learner& l, float n, float) { l.critics().critic(1).edit_parameters().values()(7) = n; },
        {"critic 2 parameters", "NaN", "index 7"}},
-      {"target critic 1", [](Learner& l, float, float i) { l.critics().target(0).parameters()(0) = -i; },
+      {"target critic 1", [](Learner& l, float, float i) { l.critics().target(0).edit_parameters().values()(0) = -i; },
        {"target critic 1 parameters", "-inf"}},
-      {"actor", [](Learner& l, float, float i) { l.actor_network().parameters()(3) = i; }, {"actor parameters", "+inf"}},
+      {"actor", [](Learner& l, float, float i) { l.actor_network().edit_parameters().values()(3) = i; },
+       {"actor parameters", "+inf"}},
   };
   if (config.entropy) {
     cases.push_back({"log_alpha NaN", [](Learner& l, float n, float) { l.set_log_alpha(n); }, {"log_alpha"}});
     cases.push_back({"log_alpha 1000", [](Learner& l, float, float) { l.set_log_alpha(1000.0f); }, {"log_alpha"}});
   }
   if (config.actor_target) {
-    cases.push_back({"actor target", [](Learner& l, float n, float) { l.actor_target_network()->parameters()(1) = n; },
+    cases.push_back({"actor target",
+                     [](Learner& l, float n, float) { l.actor_target_network()->edit_parameters().values()(1) = n; },
                      {"actor target parameters", "NaN"}});
   }
   for (const Case& c : cases) {

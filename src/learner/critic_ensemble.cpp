@@ -66,7 +66,7 @@ template <typename T>
 void CriticEnsemble<T>::initialize(Random& rng) {
   for (int i = 0; i < size(); ++i) {
     critics_[i].initialize(rng);
-    targets_[i].parameters() = critics_[i].parameters();
+    targets_[i].set_parameters(critics_[i].parameters());
   }
 }
 

@@ -25,10 +25,7 @@ class Bf16GradientSteps final : public GradientSteps<float> {
     gradient_parts_.resize(static_cast<size_t>(members) * parts);
     step_params_.resize(count);
     step_grads_.resize(count);
-    for (int i = 0; i < count; ++i) {
-      step_params_[i] = networks.network(i).parameters().data();  // also marks its bf16 copies stale
-      step_grads_[i] = networks.network(i).gradients().data();
-    }
+    for (int i = 0; i < count; ++i) step_grads_[i] = networks.network(i).gradients().data();
     // Member `member`'s part of n parameters, in whole blocks of one
     // AVX-512 register's floats.
     constexpr Eigen::Index kBlock = 16;
@@ -56,8 +53,13 @@ class Bf16GradientSteps final : public GradientSteps<float> {
       for (int member = 0; member < members; ++member) norm += partial_norms_[static_cast<size_t>(member) * count + i];
       if (!std::isfinite(norm)) throw DivergenceError(networks.name(i), "its gradient is not finite");
     }
-    // 3. Adam, each member its part.
-    for (int i = 0; i < count; ++i) networks.optimizer(i).begin_step();
+    // 3. Adam, each member its part, in place in an edit of every network.
+    edits_.clear();
+    for (int i = 0; i < count; ++i) {
+      networks.optimizer(i).begin_step();
+      edits_.push_back(networks.network(i).edit_parameters());
+      step_params_[i] = edits_[i].values().data();
+    }
     auto adam = [&](int member) {
       for (int i = 0; i < count; ++i) {
         const auto [begin, end] = part_of(networks.network(i).gradients().size(), member);
@@ -65,9 +67,10 @@ class Bf16GradientSteps final : public GradientSteps<float> {
       }
     };
     team_.run(adam);
-    // 4. The bf16 weight copies.
-    auto sync = [&networks](int i) { networks.network(i).sync_low_precision(); };
-    for_each_network(count, sync);
+    // 4. The bf16 weight copies: the edits' ends, one network per member at a time.
+    auto finish = [this](int i) { edits_[i].finish(); };
+    for_each_network(count, finish);
+    edits_.clear();
   }
 
  protected:
@@ -90,6 +93,7 @@ class Bf16GradientSteps final : public GradientSteps<float> {
   std::vector<float> partial_norms_;            // [member][network]
   std::vector<const float*> gradient_parts_;    // [member][slice]
   std::vector<float*> step_params_, step_grads_;  // [network]
+  std::vector<Mlp<float>::ParameterEdit> edits_;  // [network], during 3. and 4.
 };
 
 }  // namespace

@@ -22,8 +22,8 @@ class Fp32GradientSteps final : public GradientSteps<T> {
       // A finite squared norm: every gradient is finite and so is Adam's
       // second moment of it.
       if (!std::isfinite(g.squaredNorm())) throw DivergenceError(networks.name(i), "its gradient is not finite");
-      networks.optimizer(i).step(net.parameters(), g);
-      net.sync_low_precision();
+      // The edit's end refreshes the bf16 copies (nothing to do in fp32).
+      networks.optimizer(i).step(net.edit_parameters().values(), g);
     }
   }
 

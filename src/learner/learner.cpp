@@ -188,16 +188,6 @@ void BasicLearner<T>::check_actor_pass() const {
 }
 
 template <typename T>
-void BasicLearner<T>::sync_low_precision() {
-  for (int i = 0; i < critics_.size(); ++i) {
-    critics_.critic(i).sync_low_precision();
-    critics_.target(i).sync_low_precision();
-  }
-  actor_network().sync_low_precision();
-  if (Mlp<T>* target = actor_target_network()) target->sync_low_precision();
-}
-
-template <typename T>
 void BasicLearner<T>::set_network_precision() {
   const Precision p = config_.precision;
   for (int i = 0; i < critics_.size(); ++i) {
@@ -225,7 +215,6 @@ void BasicLearner<T>::set_network_precision() {
 template <typename T>
 void BasicLearner<T>::compute_target(const Batch<T>& batch, const MatrixT<T>& policy_noise,
                                      const MatrixT<T>& smoothing_noise, RowVectorT<T>& y) {
-  sync_low_precision();
   probe_.batch = batch;
   if (gaussian()) probe_.target_sample.noise = policy_noise;
   probe_.smoothing_noise = smoothing_noise;
@@ -235,7 +224,6 @@ void BasicLearner<T>::compute_target(const Batch<T>& batch, const MatrixT<T>& po
 
 template <typename T>
 T BasicLearner<T>::critic_loss_and_gradients(const Batch<T>& batch, const RowVectorT<T>& y) {
-  sync_low_precision();
   probe_.batch = batch;
   probe_.y = y;
   slice_critic_loss(probe_, T(1) / T(batch.size()));
@@ -245,7 +233,6 @@ T BasicLearner<T>::critic_loss_and_gradients(const Batch<T>& batch, const RowVec
 
 template <typename T>
 T BasicLearner<T>::actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& noise) {
-  sync_low_precision();
   probe_.batch.obs = obs;
   if (gaussian()) probe_.policy_sample.noise = noise;
   slice_actor_loss(probe_, T(1) / T(obs.cols()));
@@ -258,7 +245,6 @@ template <typename T>
 void BasicLearner<T>::act(const T* obs, T* action, bool deterministic) {
   const int n_obs = config_.obs_dim;
   const int n_act = config_.act_dim;
-  sync_low_precision();
   if (gaussian()) {
     ensure_shape(act_sample_.tape.input(), n_obs, 1);
     std::memcpy(act_sample_.tape.input().data(), obs, sizeof(T) * n_obs);
@@ -303,7 +289,7 @@ Mlp<T>* BasicLearner<T>::actor_target_network() {
 template <typename T>
 Policy BasicLearner<T>::policy_snapshot() const {
   Mlp<float> net(actor_network().sizes());
-  net.parameters() = actor_network().parameters().template cast<float>();
+  net.set_parameters(actor_network().parameters().template cast<float>());
   return Policy(net, config_.actor_kind, config_.act_dim);
 }
 

@@ -109,7 +109,7 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
   for (size_t k = 0; k < nets.size(); ++k) {
     Mlp<T> net(nets[k]->sizes());
     net.load(in, names[k]);
-    state.parameters.push_back(std::move(net.parameters()));
+    state.parameters.push_back(net.parameters());
   }
   auto read_adam = [this, &in, &state](Eigen::Index count, double learning_rate, const std::string& name) {
     state.optimizers.emplace_back(count, adam_config(config_, learning_rate));
@@ -162,7 +162,7 @@ void BasicLearner<T>::adopt_state(LearnerState<T>&& state) {
   }
   if (!fits) throw std::invalid_argument("adopt_state: the state does not fit this learner's networks");
 
-  for (size_t k = 0; k < nets.size(); ++k) nets[k]->parameters() = std::move(state.parameters[k]);
+  for (size_t k = 0; k < nets.size(); ++k) nets[k]->set_parameters(std::move(state.parameters[k]));
   for (size_t i = 0; i < critic_optimizers_.size(); ++i) critic_optimizers_[i] = std::move(state.optimizers[i]);
   actor_optimizer_ = std::move(state.optimizers[critic_optimizers_.size()]);
   alpha_optimizer_ = std::move(state.optimizers[critic_optimizers_.size() + 1]);
@@ -178,7 +178,6 @@ void BasicLearner<T>::adopt_state(LearnerState<T>&& state) {
                  " (its float weights, Adam moments and counters load as they are; only the rounding of "
                  "the products changes)";
   }
-  sync_low_precision();
 }
 
 template <typename T>

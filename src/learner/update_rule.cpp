@@ -89,7 +89,6 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
                                 std::to_string(config_.batch_size));
   }
   const bool policy_step = updates_ % config_.policy_delay == 0;
-  sync_low_precision();
   UpdateStats<T> stats;
   stats.alpha = alpha();
   // Every random draw of the step, in a fixed order, before the slices run:
@@ -282,7 +281,6 @@ void BasicLearner<T>::update_target_networks() {
   auto average = [this, tau, actor_target](int i) {
     Mlp<T>& target = i < critics_.size() ? critics_.target(i) : *actor_target;
     polyak_average(target, i < critics_.size() ? critics_.critic(i) : actor_network(), tau);
-    target.sync_low_precision();
   };
   gradient_steps_->for_each_network(critics_.size() + (actor_target ? 1 : 0), average);
 }

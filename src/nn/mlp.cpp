@@ -3,6 +3,7 @@
 #include <cmath>
 #include <type_traits>
 #include <stdexcept>
+#include <utility>
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
@@ -32,21 +33,48 @@ Mlp<T>::Mlp(const std::vector<int>& sizes) : sizes_(sizes) {
 
 template <typename T>
 void Mlp<T>::initialize(Random& rng) {
+  ParameterEdit edit = edit_parameters();
   for (int l = 0; l < num_layers(); ++l) {
     const double bound = 1.0 / std::sqrt(static_cast<double>(sizes_[l]));
-    auto w = weight(l);
+    auto w = edit.weight(l);
     // Row-major draw order (output unit by output unit), as a person reads W.
     for (Eigen::Index r = 0; r < w.rows(); ++r)
       for (Eigen::Index c = 0; c < w.cols(); ++c) w(r, c) = static_cast<T>(rng.uniform(-bound, bound));
-    auto b = bias(l);
+    auto b = edit.bias(l);
     for (Eigen::Index r = 0; r < b.size(); ++r) b(r) = static_cast<T>(rng.uniform(-bound, bound));
   }
   grads_.setZero();
 }
 
 template <typename T>
-Eigen::Map<MatrixT<T>> Mlp<T>::weight(int layer) {
-  low_precision_stale_ = true;
+void Mlp<T>::set_parameters(VectorT<T> values) {
+  if (values.size() != params_.size()) {
+    throw std::invalid_argument("Mlp::set_parameters: " + std::to_string(values.size()) + " values for " +
+                                std::to_string(params_.size()) + " parameters");
+  }
+  params_ = std::move(values);
+  refresh_low_precision();
+}
+
+template <typename T>
+typename Mlp<T>::ParameterEdit Mlp<T>::edit_parameters() {
+  return ParameterEdit(*this);
+}
+
+template <typename T>
+Mlp<T>::ParameterEdit::ParameterEdit(Mlp& net) : net_(&net) {
+  net_->low_precision_stale_ = true;
+}
+
+template <typename T>
+void Mlp<T>::ParameterEdit::finish() {
+  if (net_ == nullptr) return;
+  net_->refresh_low_precision();
+  net_ = nullptr;
+}
+
+template <typename T>
+Eigen::Map<MatrixT<T>> Mlp<T>::mutable_weight(int layer) {
   return Eigen::Map<MatrixT<T>>(params_.data() + weight_offset(layer), sizes_[layer + 1], sizes_[layer]);
 }
 template <typename T>
@@ -54,8 +82,7 @@ Eigen::Map<const MatrixT<T>> Mlp<T>::weight(int layer) const {
   return Eigen::Map<const MatrixT<T>>(params_.data() + weight_offset(layer), sizes_[layer + 1], sizes_[layer]);
 }
 template <typename T>
-Eigen::Map<VectorT<T>> Mlp<T>::bias(int layer) {
-  low_precision_stale_ = true;
+Eigen::Map<VectorT<T>> Mlp<T>::mutable_bias(int layer) {
   return Eigen::Map<VectorT<T>>(params_.data() + bias_offset(layer), sizes_[layer + 1]);
 }
 template <typename T>
@@ -169,8 +196,7 @@ void Mlp<T>::set_precision(Precision precision, bool forward_only) {
       if (!forward_only_) bf16_weight_t_.emplace_back(static_cast<size_t>(in) * bf16::padded(out));
     }
   }
-  low_precision_stale_ = true;
-  sync_low_precision();
+  refresh_low_precision();
 }
 
 template <typename T>
@@ -185,22 +211,20 @@ void Mlp<T>::keep_fp32(const std::vector<bool>& layers, bool input_gradients) {
   for (int l = 0; l < num_layers(); ++l) unkept = unkept || (fp32_layer(l) && (layers.empty() || !layers[l]));
   fp32_layers_ = layers;
   fp32_input_gradients_ = input_gradients;
-  if (unkept) {
-    low_precision_stale_ = true;
-    sync_low_precision();
-  }
+  if (unkept) refresh_low_precision();
 }
 
 template <typename T>
-void Mlp<T>::sync_low_precision() {
-  if (precision_ != Precision::kBf16 || !low_precision_stale_) return;
+void Mlp<T>::refresh_low_precision() {
   if constexpr (std::is_same<T, float>::value) {
-    for (int l = 0; l < num_layers(); ++l) {
-      if (fp32_layer(l)) continue;  // keep_fp32: its products use the float weights
-      const int in = sizes_[l], out = sizes_[l + 1];
-      const float* w = params_.data() + weight_offset(l);
-      bf16::pack_a(w, out, /*transpose=*/false, out, in, bf16_weight_[l].data());
-      if (!forward_only_) bf16::pack_a(w, out, /*transpose=*/true, in, out, bf16_weight_t_[l].data());
+    if (precision_ == Precision::kBf16) {
+      for (int l = 0; l < num_layers(); ++l) {
+        if (fp32_layer(l)) continue;  // keep_fp32: its products use the float weights
+        const int in = sizes_[l], out = sizes_[l + 1];
+        const float* w = params_.data() + weight_offset(l);
+        bf16::pack_a(w, out, /*transpose=*/false, out, in, bf16_weight_[l].data());
+        if (!forward_only_) bf16::pack_a(w, out, /*transpose=*/true, in, out, bf16_weight_t_[l].data());
+      }
     }
   }
   low_precision_stale_ = false;
@@ -209,9 +233,8 @@ void Mlp<T>::sync_low_precision() {
 template <typename T>
 void Mlp<T>::check_low_precision(const char* where) const {
   if (low_precision_stale_) {
-    throw std::logic_error(std::string(where) +
-                           ": the bf16 weight copies are stale (the parameters changed since the last "
-                           "sync_low_precision())");
+    throw std::logic_error(std::string(where) + ": the bf16 weight copies are stale (an edit of the parameters is "
+                                                "under way)");
   }
 }
 
@@ -321,14 +344,14 @@ void Mlp<T>::load(ByteReader& in, const std::string& name) {
   VectorT<T> params(params_.size());
   in.get_array(params.data(), static_cast<size_t>(params.size()), (name + " parameters").c_str());
   require_finite(params.data(), static_cast<size_t>(params.size()), "serialised " + name + " parameters");
-  params_ = params;
-  low_precision_stale_ = true;
+  set_parameters(std::move(params));
 }
 
 template <typename T>
 void polyak_average(Mlp<T>& target, const Mlp<T>& source, T tau) {
   if (target.sizes() != source.sizes()) throw std::invalid_argument("polyak_average: networks differ in shape");
-  target.parameters() = tau * source.parameters() + (T(1) - tau) * target.parameters();
+  typename Mlp<T>::ParameterEdit edit = target.edit_parameters();
+  edit.values() = tau * source.parameters() + (T(1) - tau) * edit.values();
 }
 
 template class Mlp<float>;

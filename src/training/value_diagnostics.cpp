@@ -105,10 +105,10 @@ ValueProbe::ValueProbe(const Learner& learner)
   if (c.actor_kind == ActorKind::kGaussian) {
     gaussian_.emplace(c.obs_dim, c.act_dim, c.hidden, static_cast<float>(c.log_std_min),
                       static_cast<float>(c.log_std_max));
-    gaussian_->network().parameters() = learner.actor_network().parameters();
+    gaussian_->network().set_parameters(learner.actor_network().parameters());
   } else {
     deterministic_.emplace(c.obs_dim, c.act_dim, c.hidden);
-    deterministic_->network().parameters() = learner.actor_network().parameters();
+    deterministic_->network().set_parameters(learner.actor_network().parameters());
   }
   workspace_ = critics_.make_workspace();
 }

@@ -4,8 +4,9 @@
 //   1. its gradient: the sum of the slices' gradients of i (one per thread),
 //   2. the divergence check: DivergenceError naming i, before its step, when
 //      that gradient is not finite,
-//   3. one Adam step of its parameters,
-//   4. the refresh of its bf16 weight copies (nothing to do in fp32).
+//   3. one Adam step of its parameters, in an edit of them (Mlp::edit_parameters),
+//   4. the edit's end, which refreshes its bf16 weight copies (nothing to do
+//      in fp32).
 // for_each_network runs the other per-network serial work of an update (the
 // Polyak averaging) the same way.
 //

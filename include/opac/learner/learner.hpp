@@ -24,10 +24,10 @@
 // Precision (config.precision): fp32 runs every product in OpenBLAS; bf16
 // runs the products of every network pass with bf16 inputs and float
 // accumulation (float learner only, on a CPU with AVX512-BF16, refused at
-// construction otherwise). The learner refreshes the networks' bf16 weight
-// copies after each optimiser step, Polyak update and load. The state
-// records its precision; loading a state of the other precision is allowed,
-// and load_note() then says so.
+// construction otherwise). Each network refreshes its bf16 weight copies
+// itself, once per change of its parameters (an optimiser step, a Polyak
+// update, a load). The state records its precision; loading a state of the
+// other precision is allowed, and load_note() then says so.
 //
 // Templated on the scalar so the gradient code can be checked against finite
 // differences in double; training uses BasicLearner<float> (= Learner).
@@ -201,9 +201,6 @@ class BasicLearner {
   void actor_step();
   void temperature_step();
   void update_target_networks();
-  // Refreshes the bf16 weight copies of every network whose parameters may
-  // have changed (nothing to do in fp32).
-  void sync_low_precision();
   void set_network_precision();
   // read_state from a stream that may go on after the state (as load()).
   LearnerState<T> read_state(ByteReader& in) const;

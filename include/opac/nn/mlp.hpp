@@ -12,10 +12,11 @@
 //
 // Precision (float networks only): fp32 runs every product in OpenBLAS's
 // sgemm; bf16 runs them with bfloat16 inputs and float accumulation
-// (gemm_bf16.hpp) on bf16 copies of the weights, which the owner refreshes
-// with sync_low_precision() after changing the parameters (an optimiser
-// step, Polyak averaging, a load). Any non-const access to the parameters
-// marks the copies stale, and a bf16 pass on stale copies throws.
+// (gemm_bf16.hpp) on bf16 copies of the weights, which the network keeps
+// current itself: the parameters are read through a const view, and
+// changed only by set_parameters() or an edit (edit_parameters()), whose
+// end refreshes the copies once. While an edit lives the copies are stale,
+// and a bf16 pass on stale copies throws.
 #pragma once
 
 #include <cstdint>
@@ -69,19 +70,22 @@ class Mlp {
   int num_layers() const { return static_cast<int>(sizes_.size()) - 1; }
   const std::vector<int>& sizes() const { return sizes_; }
 
-  VectorT<T>& parameters() {
-    low_precision_stale_ = true;
-    return params_;
-  }
   const VectorT<T>& parameters() const { return params_; }
+  // Sets every parameter (num_params values; throws std::invalid_argument
+  // for another count) and refreshes the bf16 copies.
+  void set_parameters(VectorT<T> values);
+  class ParameterEdit;
+  // Write access to the parameters in place (an optimiser step, Polyak
+  // averaging, a test's change): the bf16 copies are stale while the edit
+  // lives and are refreshed, once, when it ends.
+  ParameterEdit edit_parameters();
   VectorT<T>& gradients() { return grads_; }
   const VectorT<T>& gradients() const { return grads_; }
   void zero_gradients() { grads_.setZero(); }
 
-  // Views of layer l's weight and bias inside the flat parameter vector.
-  Eigen::Map<MatrixT<T>> weight(int layer);
+  // Views of layer l's weight and bias inside the flat parameter vector
+  // (ParameterEdit has writable ones).
   Eigen::Map<const MatrixT<T>> weight(int layer) const;
-  Eigen::Map<VectorT<T>> bias(int layer);
   Eigen::Map<const VectorT<T>> bias(int layer) const;
 
   // Runs the network on tape.input(); the result is tape.output().
@@ -114,9 +118,7 @@ class Mlp {
   // parameter gradients: the critics' pass into the actor's loss) when
   // input_gradients is set. Throws std::invalid_argument for a wrong count.
   void keep_fp32(const std::vector<bool>& layers, bool input_gradients);
-  // Refreshes the bf16 weight copies if the parameters may have changed.
-  // Layers kept in fp32 have none to refresh.
-  void sync_low_precision();
+  // Whether the bf16 copies are stale (bf16 only): while an edit lives.
   bool low_precision_stale() const { return precision_ == Precision::kBf16 && low_precision_stale_; }
 
   void save(ByteWriter& out) const;
@@ -124,6 +126,8 @@ class Mlp {
   void load(ByteReader& in, const std::string& name);
 
  private:
+  Eigen::Map<MatrixT<T>> mutable_weight(int layer);
+  Eigen::Map<VectorT<T>> mutable_bias(int layer);
   size_t weight_offset(int layer) const { return offsets_[layer]; }
   size_t bias_offset(int layer) const {
     return offsets_[layer] + static_cast<size_t>(sizes_[layer]) * sizes_[layer + 1];
@@ -143,6 +147,9 @@ class Mlp {
   void backward_fp32(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
                      bool accumulate) const;
   bool fp32_layer(int layer) const { return !fp32_layers_.empty() && fp32_layers_[layer]; }
+  // Converts the weights into their bf16 copies (nothing to do in fp32;
+  // layers kept in fp32 have none) and marks them current.
+  void refresh_low_precision();
   void check_low_precision(const char* where) const;
 
   std::vector<int> sizes_;
@@ -159,7 +166,34 @@ class Mlp {
   std::vector<std::vector<uint16_t>> bf16_weight_, bf16_weight_t_;
 };
 
-// theta_target <- tau * theta_source + (1 - tau) * theta_target
+// An edit of a network's parameters (Mlp::edit_parameters): values(),
+// weight() and bias() write them in place; its end (finish(), or the
+// destructor) refreshes the network's bf16 copies once. Several threads may
+// write disjoint parts of values() at once. Movable, so that a group of
+// networks can be edited together and their edits finished on a team; the
+// network must outlive the edit and not move meanwhile.
+template <typename T>
+class Mlp<T>::ParameterEdit {
+ public:
+  ParameterEdit(ParameterEdit&& other) noexcept : net_(other.net_) { other.net_ = nullptr; }
+  ParameterEdit& operator=(ParameterEdit&&) = delete;
+  ~ParameterEdit() { finish(); }
+
+  VectorT<T>& values() { return net_->params_; }
+  Eigen::Map<MatrixT<T>> weight(int layer) { return net_->mutable_weight(layer); }
+  Eigen::Map<VectorT<T>> bias(int layer) { return net_->mutable_bias(layer); }
+  // Ends the edit now: refreshes the bf16 copies (values() and the views are
+  // not to be used after). The destructor then does nothing.
+  void finish();
+
+ private:
+  friend class Mlp<T>;
+  explicit ParameterEdit(Mlp& net);
+  Mlp* net_;
+};
+
+// theta_target <- tau * theta_source + (1 - tau) * theta_target (an edit of
+// the target: its bf16 copies are refreshed).
 template <typename T>
 void polyak_average(Mlp<T>& target, const Mlp<T>& source, T tau);
 
