@@ -190,26 +190,18 @@ void BasicLearner<T>::check_actor_pass() const {
 template <typename T>
 void BasicLearner<T>::set_network_precision() {
   const Precision p = config_.precision;
-  for (int i = 0; i < critics_.size(); ++i) {
-    critics_.critic(i).set_precision(p);
-    critics_.target(i).set_precision(p, /*forward_only=*/true);
-  }
-  actor_network().set_precision(p);
-  if (Mlp<T>* target = actor_target_network()) target->set_precision(p, /*forward_only=*/true);
-  if (p != Precision::kBf16) return;
-  // The products bf16 keeps in fp32 (config.bf16_fp32_*).
-  auto layers = [this](const Mlp<T>& net, bool output) {
+  for (const auto& listed : network_list()) {
+    Mlp<T>& net = *listed.network;
+    const bool target = listed.optimizer == nullptr;
+    net.set_precision(p, /*forward_only=*/target);
+    if (p != Precision::kBf16) continue;
+    // The products bf16 keeps in fp32 (config.bf16_fp32_*): the critics'
+    // input-gradient pass is the trained critics' pass into the actor's loss.
     std::vector<bool> keep(static_cast<size_t>(net.num_layers()), false);
     keep.front() = config_.bf16_fp32_first_layer;
-    if (output) keep.back() = keep.back() || config_.bf16_fp32_critic_output;
-    return keep;
-  };
-  for (int i = 0; i < critics_.size(); ++i) {
-    critics_.critic(i).keep_fp32(layers(critics_.critic(i), true), config_.bf16_fp32_actor_gradient);
-    critics_.target(i).keep_fp32(layers(critics_.target(i), true), false);
+    if (listed.critic) keep.back() = keep.back() || config_.bf16_fp32_critic_output;
+    net.keep_fp32(keep, listed.critic && !target && config_.bf16_fp32_actor_gradient);
   }
-  actor_network().keep_fp32(layers(actor_network(), false), false);
-  if (Mlp<T>* target = actor_target_network()) target->keep_fp32(layers(*target, false), false);
 }
 
 template <typename T>
@@ -287,6 +279,13 @@ Mlp<T>* BasicLearner<T>::actor_target_network() {
 }
 
 template <typename T>
+const Mlp<T>* BasicLearner<T>::actor_target_network() const {
+  if (gaussian_target_) return &gaussian_target_->network();
+  if (deterministic_target_) return &deterministic_target_->network();
+  return nullptr;
+}
+
+template <typename T>
 Policy BasicLearner<T>::policy_snapshot() const {
   Mlp<float> net(actor_network().sizes());
   net.set_parameters(actor_network().parameters().template cast<float>());
@@ -294,42 +293,58 @@ Policy BasicLearner<T>::policy_snapshot() const {
 }
 
 template <typename T>
+template <typename List, typename Self>
+List BasicLearner<T>::list_networks(Self& self) {
+  List list;
+  const int n = self.critics_.size();
+  for (int i = 0; i < n; ++i) {
+    list.push_back({"critic " + std::to_string(i + 1), &self.critics_.critic(i), &self.critic_optimizers_[i], true});
+  }
+  for (int i = 0; i < n; ++i) {
+    list.push_back({"target critic " + std::to_string(i + 1), &self.critics_.target(i), nullptr, true});
+  }
+  list.push_back({"actor", &self.actor_network(), &self.actor_optimizer_, false});
+  if (auto* target = self.actor_target_network()) list.push_back({"actor target", target, nullptr, false});
+  return list;
+}
+
+template <typename T>
+typename BasicLearner<T>::NetworkList BasicLearner<T>::network_list() {
+  return list_networks<NetworkList>(*this);
+}
+
+template <typename T>
+typename BasicLearner<T>::ConstNetworkList BasicLearner<T>::network_list() const {
+  return list_networks<ConstNetworkList>(*this);
+}
+
+template <typename T>
 std::vector<const Mlp<T>*> BasicLearner<T>::networks() const {
   std::vector<const Mlp<T>*> nets;
-  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.critic(i));
-  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.target(i));
-  nets.push_back(&actor_network());
-  if (gaussian_target_) nets.push_back(&gaussian_target_->network());
-  if (deterministic_target_) nets.push_back(&deterministic_target_->network());
+  for (const auto& listed : network_list()) nets.push_back(listed.network);
   return nets;
 }
 
 template <typename T>
 std::vector<std::string> BasicLearner<T>::network_names() const {
   std::vector<std::string> names;
-  for (int i = 0; i < critics_.size(); ++i) names.push_back("critic " + std::to_string(i + 1));
-  for (int i = 0; i < critics_.size(); ++i) names.push_back("target critic " + std::to_string(i + 1));
-  names.push_back("actor");
-  if (config_.actor_target) names.push_back("actor target");
+  for (const auto& listed : network_list()) names.push_back(listed.name);
   return names;
 }
 
 template <typename T>
 std::string BasicLearner<T>::non_finite_part() const {
   auto finite = [](const VectorT<T>& v) { return v.allFinite(); };
-  const std::vector<const Mlp<T>*> nets = networks();
-  const std::vector<std::string> names = network_names();
-  for (size_t k = 0; k < nets.size(); ++k) {
-    if (!finite(nets[k]->parameters())) return names[k];
+  auto finite_moments = [&finite](const Adam<T>& a) { return finite(a.first_moment()) && finite(a.second_moment()); };
+  // Every network's parameters, then every optimiser (the state's order).
+  const ConstNetworkList list = network_list();
+  for (const auto& listed : list) {
+    if (!finite(listed.network->parameters())) return listed.name;
   }
-  for (size_t i = 0; i < critic_optimizers_.size(); ++i) {
-    if (!finite(critic_optimizers_[i].first_moment()) || !finite(critic_optimizers_[i].second_moment())) {
-      return names[i] + " optimiser";
-    }
+  for (const auto& listed : list) {
+    if (listed.optimizer != nullptr && !finite_moments(*listed.optimizer)) return listed.name + " optimiser";
   }
-  if (!finite(actor_optimizer_.first_moment()) || !finite(actor_optimizer_.second_moment())) return "actor optimiser";
-  if (!std::isfinite(log_alpha_(0)) || !std::isfinite(alpha()) || !finite(alpha_optimizer_.first_moment()) ||
-      !finite(alpha_optimizer_.second_moment())) {
+  if (!std::isfinite(log_alpha_(0)) || !std::isfinite(alpha()) || !finite_moments(alpha_optimizer_)) {
     return "log_alpha";
   }
   return "";

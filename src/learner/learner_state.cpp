@@ -35,9 +35,11 @@ void BasicLearner<T>::save(ByteWriter& out) const {
   out.put<int32_t>(config_.num_critics);
   out.put<uint8_t>(static_cast<uint8_t>(config_.actor_kind));
   out.put<uint8_t>(config_.actor_target ? 1 : 0);
-  for (const Mlp<T>* net : networks()) net->save(out);
-  for (const auto& opt : critic_optimizers_) opt.save(out);
-  actor_optimizer_.save(out);
+  const ConstNetworkList list = network_list();
+  for (const auto& listed : list) listed.network->save(out);
+  for (const auto& listed : list) {
+    if (listed.optimizer != nullptr) listed.optimizer->save(out);
+  }
   out.put(log_alpha_(0));
   alpha_optimizer_.save(out);
   out.put(updates_);
@@ -102,24 +104,24 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
     throw std::runtime_error("learner state has another critic count or actor layout");
   }
 
-  // The body, into networks of this learner's layer sizes and optimisers of
-  // their parameter counts.
-  const std::vector<const Mlp<T>*> nets = networks();
-  const std::vector<std::string> names = network_names();
-  for (size_t k = 0; k < nets.size(); ++k) {
-    Mlp<T> net(nets[k]->sizes());
-    net.load(in, names[k]);
-    state.parameters.push_back(net.parameters());
-  }
-  auto read_adam = [this, &in, &state](Eigen::Index count, double learning_rate, const std::string& name) {
-    state.optimizers.emplace_back(count, adam_config(config_, learning_rate));
-    state.optimizers.back().load(in, name);
+  // The body, as save() wrote it, into networks of this learner's layer
+  // sizes and optimisers of their parameter counts and settings.
+  auto read_adam = [&in](const Adam<T>& like, const std::string& name) {
+    Adam<T> adam(like.first_moment().size(), like.config());
+    adam.load(in, name);
+    return adam;
   };
-  const int critics = config_.num_critics;
-  for (int i = 0; i < critics; ++i) read_adam(state.parameters[i].size(), config_.critic_lr, names[i]);
-  read_adam(state.parameters[2 * critics].size(), config_.actor_lr, "actor");  // after critics, targets
+  const ConstNetworkList list = network_list();
+  for (const auto& listed : list) {
+    Mlp<T> net(listed.network->sizes());
+    net.load(in, listed.name);
+    state.networks.push_back({net.parameters(), std::nullopt});
+  }
+  for (size_t k = 0; k < list.size(); ++k) {
+    if (list[k].optimizer != nullptr) state.networks[k].optimizer = read_adam(*list[k].optimizer, list[k].name);
+  }
   state.log_alpha = in.get<T>();
-  read_adam(1, config_.alpha_lr, "log_alpha");
+  state.alpha_optimizer = read_adam(alpha_optimizer_, "log_alpha");
   state.updates = in.get<int64_t>();
   state.last_actor_loss = in.get<T>();
   state.last_mean_log_prob = in.get<T>();
@@ -144,28 +146,25 @@ LearnerState<T> BasicLearner<T>::read_state(const std::vector<uint8_t>& bytes) c
 
 template <typename T>
 void BasicLearner<T>::adopt_state(LearnerState<T>&& state) {
-  std::vector<Mlp<T>*> nets;
-  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.critic(i));
-  for (int i = 0; i < critics_.size(); ++i) nets.push_back(&critics_.target(i));
-  nets.push_back(&actor_network());
-  if (Mlp<T>* t = actor_target_network()) nets.push_back(t);
+  const NetworkList list = network_list();
   // A state read by another learner may not fit; refuse it whole.
-  bool fits = state.parameters.size() == nets.size() && state.optimizers.size() == critic_optimizers_.size() + 2;
-  for (size_t k = 0; fits && k < nets.size(); ++k) {
-    fits = state.parameters[k].size() == nets[k]->parameters().size();
-  }
-  for (size_t i = 0; fits && i < critic_optimizers_.size(); ++i) {
-    fits = state.optimizers[i].first_moment().size() == critic_optimizers_[i].first_moment().size();
-  }
-  if (fits) {
-    fits = state.optimizers[critic_optimizers_.size()].first_moment().size() == actor_optimizer_.first_moment().size();
+  auto fits_network = [](const typename LearnerState<T>::Network& part, const Mlp<T>& net, const Adam<T>* optimizer) {
+    if (part.parameters.size() != net.parameters().size() || part.optimizer.has_value() != (optimizer != nullptr)) {
+      return false;
+    }
+    return optimizer == nullptr || part.optimizer->first_moment().size() == optimizer->first_moment().size();
+  };
+  bool fits = state.networks.size() == list.size() && state.alpha_optimizer.has_value();
+  for (size_t k = 0; fits && k < list.size(); ++k) {
+    fits = fits_network(state.networks[k], *list[k].network, list[k].optimizer);
   }
   if (!fits) throw std::invalid_argument("adopt_state: the state does not fit this learner's networks");
 
-  for (size_t k = 0; k < nets.size(); ++k) nets[k]->set_parameters(std::move(state.parameters[k]));
-  for (size_t i = 0; i < critic_optimizers_.size(); ++i) critic_optimizers_[i] = std::move(state.optimizers[i]);
-  actor_optimizer_ = std::move(state.optimizers[critic_optimizers_.size()]);
-  alpha_optimizer_ = std::move(state.optimizers[critic_optimizers_.size() + 1]);
+  for (size_t k = 0; k < list.size(); ++k) {
+    list[k].network->set_parameters(std::move(state.networks[k].parameters));
+    if (list[k].optimizer != nullptr) *list[k].optimizer = std::move(*state.networks[k].optimizer);
+  }
+  alpha_optimizer_ = std::move(*state.alpha_optimizer);
   log_alpha_(0) = state.log_alpha;
   updates_ = state.updates;
   last_actor_loss_ = state.last_actor_loss;

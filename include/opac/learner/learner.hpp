@@ -148,9 +148,11 @@ class BasicLearner {
   Mlp<T>& actor_network();
   const Mlp<T>& actor_network() const;
   Mlp<T>* actor_target_network();
+  const Mlp<T>* actor_target_network() const;
   // A copy of the current actor for deterministic evaluation.
   Policy policy_snapshot() const;
-  // Every network in a fixed order: critics, target critics, actor, actor target.
+  // Every network in a fixed order (network_list()'s): critics, target
+  // critics, actor, actor target.
   std::vector<const Mlp<T>*> networks() const;
   // Their names in the same order, as messages give them: "critic 1" ...
   // "critic N", "target critic 1" ..., "actor", "actor target".
@@ -182,6 +184,25 @@ class BasicLearner {
   BasicLearner& operator=(BasicLearner&&) = default;
 
  private:
+  // One of the learner's networks as network_list() gives it.
+  template <typename Net, typename Opt>
+  struct ListedNetwork {
+    std::string name;  // as messages and the state give it
+    Net* network;
+    Opt* optimizer;    // its Adam; null for a target network, never stepped, which runs forward passes only
+    bool critic;       // a critic or a critic's target (not the actor or its target)
+  };
+  using NetworkList = std::vector<ListedNetwork<Mlp<T>, Adam<T>>>;
+  using ConstNetworkList = std::vector<ListedNetwork<const Mlp<T>, const Adam<T>>>;
+  // The one list of the learner's networks, which networks(), the names,
+  // the state's bytes, adopt_state, the non-finite check and the precision
+  // settings walk: critics, target critics, actor, actor target (if any).
+  NetworkList network_list();
+  ConstNetworkList network_list() const;
+  // Both of them, written once for a learner of either constness.
+  template <typename List, typename Self>
+  static List list_networks(Self& self);
+
   bool gaussian() const { return config_.actor_kind == ActorKind::kGaussian; }
   int policy_critic_count() const;
   void fill_normal(MatrixT<T>& m, Eigen::Index rows, Eigen::Index cols);

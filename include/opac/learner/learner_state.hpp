@@ -9,8 +9,9 @@
 //   (0 fp32, 1 bf16), string preset, int32 obs_dim, int32 act_dim, int32
 //   array hidden, int32 num_critics, uint8 actor kind, uint8 actor target
 //   (0 or 1), every network (Mlp::save) in networks()' order (critics,
-//   target critics, actor, actor target), every critic's Adam (Adam::save),
-//   the actor's Adam, scalar log_alpha, log_alpha's Adam, int64 updates,
+//   target critics, actor, actor target), the Adam (Adam::save) of every
+//   network that has one in the same order (the critics', the actor's),
+//   scalar log_alpha, log_alpha's Adam, int64 updates,
 //   scalar last actor loss, scalar last mean log-probability, the generator
 //   (io/random_bytes.hpp).
 // Format 1 ("OPACLRN1") is format 2 without the precision byte. The builds
@@ -21,6 +22,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "opac/nn/adam.hpp"
@@ -32,9 +34,14 @@ namespace opac {
 
 template <typename T>
 struct LearnerState {
+  // One network's part.
+  struct Network {
+    VectorT<T> parameters;
+    std::optional<Adam<T>> optimizer;  // a trained network's (a critic's, the actor's); none for a target network
+  };
   Precision precision = Precision::kFp32;  // the precision it was trained in
-  std::vector<VectorT<T>> parameters;      // every network's, in networks()' order
-  std::vector<Adam<T>> optimizers;         // every critic's, the actor's, log_alpha's
+  std::vector<Network> networks;           // every network's, in networks()' order
+  std::optional<Adam<T>> alpha_optimizer;  // log_alpha's (read_state sets it)
   T log_alpha = 0;
   int64_t updates = 0;
   T last_actor_loss = 0;
