@@ -23,6 +23,7 @@
 #include "opac/learner/replay_buffer.hpp"
 #include "opac/util/random.hpp"
 #include "gradient_check.hpp"
+#include "learner_probe.hpp"
 
 namespace opac {
 namespace {
@@ -31,6 +32,7 @@ using Mat = MatrixT<double>;
 using Vec = VectorT<double>;
 using Row = RowVectorT<double>;
 using namespace gradient_check;
+using Probe = LearnerProbe<double>;
 
 constexpr int kObs = 3;
 constexpr int kAct = 2;
@@ -149,7 +151,7 @@ double naive_actor_loss(const BasicLearner<double>& learner, const Mat& obs, con
 
 class CriticGradients : public ::testing::Test {
  protected:
-  CriticGradients() : critics(3, kObs, kAct, {8, 8}), rng(17) {
+  CriticGradients() : critics(3, kObs, kAct, {8, 8}), passes(critics), rng(17) {
     critics.initialize(rng);
     obs = random_normal(rng, kObs, kBatch);
     act = random_normal(rng, kAct, kBatch, 0.5);
@@ -166,6 +168,7 @@ class CriticGradients : public ::testing::Test {
   }
 
   CriticEnsemble<double> critics;
+  CriticPasses<double> passes;  // on the critics above
   Random rng;
   Mat obs, act;
   Row y;
@@ -174,13 +177,13 @@ class CriticGradients : public ::testing::Test {
 TEST_F(CriticGradients, LossAndEveryCriticsGradientsMatchFiniteDifferences) {
   // Stale values in the gradients must be replaced, not added to.
   for (int i = 0; i < critics.size(); ++i) critics.critic(i).gradients().setConstant(7.0);
-  const double loss = critics.loss_and_gradients(obs, act, y);
+  const double loss = passes.loss_and_gradients(obs, act, y);
   EXPECT_NEAR(loss, naive_loss(), 1e-12 * std::abs(loss));
   EXPECT_GT(loss, 0.1);
 
   std::vector<Vec> analytic;
   for (int i = 0; i < critics.size(); ++i) analytic.push_back(critics.critic(i).gradients());
-  const auto f = [&]() { return critics.loss_and_gradients(obs, act, y); };
+  const auto f = [&]() { return passes.loss_and_gradients(obs, act, y); };
   for (int i = 0; i < critics.size(); ++i) {
     const Vec numeric = numeric_gradient(critics.critic(i).edit_parameters().values(), f);
     EXPECT_TRUE(gradients_match(analytic[i], numeric)) << "critic " << i;
@@ -199,7 +202,7 @@ TEST_F(CriticGradients, LossAndEveryCriticsGradientsMatchFiniteDifferences) {
 // batch) add up to the whole batch's loss and gradients (what the threaded
 // update relies on).
 TEST_F(CriticGradients, SlicesWithScaleAddUpToTheWholeBatch) {
-  const double loss = critics.loss_and_gradients(obs, act, y);
+  const double loss = passes.loss_and_gradients(obs, act, y);
   std::vector<Vec> whole;
   for (int i = 0; i < critics.size(); ++i) whole.push_back(critics.critic(i).gradients());
 
@@ -216,7 +219,7 @@ TEST_F(CriticGradients, SlicesWithScaleAddUpToTheWholeBatch) {
 // dQ_i/da through add_action_gradient, for every critic.
 TEST_F(CriticGradients, ActionGradientMatchesFiniteDifferences) {
   Mat q;
-  critics.evaluate_for_policy(3, obs, act, q);
+  passes.evaluate_for_policy(3, obs, act, q);
   ASSERT_EQ(q.rows(), 3);
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR((q.row(i) - forward(critics.critic(i), concat_rows(obs, act))).norm(), 0.0, 1e-13);
@@ -225,10 +228,10 @@ TEST_F(CriticGradients, ActionGradientMatchesFiniteDifferences) {
                                           critics.critic(2).gradients()};
   for (int i = 0; i < 3; ++i) {
     const Row d_q = random_normal(rng, 1, kBatch);
-    critics.evaluate_for_policy(3, obs, act, q);
+    passes.evaluate_for_policy(3, obs, act, q);
     const Mat start = random_normal(rng, kAct, kBatch);
     Mat d_action = start;  // add_action_gradient adds
-    critics.add_action_gradient(i, d_q, d_action);
+    passes.add_action_gradient(i, d_q, d_action);
     const auto f = [&]() { return d_q.dot(forward(critics.critic(i), concat_rows(obs, act)).row(0)); };
     EXPECT_TRUE(gradients_match(Mat(d_action - start), numeric_gradient(act, f))) << "critic " << i;
     EXPECT_GT((d_action - start).norm(), 1e-3);
@@ -247,7 +250,7 @@ class ActorLoss : public ::testing::Test {
     Random rng(seed + 1000);
     obs = random_normal(rng, kObs, kBatch);
     noise = random_normal(rng, kAct, kBatch);
-    learner->set_log_alpha(std::log(0.3));
+    set_log_alpha(*learner, std::log(0.3));
   }
 
   // Checks the loss value against the naive formula, log pi against the
@@ -261,8 +264,8 @@ class ActorLoss : public ::testing::Test {
     EXPECT_NEAR(loss, naive_actor_loss(l, obs, noise), 1e-12 * (1 + std::abs(loss)));
     Row log_prob;
     naive_policy_action(l, obs, noise, &log_prob);
-    ASSERT_EQ(l.last_log_prob().cols(), kBatch);
-    for (int b = 0; b < kBatch; ++b) EXPECT_NEAR(l.last_log_prob()(b), log_prob(b), 1e-11) << b;
+    ASSERT_EQ(Probe::last_log_prob(l).cols(), kBatch);
+    for (int b = 0; b < kBatch; ++b) EXPECT_NEAR(Probe::last_log_prob(l)(b), log_prob(b), 1e-11) << b;
 
     // Calling again gives the same gradients (zeroed, then filled).
     l.actor_loss_and_gradients(obs, noise);
@@ -291,7 +294,7 @@ TEST_F(ActorLoss, OpacMeanMatchesFiniteDifferences) {
 
   // The entropy term matters: the gradient at alpha = 0.3 is not the one at alpha ~ 0.
   const Vec with_entropy = gradient();
-  learner->set_log_alpha(-100.0);
+  set_log_alpha(*learner, -100.0);
   const Vec without_entropy = gradient();
   EXPECT_GT((with_entropy - without_entropy).norm(), 1e-2 * with_entropy.norm());
 }
@@ -366,7 +369,7 @@ TEST_F(ActorLoss, Td3DeterministicActorMatchesFiniteDifferences) {
   ASSERT_EQ(learner->config().actor_kind, ActorKind::kDeterministic);
   EXPECT_EQ(learner->alpha(), 0.0);  // no entropy term, whatever log_alpha holds
   check_against_finite_differences();
-  for (int b = 0; b < kBatch; ++b) EXPECT_EQ(learner->last_log_prob()(b), 0.0);
+  for (int b = 0; b < kBatch; ++b) EXPECT_EQ(Probe::last_log_prob(*learner)(b), 0.0);
 
   // The noise is ignored by the deterministic actor; only Q_1 is used.
   const Vec reference = gradient();
@@ -554,14 +557,14 @@ TEST(TemperatureLoss, GradientMatchesFiniteDifferenceInLogAlpha) {
   Random rng(8);
   const Row log_prob = random_normal(rng, 1, kBatch) + Row::Constant(kBatch, 0.7);
   for (const double log_alpha : {std::log(0.3), 0.0, 1.2}) {
-    learner.set_log_alpha(log_alpha);
+    set_log_alpha(learner, log_alpha);
     double d = 0;
     const double loss = learner.temperature_loss_and_gradient(log_prob, &d);
     EXPECT_NEAR(loss, -log_alpha * (log_prob.mean() - 2.0), 1e-14);
     const double h = 1e-6;
-    learner.set_log_alpha(log_alpha + h);
+    set_log_alpha(learner, log_alpha + h);
     const double lp = learner.temperature_loss_and_gradient(log_prob, nullptr);
-    learner.set_log_alpha(log_alpha - h);
+    set_log_alpha(learner, log_alpha - h);
     const double lm = learner.temperature_loss_and_gradient(log_prob, nullptr);
     const double numeric = (lp - lm) / (2 * h);
     EXPECT_NEAR(d, numeric, 1e-8 * std::max(1.0, std::abs(numeric)));
@@ -637,7 +640,7 @@ class ComputeTarget : public ::testing::Test {
   // q(i, b) = Q'_i(s'_b, a'_b) at the target actions the learner reports.
   Mat target_values() const {
     Mat q(learner->critics().size(), kBatch);
-    const Mat input = concat_rows(batch.next_obs, learner->target_actions());
+    const Mat input = concat_rows(batch.next_obs, Probe::target_actions(*learner));
     for (int i = 0; i < learner->critics().size(); ++i) q.row(i) = forward(learner->critics().target(i), input);
     return q;
   }
@@ -650,7 +653,7 @@ class ComputeTarget : public ::testing::Test {
 
   void check_target_actions(double tol) {
     const Mat expected = expected_target_actions(nullptr);
-    const Mat& actual = learner->target_actions();
+    const Mat& actual = Probe::target_actions(*learner);
     ASSERT_EQ(actual.rows(), kAct);
     ASSERT_EQ(actual.cols(), kBatch);
     for (Eigen::Index i = 0; i < expected.size(); ++i) EXPECT_NEAR(actual.data()[i], expected.data()[i], tol) << i;
@@ -667,7 +670,7 @@ TEST_F(ComputeTarget, Td3IsExact) {
   learner->compute_target(batch, policy_noise, smoothing_noise, y);
   ASSERT_EQ(y.cols(), kBatch);
   check_target_actions(1e-15);
-  const Mat& a = learner->target_actions();
+  const Mat& a = Probe::target_actions(*learner);
   EXPECT_EQ(a.maxCoeff(), 1.0);  // the clip to [-1, 1] took effect somewhere
 
   const Mat q = target_values();
@@ -688,7 +691,7 @@ TEST_F(ComputeTarget, Td3IsExact) {
 
 TEST_F(ComputeTarget, OpacMeanWithAlphaNearZero) {
   set_up("opac_mean", 42);
-  learner->set_log_alpha(-100.0);
+  set_log_alpha(*learner, -100.0);
   Row y;
   learner->compute_target(batch, policy_noise, smoothing_noise, y);
   check_target_actions(1e-14);
@@ -713,7 +716,7 @@ TEST_F(ComputeTarget, OpacMeanWithAlphaNearZero) {
 // own sample enters; computed here from the target actor directly.
 TEST_F(ComputeTarget, OpacMeanWithEntropyTerm) {
   set_up("opac_mean", 43);
-  learner->set_log_alpha(std::log(0.3));
+  set_log_alpha(*learner, std::log(0.3));
   Row y;
   learner->compute_target(batch, policy_noise, smoothing_noise, y);
   check_target_actions(1e-14);
@@ -735,7 +738,7 @@ TEST_F(ComputeTarget, OpacMeanWithEntropyTerm) {
 TEST_F(ComputeTarget, SacWithEntropyTerm) {
   set_up("sac", 44);
   ASSERT_EQ(learner->actor_target_network(), nullptr);
-  learner->set_log_alpha(std::log(0.3));
+  set_log_alpha(*learner, std::log(0.3));
   Row y;
   learner->compute_target(batch, policy_noise, smoothing_noise, y);
   check_target_actions(1e-14);

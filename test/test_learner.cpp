@@ -26,6 +26,7 @@
 #include "opac/nn/gemm_bf16.hpp"
 #include "opac/learner/learner.hpp"
 #include "opac/util/blas_threads.hpp"
+#include "learner_probe.hpp"
 
 // ---------------------------------------------------------------------------
 // Allocation counting.
@@ -865,8 +866,8 @@ TEST_P(PerPreset, LoadStateRefusesNonFiniteValuesNamingTheNetwork) {
        {"actor parameters", "+inf"}},
   };
   if (config.entropy) {
-    cases.push_back({"log_alpha NaN", [](Learner& l, float n, float) { l.set_log_alpha(n); }, {"log_alpha"}});
-    cases.push_back({"log_alpha 1000", [](Learner& l, float, float) { l.set_log_alpha(1000.0f); }, {"log_alpha"}});
+    cases.push_back({"log_alpha NaN", [](Learner& l, float n, float) { set_log_alpha(l, n); }, {"log_alpha"}});
+    cases.push_back({"log_alpha 1000", [](Learner& l, float, float) { set_log_alpha(l, 1000.0); }, {"log_alpha"}});
   }
   if (config.actor_target) {
     cases.push_back({"actor target",

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "opac/learner/critic_ensemble.hpp"
+#include "learner_probe.hpp"
 
 namespace opac {
 namespace {
@@ -199,6 +200,8 @@ TEST(CheckTargetRule, MessageNamesRuleAndCount) {
   }
 }
 
+// to_string's names are the ones the learner's target_rule setting reads
+// (target_rule_from_string, learner_probe.hpp), and no others.
 TEST(TargetRuleNames, RoundTrip) {
   for (TargetRule rule : {TargetRule::kMin, TargetRule::kMeanOfSmallerTwo, TargetRule::kMedian}) {
     EXPECT_EQ(target_rule_from_string(to_string(rule)), rule) << to_string(rule);

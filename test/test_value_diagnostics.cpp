@@ -172,7 +172,8 @@ TEST(Probe, UsesTheLearnersCriticsAndLeavesTheLearnerAlone) {
     for (Eigen::Index i = 0; i < act.size(); ++i) act.data()[i] = static_cast<float>(draw.uniform(-1, 1));
     MatrixT<float> ours, theirs;
     probe.critic_values(obs, act, ours);
-    learner.critics().evaluate_for_policy(learner.critics().size(), obs, act, theirs);
+    CriticWorkspace<float> workspace = learner.critics().make_workspace();
+    learner.critics().evaluate_for_policy(workspace, learner.critics().size(), obs, act, theirs);
     EXPECT_EQ(ours, theirs);
 
     // Rollouts: the same generator gives the same row; the learner is untouched.

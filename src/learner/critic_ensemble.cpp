@@ -19,13 +19,6 @@ std::string to_string(TargetRule rule) {
   return "unknown";
 }
 
-TargetRule target_rule_from_string(const std::string& name) {
-  if (name == "min") return TargetRule::kMin;
-  if (name == "mean_of_smaller_two") return TargetRule::kMeanOfSmallerTwo;
-  if (name == "median") return TargetRule::kMedian;
-  throw std::invalid_argument("target_rule: unknown rule '" + name + "' (min, mean_of_smaller_two, median)");
-}
-
 void check_target_rule(TargetRule rule, int num_critics) {
   if (num_critics < 1) throw std::invalid_argument("num_critics must be at least 1");
   if ((rule == TargetRule::kMeanOfSmallerTwo || rule == TargetRule::kMedian) && num_critics != 3) {
@@ -59,7 +52,6 @@ CriticEnsemble<T>::CriticEnsemble(int num_critics, int obs_dim, int act_dim, con
   sizes.push_back(1);
   critics_.assign(num_critics, Mlp<T>(sizes));
   targets_.assign(num_critics, Mlp<T>(sizes));
-  own_ = make_workspace();
 }
 
 template <typename T>
@@ -138,28 +130,6 @@ void CriticEnsemble<T>::add_action_gradient(CriticWorkspace<T>& ws, int i, const
   ws.d_q = d_q;
   critics_[i].backward_into(ws.policy_tapes[i], ws.d_q, &ws.d_input, nullptr);
   d_action += ws.d_input.bottomRows(act_dim_);
-}
-
-template <typename T>
-void CriticEnsemble<T>::evaluate_targets(const MatrixT<T>& obs, const MatrixT<T>& act, MatrixT<T>& q) {
-  evaluate_targets(own_, obs, act, q);
-}
-
-template <typename T>
-T CriticEnsemble<T>::loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& act, const RowVectorT<T>& y) {
-  const T loss = loss_and_gradients(own_, obs, act, y, T(1) / T(obs.cols()));
-  for (int i = 0; i < size(); ++i) critics_[i].gradients() = own_.gradients[i];
-  return loss;
-}
-
-template <typename T>
-void CriticEnsemble<T>::evaluate_for_policy(int count, const MatrixT<T>& obs, const MatrixT<T>& act, MatrixT<T>& q) {
-  evaluate_for_policy(own_, count, obs, act, q);
-}
-
-template <typename T>
-void CriticEnsemble<T>::add_action_gradient(int i, const RowVectorT<T>& d_q, MatrixT<T>& d_action) {
-  add_action_gradient(own_, i, d_q, d_action);
 }
 
 template void combine_target_values<float>(TargetRule, const MatrixT<float>&, RowVectorT<float>&);

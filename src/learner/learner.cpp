@@ -229,7 +229,6 @@ T BasicLearner<T>::actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT
   if (gaussian()) probe_.policy_sample.noise = noise;
   slice_actor_loss(probe_, T(1) / T(obs.cols()));
   actor_network().gradients() = probe_.actor_gradients;
-  log_prob_ = probe_.log_prob;
   return probe_.actor_loss;
 }
 

@@ -18,7 +18,6 @@ enum class TargetRule {
 };
 
 std::string to_string(TargetRule rule);
-TargetRule target_rule_from_string(const std::string& name);
 // Throws unless `rule` is defined for `num_critics` critics.
 void check_target_rule(TargetRule rule, int num_critics);
 
@@ -74,13 +73,6 @@ class CriticEnsemble {
   // where d_q (1 x batch) is dL/dQ_i. Critic parameters are not touched.
   void add_action_gradient(CriticWorkspace<T>& ws, int i, const RowVectorT<T>& d_q, MatrixT<T>& d_action) const;
 
-  // The same four on a workspace of the ensemble's own; the loss fills each
-  // critic's gradients() with the gradient of sum_i mean_b (Q_i - y)^2.
-  void evaluate_targets(const MatrixT<T>& obs, const MatrixT<T>& act, MatrixT<T>& q);
-  T loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& act, const RowVectorT<T>& y);
-  void evaluate_for_policy(int count, const MatrixT<T>& obs, const MatrixT<T>& act, MatrixT<T>& q);
-  void add_action_gradient(int i, const RowVectorT<T>& d_q, MatrixT<T>& d_action);
-
  private:
   void fill_input(MlpTape<T>& tape, const MatrixT<T>& obs, const MatrixT<T>& act) const;
 
@@ -88,7 +80,6 @@ class CriticEnsemble {
   int act_dim_;
   std::vector<Mlp<T>> critics_;
   std::vector<Mlp<T>> targets_;
-  CriticWorkspace<T> own_;
 };
 
 }  // namespace opac

@@ -122,14 +122,14 @@ class BasicLearner {
   // ---- The parts of update(), public so that tests can check each one. ----
   // y for `batch`; policy_noise and smoothing_noise are standard normal
   // (act_dim x batch) draws for the target policy's sample and for target
-  // smoothing. Also leaves the target actions in target_actions().
+  // smoothing.
   void compute_target(const Batch<T>& batch, const MatrixT<T>& policy_noise, const MatrixT<T>& smoothing_noise,
                       RowVectorT<T>& y);
   // Critic loss; fills the critics' gradients().
   T critic_loss_and_gradients(const Batch<T>& batch, const RowVectorT<T>& y);
   // Actor loss on observations `obs` with standard normal draws `noise`
   // (ignored by the deterministic actor); fills the actor network's
-  // gradients(). Leaves log pi of the samples in last_log_prob().
+  // gradients().
   T actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& noise);
   // Temperature loss -log_alpha * mean(log_prob + target_entropy) and its
   // derivative with respect to log_alpha.
@@ -137,10 +137,7 @@ class BasicLearner {
 
   T alpha() const;
   T log_alpha() const { return log_alpha_(0); }
-  void set_log_alpha(T value) { log_alpha_(0) = value; }
   int64_t num_updates() const { return updates_; }
-  const MatrixT<T>& target_actions() const { return probe_.target_action; }
-  const RowVectorT<T>& last_log_prob() const { return log_prob_; }
 
   CriticEnsemble<T>& critics() { return critics_; }
   const CriticEnsemble<T>& critics() const { return critics_; }
@@ -184,6 +181,10 @@ class BasicLearner {
   BasicLearner& operator=(BasicLearner&&) = default;
 
  private:
+  // Tests read what the part-functions above leave in probe_ (test/learner_probe.hpp).
+  template <typename>
+  friend struct LearnerProbe;
+
   // One of the learner's networks as network_list() gives it.
   template <typename Net, typename Opt>
   struct ListedNetwork {
