@@ -24,10 +24,10 @@
 // Precision (config.precision): fp32 runs every product in OpenBLAS; bf16
 // runs the products of every network pass with bf16 inputs and float
 // accumulation (float learner only, on a CPU with AVX512-BF16, refused at
-// construction otherwise). The learner refreshes the networks' bf16 weight
-// copies after each optimiser step, Polyak update and load. The state
-// records its precision; loading a state of the other precision is allowed,
-// and load_note() then says so.
+// construction otherwise). Each network refreshes its bf16 weight copies
+// itself, once per change of its parameters (an optimiser step, a Polyak
+// update, a load). The state records its precision; loading a state of the
+// other precision is allowed, and load_note() then says so.
 //
 // Templated on the scalar so the gradient code can be checked against finite
 // differences in double; training uses BasicLearner<float> (= Learner).
@@ -122,14 +122,14 @@ class BasicLearner {
   // ---- The parts of update(), public so that tests can check each one. ----
   // y for `batch`; policy_noise and smoothing_noise are standard normal
   // (act_dim x batch) draws for the target policy's sample and for target
-  // smoothing. Also leaves the target actions in target_actions().
+  // smoothing.
   void compute_target(const Batch<T>& batch, const MatrixT<T>& policy_noise, const MatrixT<T>& smoothing_noise,
                       RowVectorT<T>& y);
   // Critic loss; fills the critics' gradients().
   T critic_loss_and_gradients(const Batch<T>& batch, const RowVectorT<T>& y);
   // Actor loss on observations `obs` with standard normal draws `noise`
   // (ignored by the deterministic actor); fills the actor network's
-  // gradients(). Leaves log pi of the samples in last_log_prob().
+  // gradients().
   T actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& noise);
   // Temperature loss -log_alpha * mean(log_prob + target_entropy) and its
   // derivative with respect to log_alpha.
@@ -137,10 +137,7 @@ class BasicLearner {
 
   T alpha() const;
   T log_alpha() const { return log_alpha_(0); }
-  void set_log_alpha(T value) { log_alpha_(0) = value; }
   int64_t num_updates() const { return updates_; }
-  const MatrixT<T>& target_actions() const { return probe_.target_action; }
-  const RowVectorT<T>& last_log_prob() const { return log_prob_; }
 
   CriticEnsemble<T>& critics() { return critics_; }
   const CriticEnsemble<T>& critics() const { return critics_; }
@@ -148,9 +145,11 @@ class BasicLearner {
   Mlp<T>& actor_network();
   const Mlp<T>& actor_network() const;
   Mlp<T>* actor_target_network();
+  const Mlp<T>* actor_target_network() const;
   // A copy of the current actor for deterministic evaluation.
   Policy policy_snapshot() const;
-  // Every network in a fixed order: critics, target critics, actor, actor target.
+  // Every network in a fixed order (network_list()'s): critics, target
+  // critics, actor, actor target.
   std::vector<const Mlp<T>*> networks() const;
   // Their names in the same order, as messages give them: "critic 1" ...
   // "critic N", "target critic 1" ..., "actor", "actor target".
@@ -182,6 +181,29 @@ class BasicLearner {
   BasicLearner& operator=(BasicLearner&&) = default;
 
  private:
+  // Tests read what the part-functions above leave in probe_ (test/learner_probe.hpp).
+  template <typename>
+  friend struct LearnerProbe;
+
+  // One of the learner's networks as network_list() gives it.
+  template <typename Net, typename Opt>
+  struct ListedNetwork {
+    std::string name;  // as messages and the state give it
+    Net* network;
+    Opt* optimizer;    // its Adam; null for a target network, never stepped, which runs forward passes only
+    bool critic;       // a critic or a critic's target (not the actor or its target)
+  };
+  using NetworkList = std::vector<ListedNetwork<Mlp<T>, Adam<T>>>;
+  using ConstNetworkList = std::vector<ListedNetwork<const Mlp<T>, const Adam<T>>>;
+  // The one list of the learner's networks, which networks(), the names,
+  // the state's bytes, adopt_state, the non-finite check and the precision
+  // settings walk: critics, target critics, actor, actor target (if any).
+  NetworkList network_list();
+  ConstNetworkList network_list() const;
+  // Both of them, written once for a learner of either constness.
+  template <typename List, typename Self>
+  static List list_networks(Self& self);
+
   bool gaussian() const { return config_.actor_kind == ActorKind::kGaussian; }
   int policy_critic_count() const;
   void fill_normal(MatrixT<T>& m, Eigen::Index rows, Eigen::Index cols);
@@ -201,9 +223,6 @@ class BasicLearner {
   void actor_step();
   void temperature_step();
   void update_target_networks();
-  // Refreshes the bf16 weight copies of every network whose parameters may
-  // have changed (nothing to do in fp32).
-  void sync_low_precision();
   void set_network_precision();
   // read_state from a stream that may go on after the state (as load()).
   LearnerState<T> read_state(ByteReader& in) const;
