@@ -72,6 +72,7 @@ set(OPAC_CORE_TESTS
   test_update_kernels
   test_target_rules
   test_gradients
+  test_lap
   test_replay_buffer
   test_priority_tree
   test_learner

@@ -36,6 +36,7 @@
 #include "opac/io/checkpoint_file.hpp"
 #include "opac/learner/learner.hpp"
 #include "opac/learner/learner_config.hpp"
+#include "opac/training/run_state.hpp"
 #include "opac/training/trainer.hpp"
 #include "opac/sim/task_registry.hpp"
 #include "opac/util/code_version.hpp"
@@ -654,6 +655,43 @@ TEST(Checkpoint, RoundTripWithReplayBufferContinuesExactly) {
   for (size_t i = 0; i < ea.size(); ++i) expect_same_evaluation(ea[i], eb[i]);
 }
 
+// TD7's parts without SALE (LAP's priorities, the target clip, hard targets
+// every 40 updates): a run resumed from a checkpoint with the buffer and its
+// priorities equals the uninterrupted one, and the priorities moved off 1.
+TEST(Checkpoint, ResumeUnderTd7sPartsContinuesExactly) {
+  TempDir dir;
+  TrainerConfig config = small_config(12);
+  config.total_steps = 500;
+  LearnerConfig learner = small_learner("inverted_pendulum", "td3");
+  learner.replay = ReplayKind::kLap;
+  learner.target_clip = true;
+  learner.target_update = TargetUpdate::kHard;
+  learner.target_refresh_interval = 40;
+  Rig a(config, learner);
+  Rig whole(config, learner);
+  ASSERT_EQ(a->train(260), 260);
+  const std::string path = dir.file("td7_parts.bin");
+  a->save_checkpoint(path, true);
+  Rig b(config, learner);
+  b->load_checkpoint(path);
+  EXPECT_EQ(b->learner().save_state(), a->learner().save_state());
+  ASSERT_EQ(b->train(0), 240);
+  ASSERT_EQ(whole->train(0), 500);
+  EXPECT_EQ(b->learner().save_state(), whole->learner().save_state());
+  const auto eb = b->evaluations(), ew = whole->evaluations();
+  ASSERT_EQ(eb.size(), ew.size());
+  for (size_t i = 0; i < eb.size(); ++i) expect_same_evaluation(eb[i], ew[i]);
+  EXPECT_GT(whole->learner().target_clip_range().hi, whole->learner().target_clip_range().lo);
+  // The run's own checkpoint holds its priorities: not all the entry one.
+  const std::string last = dir.file("whole.bin");
+  whole->save_checkpoint(last, true);
+  const RunState s = decode_run_state(read_checkpoint_file(last), 4, 1, config.replay_capacity);
+  ASSERT_TRUE(s.replay_buffer && s.replay_buffer->prioritized());
+  double highest = 0;
+  for (size_t i = 0; i < s.replay_buffer->size(); ++i) highest = std::max(highest, s.replay_buffer->priority(i));
+  EXPECT_GT(highest, 1.0);
+}
+
 TEST(Checkpoint, WritesAreAtomic) {
   TempDir dir;
   Rig a(small_config(), small_learner());
@@ -875,6 +913,18 @@ TEST_F(BadLoad, AnotherPreset) {
     sac->save_checkpoint(path, false);
   }
   expect_refused(path, {"sac", "opac_mean"});
+}
+
+TEST_F(BadLoad, AnotherLearnerOfTd7sParts) {
+  const std::string path = dir_.file("lap.bin");
+  {
+    LearnerConfig lap = small_learner();
+    lap.replay = ReplayKind::kLap;
+    Rig other(small_config(21), lap);
+    other->save_checkpoint(path, false);
+  }
+  expect_refused(path, {"replay lap, target_clip false, target_update polyak",
+                        "replay uniform, target_clip false, target_update polyak"});
 }
 
 TEST_F(BadLoad, AnotherNetworkSize) {

@@ -95,17 +95,31 @@ void CriticEnsemble<T>::evaluate_targets(CriticWorkspace<T>& ws, const MatrixT<T
 
 template <typename T>
 T CriticEnsemble<T>::loss_and_gradients(CriticWorkspace<T>& ws, const MatrixT<T>& obs, const MatrixT<T>& act,
-                                        const RowVectorT<T>& y, T scale) const {
+                                        const RowVectorT<T>& y, T scale, const CriticLoss& how,
+                                        RowVectorT<T>* td_max) const {
   const Eigen::Index batch = obs.cols();
   if (y.cols() != batch) throw std::invalid_argument("CriticEnsemble: target batch size differs");
   ensure_shape(ws.d_q, 1, batch);
+  if (td_max != nullptr) {
+    ensure_shape(*td_max, 1, batch);
+    td_max->setZero();
+  }
+  const T k = static_cast<T>(how.threshold);
   T loss = 0;
   for (int i = 0; i < size(); ++i) {
     fill_input(ws.loss_tapes[i], obs, act);
     critics_[i].forward(ws.loss_tapes[i]);
     ws.d_q = ws.loss_tapes[i].output() - y;
-    loss += scale * ws.d_q.squaredNorm();
-    ws.d_q *= T(2) * scale;
+    if (td_max != nullptr) *td_max = td_max->cwiseMax(ws.d_q.cwiseAbs());
+    if (how.huber) {
+      // 0.5 d^2 inside the threshold, k |d| beyond; its derivative d, or k sign(d).
+      const auto inside = ws.d_q.array().abs() < k;
+      loss += scale * inside.select(T(0.5) * ws.d_q.array().square(), k * ws.d_q.array().abs()).sum();
+      ws.d_q = (scale * inside.select(ws.d_q.array(), k * ws.d_q.array().sign())).matrix();
+    } else {
+      loss += scale * ws.d_q.squaredNorm();
+      ws.d_q *= T(2) * scale;
+    }
     critics_[i].backward_into(ws.loss_tapes[i], ws.d_q, nullptr, &ws.gradients[i], /*accumulate=*/false);
   }
   return loss;

@@ -118,6 +118,22 @@ const SettingTable<LearnerConfig>& LearnerConfig::settings() {
           number_setting("log_std_min", &C::log_std_min, any,
                          "the gaussian actor's log-std is squashed into [log_std_min, log_std_max]"),
           number_setting("log_std_max", &C::log_std_max, any, "see log_std_min"),
+          choice_setting("replay", &C::replay, {{"uniform", ReplayKind::kUniform}, {"lap", ReplayKind::kLap}},
+                         "sampling of the replay buffer: uniform, or LAP's priorities max(|TD|, lap_min_priority)^"
+                         "lap_alpha with the Huber loss that matches them (TD7)"),
+          number_setting("lap_alpha", &C::lap_alpha, NumberRange::open_closed(0, 1), "LAP's exponent of the priority"),
+          number_setting("lap_min_priority", &C::lap_min_priority, positive,
+                         "LAP's floor of |TD error| in a priority, and the Huber loss's threshold"),
+          bool_setting("target_clip", &C::target_clip,
+                       "clip the target's bootstrapped value to the range of the targets seen until the last refresh "
+                       "(TD7; [0, 0] before the first)"),
+          choice_setting("target_update", &C::target_update,
+                         {{"polyak", TargetUpdate::kPolyak}, {"hard", TargetUpdate::kHard}},
+                         "the target networks: Polyak averaging (tau) at every policy step, or a copy every "
+                         "target_refresh_interval updates (TD7)"),
+          integer_setting("target_refresh_interval", &C::target_refresh_interval, 1, LLONG_MAX,
+                          "updates between hard target copies, LAP's reset of its highest priority and the target "
+                          "clip's new range"),
           precision_setting(),
           bool_setting("bf16_fp32_actor_gradient", &C::bf16_fp32_actor_gradient,
                        "under bf16: the critics' backward pass into the actor's loss in fp32"),

@@ -4,6 +4,7 @@
 // built.
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -46,6 +47,10 @@ void BasicLearner<T>::save(ByteWriter& out) const {
   out.put(last_actor_loss_);
   out.put(last_mean_log_prob_);
   write_random(out, rng_);
+  // Only under target_clip, so that every other learner's bytes are as before.
+  if (config_.target_clip) {
+    for (double x : {clip_.lo, clip_.hi, clip_.seen_lo, clip_.seen_hi}) out.put<double>(x);
+  }
 }
 
 template <typename T>
@@ -133,6 +138,20 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
   if (!std::isfinite(state.last_actor_loss) || !std::isfinite(state.last_mean_log_prob)) {
     throw std::runtime_error("learner state has a non-finite last actor loss or log-probability");
   }
+  if (config_.target_clip) {
+    TargetClipRange& c = state.clip;
+    c.lo = in.get<double>();
+    c.hi = in.get<double>();
+    c.seen_lo = in.get<double>();
+    c.seen_hi = in.get<double>();
+    // The clip a finite interval; the targets seen one too, or none yet (+inf, -inf).
+    const bool none_seen = c.seen_lo == std::numeric_limits<double>::infinity() &&
+                           c.seen_hi == -std::numeric_limits<double>::infinity();
+    if (!std::isfinite(c.lo) || !std::isfinite(c.hi) || c.lo > c.hi ||
+        (!none_seen && (!std::isfinite(c.seen_lo) || !std::isfinite(c.seen_hi) || c.seen_lo > c.seen_hi))) {
+      throw std::runtime_error("learner state has an invalid target clip range");
+    }
+  }
   return state;
 }
 
@@ -170,6 +189,7 @@ void BasicLearner<T>::adopt_state(LearnerState<T>&& state) {
   last_actor_loss_ = state.last_actor_loss;
   last_mean_log_prob_ = state.last_mean_log_prob;
   rng_ = state.rng;
+  clip_ = state.clip;
   load_note_.clear();
   if (state.precision != config_.precision) {
     load_note_ = "the learner state was trained in " + to_string(state.precision) + " and continues in " +

@@ -29,6 +29,7 @@
 // passes are the networks' own: the squashed Gaussian's sample, log pi and
 // backward pass in actors.cpp, the critics' forward and backward passes and
 // the target rules in critic_ensemble.cpp.
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -113,6 +114,16 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
     stats.critic_loss += s.critic_loss;
     stats.mean_target += s.y.sum() * scale;
   }
+  if (config_.replay == ReplayKind::kLap) {
+    ensure_shape(td_errors_, 1, n);
+    for (const auto& s : slices_) td_errors_.middleCols(s.begin, s.td_max.cols()) = s.td_max;
+  }
+  if (config_.target_clip) {
+    for (const auto& s : slices_) {
+      clip_.seen_lo = std::min(clip_.seen_lo, static_cast<double>(s.y.minCoeff()));
+      clip_.seen_hi = std::max(clip_.seen_hi, static_cast<double>(s.y.maxCoeff()));
+    }
+  }
 
   // Line 6, every policy_delay-th step: the actor (against the critics just
   // stepped), the temperature, the target networks.
@@ -122,12 +133,16 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
     check_actor_pass();
     actor_step();
     if (config_.entropy) temperature_step();
-    update_target_networks();
+    if (config_.target_update == TargetUpdate::kPolyak) update_target_networks();
     stats.policy_updated = true;
   }
   stats.actor_loss = last_actor_loss_;
   stats.mean_log_prob = last_mean_log_prob_;
   ++updates_;
+  if (updates_ % config_.target_refresh_interval == 0) {
+    refresh_targets();
+    stats.refreshed = true;
+  }
   return stats;
 }
 
@@ -165,9 +180,18 @@ void BasicLearner<T>::slice_target(LearnerSlice<T>& s) const {
   // preset's target rule into combine_k q_k.
   critics_.evaluate_targets(s.critics, s.batch.next_obs, s.target_action, s.target_q);
   combine_target_values(config_.target_rule, s.target_q, s.combined);
-  // Line 4: y = r + gamma (1 - d) (combine_k q_k - alpha logp').
+  // Line 4: y = r + gamma (1 - d) (combine_k q_k - alpha logp'); under
+  // target_clip (TD7) the bootstrapped value clipped to [lo, hi] first.
   const T gamma = static_cast<T>(config_.gamma);
   ensure_shape(s.y, 1, n);
+  if (config_.target_clip) {
+    s.combined = (s.combined.array() - alpha() * s.target_log_prob.array())
+                     .cwiseMax(static_cast<T>(clip_.lo))
+                     .cwiseMin(static_cast<T>(clip_.hi))
+                     .matrix();
+    s.y = s.batch.reward.array() + gamma * (T(1) - s.batch.done.array()) * s.combined.array();
+    return;
+  }
   s.y = s.batch.reward.array() +
         gamma * (T(1) - s.batch.done.array()) * (s.combined.array() - alpha() * s.target_log_prob.array());
 }
@@ -178,7 +202,11 @@ void BasicLearner<T>::slice_target(LearnerSlice<T>& s) const {
 // slice's gradients.
 template <typename T>
 void BasicLearner<T>::slice_critic_loss(LearnerSlice<T>& s, T scale) const {
-  s.critic_loss = critics_.loss_and_gradients(s.critics, s.batch.obs, s.batch.action, s.y, scale);
+  // Under LAP (TD7): the Huber loss at lap_min_priority, and each
+  // transition's largest |TD error| for its priority.
+  const bool lap = config_.replay == ReplayKind::kLap;
+  s.critic_loss = critics_.loss_and_gradients(s.critics, s.batch.obs, s.batch.action, s.y, scale,
+                                              CriticLoss{lap, config_.lap_min_priority}, lap ? &s.td_max : nullptr);
 }
 
 // Line 5: one Adam step of every critic on the sum of the slices' gradients.
@@ -283,6 +311,21 @@ void BasicLearner<T>::update_target_networks() {
     polyak_average(target, i < critics_.size() ? critics_.critic(i) : actor_network(), tau);
   };
   gradient_steps_->for_each_network(critics_.size() + (actor_target ? 1 : 0), average);
+}
+
+// Every target_refresh_interval updates: under target_update hard (TD7)
+// every target network becomes a copy of its network; under target_clip
+// the clip takes the range of the targets seen so far.
+template <typename T>
+void BasicLearner<T>::refresh_targets() {
+  if (config_.target_update == TargetUpdate::kHard) {
+    for (int i = 0; i < critics_.size(); ++i) critics_.target(i).set_parameters(critics_.critic(i).parameters());
+    if (Mlp<T>* target = actor_target_network()) target->set_parameters(actor_network().parameters());
+  }
+  if (config_.target_clip) {
+    clip_.lo = clip_.seen_lo;
+    clip_.hi = clip_.seen_hi;
+  }
 }
 
 // The members defined here that other files call (learner.cpp instantiates

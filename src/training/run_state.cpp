@@ -139,7 +139,8 @@ RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int 
   decode_until_replay(in, s);
   const auto buffer_flag = decode_spec_and_replay_flag(in, s);
   if (buffer_flag == 1) {
-    s.replay_buffer = std::make_shared<ReplayBuffer>(obs_dim, act_dim, replay_capacity);
+    // As the checkpoint's learner sampled it (a LAP buffer holds its priorities).
+    s.replay_buffer = make_replay_buffer(obs_dim, act_dim, replay_capacity, 0, checkpoint_learner_config(s));
     s.replay_buffer->load(in);
   }
   if (in.remaining() != 0) throw std::runtime_error("it has trailing bytes");
@@ -202,6 +203,22 @@ LearnerConfig checkpoint_learner_config(const RunState& s) {
   LearnerConfig c = learner_config_from_lines(s.preset, s.learner_yaml);
   c.threads = 1;
   return c;
+}
+
+std::shared_ptr<ReplayBuffer> make_replay_buffer(int obs_dim, int act_dim, size_t capacity, uint64_t seed,
+                                                 const LearnerConfig& learner) {
+  auto buffer = std::make_shared<ReplayBuffer>(obs_dim, act_dim, capacity, seed);
+  if (learner.replay == ReplayKind::kLap) buffer->use_priorities(learner.lap_alpha, learner.lap_min_priority);
+  return buffer;
+}
+
+std::string learner_parts(const LearnerConfig& learner) {
+  const auto& table = LearnerConfig::settings();
+  std::string out;
+  for (const char* key : {"replay", "target_clip", "target_update"}) {
+    out += (out.empty() ? "" : ", ") + std::string(key) + " " + table.text(learner, key);
+  }
+  return out;
 }
 
 }  // namespace opac

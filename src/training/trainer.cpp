@@ -71,8 +71,8 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
       train_env_(train_env),
       eval_envs_(checked_eval_envs(train_env, eval_envs)),
       learner_(fit_learner_config(learner_config, train_env.info(), config)),
-      buffer_(std::make_shared<ReplayBuffer>(train_env.info().obs_dim, train_env.info().act_dim,
-                                             config.replay_capacity, mix(config.seed, kReplayBufferTag))),
+      buffer_(make_replay_buffer(train_env.info().obs_dim, train_env.info().act_dim, config.replay_capacity,
+                                 mix(config.seed, kReplayBufferTag), learner_.config())),
       rng_(mix(config.seed, kTrainerRngTag)) {
   const EnvironmentInfo& a = train_env.info();
   if (config_.task.empty()) config_.task = a.name;
@@ -251,9 +251,20 @@ void Trainer::training_step() {
       buffer_->sample(batch, batch_);
       last_update_ = learner_.update(batch_);
       ++updates_;
+      if (buffer_->prioritized()) update_priorities();
     }
   }
   if (result.done()) finish_episode(result);
+}
+
+void Trainer::update_priorities() {
+  // LAP (TD7): the sampled transitions' priorities from this update's TD
+  // errors, and the highest priority back to the highest stored at each
+  // target refresh.
+  const RowVectorT<float>& td = learner_.last_td_errors();
+  td_errors_.assign(td.data(), td.data() + td.size());
+  buffer_->update_priorities(batch_.slots, td_errors_);
+  if (last_update_.refreshed) buffer_->reset_max_priority();
 }
 
 void Trainer::finish_episode(const StepResult& result) {

@@ -171,6 +171,10 @@ std::string Trainer::load_checkpoint(const std::string& path) {
       throw std::runtime_error("it is for preset " + printable(s.preset) + ", this trainer runs preset " +
                                learner_.config().preset);
     }
+    const std::string theirs = learner_parts(checkpoint_learner_config(s)), ours = learner_parts(learner_.config());
+    if (theirs != ours) {
+      throw std::runtime_error("it is of a learner with " + theirs + "; this trainer's has " + ours);
+    }
     // Read and check the learner's state before touching anything.
     learner_state = learner_.read_state(s.learner);
   } catch (const std::exception& e) {
@@ -183,8 +187,8 @@ std::string Trainer::load_checkpoint(const std::string& path) {
   learner_.adopt_state(std::move(learner_state));
   const bool has_buffer = s.replay_buffer != nullptr;
   buffer_ = has_buffer ? std::move(s.replay_buffer)
-                       : std::make_shared<ReplayBuffer>(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,
-                                                        mix(config_.seed, kReplayBufferTag));
+                       : make_replay_buffer(buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity,
+                                            mix(config_.seed, kReplayBufferTag), learner_.config());
   step_ = s.step;
   episodes_ = s.episodes;
   learning_starts_ = has_buffer ? s.learning_starts : s.step + config_.random_steps;

@@ -37,6 +37,14 @@ struct CriticWorkspace {
   MatrixT<T> d_input;                    // (obs + act) x batch scratch
 };
 
+// The critics' loss of a TD error d = Q_k(s, a) - y: squared, d^2, or
+// LAP's Huber loss (TD7), 0.5 d^2 where |d| < threshold and threshold |d|
+// beyond, whose gradient is LAP's prioritised sampling undone.
+struct CriticLoss {
+  bool huber = false;
+  double threshold = 1.0;
+};
+
 template <typename T>
 class CriticEnsemble {
  public:
@@ -61,8 +69,11 @@ class CriticEnsemble {
   // every critic i; returns the sum of those losses over i. With scale =
   // 1 / batch this is the critic loss sum_i mean_b (Q_i - y)^2; a slice of a
   // batch passes 1 / (whole batch).
+  // With `loss` LAP's Huber loss instead of the squares; `td_max`, if
+  // given, gets max_k |Q_k(s_b, a_b) - y_b| of every transition b (LAP's
+  // priorities).
   T loss_and_gradients(CriticWorkspace<T>& ws, const MatrixT<T>& obs, const MatrixT<T>& act, const RowVectorT<T>& y,
-                       T scale) const;
+                       T scale, const CriticLoss& loss = {}, RowVectorT<T>* td_max = nullptr) const;
 
   // q(i, b) = Q_i(obs_b, act_b) for the first `count` critics, recorded for
   // add_action_gradient().

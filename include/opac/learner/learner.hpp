@@ -34,6 +34,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -80,7 +81,12 @@ struct UpdateStats {
   T mean_target = 0;      // mean of y over the batch
   T mean_log_prob = 0;    // mean log pi(a~|s) of the last actor step
   bool policy_updated = false;
+  // The update ended a target_refresh_interval: hard targets were copied,
+  // the target clip took its new range (and LAP's highest priority is due
+  // for its reset: the trainer's buffer does it).
+  bool refreshed = false;
 };
+
 
 // Work space for one column slice of a batch: its share of the batch, the
 // activations of every pass over it, and its gradients.
@@ -94,7 +100,7 @@ struct LearnerSlice {
   GaussianSample<T> policy_sample;  // pi(.|s) for the actor loss
   MlpTape<T> target_tape, policy_tape;
   MatrixT<T> target_action, policy_action, target_q, policy_q, d_action, d_output;
-  RowVectorT<T> y, combined, target_log_prob, log_prob, d_q, d_log_prob;
+  RowVectorT<T> y, combined, target_log_prob, log_prob, d_q, d_log_prob, td_max;
   VectorT<T> actor_gradients;
   T critic_loss = 0;
   T actor_loss = 0;
@@ -138,6 +144,10 @@ class BasicLearner {
   T alpha() const;
   T log_alpha() const { return log_alpha_(0); }
   int64_t num_updates() const { return updates_; }
+  // Of the last update's batch, max_k |Q_k(s_b, a_b) - y_b| of every
+  // transition (LAP's priorities; kept under replay: lap only).
+  const RowVectorT<T>& last_td_errors() const { return td_errors_; }
+  const TargetClipRange& target_clip_range() const { return clip_; }
 
   CriticEnsemble<T>& critics() { return critics_; }
   const CriticEnsemble<T>& critics() const { return critics_; }
@@ -223,6 +233,8 @@ class BasicLearner {
   void actor_step();
   void temperature_step();
   void update_target_networks();
+  // The end of a target_refresh_interval: hard target copies, the clip's range.
+  void refresh_targets();
   void set_network_precision();
   // read_state from a stream that may go on after the state (as load()).
   LearnerState<T> read_state(ByteReader& in) const;
@@ -246,6 +258,8 @@ class BasicLearner {
   int64_t updates_ = 0;
   T last_actor_loss_ = 0;
   T last_mean_log_prob_ = 0;
+  TargetClipRange clip_;
+  RowVectorT<T> td_errors_;
   std::string load_note_;
 
   // Threads and work space, shaped on the first update and reused after.

@@ -29,6 +29,16 @@ enum class PolicyCritics {
 };
 
 
+// How the replay buffer is sampled: uniformly, or by LAP's priorities
+// (Fujimoto et al. 2020, as TD7 runs it: priority max(|TD error|,
+// lap_min_priority)^lap_alpha, and the critics' loss the Huber loss that
+// matches it).
+enum class ReplayKind { kUniform, kLap };
+
+// How the target networks follow: Polyak averaging at every policy step,
+// or a hard copy every target_refresh_interval updates (TD7).
+enum class TargetUpdate { kPolyak, kHard };
+
 struct LearnerConfig {
   std::string preset = "sac";  // name of the preset this came from (the base is sac's)
   int obs_dim = 0;             // task
@@ -59,6 +69,18 @@ struct LearnerConfig {
   double target_entropy = 0.0;  // -act_dim, set by the presets
   double log_std_min = -5.0;    // log-std squashed into [min, max] by tanh
   double log_std_max = 2.0;
+
+  // TD7's parts, each an option of the one rule (docs/algorithm.md):
+  ReplayKind replay = ReplayKind::kUniform;
+  double lap_alpha = 0.4;         // LAP's exponent
+  double lap_min_priority = 1.0;  // LAP's floor of |TD error|, and the Huber loss's threshold
+  // The bootstrapped value of the target clipped to the range of every
+  // target seen until the last refresh ([0, 0] before the first).
+  bool target_clip = false;
+  TargetUpdate target_update = TargetUpdate::kPolyak;
+  // Updates between the hard target copies, LAP's reset of the highest
+  // priority and the target clip's new range.
+  int target_refresh_interval = 250;
 
   // Products of every forward and backward pass: fp32, or bf16 inputs with
   // float accumulation (weights, gradients, Adam, biases, losses and the

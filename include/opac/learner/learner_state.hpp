@@ -13,7 +13,9 @@
 //   network that has one in the same order (the critics', the actor's),
 //   scalar log_alpha, log_alpha's Adam, int64 updates,
 //   scalar last actor loss, scalar last mean log-probability, the generator
-//   (io/random_bytes.hpp).
+//   (io/random_bytes.hpp); under target_clip (TD7) then four doubles: the
+//   clip's lo and hi and the lowest and highest target seen (+inf and -inf
+//   before the first).
 // Format 1 ("OPACLRN1") is format 2 without the precision byte. The builds
 // before commit 0b159ef wrote it, those of 30 of the 58 runs under
 // results/runs, whose checkpoints scripts/run_experiments.py resumes; it
@@ -22,6 +24,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -31,6 +34,15 @@
 #include "opac/util/random.hpp"
 
 namespace opac {
+
+// TD7's clip of the target (LearnerConfig::target_clip): the bootstrapped
+// value in [lo, hi], the range of every target y seen until the last
+// refresh; [0, 0] before the first, as TD7 starts.
+struct TargetClipRange {
+  double lo = 0, hi = 0;
+  double seen_lo = std::numeric_limits<double>::infinity();  // every y so far
+  double seen_hi = -std::numeric_limits<double>::infinity();
+};
 
 template <typename T>
 struct LearnerState {
@@ -47,6 +59,7 @@ struct LearnerState {
   T last_actor_loss = 0;
   T last_mean_log_prob = 0;
   Random rng;
+  TargetClipRange clip;  // under target_clip
 };
 
 }  // namespace opac

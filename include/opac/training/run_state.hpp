@@ -81,4 +81,15 @@ LearnerConfig learner_config_from_lines(const std::string& preset, const std::st
 // learner_config_from_lines of a checkpoint's learner_yaml, on one thread.
 LearnerConfig checkpoint_learner_config(const RunState& s);
 
+// An empty replay buffer as `learner` samples it: uniform, or by LAP's
+// priorities (ReplayBuffer::use_priorities).
+std::shared_ptr<ReplayBuffer> make_replay_buffer(int obs_dim, int act_dim, size_t capacity, uint64_t seed,
+                                                 const LearnerConfig& learner);
+
+// What tells two learners' runs apart beyond their preset: the parts of
+// TD7 each has (replay, target_clip, target_update), as "replay lap,
+// target_clip true, target_update hard"; a checkpoint of another is
+// refused naming both.
+std::string learner_parts(const LearnerConfig& learner);
+
 }  // namespace opac

@@ -220,6 +220,8 @@ class Trainer {
  private:
   void training_step();
   void finish_episode(const StepResult& result);
+  // After an update under replay: lap, the batch's new priorities.
+  void update_priorities();
   void start_episode();
   // The protocol's episodes; nullopt if *abort is set meanwhile. Throws
   // DivergenceError for a non-finite action.
@@ -280,6 +282,7 @@ class Trainer {
   int last_episode_length_ = 0;
   UpdateStats<float> last_update_;
   Batch<float> batch_;
+  std::vector<float> td_errors_;  // the last update's, for the buffer's priorities
   std::vector<EvaluationResult> evaluations_;
   std::vector<ValueRow> value_rows_;
   double wall_offset_s_ = 0;  // wall time of earlier sessions (from checkpoints)
