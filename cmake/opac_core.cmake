@@ -67,6 +67,7 @@ set(OPAC_CORE_TESTS
   test_update_kernels
   test_target_rules
   test_gradients
+  test_sale
   test_replay_buffer
   test_learner
   test_learning

@@ -20,6 +20,7 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/nn/gemm_bf16.hpp"
+#include "opac/nn/layers.hpp"
 #include "opac/nn/mlp.hpp"
 #include "opac/learner/learner.hpp"
 #include "opac/util/random.hpp"
@@ -342,6 +343,126 @@ TEST(Bf16KeepFp32, AWrongLayerCountIsRefused) {
   EXPECT_THROW(net.keep_fp32({true}, false), std::invalid_argument);
   EXPECT_THROW(net.keep_fp32({true, false, true}, false), std::invalid_argument);
   net.keep_fp32({true, false}, false);
+}
+
+// ---------------------------------------------------------------------------
+// ELU networks (SALE's encoders and critics) under bf16: the products take
+// bf16 inputs as ReLU networks' do, and ELU is computed in float on their
+// float sums.
+// ---------------------------------------------------------------------------
+
+// A two-layer ELU network whose output layer is kept in fp32 computes, bit
+// for bit, a bf16 one-layer network, ELU in float and an fp32 one-layer
+// network with the same weights, forward and backward: the bf16 layer's
+// activation is elu_forward on its float sums, and its backward pass scales
+// by ELU' before the rounding.
+TEST(Bf16Elu, ABf16LayerIsItsProductAndTheFloatElu) {
+  REQUIRE_BF16();
+  Random rng(13);
+  const int in = 17, hidden = 40, out = 3, batch = 33;
+  Mlp<float> mixed({in, hidden, out}, Activation::kElu), lower({in, hidden}), upper({hidden, out});
+  mixed.initialize(rng);
+  {
+    Mlp<float>::ParameterEdit l = lower.edit_parameters(), u = upper.edit_parameters();
+    l.weight(0) = mixed.weight(0);
+    l.bias(0) = mixed.bias(0);
+    u.weight(0) = mixed.weight(1);
+    u.bias(0) = mixed.bias(1);
+  }
+  mixed.set_precision(Precision::kBf16);
+  mixed.keep_fp32({false, true}, false);
+  lower.set_precision(Precision::kBf16);
+  const Matrix x = random_matrix(rng, in, batch), dy = random_matrix(rng, out, batch);
+
+  MlpTape<float> t, tl, tu;
+  t.input() = x;
+  mixed.forward(t);
+  tl.input() = x;
+  lower.forward(tl);
+  tu.input() = tl.output();
+  elu_forward(tu.input());
+  ASSERT_LT(tu.input().minCoeff(), -0.1f);  // both sides of ELU are used
+  ASSERT_GT(tu.input().maxCoeff(), 0.1f);
+  upper.forward(tu);
+  EXPECT_TRUE(t.output() == tu.output());
+
+  Vector g = Vector::Zero(mixed.parameters().size());
+  Vector gl = Vector::Zero(lower.parameters().size()), gu = Vector::Zero(upper.parameters().size());
+  Matrix dx, dh, dxl;
+  mixed.backward_into(t, dy, &dx, &g, false);
+  upper.backward_into(tu, dy, &dh, &gu, false);
+  elu_backward(tu.input(), dh);
+  lower.backward_into(tl, dh, &dxl, &gl, false);
+  EXPECT_TRUE(g.head(gl.size()) == gl);
+  EXPECT_TRUE(g.tail(gu.size()) == gu);
+  EXPECT_TRUE(dx == dxl);
+}
+
+// Every layer kept: the bf16 ELU network is the fp32 one, bit for bit.
+TEST(Bf16Elu, EveryLayerKeptIsFp32) {
+  REQUIRE_BF16();
+  Random rng(14);
+  Mlp<float> f({23, 64, 48, 5}, Activation::kElu);
+  f.initialize(rng);
+  Mlp<float> b = f;
+  b.set_precision(Precision::kBf16);
+  b.keep_fp32({true, true, true}, false);
+  const Matrix x = random_matrix(rng, 23, 50), dy = random_matrix(rng, 5, 50);
+  MlpTape<float> tf, tb;
+  tf.input() = x;
+  tb.input() = x;
+  f.forward(tf);
+  b.forward(tb);
+  EXPECT_TRUE(tf.output() == tb.output());
+  Matrix dxf, dxb;
+  Vector gf = Vector::Zero(f.parameters().size()), gb = Vector::Zero(b.parameters().size());
+  f.backward_into(tf, dy, &dxf, &gf, false);
+  b.backward_into(tb, dy, &dxb, &gb, false);
+  EXPECT_TRUE(gf == gb);
+  EXPECT_TRUE(dxf == dxb);
+}
+
+// At TD7's sizes (the state-action encoder g of Walker2d: 262 -> 256 -> 256
+// -> 256, a batch of 256) the bf16 network's output, parameter gradient and
+// input gradient agree with fp32's in norm: the longest path (a first-layer
+// weight gradient) has P = 6 products (3 forward, 3 back), tolerance
+// 4 u sqrt(6) = 0.038, as for ReLU networks above.
+TEST(Bf16Elu, Td7SizedNetworkAgreesWithFp32) {
+  REQUIRE_BF16();
+  Random rng(15);
+  Mlp<float> f({262, 256, 256, 256}, Activation::kElu);
+  f.initialize(rng);
+  Mlp<float> b = f;
+  b.set_precision(Precision::kBf16);
+  const Matrix x = random_matrix(rng, 262, 256), dy = random_matrix(rng, 256, 256);
+  MlpTape<float> tf, tb;
+  tf.input() = x;
+  tb.input() = x;
+  f.forward(tf);
+  b.forward(tb);
+  Matrix dxf, dxb;
+  Vector gf = Vector::Zero(f.parameters().size()), gb = Vector::Zero(b.parameters().size());
+  f.backward_into(tf, dy, &dxf, &gf, false);
+  b.backward_into(tb, dy, &dxb, &gb, false);
+  const double tol = 4 * kU * std::sqrt(6.0);
+  const auto ratio = [](const Matrix& got, const Matrix& want) { return (got - want).norm() / want.norm(); };
+  const double r_out = ratio(tb.output(), tf.output()), r_dx = ratio(dxb, dxf);
+  const double r_g = norm_ratio(gb, gf);
+  std::printf("ELU 262-256-256-256: output %.4f, parameter gradient %.4f, input gradient %.4f (tolerance %.4f)\n",
+              r_out, r_g, r_dx, tol);
+  EXPECT_LT(r_out, tol);
+  EXPECT_LT(r_g, tol);
+  EXPECT_LT(r_dx, tol);
+  EXPECT_GT(r_g, 0.0);  // bf16, not secretly fp32
+  // The activation matters under bf16 too: ReLU's network of the same
+  // weights is another one.
+  Mlp<float> relu({262, 256, 256, 256});
+  relu.set_parameters(f.parameters());
+  relu.set_precision(Precision::kBf16);
+  MlpTape<float> tr;
+  tr.input() = x;
+  relu.forward(tr);
+  EXPECT_GT(ratio(tr.output(), tf.output()), 10 * tol);
 }
 
 // The learner's fields reach the networks: with one hidden layer, the first

@@ -13,8 +13,13 @@
 
 namespace opac {
 
+std::string to_string(Activation activation) { return activation == Activation::kElu ? "elu" : "relu"; }
+
 template <typename T>
-Mlp<T>::Mlp(const std::vector<int>& sizes) : sizes_(sizes) {
+Mlp<T>::Mlp(const std::vector<int>& sizes, Activation activation) : sizes_(sizes), activation_(activation) {
+  if (activation_ != Activation::kRelu && activation_ != Activation::kElu) {
+    throw std::invalid_argument("Mlp: unknown activation " + std::to_string(static_cast<int>(activation_)));
+  }
   if (sizes_.size() < 2) throw std::invalid_argument("Mlp: sizes needs an input and an output size");
   for (size_t i = 0; i < sizes_.size(); ++i) {
     if (sizes_[i] <= 0) {
@@ -108,7 +113,25 @@ void Mlp<T>::forward(MlpTape<T>& tape) const {
     ensure_shape(y, sizes_[l + 1], batch);
     const MatrixT<T>& x = l == 0 ? tape.input_ : tape.outputs_[l - 1];
     dense_forward<T>(weight(l), bias(l), x, y);
-    if (l + 1 < num_layers()) relu_forward(y);
+    if (l + 1 < num_layers()) activation_forward(y);
+  }
+}
+
+template <typename T>
+void Mlp<T>::activation_forward(MatrixT<T>& y) const {
+  if (activation_ == Activation::kElu) {
+    elu_forward(y);
+  } else {
+    relu_forward(y);
+  }
+}
+
+template <typename T>
+void Mlp<T>::activation_backward(const MatrixT<T>& y, MatrixT<T>& g) const {
+  if (activation_ == Activation::kElu) {
+    elu_backward(y, g);
+  } else {
+    relu_backward(y, g);
   }
 }
 
@@ -146,7 +169,7 @@ void Mlp<T>::backward_fp32(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
     const MatrixT<T>& x = l == 0 ? tape.input_ : tape.outputs_[l - 1];
     MatrixT<T>* dx = layer_input_gradient(tape, l, d_input);
     backward_layer_fp32(l, x, dy, dx, gradients, accumulate);
-    if (l > 0) relu_backward(tape.outputs_[l - 1], tape.gradients_[l - 1]);
+    if (l > 0) activation_backward(tape.outputs_[l - 1], tape.gradients_[l - 1]);
   }
 }
 
@@ -238,10 +261,11 @@ void Mlp<T>::check_low_precision(const char* where) const {
   }
 }
 
-// y_l = W_l x_l + b_l: x_l (the input, or the previous layer's ReLU output)
+// y_l = W_l x_l + b_l: x_l (the input, or the previous layer's activation)
 // is rounded to bf16 as the product's B operand, W_l's bf16 copy is its A
 // operand, the sum is float; bias, ReLU and the rounding of y_l for the next
-// layer are one pass.
+// layer are one pass. ELU is computed in float between the bias and the
+// rounding, a pass of its own.
 template <typename T>
 void Mlp<T>::forward_bf16(MlpTape<T>& tape) const {
   if constexpr (std::is_same<T, float>::value) {
@@ -262,22 +286,30 @@ void Mlp<T>::forward_bf16(MlpTape<T>& tape) const {
         // keep_fp32: the float input, W and sums; its output rounded for a bf16 layer above.
         dense_forward<T>(weight(l), bias(l), l == 0 ? tape.input_ : tape.outputs_[l - 1], y);
         if (!last) {
-          relu_forward(y);
+          activation_forward(y);
           bf16::pack_b(y.data(), out, /*transpose=*/false, out, batch, tape.bf16_input_[l + 1].data());
         }
         continue;
       }
       bf16::gemm(out, batch, bf16::padded(in), bf16_weight_[l].data(), tape.bf16_input_[l].data(), 0.0f, y.data(),
                  out);
-      bf16::bias_activation(y.data(), params_.data() + bias_offset(l), out, batch, /*relu=*/!last,
-                            last ? nullptr : tape.bf16_input_[l + 1].data());
+      uint16_t* next = last ? nullptr : tape.bf16_input_[l + 1].data();
+      if (last || activation_ == Activation::kRelu) {
+        bf16::bias_activation(y.data(), params_.data() + bias_offset(l), out, batch, /*relu=*/!last, next);
+      } else {
+        bf16::bias_activation(y.data(), params_.data() + bias_offset(l), out, batch, /*relu=*/false, nullptr);
+        elu_forward(y);
+        bf16::pack_b(y.data(), out, /*transpose=*/false, out, batch, next);
+      }
     }
   }
 }
 
 // Layer by layer from the top: one pass masks the output gradient by the
 // ReLU, sums the bias gradient and rounds it into the two operands; then
-// dW (+)= dy x^T and dx = W^T dy, both with bf16 inputs and float sums.
+// dW (+)= dy x^T and dx = W^T dy, both with bf16 inputs and float sums. An
+// ELU layer's gradient is scaled by ELU' in float first (in place on the
+// tape's gradient), and the pass then has no mask.
 template <typename T>
 void Mlp<T>::backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input,
                            VectorT<T>* gradients, bool accumulate) const {
@@ -299,7 +331,7 @@ void Mlp<T>::backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
         // keep_fp32: as backward_fp32 for this layer. The gradient below it
         // stays unmasked, as a bf16 layer's prologue expects; an fp32 layer
         // below masks it itself.
-        if (l < layers - 1) relu_backward(tape.outputs_[l], tape.gradients_[l]);
+        if (l < layers - 1) activation_backward(tape.outputs_[l], tape.gradients_[l]);
         backward_layer_fp32(l, x, dy, dx, gradients, accumulate);
         continue;
       }
@@ -315,7 +347,10 @@ void Mlp<T>::backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT
         grad_a = tape.bf16_grad_a_[l].data();
         grad_bias = gradients->data() + bias_offset(l);
       }
-      const float* mask = l == layers - 1 ? nullptr : tape.outputs_[l].data();
+      // ReLU' is the prologue's mask; ELU' scales the gradient (in float) before it.
+      const bool hidden = l < layers - 1;
+      if (hidden && activation_ == Activation::kElu) activation_backward(tape.outputs_[l], tape.gradients_[l]);
+      const float* mask = hidden && activation_ == Activation::kRelu ? tape.outputs_[l].data() : nullptr;
       bf16::gradient_prologue(dy.data(), mask, out, batch, grad_bias, accumulate, grad_b, grad_a);
       if (gradients != nullptr) {
         reserve_bits(tape.bf16_input_t_[l], static_cast<size_t>(batch_p) * in);
@@ -350,6 +385,10 @@ void Mlp<T>::load(ByteReader& in, const std::string& name) {
 template <typename T>
 void polyak_average(Mlp<T>& target, const Mlp<T>& source, T tau) {
   if (target.sizes() != source.sizes()) throw std::invalid_argument("polyak_average: networks differ in shape");
+  if (target.activation() != source.activation()) {
+    throw std::invalid_argument("polyak_average: networks differ in activation (" + to_string(target.activation()) +
+                                " and " + to_string(source.activation()) + ")");
+  }
   typename Mlp<T>::ParameterEdit edit = target.edit_parameters();
   edit.values() = tau * source.parameters() + (T(1) - tau) * edit.values();
 }

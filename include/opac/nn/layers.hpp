@@ -1,6 +1,9 @@
-// The two layer kinds of the networks, as forward/backward function pairs on
-// column-major batches (features x batch).
+// The layer kinds of the networks (dense, and the ReLU and ELU activations),
+// as forward/backward function pairs on column-major batches (features x
+// batch).
 #pragma once
+
+#include <cmath>
 
 #include "opac/nn/gemm.hpp"
 #include "opac/nn/tensor.hpp"
@@ -45,6 +48,28 @@ void relu_backward(const Y& y, G& g) {
   T* gp = g.data();
   const Eigen::Index n = y.size();
   for (Eigen::Index i = 0; i < n; ++i) gp[i] = yp[i] > T(0) ? gp[i] : T(0);
+}
+
+// In place: y = y where y > 0, exp(y) - 1 otherwise (ELU with alpha = 1;
+// expm1 keeps the small negative values exact).
+template <typename Y>
+void elu_forward(Y& y) {
+  using T = typename Y::Scalar;
+  T* yp = y.data();
+  const Eigen::Index n = y.size();
+  for (Eigen::Index i = 0; i < n; ++i) yp[i] = yp[i] > T(0) ? yp[i] : std::expm1(yp[i]);
+}
+
+// dL/dz = dL/dy where the ELU output y is positive, else dL/dy (y + 1):
+// ELU'(z) = exp(z) = y + 1 for z <= 0, so the output alone is enough (in
+// place on g). Both sides give 1 at z = 0.
+template <typename Y, typename G>
+void elu_backward(const Y& y, G& g) {
+  using T = typename Y::Scalar;
+  const T* yp = y.data();
+  T* gp = g.data();
+  const Eigen::Index n = y.size();
+  for (Eigen::Index i = 0; i < n; ++i) gp[i] = yp[i] > T(0) ? gp[i] : gp[i] * (yp[i] + T(1));
 }
 
 }  // namespace opac

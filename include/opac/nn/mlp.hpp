@@ -1,5 +1,6 @@
-// Multi-layer perceptron: dense layers with ReLU between them and a linear
-// output, with hand-written forward and backward passes.
+// Multi-layer perceptron: dense layers with an activation between them (ReLU,
+// or ELU, chosen at construction) and a linear output, with hand-written
+// forward and backward passes.
 //
 // Parameters and gradients each live in one flat vector so that Adam, Polyak
 // averaging and serialisation are single loops. Layer l stores its weight
@@ -16,7 +17,10 @@
 // current itself: the parameters are read through a const view, and
 // changed only by set_parameters() or an edit (edit_parameters()), whose
 // end refreshes the copies once. While an edit lives the copies are stale,
-// and a bf16 pass on stale copies throws.
+// and a bf16 pass on stale copies throws. Both activations run in bf16 as in
+// fp32: the products take bf16 inputs, the activation is computed in float on
+// their float sums (for ReLU fused into the rounding pass; ELU is a pass of
+// its own before it).
 #pragma once
 
 #include <cstdint>
@@ -31,6 +35,12 @@ namespace opac {
 class Random;
 class ByteWriter;
 class ByteReader;
+
+// The activation of a network's hidden layers: ReLU, or ELU (alpha = 1) as
+// SALE's encoders and critics use.
+enum class Activation { kRelu, kElu };
+
+std::string to_string(Activation activation);
 
 // Activations of one forward pass, kept for the backward pass. Callers write
 // the network input into input() before forward().
@@ -47,7 +57,7 @@ class MlpTape {
   template <typename>
   friend class Mlp;
   MatrixT<T> input_;
-  std::vector<MatrixT<T>> outputs_;    // post-activation output of each layer
+  std::vector<MatrixT<T>> outputs_;    // post-activation output of each layer (each backward pass needs only it)
   std::vector<MatrixT<T>> gradients_;  // d loss / d pre-activation of each layer
   // bf16 operands of each layer (bf16 precision only): its input as a B
   // operand (forward) and transposed (weight gradient), and its output
@@ -60,7 +70,8 @@ template <typename T>
 class Mlp {
  public:
   // `sizes` = {input, hidden..., output}; at least {input, output}.
-  explicit Mlp(const std::vector<int>& sizes);
+  // `activation` is that of the hidden layers (the output is linear).
+  explicit Mlp(const std::vector<int>& sizes, Activation activation = Activation::kRelu);
 
   // PyTorch's nn.Linear default: weights and biases U(-1/sqrt(fan_in), 1/sqrt(fan_in)).
   void initialize(Random& rng);
@@ -69,6 +80,7 @@ class Mlp {
   int output_size() const { return sizes_.back(); }
   int num_layers() const { return static_cast<int>(sizes_.size()) - 1; }
   const std::vector<int>& sizes() const { return sizes_; }
+  Activation activation() const { return activation_; }
 
   const VectorT<T>& parameters() const { return params_; }
   // Sets every parameter (num_params values; throws std::invalid_argument
@@ -121,6 +133,8 @@ class Mlp {
   // Whether the bf16 copies are stale (bf16 only): while an edit lives.
   bool low_precision_stale() const { return precision_ == Precision::kBf16 && low_precision_stale_; }
 
+  // The layer sizes and the parameters. The activation is not stored: it is
+  // the constructing code's, like which network the bytes are for.
   void save(ByteWriter& out) const;
   // Throws, leaving the parameters unchanged, if the stored shape differs.
   void load(ByteReader& in, const std::string& name);
@@ -132,6 +146,11 @@ class Mlp {
   size_t bias_offset(int layer) const {
     return offsets_[layer] + static_cast<size_t>(sizes_[layer]) * sizes_[layer + 1];
   }
+
+  // The hidden layers' activation in place on a layer's output y, and its
+  // backward pass: g, the gradient of y, into that of the pre-activation.
+  void activation_forward(MatrixT<T>& y) const;
+  void activation_backward(const MatrixT<T>& y, MatrixT<T>& g) const;
 
   void forward_bf16(MlpTape<T>& tape) const;
   void backward_bf16(MlpTape<T>& tape, const MatrixT<T>& d_output, MatrixT<T>* d_input, VectorT<T>* gradients,
@@ -153,6 +172,7 @@ class Mlp {
   void check_low_precision(const char* where) const;
 
   std::vector<int> sizes_;
+  Activation activation_;
   std::vector<size_t> offsets_;
   VectorT<T> params_;
   VectorT<T> grads_;
@@ -193,7 +213,8 @@ class Mlp<T>::ParameterEdit {
 };
 
 // theta_target <- tau * theta_source + (1 - tau) * theta_target (an edit of
-// the target: its bf16 copies are refreshed).
+// the target: its bf16 copies are refreshed). Throws std::invalid_argument
+// for networks of different sizes or activations.
 template <typename T>
 void polyak_average(Mlp<T>& target, const Mlp<T>& source, T tau);
 
