@@ -13,6 +13,7 @@ set(OPAC_CORE_SOURCES
   src/util/line_buffered_stdio.cpp
   src/util/settings.cpp
   src/nn/mlp.cpp
+  src/nn/avg_l1_norm.cpp
   src/nn/adam.cpp
   src/nn/precision.cpp
   src/nn/gemm_bf16_xsmm.cpp

@@ -1,6 +1,6 @@
 // Finite-difference checks (double precision) of TD7's SALE building blocks:
-// the ELU Mlp, its forward pass against a naive one, and what tells it from
-// a ReLU network.
+// the ELU Mlp and AvgL1Norm, their forward passes against naive ones, what
+// tells the ELU Mlp from a ReLU network, and bad shapes refused.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "opac/io/byte_stream.hpp"
+#include "opac/nn/avg_l1_norm.hpp"
 #include "opac/nn/layers.hpp"
 #include "opac/nn/mlp.hpp"
 #include "opac/util/random.hpp"
@@ -34,6 +35,18 @@ double weighted_sum(const Mat& weights, const Mat& values) { return weights.cwis
 // ---------------------------------------------------------------------------
 
 double naive_elu(double z) { return z > 0 ? z : std::exp(z) - 1; }
+
+// x / max(mean |x|, 1e-8), column by column.
+Mat naive_avg_l1_norm(const Mat& x) {
+  Mat y(x.rows(), x.cols());
+  for (Eigen::Index b = 0; b < x.cols(); ++b) {
+    double m = 0;
+    for (Eigen::Index i = 0; i < x.rows(); ++i) m += std::abs(x(i, b));
+    m /= static_cast<double>(x.rows());
+    for (Eigen::Index i = 0; i < x.rows(); ++i) y(i, b) = x(i, b) / std::max(m, 1e-8);
+  }
+  return y;
+}
 
 // Layer by layer with explicit sums; `elu` picks the hidden activation.
 Mat naive_mlp(const Mlp<double>& net, const Mat& x, bool elu) {
@@ -166,6 +179,92 @@ TEST_F(EluMlp, DiffersFromReluOnlyInTheActivation) {
   Mlp<double> other({5, 7, 6, 3}, Activation::kElu);
   polyak_average(other, net, 1.0);
   EXPECT_EQ(other.parameters(), net.parameters());
+}
+
+// ---------------------------------------------------------------------------
+// AvgL1Norm
+// ---------------------------------------------------------------------------
+
+TEST(AvgL1Norm, ForwardIsXOverTheMeanAbsoluteValue) {
+  Random rng(1);
+  const Mat x = random_normal(rng, 7, 4, 3.0);
+  Mat y(7, 4);
+  Row mean_abs;
+  avg_l1_norm_forward<double>(x, y, mean_abs);
+  EXPECT_NEAR((y - naive_avg_l1_norm(x)).norm(), 0.0, 1e-14);
+  for (int b = 0; b < 4; ++b) {
+    EXPECT_NEAR(mean_abs(b), x.col(b).cwiseAbs().mean(), 1e-15);
+    EXPECT_NEAR(y.col(b).cwiseAbs().mean(), 1.0, 1e-15) << b;  // what the norm is for
+  }
+  // Scale-free: AvgL1Norm(c x) = AvgL1Norm(x) for c > 0.
+  Mat y_scaled(7, 4);
+  avg_l1_norm_forward<double>(Mat(1e3 * x), y_scaled, mean_abs);
+  EXPECT_NEAR((y_scaled - y).norm(), 0.0, 1e-13);
+
+  // Into rows of a larger matrix (a network's input), leaving the others.
+  Mat big = Mat::Constant(10, 4, 9.0);
+  avg_l1_norm_forward<double>(x, big.middleRows(2, 7), mean_abs);
+  EXPECT_EQ(big.middleRows(2, 7), y);
+  EXPECT_EQ(big.row(0), Row::Constant(4, 9.0));
+  EXPECT_EQ(big.row(9), Row::Constant(4, 9.0));
+}
+
+TEST(AvgL1Norm, BackwardMatchesFiniteDifferences) {
+  Random rng(2);
+  Mat x = random_normal(rng, 6, 5);
+  x(3, 1) = 0.0;  // sign(0) = 0, as PyTorch's |x| differentiates (and a central difference agrees)
+  // Column 4 below the clamp: mean |x| ~ 1e-10 < eps, so y = x / eps.
+  x.col(4) = random_normal(rng, 6, 1, 1e-10);
+  const Mat g = random_normal(rng, 6, 5);
+  // L = sum(g .* AvgL1Norm(x)) with the columns in `cols` replaced.
+  const auto loss_with = [&](const Mat& cols, Eigen::Index first) {
+    Mat whole = x;
+    whole.middleCols(first, cols.cols()) = cols;
+    return weighted_sum(g, naive_avg_l1_norm(whole));
+  };
+
+  Mat y(6, 5);
+  Row mean_abs;
+  avg_l1_norm_forward<double>(x, y, mean_abs);
+  ASSERT_LT(mean_abs(4), kAvgL1NormEpsilon);
+  Mat dx(6, 5);
+  avg_l1_norm_backward<double>(y, mean_abs, g, dx);
+  Mat unclamped = x.leftCols(4);
+  EXPECT_TRUE(gradients_match(dx.leftCols(4), numeric_gradient(unclamped, [&]() { return loss_with(unclamped, 0); })));
+  EXPECT_GT(dx.leftCols(4).norm(), 0.1);
+  // The clamped column takes steps of its own size (1e-16): the others'
+  // 1e-6 would leave the clamp. There the gradient is g / eps.
+  Mat clamped = x.col(4);
+  EXPECT_TRUE(gradients_match(dx.col(4), numeric_gradient(clamped, [&]() { return loss_with(clamped, 4); }, 1e-16)));
+  EXPECT_TRUE(gradients_match(dx.col(4), Vec(g.col(4) / kAvgL1NormEpsilon), 1e-15, 0.0));
+
+  // From blocks of larger matrices (the rows of a network's input and its
+  // gradient), into a block.
+  Mat big_y = Mat::Zero(9, 5), big_g = Mat::Zero(8, 5), big_dx = Mat::Constant(7, 5, 3.0);
+  big_y.middleRows(1, 6) = y;
+  big_g.bottomRows(6) = g;
+  avg_l1_norm_backward<double>(big_y.middleRows(1, 6), mean_abs, big_g.bottomRows(6), big_dx.topRows(6));
+  EXPECT_EQ(big_dx.topRows(6), dx);
+  EXPECT_EQ(big_dx.row(6), Row::Constant(5, 3.0));
+}
+
+TEST(AvgL1Norm, RefusesShapesThatDoNotFit) {
+  const Mat x = Mat::Ones(4, 3);
+  Mat y(4, 2), y_ok(4, 3), dx_bad(3, 3);
+  Row mean_abs;
+  expect_throw_with<std::invalid_argument>([&] { avg_l1_norm_forward<double>(x, y, mean_abs); },
+                                           {"avg_l1_norm_forward", "4 x 2", "4 x 3"});
+  expect_throw_with<std::invalid_argument>(
+      [&] {
+        Mat empty(0, 3), empty_y(0, 3);
+        avg_l1_norm_forward<double>(empty, empty_y, mean_abs);
+      },
+      {"no features"});
+  avg_l1_norm_forward<double>(x, y_ok, mean_abs);
+  expect_throw_with<std::invalid_argument>(
+      [&] { avg_l1_norm_backward<double>(y_ok, mean_abs, Mat::Ones(4, 3), dx_bad); }, {"avg_l1_norm_backward"});
+  expect_throw_with<std::invalid_argument>(
+      [&] { avg_l1_norm_backward<double>(y_ok, Row::Ones(2), Mat::Ones(4, 3), y); }, {"2 means"});
 }
 
 }  // namespace opac
