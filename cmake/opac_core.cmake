@@ -21,6 +21,7 @@ set(OPAC_CORE_SOURCES
   src/nn/update_avx512.cpp
   src/learner/actors.cpp
   src/learner/critic_ensemble.cpp
+  src/learner/sale.cpp
   src/learner/replay_buffer.cpp
   src/learner/learner_config.cpp
   src/learner/learner.cpp
