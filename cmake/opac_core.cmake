@@ -13,6 +13,7 @@ set(OPAC_CORE_SOURCES
   src/util/line_buffered_stdio.cpp
   src/util/settings.cpp
   src/nn/mlp.cpp
+  src/nn/avg_l1_norm.cpp
   src/nn/adam.cpp
   src/nn/precision.cpp
   src/nn/gemm_bf16_xsmm.cpp
@@ -20,6 +21,7 @@ set(OPAC_CORE_SOURCES
   src/nn/update_avx512.cpp
   src/learner/actors.cpp
   src/learner/critic_ensemble.cpp
+  src/learner/sale.cpp
   src/learner/replay_buffer.cpp
   src/learner/priority_tree.cpp
   src/learner/learner_config.cpp
@@ -73,6 +75,7 @@ set(OPAC_CORE_TESTS
   test_target_rules
   test_gradients
   test_lap
+  test_sale
   test_replay_buffer
   test_priority_tree
   test_learner
