@@ -17,8 +17,8 @@ import numpy as np
 from reports.cell_summary import BIAS_WINDOW, summarize, summarize_values
 from reports.figures import PRESET_COLORS, finish_axes, plot_band, pyplot, save_figure
 from reports.markdown import MISSING, fmt_best, fmt_pm, fmt_walls, write_report, wrote
-from reports.run_folders import (PER_RUN_SETTINGS, cell_seeds, load_cell, load_values_cell, read_learner_settings,
-                                 set_keys, setting_changes)
+from reports.run_folders import (cell_seeds, changes_against, load_cell, load_values_cell,
+                                 read_learner_settings, set_keys)
 from reports.tasks_presets import PRESET_ORDER, TASK_ORDER, ordered, preset_title, task_title
 
 
@@ -106,17 +106,6 @@ def finished_cells(cells):
         if chosen:
             kept[name] = {seed: run_dir for seed, run_dir, _ in chosen}
     return kept, notes
-
-
-def changes_against(baseline, settings, changed_keys):
-    """setting_changes(baseline, settings), and each field the runs set
-    (changed_keys) that the baseline's config.yaml lacks: it was made before
-    the field existed, so with the one value there was, which the runs
-    changed (precision=bf16 against runs made before bf16)."""
-    changes = setting_changes(baseline, settings)
-    added = ["%s=%s" % (k, settings[k]) for k in changed_keys if k in settings and k not in baseline
-             and k not in PER_RUN_SETTINGS]
-    return sorted(changes + added)
 
 
 def baseline_of(name, settings, changed_keys):

@@ -15,7 +15,7 @@ import run_statistics as rs
 from reports.cell_summary import summarize
 from reports.figures import PRESET_COLORS, curve_label, finish_axes, plot_band, pyplot, save_figure
 from reports.markdown import MISSING, fmt_best, fmt_pm, fmt_walls, write_report, wrote
-from reports.run_folders import find_runs, load_cell, read_learner_settings, setting_changes
+from reports.run_folders import changes_against, find_runs, load_cell, read_learner_settings, set_keys
 from reports.tasks_presets import TASK_ORDER, ordered, preset_title, task_title
 
 
@@ -104,8 +104,9 @@ def fp32_counterpart(trees, runs32, task, preset, dirs16):
     candidates = [runs32.get(task, {}).get(preset)]
     candidates += [trees[name].get(task, {}).get(preset) for name in sorted(trees)]
     candidates = [c for c in candidates if c]
+    set16 = set_keys(dirs16[min(dirs16)])
     for dirs in candidates:
-        if [c for c in setting_changes(read_learner_settings(dirs[min(dirs)]), bf16)
+        if [c for c in changes_against(read_learner_settings(dirs[min(dirs)]), bf16, set16)
                 if c.partition("=")[0] != "precision"] == []:
             return dirs
     return candidates[0] if candidates else None
@@ -167,7 +168,10 @@ def bf16_variant_rules(trees, runs32):
                 dirs32 = runs32.get(task, {}).get(preset)
                 if settings16.get("precision") != "bf16" or not dirs32:
                     continue
-                other = [c for c in setting_changes(read_learner_settings(dirs32[min(dirs32)]), settings16)
+                # Fields the runs set that the fp32 runs' config lacks (made before
+                # the field existed) count as changes too (changes_against).
+                other = [c for c in changes_against(read_learner_settings(dirs32[min(dirs32)]), settings16,
+                                                    set_keys(dirs16[min(dirs16)]))
                          if c.partition("=")[0] != "precision" and not c.startswith("bf16_fp32_")]
                 kept = [k[len("bf16_fp32_"):].replace("_", " ") for k in sorted(settings16)
                         if k.startswith("bf16_fp32_") and settings16[k] == "true"]

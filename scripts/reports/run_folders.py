@@ -308,6 +308,17 @@ def setting_changes(default, variant):
             if key not in PER_RUN_SETTINGS and default[key] != variant[key]]
 
 
+def changes_against(baseline, settings, changed_keys):
+    """setting_changes(baseline, settings), and each field the runs set
+    (changed_keys) that the baseline's config.yaml lacks: it was made before
+    the field existed, so with the one value there was, which the runs
+    changed (precision=bf16 against runs made before bf16)."""
+    changes = setting_changes(baseline, settings)
+    added = ["%s=%s" % (k, settings[k]) for k in changed_keys if k in settings and k not in baseline
+             and k not in PER_RUN_SETTINGS]
+    return sorted(changes + added)
+
+
 def run_command(run_dir):
     """The opac_train command line its log.txt records first, or None."""
     try:
