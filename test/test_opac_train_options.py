@@ -11,11 +11,13 @@
 
 Plain unittest (catkin_add_nosetests runs it)."""
 import json
+import os
 import subprocess
 import sys
 import unittest
 
 sys.dont_write_bytecode = True
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from built_binaries import binary  # noqa: E402
 
 TRAIN = binary("opac_train")
