@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "opac/util/printable.hpp"
 #include "opac/util/settings.hpp"
 
 namespace opac {
@@ -221,7 +222,7 @@ std::vector<std::pair<std::string, std::string>> LearnerConfig::preset_changes(c
   }
   std::string known;
   for (const auto& n : preset_names()) known += (known.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("learner config: preset '" + name + "' is unknown (" + known + ")");
+  throw std::invalid_argument("learner config: preset '" + printable(name) + "' is unknown (" + known + ")");
 }
 
 LearnerConfig LearnerConfig::preset_config(const std::string& name, int obs_dim, int act_dim) {

@@ -9,6 +9,7 @@
 
 #include "opac/io/byte_stream.hpp"
 #include "opac/util/finite.hpp"
+#include "opac/util/printable.hpp"
 #include "opac/util/settings.hpp"
 
 namespace opac {
@@ -178,9 +179,11 @@ LearnerConfig learner_config_from_lines(const std::string& preset, const std::st
     try {
       dim = parse_setting_integer(v);
     } catch (const SettingParseError& e) {
-      throw std::invalid_argument("learner config: " + k + " = '" + v + "' is not " + e.what());
+      throw std::invalid_argument("learner config: " + k + " = '" + printable(v) + "' is not " + e.what());
     }
-    if (dim < 0 || dim > INT32_MAX) throw std::invalid_argument("learner config: " + k + " = '" + v + "' is out of range");
+    if (dim < 0 || dim > INT32_MAX) {
+      throw std::invalid_argument("learner config: " + k + " = '" + printable(v) + "' is out of range");
+    }
     (k == "obs_dim" ? obs_dim : act_dim) = static_cast<int>(dim);
   }
   LearnerConfig c = LearnerConfig::preset_config(preset, obs_dim, act_dim);

@@ -23,6 +23,8 @@
 #include <utility>
 #include <vector>
 
+#include "opac/util/printable.hpp"
+
 namespace opac {
 
 // ---------------------------------------------------------------------------
@@ -120,16 +122,20 @@ class SettingTable {
   // Sets `key` from its text; unknown keys and bad text throw
   // std::invalid_argument naming the key and the value, and change nothing.
   void set(Config& config, const std::string& key, const std::string& value) const {
+    // Key and value are quoted as printable text: they may come from a
+    // damaged file.
     const Setting<Config>* s = find(key);
     if (s == nullptr) {
       std::string known;
       for (const auto& n : names()) known += (known.empty() ? "" : ", ") + n;
-      throw std::invalid_argument(what_ + ": unknown field '" + key_prefix_ + key + "' (known: " + known + ")");
+      throw std::invalid_argument(what_ + ": unknown field '" + key_prefix_ + printable(key) + "' (known: " + known +
+                                  ")");
     }
     try {
       s->set(config, value);
     } catch (const SettingParseError& e) {
-      throw std::invalid_argument(what_ + ": " + key_prefix_ + key + " = '" + value + "' is not " + e.what());
+      throw std::invalid_argument(what_ + ": " + key_prefix_ + key + " = '" + printable(value) + "' is not " +
+                                  e.what());
     }
   }
 
