@@ -300,17 +300,29 @@ void BasicLearner<T>::temperature_step() {
   }
 }
 
+// f(target, network) for every target network and the network it follows
+// (each critic's target, the actor target if any), on the gradient steps'
+// team: Polyak averaging and the hard refresh walk the same pairs.
+template <typename T>
+template <typename F>
+void BasicLearner<T>::for_each_target(F&& f) {
+  Mlp<T>* actor_target = actor_target_network();
+  auto each = [this, &f, actor_target](int i) {
+    if (i < critics_.size()) {
+      f(critics_.target(i), critics_.critic(i));
+    } else {
+      f(*actor_target, actor_network());
+    }
+  };
+  gradient_steps_->for_each_network(critics_.size() + (actor_target ? 1 : 0), each);
+}
+
 // Line 6, Polyak averaging: Q'_k <- tau Q_k + (1 - tau) Q'_k for every
 // critic, pi' <- tau pi + (1 - tau) pi' for the actor target.
 template <typename T>
 void BasicLearner<T>::update_target_networks() {
   const T tau = static_cast<T>(config_.tau);
-  Mlp<T>* actor_target = actor_target_network();
-  auto average = [this, tau, actor_target](int i) {
-    Mlp<T>& target = i < critics_.size() ? critics_.target(i) : *actor_target;
-    polyak_average(target, i < critics_.size() ? critics_.critic(i) : actor_network(), tau);
-  };
-  gradient_steps_->for_each_network(critics_.size() + (actor_target ? 1 : 0), average);
+  for_each_target([tau](Mlp<T>& target, const Mlp<T>& network) { polyak_average(target, network, tau); });
 }
 
 // Every target_refresh_interval updates: under target_update hard (TD7)
@@ -319,8 +331,7 @@ void BasicLearner<T>::update_target_networks() {
 template <typename T>
 void BasicLearner<T>::refresh_targets() {
   if (config_.target_update == TargetUpdate::kHard) {
-    for (int i = 0; i < critics_.size(); ++i) critics_.target(i).set_parameters(critics_.critic(i).parameters());
-    if (Mlp<T>* target = actor_target_network()) target->set_parameters(actor_network().parameters());
+    for_each_target([](Mlp<T>& target, const Mlp<T>& network) { target.set_parameters(network.parameters()); });
   }
   if (config_.target_clip) {
     clip_.lo = clip_.seen_lo;

@@ -49,7 +49,6 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -153,12 +152,13 @@ void add_set(Options& o, const std::string& kv) {
   (section == 1 ? o.learner_fields : o.trainer_fields).emplace_back(key, value);
 }
 
+// Every setting of `table`, with the options that set it.
 template <typename Config>
-void print_setting_lines(std::ostream& out, const opac::SettingTable<Config>& table, bool options) {
+void print_setting_lines(std::ostream& out, const opac::SettingTable<Config>& table) {
   for (const auto& s : table.settings()) {
     std::string flags;
     for (const SettingOption& o : setting_options()) {
-      if (options && o.key == s.name && o.learner == std::is_same<Config, opac::LearnerConfig>::value) {
+      if (o.key == s.name && o.learner == std::is_same<Config, opac::LearnerConfig>::value) {
         flags += (flags.empty() ? "" : ", ") + o.flag + (o.value.empty() ? "" : " (= " + o.value + ")");
       }
     }
@@ -183,9 +183,9 @@ void print_usage(const std::string& error) {
     return;
   }
   std::cerr << "trainer settings (--set trainer.NAME=VALUE, or its option):\n";
-  print_setting_lines(std::cerr, opac::TrainerConfig::settings(), true);
+  print_setting_lines(std::cerr, opac::TrainerConfig::settings());
   std::cerr << "learner settings (--set NAME=VALUE; the preset's, then these):\n";
-  print_setting_lines(std::cerr, opac::LearnerConfig::settings(), true);
+  print_setting_lines(std::cerr, opac::LearnerConfig::settings());
 }
 
 // A run's config.yaml (as open_logs writes it): its trainer and learner

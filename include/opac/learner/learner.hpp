@@ -232,6 +232,9 @@ class BasicLearner {
   void critic_step();
   void actor_step();
   void temperature_step();
+  // f(target, network) for every target network and its network, on the team.
+  template <typename F>
+  void for_each_target(F&& f);
   void update_target_networks();
   // The end of a target_refresh_interval: hard target copies, the clip's range.
   void refresh_targets();

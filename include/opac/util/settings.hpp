@@ -343,8 +343,7 @@ Setting<Config> text_setting(std::string name, std::string Config::*member, bool
           true};
 }
 
-// A list of numbers, each in `range`, of `size` entries (0: any number, at
-// least one).
+// A list of numbers, each in `range`, at least one.
 template <typename Config>
 Setting<Config> number_list_setting(std::string name, std::vector<double> Config::*member, NumberRange range,
                                     std::string help) {
