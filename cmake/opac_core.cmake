@@ -19,9 +19,11 @@ set(OPAC_CORE_SOURCES
   src/nn/gemm_bf16_xsmm.cpp
   src/nn/gemm_bf16_avx512.cpp
   src/nn/update_avx512.cpp
+  src/nn/activation_avx512.cpp
   src/learner/actors.cpp
   src/learner/critic_ensemble.cpp
   src/learner/sale.cpp
+  src/learner/sale_model.cpp
   src/learner/replay_buffer.cpp
   src/learner/priority_tree.cpp
   src/learner/learner_config.cpp
@@ -134,6 +136,9 @@ function(opac_add_core_library)
   # they round as the Eigen expressions they replace (update_kernels.hpp).
   set_source_files_properties(${OPAC_ROOT}/src/nn/update_avx512.cpp PROPERTIES
     COMPILE_OPTIONS "-mavx512f;-ffp-contract=off;-Wno-uninitialized;-Wno-maybe-uninitialized")
+  # SALE's elementwise passes (activation_kernels.hpp): AVX-512F, after the check.
+  set_source_files_properties(${OPAC_ROOT}/src/nn/activation_avx512.cpp PROPERTIES
+    COMPILE_OPTIONS "-mavx512f;-Wno-uninitialized;-Wno-maybe-uninitialized")
   target_compile_definitions(opac_core PRIVATE OPAC_DEFAULT_MODEL_DIR="${OPAC_ROOT}/models"
                              OPAC_DEFAULT_TASK_DIR="${OPAC_ROOT}/config/tasks")
   # The code version is taken at every build, not at configure time, so that

@@ -31,26 +31,25 @@ GaussianActor<T>::GaussianActor(int obs_dim, int act_dim, const std::vector<int>
 }
 
 template <typename T>
-void GaussianActor<T>::sample(GaussianSample<T>& s) const {
-  net_.forward(s.tape);
-  const MatrixT<T>& out = s.tape.output();
+void squashed_gaussian_sample(const MatrixT<T>& out, int act_dim, T log_std_min, T log_std_max, GaussianSample<T>& s) {
   const Eigen::Index batch = out.cols();
-  if (s.noise.rows() != act_dim_ || s.noise.cols() != batch) {
+  if (out.rows() != 2 * act_dim) throw std::invalid_argument("squashed_gaussian_sample: the output must be 2 act_dim rows");
+  if (s.noise.rows() != act_dim || s.noise.cols() != batch) {
     throw std::invalid_argument("GaussianActor::sample: noise must be act_dim x batch");
   }
-  ensure_shape(s.mean, act_dim_, batch);
-  ensure_shape(s.log_std, act_dim_, batch);
-  ensure_shape(s.std, act_dim_, batch);
-  ensure_shape(s.action, act_dim_, batch);
+  ensure_shape(s.mean, act_dim, batch);
+  ensure_shape(s.log_std, act_dim, batch);
+  ensure_shape(s.std, act_dim, batch);
+  ensure_shape(s.action, act_dim, batch);
   ensure_shape(s.log_prob, 1, batch);
-  const T half_range = T(0.5) * (log_std_max_ - log_std_min_);
+  const T half_range = T(0.5) * (log_std_max - log_std_min);
   const T log_sqrt_2pi = T(0.5 * std::log(2.0 * M_PI));
   const T log2 = T(std::log(2.0));
   for (Eigen::Index b = 0; b < batch; ++b) {
     T lp = 0;
-    for (int k = 0; k < act_dim_; ++k) {
+    for (int k = 0; k < act_dim; ++k) {
       const T mu = out(k, b);
-      const T log_std = log_std_min_ + half_range * (std::tanh(out(act_dim_ + k, b)) + T(1));
+      const T log_std = log_std_min + half_range * (std::tanh(out(act_dim + k, b)) + T(1));
       const T sd = std::exp(log_std);
       const T eps = s.noise(k, b);
       const T u = mu + sd * eps;
@@ -62,6 +61,35 @@ void GaussianActor<T>::sample(GaussianSample<T>& s) const {
     }
     s.log_prob(b) = lp;
   }
+}
+
+template <typename T>
+void squashed_gaussian_output_gradient(const MatrixT<T>& out, int act_dim, T log_std_min, T log_std_max,
+                                       GaussianSample<T>& s, const MatrixT<T>& d_action,
+                                       const RowVectorT<T>& d_log_prob) {
+  const Eigen::Index batch = s.action.cols();
+  ensure_shape(s.d_output, 2 * act_dim, batch);
+  const T half_range = T(0.5) * (log_std_max - log_std_min);
+  for (Eigen::Index b = 0; b < batch; ++b) {
+    for (int k = 0; k < act_dim; ++k) {
+      const T a = s.action(k, b);
+      // u = mean + std * eps; dL/du through a = tanh(u) and through the
+      // tanh correction, d/du[-log(1 - tanh(u)^2)] = 2 tanh(u).
+      const T d_u = d_action(k, b) * (T(1) - a * a) + d_log_prob(b) * T(2) * a;
+      // log N(u; mean, std) with u reparameterised is -eps^2/2 - log std - c,
+      // so its only dependence on the parameters is the explicit -log std.
+      const T d_log_std = d_u * s.std(k, b) * s.noise(k, b) - d_log_prob(b);
+      const T t = std::tanh(out(act_dim + k, b));
+      s.d_output(k, b) = d_u;
+      s.d_output(act_dim + k, b) = d_log_std * half_range * (T(1) - t * t);
+    }
+  }
+}
+
+template <typename T>
+void GaussianActor<T>::sample(GaussianSample<T>& s) const {
+  net_.forward(s.tape);
+  squashed_gaussian_sample(s.tape.output(), act_dim_, log_std_min_, log_std_max_, s);
 }
 
 template <typename T>
@@ -80,24 +108,7 @@ template <typename T>
 void GaussianActor<T>::backward_into(GaussianSample<T>& s, const MatrixT<T>& d_action,
                                      const RowVectorT<T>& d_log_prob, VectorT<T>& gradients,
                                      bool accumulate) const {
-  const Eigen::Index batch = s.action.cols();
-  ensure_shape(s.d_output, 2 * act_dim_, batch);
-  const MatrixT<T>& out = s.tape.output();
-  const T half_range = T(0.5) * (log_std_max_ - log_std_min_);
-  for (Eigen::Index b = 0; b < batch; ++b) {
-    for (int k = 0; k < act_dim_; ++k) {
-      const T a = s.action(k, b);
-      // u = mean + std * eps; dL/du through a = tanh(u) and through the
-      // tanh correction, d/du[-log(1 - tanh(u)^2)] = 2 tanh(u).
-      const T d_u = d_action(k, b) * (T(1) - a * a) + d_log_prob(b) * T(2) * a;
-      // log N(u; mean, std) with u reparameterised is -eps^2/2 - log std - c,
-      // so its only dependence on the parameters is the explicit -log std.
-      const T d_log_std = d_u * s.std(k, b) * s.noise(k, b) - d_log_prob(b);
-      const T t = std::tanh(out(act_dim_ + k, b));
-      s.d_output(k, b) = d_u;
-      s.d_output(act_dim_ + k, b) = d_log_std * half_range * (T(1) - t * t);
-    }
-  }
+  squashed_gaussian_output_gradient(s.tape.output(), act_dim_, log_std_min_, log_std_max_, s, d_action, d_log_prob);
   net_.backward_into(s.tape, s.d_output, nullptr, &gradients, accumulate);
 }
 
@@ -126,6 +137,13 @@ void DeterministicActor<T>::backward_into(MlpTape<T>& tape, const MatrixT<T>& ac
   net_.backward_into(tape, d_output, nullptr, &gradients, accumulate);
 }
 
+template void squashed_gaussian_sample<float>(const MatrixT<float>&, int, float, float, GaussianSample<float>&);
+template void squashed_gaussian_sample<double>(const MatrixT<double>&, int, double, double, GaussianSample<double>&);
+template void squashed_gaussian_output_gradient<float>(const MatrixT<float>&, int, float, float, GaussianSample<float>&,
+                                                       const MatrixT<float>&, const RowVectorT<float>&);
+template void squashed_gaussian_output_gradient<double>(const MatrixT<double>&, int, double, double,
+                                                        GaussianSample<double>&, const MatrixT<double>&,
+                                                        const RowVectorT<double>&);
 template float softplus<float>(float);
 template double softplus<double>(double);
 template class GaussianActor<float>;

@@ -44,6 +44,22 @@ void combine_target_values(TargetRule rule, const MatrixT<T>& q, RowVectorT<T>& 
 }
 
 template <typename T>
+T critic_td_loss(const CriticLoss& how, T scale, MatrixT<T>& d, RowVectorT<T>* td_max) {
+  if (td_max != nullptr) *td_max = td_max->cwiseMax(d.cwiseAbs());
+  if (how.huber) {
+    // 0.5 d^2 inside the threshold, k |d| beyond; its derivative d, or k sign(d).
+    const T k = static_cast<T>(how.threshold);
+    const auto inside = d.array().abs() < k;
+    const T loss = scale * inside.select(T(0.5) * d.array().square(), k * d.array().abs()).sum();
+    d = (scale * inside.select(d.array(), k * d.array().sign())).matrix();
+    return loss;
+  }
+  const T loss = scale * d.squaredNorm();
+  d *= T(2) * scale;
+  return loss;
+}
+
+template <typename T>
 CriticEnsemble<T>::CriticEnsemble(int num_critics, int obs_dim, int act_dim, const std::vector<int>& hidden)
     : obs_dim_(obs_dim), act_dim_(act_dim) {
   if (num_critics < 1) throw std::invalid_argument("num_critics must be at least 1");
@@ -104,22 +120,12 @@ T CriticEnsemble<T>::loss_and_gradients(CriticWorkspace<T>& ws, const MatrixT<T>
     ensure_shape(*td_max, 1, batch);
     td_max->setZero();
   }
-  const T k = static_cast<T>(how.threshold);
   T loss = 0;
   for (int i = 0; i < size(); ++i) {
     fill_input(ws.loss_tapes[i], obs, act);
     critics_[i].forward(ws.loss_tapes[i]);
     ws.d_q = ws.loss_tapes[i].output() - y;
-    if (td_max != nullptr) *td_max = td_max->cwiseMax(ws.d_q.cwiseAbs());
-    if (how.huber) {
-      // 0.5 d^2 inside the threshold, k |d| beyond; its derivative d, or k sign(d).
-      const auto inside = ws.d_q.array().abs() < k;
-      loss += scale * inside.select(T(0.5) * ws.d_q.array().square(), k * ws.d_q.array().abs()).sum();
-      ws.d_q = (scale * inside.select(ws.d_q.array(), k * ws.d_q.array().sign())).matrix();
-    } else {
-      loss += scale * ws.d_q.squaredNorm();
-      ws.d_q *= T(2) * scale;
-    }
+    loss += critic_td_loss(how, scale, ws.d_q, td_max);
     critics_[i].backward_into(ws.loss_tapes[i], ws.d_q, nullptr, &ws.gradients[i], /*accumulate=*/false);
   }
   return loss;
@@ -148,6 +154,8 @@ void CriticEnsemble<T>::add_action_gradient(CriticWorkspace<T>& ws, int i, const
 
 template void combine_target_values<float>(TargetRule, const MatrixT<float>&, RowVectorT<float>&);
 template void combine_target_values<double>(TargetRule, const MatrixT<double>&, RowVectorT<double>&);
+template float critic_td_loss<float>(const CriticLoss&, float, MatrixT<float>&, RowVectorT<float>*);
+template double critic_td_loss<double>(const CriticLoss&, double, MatrixT<double>&, RowVectorT<double>*);
 template class CriticEnsemble<float>;
 template class CriticEnsemble<double>;
 

@@ -40,7 +40,20 @@ std::unique_ptr<GradientSteps<T>> make_gradient_steps(const LearnerConfig& c, Fo
   return make_fp32_gradient_steps<T>(c.threads);
 }
 
+bool sale_config(const LearnerConfig& c) { return c.representation == Representation::kSale; }
+
+SaleSizes sale_sizes(const LearnerConfig& c) {
+  SaleSizes s;
+  s.obs_dim = c.obs_dim;
+  s.act_dim = c.act_dim;
+  s.zs_dim = c.sale_zs_dim;
+  s.hidden = c.sale_hidden;
+  return s;
+}
+
+// The plain actor's parameters (none under SALE, whose parts have Adams of their own).
 Eigen::Index actor_param_count(const LearnerConfig& c) {
+  if (sale_config(c)) return 0;
   std::vector<int> sizes{c.obs_dim};
   sizes.insert(sizes.end(), c.hidden.begin(), c.hidden.end());
   sizes.push_back(c.actor_kind == ActorKind::kGaussian ? 2 * c.act_dim : c.act_dim);
@@ -55,16 +68,32 @@ template <typename T>
 BasicLearner<T>::BasicLearner(const LearnerConfig& config)
     : config_(validated<T>(config)),
       rng_(config.seed),
-      critics_(config.num_critics, config.obs_dim, config.act_dim, config.hidden),
+      // Under SALE the plain critics are not used: the smallest there is.
+      critics_(config.num_critics, config.obs_dim, config.act_dim, sale_config(config) ? std::vector<int>{} : config.hidden),
       actor_optimizer_(actor_param_count(config), adam_config(config, config.actor_lr)),
       log_alpha_(VectorT<T>::Constant(1, static_cast<T>(config.initial_log_alpha))),
       d_log_alpha_(VectorT<T>::Zero(1)),
       alpha_optimizer_(1, adam_config(config, config.alpha_lr)) {
-  critics_.initialize(rng_);
-  for (int i = 0; i < config_.num_critics; ++i) {
-    critic_optimizers_.emplace_back(critics_.critic(i).parameters().size(), adam_config(config_, config_.critic_lr));
+  if (sale_config(config_)) {
+    sale_ = std::make_unique<SaleModel<T>>(sale_sizes(config_), config_.num_critics, gaussian(), config_.actor_target);
+    sale_->initialize(rng_);
+    auto add_optimizers = [](std::vector<Adam<T>>& to, const SaleParts<T>& net, const AdamConfig& adam) {
+      for (int p = 0; p < net.num_parts(); ++p) to.emplace_back(net.part(p).parameters().size(), adam);
+    };
+    add_optimizers(sale_encoder_optimizers_, sale_->encoder(), adam_config(config_, config_.encoder_lr));
+    for (int i = 0; i < config_.num_critics; ++i) {
+      add_optimizers(sale_critic_optimizers_, sale_->critic(i), adam_config(config_, config_.critic_lr));
+    }
+    add_optimizers(sale_actor_optimizers_, sale_->actor(), adam_config(config_, config_.actor_lr));
+  } else {
+    critics_.initialize(rng_);
+    for (int i = 0; i < config_.num_critics; ++i) {
+      critic_optimizers_.emplace_back(critics_.critic(i).parameters().size(), adam_config(config_, config_.critic_lr));
+    }
   }
-  if (gaussian()) {
+  if (sale_) {
+    // The actor is SALE's.
+  } else if (gaussian()) {
     gaussian_.emplace(config_.obs_dim, config_.act_dim, config_.hidden, static_cast<T>(config_.log_std_min),
                       static_cast<T>(config_.log_std_max));
     gaussian_->network().initialize(rng_);
@@ -81,14 +110,38 @@ BasicLearner<T>::BasicLearner(const LearnerConfig& config)
   set_blas_threads(1);
   team_ = std::make_unique<ForkJoin>(config_.threads);
   gradient_steps_ = make_gradient_steps<T>(config_, *team_);
-  for (int i = 0; i < config_.threads; ++i) {
+  auto make_slice = [this]() {
     LearnerSlice<T> s;
-    s.critics = critics_.make_workspace();
-    s.actor_gradients = VectorT<T>::Zero(actor_network().parameters().size());
-    slices_.push_back(std::move(s));
+    if (sale_) {
+      s.sale = sale_->make_work();
+    } else {
+      s.critics = critics_.make_workspace();
+      s.actor_gradients = VectorT<T>::Zero(actor_network().parameters().size());
+    }
+    return s;
+  };
+  for (int i = 0; i < config_.threads; ++i) slices_.push_back(make_slice());
+  probe_ = make_slice();
+}
+
+template <typename T>
+void BasicLearner<T>::require_plain_networks(const char* where) const {
+  if (sale_) {
+    throw std::logic_error(std::string("Learner::") + where +
+                           ": under representation sale the networks are sale_model()'s");
   }
-  probe_.critics = critics_.make_workspace();
-  probe_.actor_gradients = VectorT<T>::Zero(actor_network().parameters().size());
+}
+
+template <typename T>
+CriticEnsemble<T>& BasicLearner<T>::critics() {
+  require_plain_networks("critics");
+  return critics_;
+}
+
+template <typename T>
+const CriticEnsemble<T>& BasicLearner<T>::critics() const {
+  require_plain_networks("critics");
+  return critics_;
 }
 
 template <typename T>
@@ -113,7 +166,7 @@ T BasicLearner<T>::alpha_of(T log_alpha) const {
 
 template <typename T>
 int BasicLearner<T>::policy_critic_count() const {
-  return config_.policy_critics == PolicyCritics::kFirst ? 1 : critics_.size();
+  return config_.policy_critics == PolicyCritics::kFirst ? 1 : config_.num_critics;
 }
 
 template <typename T>
@@ -142,6 +195,7 @@ void BasicLearner<T>::scatter(const Batch<T>& batch) {
       if (updates_ % config_.policy_delay == 0) s.policy_sample.noise = actor_noise_.middleCols(begin, cols);
     }
     if (config_.target_noise > 0) s.smoothing_noise = smoothing_noise_.middleCols(begin, cols);
+    s.sale.zs_current = false;
   }
 }
 
@@ -154,7 +208,7 @@ void BasicLearner<T>::check_critic_pass() const {
       if (!s.target_action.allFinite() || !s.target_log_prob.allFinite()) {
         throw DivergenceError(config_.actor_target ? "actor target" : "actor", "its action at s' is not finite");
       }
-      for (int i = 0; i < critics_.size(); ++i) {
+      for (int i = 0; i < config_.num_critics; ++i) {
         if (!s.target_q.row(i).allFinite()) {
           throw DivergenceError("target critic " + std::to_string(i + 1), "its value at (s', a') is not finite");
         }
@@ -162,13 +216,27 @@ void BasicLearner<T>::check_critic_pass() const {
       throw DivergenceError("target", "y is not finite");
     }
     if (!std::isfinite(s.critic_loss)) {
-      for (int i = 0; i < critics_.size(); ++i) {
-        const T loss = (s.critics.loss_tapes[i].output() - s.y).squaredNorm();
+      for (int i = 0; i < config_.num_critics; ++i) {
+        const T loss = (critic_loss_value(s, i) - s.y).squaredNorm();
         if (!std::isfinite(loss)) {
           throw DivergenceError("critic " + std::to_string(i + 1), "its loss is " + non_finite_name(loss));
         }
       }
       throw DivergenceError("critics", "their loss is " + non_finite_name(s.critic_loss));
+    }
+  }
+}
+
+template <typename T>
+const MatrixT<T>& BasicLearner<T>::critic_loss_value(const LearnerSlice<T>& s, int k) const {
+  return sale_ ? sale_->critic_value(s.sale, k) : s.critics.loss_tapes[k].output();
+}
+
+template <typename T>
+void BasicLearner<T>::check_encoder_pass() const {
+  for (const auto& s : slices_) {
+    if (!std::isfinite(s.sale.encoder_loss)) {
+      throw DivergenceError("encoder", "its loss is " + non_finite_name(s.sale.encoder_loss));
     }
   }
 }
@@ -192,15 +260,14 @@ void BasicLearner<T>::set_network_precision() {
   const Precision p = config_.precision;
   for (const auto& listed : network_list()) {
     Mlp<T>& net = *listed.network;
-    const bool target = listed.optimizer == nullptr;
-    net.set_precision(p, /*forward_only=*/target);
+    net.set_precision(p, listed.forward_only);
     if (p != Precision::kBf16) continue;
     // The products bf16 keeps in fp32 (config.bf16_fp32_*): the critics'
     // input-gradient pass is the trained critics' pass into the actor's loss.
     std::vector<bool> keep(static_cast<size_t>(net.num_layers()), false);
-    keep.front() = config_.bf16_fp32_first_layer;
-    if (listed.critic) keep.back() = keep.back() || config_.bf16_fp32_critic_output;
-    net.keep_fp32(keep, listed.critic && !target && config_.bf16_fp32_actor_gradient);
+    keep.front() = listed.reads_inputs && config_.bf16_fp32_first_layer;
+    if (listed.critic_output) keep.back() = keep.back() || config_.bf16_fp32_critic_output;
+    net.keep_fp32(keep, listed.critic && listed.optimizer != nullptr && config_.bf16_fp32_actor_gradient);
   }
 }
 
@@ -208,6 +275,7 @@ template <typename T>
 void BasicLearner<T>::compute_target(const Batch<T>& batch, const MatrixT<T>& policy_noise,
                                      const MatrixT<T>& smoothing_noise, RowVectorT<T>& y) {
   probe_.batch = batch;
+  probe_.sale.zs_current = false;
   if (gaussian()) probe_.target_sample.noise = policy_noise;
   probe_.smoothing_noise = smoothing_noise;
   slice_target(probe_);
@@ -217,18 +285,22 @@ void BasicLearner<T>::compute_target(const Batch<T>& batch, const MatrixT<T>& po
 template <typename T>
 T BasicLearner<T>::critic_loss_and_gradients(const Batch<T>& batch, const RowVectorT<T>& y) {
   probe_.batch = batch;
+  probe_.sale.zs_current = false;
   probe_.y = y;
   slice_critic_loss(probe_, T(1) / T(batch.size()));
-  for (int i = 0; i < critics_.size(); ++i) critics_.critic(i).gradients() = probe_.critics.gradients[i];
+  if (!sale_) {
+    for (int i = 0; i < critics_.size(); ++i) critics_.critic(i).gradients() = probe_.critics.gradients[i];
+  }
   return probe_.critic_loss;
 }
 
 template <typename T>
 T BasicLearner<T>::actor_loss_and_gradients(const MatrixT<T>& obs, const MatrixT<T>& noise) {
   probe_.batch.obs = obs;
+  probe_.sale.zs_current = false;
   if (gaussian()) probe_.policy_sample.noise = noise;
   slice_actor_loss(probe_, T(1) / T(obs.cols()));
-  actor_network().gradients() = probe_.actor_gradients;
+  if (!sale_) actor_network().gradients() = probe_.actor_gradients;
   return probe_.actor_loss;
 }
 
@@ -236,7 +308,27 @@ template <typename T>
 void BasicLearner<T>::act(const T* obs, T* action, bool deterministic) {
   const int n_obs = config_.obs_dim;
   const int n_act = config_.act_dim;
-  if (gaussian()) {
+  if (sale_) {
+    // zs of the fixed encoder, as TD7 acts, then the actor's kind.
+    ensure_shape(act_obs_, n_obs, 1);
+    std::memcpy(act_obs_.data(), obs, sizeof(T) * n_obs);
+    const MatrixT<T>& zs = sale_->fixed_encoder().zs(act_obs_, act_zs_);
+    const MatrixT<T>& out = sale_->actor().forward_output(act_obs_, zs, act_sale_);
+    if (!gaussian() || deterministic) {
+      act_out_ = out.topRows(n_act).array().tanh().matrix();
+    } else {
+      fill_normal(act_sample_.noise, n_act, 1);
+      squashed_gaussian_sample(out, n_act, static_cast<T>(config_.log_std_min), static_cast<T>(config_.log_std_max),
+                               act_sample_);
+      act_out_ = act_sample_.action;
+    }
+    if (!gaussian() && !deterministic) {
+      const T sigma = static_cast<T>(config_.exploration_noise);
+      for (int k = 0; k < n_act; ++k) {
+        act_out_(k, 0) = std::min(T(1), std::max(T(-1), act_out_(k, 0) + sigma * static_cast<T>(rng_.normal())));
+      }
+    }
+  } else if (gaussian()) {
     ensure_shape(act_sample_.tape.input(), n_obs, 1);
     std::memcpy(act_sample_.tape.input().data(), obs, sizeof(T) * n_obs);
     if (deterministic) {
@@ -262,11 +354,13 @@ void BasicLearner<T>::act(const T* obs, T* action, bool deterministic) {
 
 template <typename T>
 Mlp<T>& BasicLearner<T>::actor_network() {
+  require_plain_networks("actor_network");
   return gaussian() ? gaussian_->network() : deterministic_->network();
 }
 
 template <typename T>
 const Mlp<T>& BasicLearner<T>::actor_network() const {
+  require_plain_networks("actor_network");
   return gaussian() ? gaussian_->network() : deterministic_->network();
 }
 
@@ -286,6 +380,16 @@ const Mlp<T>* BasicLearner<T>::actor_target_network() const {
 
 template <typename T>
 Policy BasicLearner<T>::policy_snapshot() const {
+  auto as_float = [](const Mlp<T>& from) {
+    Mlp<float> net(from.sizes(), from.activation());
+    net.set_parameters(from.parameters().template cast<float>());
+    return net;
+  };
+  if (sale_) {
+    // The fixed encoder's f, which the actor reads at training (TD7's).
+    return Policy(as_float(sale_->fixed_encoder().f()), as_float(sale_->actor().head()),
+                  as_float(sale_->actor().body()), config_.actor_kind, config_.act_dim);
+  }
   Mlp<float> net(actor_network().sizes());
   net.set_parameters(actor_network().parameters().template cast<float>());
   return Policy(net, config_.actor_kind, config_.act_dim);
@@ -295,15 +399,46 @@ template <typename T>
 template <typename List, typename Self>
 List BasicLearner<T>::list_networks(Self& self) {
   List list;
-  const int n = self.critics_.size();
-  for (int i = 0; i < n; ++i) {
-    list.push_back({"critic " + std::to_string(i + 1), &self.critics_.critic(i), &self.critic_optimizers_[i], true});
+  const int n = self.config_.num_critics;
+  if (self.sale_) {
+    // Each SALE network part by part. A network's head (part 0) reads s or
+    // (s, a), and an encoder's parts read s or (zs, a); the bodies read
+    // [h; embeddings]. A critic's body ends in its value. The fixed encoder
+    // is never stepped, but the actor's gradient passes through its g.
+    enum class Kind { kCritic, kActor, kEncoder };
+    auto add = [&list](const std::string& name, auto& net, auto* optimizers, Kind kind, bool forward_only) {
+      for (int p = 0; p < net.num_parts(); ++p) {
+        const bool critic = kind == Kind::kCritic;
+        list.push_back({name + " " + net.part_name(p), &net.part(p), optimizers ? optimizers + p : nullptr, critic,
+                        forward_only || (kind == Kind::kEncoder && optimizers == nullptr && p == SaleEncoder<T>::kF),
+                        p == 0 || kind == Kind::kEncoder, critic && p == SaleCritic<T>::kBody});
+      }
+    };
+    auto& sale = *self.sale_;
+    using AdamPointer = decltype(&self.sale_actor_optimizers_[0]);
+    const AdamPointer none = nullptr;
+    for (int i = 0; i < n; ++i) {
+      add("critic " + std::to_string(i + 1), sale.critic(i), &self.sale_critic_optimizers_[2 * i], Kind::kCritic, false);
+    }
+    for (int i = 0; i < n; ++i) add("target critic " + std::to_string(i + 1), sale.critic_target(i), none, Kind::kCritic, true);
+    add("actor", sale.actor(), &self.sale_actor_optimizers_[0], Kind::kActor, false);
+    if (auto* target = sale.actor_target()) add("actor target", *target, none, Kind::kActor, true);
+    add("encoder", sale.encoder(), &self.sale_encoder_optimizers_[0], Kind::kEncoder, false);
+    add("fixed encoder", sale.fixed_encoder(), none, Kind::kEncoder, false);
+    add("fixed target encoder", sale.fixed_target_encoder(), none, Kind::kEncoder, true);
+    return list;
   }
   for (int i = 0; i < n; ++i) {
-    list.push_back({"target critic " + std::to_string(i + 1), &self.critics_.target(i), nullptr, true});
+    list.push_back({"critic " + std::to_string(i + 1), &self.critics_.critic(i), &self.critic_optimizers_[i], true,
+                    false, true, true});
   }
-  list.push_back({"actor", &self.actor_network(), &self.actor_optimizer_, false});
-  if (auto* target = self.actor_target_network()) list.push_back({"actor target", target, nullptr, false});
+  for (int i = 0; i < n; ++i) {
+    list.push_back({"target critic " + std::to_string(i + 1), &self.critics_.target(i), nullptr, true, true, true, true});
+  }
+  list.push_back({"actor", &self.actor_network(), &self.actor_optimizer_, false, false, true, false});
+  if (auto* target = self.actor_target_network()) {
+    list.push_back({"actor target", target, nullptr, false, true, true, false});
+  }
   return list;
 }
 

@@ -100,8 +100,8 @@ const SettingTable<LearnerConfig>& LearnerConfig::settings() {
           bool_setting("entropy", &C::entropy,
                        "preset: the entropy term and a learned temperature (needs the gaussian actor)"),
           choice_setting("policy_critics", &C::policy_critics,
-                         {{"first", PolicyCritics::kFirst}, {"min", PolicyCritics::kMin}},
-                         "preset: the actor's loss on Q_1, or on the minimum over the critics"),
+                         {{"first", PolicyCritics::kFirst}, {"min", PolicyCritics::kMin}, {"mean", PolicyCritics::kMean}},
+                         "preset: the actor's loss on Q_1, on the minimum over the critics, or on their mean (TD7)"),
           number_setting("exploration_noise", &C::exploration_noise, nonneg,
                          "std of the noise added to a deterministic actor's action when collecting data"),
           number_setting("gamma", &C::gamma, NumberRange::closed(0, 1), "discount"),
@@ -119,6 +119,15 @@ const SettingTable<LearnerConfig>& LearnerConfig::settings() {
           number_setting("log_std_min", &C::log_std_min, any,
                          "the gaussian actor's log-std is squashed into [log_std_min, log_std_max]"),
           number_setting("log_std_max", &C::log_std_max, any, "see log_std_min"),
+          choice_setting("representation", &C::representation,
+                         {{"none", Representation::kNone}, {"sale", Representation::kSale}},
+                         "what the critics and the actor read beside (s, a): none, or TD7's SALE embeddings (encoders "
+                         "trained to predict the next state's embedding; the critics and the actor become SALE's "
+                         "networks, sale_hidden wide, and hidden is not read)"),
+          integer_setting("sale_zs_dim", &C::sale_zs_dim, 1, 65536, "SALE: the size of the embeddings zs and zsa"),
+          integer_setting("sale_hidden", &C::sale_hidden, 1, 65536,
+                          "SALE: the hidden width of the encoders, the critics and the actor"),
+          number_setting("encoder_lr", &C::encoder_lr, positive, "SALE: Adam learning rate of the encoders"),
           choice_setting("replay", &C::replay, {{"uniform", ReplayKind::kUniform}, {"lap", ReplayKind::kLap}},
                          "sampling of the replay buffer: uniform, or LAP's priorities max(|TD|, lap_min_priority)^"
                          "lap_alpha with the Huber loss that matches them (TD7)"),
@@ -199,11 +208,26 @@ const std::vector<Preset>& presets() {
   const auto opac = [&](const std::string& rule) {
     return joined(joined({{"num_critics", "3"}, {"target_rule", rule}}, td3_target), td3_paper_network);
   };
+  // TD7's parts (Fujimoto et al. 2023): SALE, LAP, the target clip and hard
+  // target copies every 250 updates, at the TD7 paper's sizes (the base's
+  // 256-wide networks, Adam at 3e-4, batches of 256).
+  static const FieldChanges td7_parts = {{"representation", "sale"},
+                                         {"replay", "lap"},
+                                         {"target_clip", "true"},
+                                         {"target_update", "hard"}};
   static const std::vector<Preset> table = {
       {"opac_mean", opac("mean_of_smaller_two")},
       {"opac_median", opac("median")},
       {"sac", {}},
       {"td3", joined(joined({{"actor_kind", "deterministic"}, {"entropy", "false"}}, td3_target), td3_paper_network)},
+      // TD7: TD3's target with its actor loss on the mean of the two critics.
+      {"td7", joined(joined(joined({{"actor_kind", "deterministic"}, {"entropy", "false"}}, td3_target),
+                            {{"policy_critics", "mean"}}),
+                     td7_parts)},
+      // OPAC's target (three critics, the mean of the smaller two, the
+      // Gaussian actor with its entropy) with TD7's parts at TD7's sizes.
+      {"opac_sale",
+       joined(joined({{"num_critics", "3"}, {"target_rule", "mean_of_smaller_two"}}, td3_target), td7_parts)},
   };
   return table;
 }

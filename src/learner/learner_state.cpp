@@ -18,7 +18,9 @@
 namespace opac {
 namespace {
 
-constexpr char kMagic[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '2'};
+constexpr char kMagic[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '3'};
+// Format 2, before the representation: read as representation none.
+constexpr char kMagicV2[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '2'};
 // Format 1, before the precision byte: read as fp32.
 constexpr char kMagicV1[8] = {'O', 'P', 'A', 'C', 'L', 'R', 'N', '1'};
 
@@ -36,6 +38,11 @@ void BasicLearner<T>::save(ByteWriter& out) const {
   out.put<int32_t>(config_.num_critics);
   out.put<uint8_t>(static_cast<uint8_t>(config_.actor_kind));
   out.put<uint8_t>(config_.actor_target ? 1 : 0);
+  out.put<uint8_t>(static_cast<uint8_t>(config_.representation));
+  if (sale_) {
+    out.put<int32_t>(config_.sale_zs_dim);
+    out.put<int32_t>(config_.sale_hidden);
+  }
   const ConstNetworkList list = network_list();
   for (const auto& listed : list) listed.network->save(out);
   for (const auto& listed : list) {
@@ -59,7 +66,8 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
   // this learner's.
   char magic[sizeof(kMagic)];
   in.get_bytes(magic, sizeof(magic));
-  const bool v2 = std::memcmp(magic, kMagic, sizeof(kMagic)) == 0;
+  const bool v3 = std::memcmp(magic, kMagic, sizeof(kMagic)) == 0;
+  const bool v2 = v3 || std::memcmp(magic, kMagicV2, sizeof(kMagicV2)) == 0;
   if (!v2 && std::memcmp(magic, kMagicV1, sizeof(kMagicV1)) != 0) {
     throw std::runtime_error("not a learner state (bad magic)");
   }
@@ -108,6 +116,26 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
       actor_target != (config_.actor_target ? 1 : 0)) {
     throw std::runtime_error("learner state has another critic count or actor layout");
   }
+  // The representation (format 3; none before), and SALE's sizes.
+  const auto representation = v3 ? in.get<uint8_t>() : static_cast<uint8_t>(Representation::kNone);
+  auto representation_name = [](uint8_t r) {
+    return r == static_cast<uint8_t>(Representation::kNone)   ? std::string("none")
+           : r == static_cast<uint8_t>(Representation::kSale) ? std::string("sale")
+                                                               : "unknown (" + std::to_string(r) + ")";
+  };
+  if (representation != static_cast<uint8_t>(config_.representation)) {
+    throw std::runtime_error("learner state has representation " + representation_name(representation) +
+                             ", this learner " + representation_name(static_cast<uint8_t>(config_.representation)));
+  }
+  if (sale_) {
+    const auto zs_dim = in.get<int32_t>();
+    const auto sale_hidden = in.get<int32_t>();
+    if (zs_dim != config_.sale_zs_dim || sale_hidden != config_.sale_hidden) {
+      throw std::runtime_error("learner state has SALE's sale_zs_dim " + std::to_string(zs_dim) + " and sale_hidden " +
+                               std::to_string(sale_hidden) + ", this learner " + std::to_string(config_.sale_zs_dim) +
+                               " and " + std::to_string(config_.sale_hidden));
+    }
+  }
 
   // The body, as save() wrote it, into networks of this learner's layer
   // sizes and optimisers of their parameter counts and settings.
@@ -118,7 +146,7 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
   };
   const ConstNetworkList list = network_list();
   for (const auto& listed : list) {
-    Mlp<T> net(listed.network->sizes());
+    Mlp<T> net(listed.network->sizes(), listed.network->activation());
     net.load(in, listed.name);
     state.networks.push_back({net.parameters(), std::nullopt});
   }

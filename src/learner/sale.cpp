@@ -40,9 +40,14 @@ std::vector<Mlp<T>> critic_parts(const SaleSizes& s) {
 }
 
 template <typename T>
-std::vector<Mlp<T>> actor_parts(const SaleSizes& s) {
+std::vector<Mlp<T>> actor_parts(const SaleSizes& s, int outputs) {
   check_sale_sizes(s);
-  return {Mlp<T>({s.obs_dim, s.hidden}), Mlp<T>({s.hidden + s.zs_dim, s.hidden, s.hidden, s.act_dim})};
+  if (outputs == 0) outputs = s.act_dim;
+  if (outputs != s.act_dim && outputs != 2 * s.act_dim) {
+    throw std::invalid_argument("SaleActor: outputs is " + std::to_string(outputs) + ", must be act_dim (" +
+                                std::to_string(s.act_dim) + ") or twice it");
+  }
+  return {Mlp<T>({s.obs_dim, s.hidden}), Mlp<T>({s.hidden + s.zs_dim, s.hidden, s.hidden, outputs})};
 }
 
 // The critic's and the actor's forward pass from the head's input (in
@@ -279,28 +284,45 @@ void add_sale_action_gradient(const SaleCritic<T>& critic, SaleCriticPass<T>& cr
 // ---------------------------------------------------------------------------
 
 template <typename T>
-SaleActor<T>::SaleActor(const SaleSizes& sizes) : SaleParts<T>(sizes, {"head", "body"}, actor_parts<T>(sizes)) {}
+SaleActor<T>::SaleActor(const SaleSizes& sizes, int outputs)
+    : SaleParts<T>(sizes, {"head", "body"}, actor_parts<T>(sizes, outputs)) {}
 
 template <typename T>
-const MatrixT<T>& SaleActor<T>::forward(const MatrixT<T>& obs, const MatrixT<T>& zs, SaleActorPass<T>& pass) const {
+const MatrixT<T>& SaleActor<T>::forward_output(const MatrixT<T>& obs, const MatrixT<T>& zs,
+                                               SaleActorPass<T>& pass) const {
   const SaleSizes& s = this->sizes();
   check_shape(obs, s.obs_dim, obs.cols(), "SaleActor::forward: the observations");
   check_shape(zs, s.zs_dim, obs.cols(), "SaleActor::forward: zs");
   pass.head.input() = obs;
   head_body_forward(head(), body(), {&zs}, pass);
-  pass.action = pass.body.output().array().tanh().matrix();
+  return pass.body.output();
+}
+
+template <typename T>
+const MatrixT<T>& SaleActor<T>::forward(const MatrixT<T>& obs, const MatrixT<T>& zs, SaleActorPass<T>& pass) const {
+  if (outputs() != this->sizes().act_dim) {
+    throw std::invalid_argument("SaleActor::forward: a Gaussian actor's output is not an action (forward_output)");
+  }
+  pass.action = forward_output(obs, zs, pass).array().tanh().matrix();
   return pass.action;
 }
 
 template <typename T>
 void SaleActor<T>::backward(SaleActorPass<T>& pass, const MatrixT<T>& d_action, SaleGradients<T>& gradients,
                             bool accumulate) const {
-  this->check_gradients(gradients, "SaleActor::backward");
-  check_pass(pass, body(), d_action.cols(), "SaleActor::backward");
   check_shape(d_action, this->sizes().act_dim, pass.action.cols(), "SaleActor::backward: d_action");
   // tanh' = 1 - a^2.
   pass.d_output = d_action.cwiseProduct((T(1) - pass.action.array().square()).matrix());
-  head_body_backward<T>(head(), body(), pass, pass.d_output, &gradients[kHead], &gradients[kBody], accumulate, nullptr);
+  backward_output(pass, pass.d_output, gradients, accumulate);
+}
+
+template <typename T>
+void SaleActor<T>::backward_output(SaleActorPass<T>& pass, const MatrixT<T>& d_output, SaleGradients<T>& gradients,
+                                   bool accumulate) const {
+  this->check_gradients(gradients, "SaleActor::backward");
+  check_pass(pass, body(), d_output.cols(), "SaleActor::backward");
+  check_shape(d_output, outputs(), pass.body.batch(), "SaleActor::backward: d_output");
+  head_body_backward<T>(head(), body(), pass, d_output, &gradients[kHead], &gradients[kBody], accumulate, nullptr);
 }
 
 template class SaleParts<float>;

@@ -23,6 +23,16 @@
 //      the Polyak averaging theta' <- tau theta + (1 - tau) theta' of every
 //        target network.
 //
+// Under representation sale (TD7's SALE, sale_model.hpp) each update begins
+// with the encoder's step:
+//   0. the encoder loss mean_b (g(f(s_b), a_b) - f(s'_b))^2 / zs_dim, with
+//      f(s') held fixed, and one Adam step of f and g;
+// and lines 2-6 run the same with SALE's networks: the critics read the
+// fixed encoder's (zsa, zs) of (s, a), the target the fixed target
+// encoder's of (s', a'), the actor zs of the fixed encoder, and dQ/da
+// follows a into the critic's head and into zsa = g~(zs, a). Every
+// target_refresh_interval updates the encoders' copies are refreshed.
+//
 // Each pass runs on every slice of the batch at once, one per thread
 // (learner.cpp cuts the batch into them); the gradient steps sum the
 // slices' gradients (gradient_steps.hpp: fp32 or bf16). The networks'
@@ -79,6 +89,49 @@ class ActorNetwork final : public SteppedNetworks<T> {
   const std::vector<LearnerSlice<T>>& slices_;
 };
 
+// The parts of SALE networks as the gradient steps see them: network i's
+// part p at index i * parts + p, with its Adam at the same index of
+// `optimizers` and its slices' gradients from `gradients`.
+template <typename T>
+class SalePartSteps final : public SteppedNetworks<T> {
+ public:
+  using Gradients = const SaleGradients<T>& (*)(const LearnerSlice<T>&, int network);
+  SalePartSteps(std::vector<SaleParts<T>*> networks, std::vector<std::string> names, std::vector<Adam<T>>& optimizers,
+                const std::vector<LearnerSlice<T>>& slices, Gradients gradients)
+      : networks_(std::move(networks)),
+        names_(std::move(names)),
+        optimizers_(optimizers),
+        slices_(slices),
+        gradients_(gradients),
+        parts_(networks_.front()->num_parts()) {}
+  int count() const override { return static_cast<int>(networks_.size()) * parts_; }
+  Mlp<T>& network(int i) const override { return networks_[i / parts_]->part(i % parts_); }
+  const VectorT<T>& slice_gradient(int k, int i) const override { return gradients_(slices_[k], i / parts_)[i % parts_]; }
+  Adam<T>& optimizer(int i) const override { return optimizers_[i]; }
+  std::string name(int i) const override { return names_[i / parts_] + " " + networks_[i / parts_]->part_name(i % parts_); }
+
+ private:
+  std::vector<SaleParts<T>*> networks_;
+  std::vector<std::string> names_;
+  std::vector<Adam<T>>& optimizers_;
+  const std::vector<LearnerSlice<T>>& slices_;
+  Gradients gradients_;
+  int parts_;
+};
+
+template <typename T>
+const SaleGradients<T>& encoder_gradients(const LearnerSlice<T>& s, int) {
+  return s.sale.encoder.gradients;
+}
+template <typename T>
+const SaleGradients<T>& sale_critic_gradients(const LearnerSlice<T>& s, int i) {
+  return s.sale.critic_gradients[i];
+}
+template <typename T>
+const SaleGradients<T>& sale_actor_gradients(const LearnerSlice<T>& s, int) {
+  return s.sale.actor_gradients;
+}
+
 }  // namespace
 
 template <typename T>
@@ -100,6 +153,15 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
   if (policy_step && gaussian()) fill_normal(actor_noise_, config_.act_dim, n);
   scatter(batch);
   const T scale = T(1) / T(n);
+
+  // Line 0 (SALE): the encoder's loss on every slice, one Adam step of f and g.
+  if (sale_) {
+    auto encoder_pass = [this, scale](int i) { slice_encoder_loss(slices_[i], scale); };
+    team_->run(encoder_pass);
+    check_encoder_pass();
+    encoder_step();
+    for (const auto& s : slices_) stats.encoder_loss += s.sale.encoder_loss;
+  }
 
   // Lines 2-5 on every slice at once: the target y, the critic loss and its
   // gradients; then one Adam step of every critic.
@@ -146,6 +208,36 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
   return stats;
 }
 
+// Line 0 on one slice: SALE's encoder loss and its gradients.
+template <typename T>
+void BasicLearner<T>::slice_encoder_loss(LearnerSlice<T>& s, T scale) const {
+  sale_->encoder_loss(s.sale, s.batch.obs, s.batch.action, s.batch.next_obs, scale);
+}
+
+// Line 0: one Adam step of the encoder's f and g.
+template <typename T>
+void BasicLearner<T>::encoder_step() {
+  gradient_steps_->step(SalePartSteps<T>({&sale_->encoder()}, {"encoder"}, sale_encoder_optimizers_, slices_,
+                                         &encoder_gradients<T>));
+}
+
+// An actor's raw output as its kind's action: the squashed Gaussian's
+// sample (its noise in `sample`) with log pi, or tanh with no log pi.
+template <typename T>
+void BasicLearner<T>::action_from_output(const MatrixT<T>& out, GaussianSample<T>& sample, MatrixT<T>& action,
+                                         RowVectorT<T>& log_prob) const {
+  if (gaussian()) {
+    squashed_gaussian_sample(out, config_.act_dim, static_cast<T>(config_.log_std_min),
+                             static_cast<T>(config_.log_std_max), sample);
+    action = sample.action;
+    log_prob = sample.log_prob;
+    return;
+  }
+  action = out.array().tanh().matrix();
+  ensure_shape(log_prob, 1, out.cols());
+  log_prob.setZero();
+}
+
 // Lines 2-4 on one slice: a', logp', the combined target value and y.
 template <typename T>
 void BasicLearner<T>::slice_target(LearnerSlice<T>& s) const {
@@ -153,8 +245,12 @@ void BasicLearner<T>::slice_target(LearnerSlice<T>& s) const {
   // Line 2: a' and log pi'(a'|s') from the target policy, or from pi without
   // one (SAC); TD3's deterministic actor has no log-probability. The entropy
   // term is the log-probability of the target policy's own sample u, taken
-  // before the smoothing noise is added to tanh(u).
-  if (gaussian()) {
+  // before the smoothing noise is added to tanh(u). Under SALE the actor
+  // reads zs' of the fixed target encoder.
+  if (sale_) {
+    action_from_output(sale_->target_actor_output(s.sale, s.batch.next_obs), s.target_sample, s.target_action,
+                       s.target_log_prob);
+  } else if (gaussian()) {
     const GaussianActor<T>& policy = config_.actor_target ? *gaussian_target_ : *gaussian_;
     s.target_sample.tape.input() = s.batch.next_obs;
     policy.sample(s.target_sample);
@@ -178,7 +274,11 @@ void BasicLearner<T>::slice_target(LearnerSlice<T>& s) const {
   }
   // Line 3: q_k = Q'_k(s', a') for every target critic, combined by the
   // preset's target rule into combine_k q_k.
-  critics_.evaluate_targets(s.critics, s.batch.next_obs, s.target_action, s.target_q);
+  if (sale_) {
+    sale_->evaluate_targets(s.sale, s.batch.next_obs, s.target_action, s.target_q);
+  } else {
+    critics_.evaluate_targets(s.critics, s.batch.next_obs, s.target_action, s.target_q);
+  }
   combine_target_values(config_.target_rule, s.target_q, s.combined);
   // Line 4: y = r + gamma (1 - d) (combine_k q_k - alpha logp'); under
   // target_clip (TD7) the bootstrapped value clipped to [lo, hi] first.
@@ -205,13 +305,29 @@ void BasicLearner<T>::slice_critic_loss(LearnerSlice<T>& s, T scale) const {
   // Under LAP (TD7): the Huber loss at lap_min_priority, and each
   // transition's largest |TD error| for its priority.
   const bool lap = config_.replay == ReplayKind::kLap;
-  s.critic_loss = critics_.loss_and_gradients(s.critics, s.batch.obs, s.batch.action, s.y, scale,
-                                              CriticLoss{lap, config_.lap_min_priority}, lap ? &s.td_max : nullptr);
+  const CriticLoss how{lap, config_.lap_min_priority};
+  RowVectorT<T>* td_max = lap ? &s.td_max : nullptr;
+  if (sale_) {
+    s.critic_loss = sale_->critic_loss(s.sale, s.batch.obs, s.batch.action, s.y, scale, how, td_max);
+    return;
+  }
+  s.critic_loss = critics_.loss_and_gradients(s.critics, s.batch.obs, s.batch.action, s.y, scale, how, td_max);
 }
 
 // Line 5: one Adam step of every critic on the sum of the slices' gradients.
 template <typename T>
 void BasicLearner<T>::critic_step() {
+  if (sale_) {
+    std::vector<SaleParts<T>*> critics;
+    std::vector<std::string> names;
+    for (int i = 0; i < config_.num_critics; ++i) {
+      critics.push_back(&sale_->critic(i));
+      names.push_back("critic " + std::to_string(i + 1));
+    }
+    gradient_steps_->step(SalePartSteps<T>(std::move(critics), std::move(names), sale_critic_optimizers_, slices_,
+                                           &sale_critic_gradients<T>));
+    return;
+  }
   gradient_steps_->step(CriticNetworks<T>(critics_, critic_optimizers_, slices_));
 }
 
@@ -222,7 +338,9 @@ void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
   const MatrixT<T>& obs = s.batch.obs;
   const T alpha_value = alpha();
   // a~ = pi(s) (reparameterised sample, or mu(s)) and the critics' Q of it.
-  if (gaussian()) {
+  if (sale_) {
+    action_from_output(sale_->actor_output(s.sale, obs), s.policy_sample, s.policy_action, s.log_prob);
+  } else if (gaussian()) {
     s.policy_sample.tape.input() = obs;
     gaussian_->sample(s.policy_sample);
     s.policy_action = s.policy_sample.action;
@@ -234,28 +352,58 @@ void BasicLearner<T>::slice_actor_loss(LearnerSlice<T>& s, T scale) const {
     s.log_prob.setZero();
   }
   const int used = policy_critic_count();
-  critics_.evaluate_for_policy(s.critics, used, obs, s.policy_action, s.policy_q);
+  if (sale_) {
+    sale_->evaluate_for_policy(s.sale, used, obs, s.policy_action, s.policy_q);
+  } else {
+    critics_.evaluate_for_policy(s.critics, used, obs, s.policy_action, s.policy_q);
+  }
 
-  // loss = mean_b(alpha log pi(a~_b|s_b) - Q(s_b, a~_b)) with Q = Q_1 or
-  // min_k Q_k; dL/dQ goes to the critic that gives the minimum.
+  // loss = mean_b(alpha log pi(a~_b|s_b) - Q(s_b, a~_b)) with Q = Q_1,
+  // min_k Q_k (dL/dQ goes to the critic that gives the minimum) or
+  // mean_k Q_k (TD7's; dL/dQ shared equally).
   ensure_shape(s.d_action, config_.act_dim, n);
   ensure_shape(s.d_q, 1, n);
   s.d_action.setZero();
   T q_sum = 0;
+  const bool mean = config_.policy_critics == PolicyCritics::kMean;
   for (int i = 0; i < used; ++i) {
-    for (Eigen::Index b = 0; b < n; ++b) {
-      Eigen::Index argmin;  // the critic with the lowest Q(s_b, a~_b)
-      s.policy_q.col(b).minCoeff(&argmin);
-      s.d_q(b) = argmin == i ? -scale : T(0);
-      if (argmin == i) q_sum += s.policy_q(i, b);
+    if (mean) {
+      s.d_q.setConstant(-scale / static_cast<T>(used));
+      q_sum += s.policy_q.row(i).sum() / static_cast<T>(used);
+    } else {
+      for (Eigen::Index b = 0; b < n; ++b) {
+        Eigen::Index argmin;  // the critic with the lowest Q(s_b, a~_b)
+        s.policy_q.col(b).minCoeff(&argmin);
+        s.d_q(b) = argmin == i ? -scale : T(0);
+        if (argmin == i) q_sum += s.policy_q(i, b);
+      }
     }
-    critics_.add_action_gradient(s.critics, i, s.d_q, s.d_action);
+    if (sale_) {
+      sale_->add_action_gradient(s.sale, i, s.d_q, s.d_action);
+    } else {
+      critics_.add_action_gradient(s.critics, i, s.d_q, s.d_action);
+    }
   }
+  // Under SALE: the second path of a~ to Q, through zsa = g~(zs, a~).
+  if (sale_) sale_->finish_action_gradient(s.sale, s.d_action);
   s.actor_loss = scale * (alpha_value * s.log_prob.sum() - q_sum);
 
   // dL/dtheta through a~ (dL/da~ from the critics) and through log pi
   // (dL/dlog pi = alpha / batch); the critics' parameters are not touched.
-  if (gaussian()) {
+  if (sale_) {
+    const MatrixT<T>& out = s.sale.actor.body.output();
+    if (gaussian()) {
+      ensure_shape(s.d_log_prob, 1, n);
+      s.d_log_prob.setConstant(alpha_value * scale);
+      squashed_gaussian_output_gradient(out, config_.act_dim, static_cast<T>(config_.log_std_min),
+                                        static_cast<T>(config_.log_std_max), s.policy_sample, s.d_action,
+                                        s.d_log_prob);
+      sale_->actor_backward(s.sale, s.policy_sample.d_output);
+    } else {
+      s.d_output = s.d_action.cwiseProduct((T(1) - s.policy_action.array().square()).matrix());
+      sale_->actor_backward(s.sale, s.d_output);
+    }
+  } else if (gaussian()) {
     ensure_shape(s.d_log_prob, 1, n);
     s.d_log_prob.setConstant(alpha_value * scale);
     gaussian_->backward_into(s.policy_sample, s.d_action, s.d_log_prob, s.actor_gradients, /*accumulate=*/false);
@@ -276,6 +424,11 @@ void BasicLearner<T>::actor_step() {
     log_prob_.middleCols(slice.begin, slice.log_prob.cols()) = slice.log_prob;
   }
   last_mean_log_prob_ = log_prob_.mean();
+  if (sale_) {
+    gradient_steps_->step(
+        SalePartSteps<T>({&sale_->actor()}, {"actor"}, sale_actor_optimizers_, slices_, &sale_actor_gradients<T>));
+    return;
+  }
   gradient_steps_->step(ActorNetwork<T>(actor_network(), actor_optimizer_, slices_));
 }
 
@@ -306,6 +459,20 @@ void BasicLearner<T>::temperature_step() {
 template <typename T>
 template <typename F>
 void BasicLearner<T>::for_each_target(F&& f) {
+  if (sale_) {
+    // Part by part: critic i's part p at 2 i + p, then the actor target's.
+    SaleModel<T>& m = *sale_;
+    const int critic_parts = 2 * m.num_critics();
+    auto each = [&m, &f, critic_parts](int i) {
+      if (i < critic_parts) {
+        f(m.critic_target(i / 2).part(i % 2), m.critic(i / 2).part(i % 2));
+      } else {
+        f(m.actor_target()->part(i - critic_parts), m.actor().part(i - critic_parts));
+      }
+    };
+    gradient_steps_->for_each_network(critic_parts + (m.actor_target() ? m.actor().num_parts() : 0), each);
+    return;
+  }
   Mlp<T>* actor_target = actor_target_network();
   auto each = [this, &f, actor_target](int i) {
     if (i < critics_.size()) {
@@ -326,13 +493,17 @@ void BasicLearner<T>::update_target_networks() {
 }
 
 // Every target_refresh_interval updates: under target_update hard (TD7)
-// every target network becomes a copy of its network; under target_clip
-// the clip takes the range of the targets seen so far.
+// every target network becomes a copy of its network; under SALE the
+// encoders' copies move on; under target_clip the clip takes the range of
+// the targets seen so far.
 template <typename T>
 void BasicLearner<T>::refresh_targets() {
   if (config_.target_update == TargetUpdate::kHard) {
     for_each_target([](Mlp<T>& target, const Mlp<T>& network) { target.set_parameters(network.parameters()); });
   }
+  // SALE: the fixed target encoder <- the fixed encoder <- the encoder,
+  // under either target update (TD7's).
+  if (sale_) sale_->refresh_encoders();
   if (config_.target_clip) {
     clip_.lo = clip_.seen_lo;
     clip_.hi = clip_.seen_hi;

@@ -1,5 +1,10 @@
 #include "opac/nn/avg_l1_norm.hpp"
 
+#include <type_traits>
+
+#include "opac/nn/activation_kernels.hpp"
+#include "opac/nn/update_kernels.hpp"
+
 #include <algorithm>
 #include <stdexcept>
 #include <string>
@@ -22,6 +27,14 @@ void avg_l1_norm_forward(const Eigen::Ref<const MatrixT<T>>& x, Eigen::Ref<Matri
   }
   const T eps = static_cast<T>(kAvgL1NormEpsilon);
   mean_abs.resize(x.cols());
+  if constexpr (std::is_same<T, float>::value) {
+    if (avx512::available()) {
+      for (Eigen::Index b = 0; b < x.cols(); ++b) {
+        mean_abs(b) = avx512::avg_l1_norm_forward(x.col(b).data(), y.col(b).data(), x.rows(), eps);
+      }
+      return;
+    }
+  }
   for (Eigen::Index b = 0; b < x.cols(); ++b) {
     mean_abs(b) = x.col(b).cwiseAbs().sum() / static_cast<T>(x.rows());
     y.col(b) = x.col(b) / std::max(mean_abs(b), eps);
@@ -47,6 +60,12 @@ void avg_l1_norm_backward(const Eigen::Ref<const MatrixT<T>>& y, const RowVector
       continue;
     }
     // The mean's part: dm/dx_j = sign(x_j) / n, and sign(x_j) = sign(y_j).
+    if constexpr (std::is_same<T, float>::value) {
+      if (avx512::available()) {
+        avx512::avg_l1_norm_backward(y.col(b).data(), d_y.col(b).data(), d_x.col(b).data(), y.rows(), m);
+        continue;
+      }
+    }
     const T through_mean = d_y.col(b).dot(y.col(b)) / n;
     d_x.col(b) = (d_y.col(b) - through_mean * y.col(b).cwiseSign()) / m;
   }

@@ -218,7 +218,7 @@ std::shared_ptr<ReplayBuffer> make_replay_buffer(int obs_dim, int act_dim, size_
 std::string learner_parts(const LearnerConfig& learner) {
   const auto& table = LearnerConfig::settings();
   std::string out;
-  for (const char* key : {"replay", "target_clip", "target_update"}) {
+  for (const char* key : {"representation", "replay", "target_clip", "target_update"}) {
     out += (out.empty() ? "" : ", ") + std::string(key) + " " + table.text(learner, key);
   }
   return out;

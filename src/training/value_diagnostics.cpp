@@ -100,17 +100,24 @@ ValueProbe::ValueProbe(const Learner& learner)
       rule_(learner.config().target_rule),
       gamma_(learner.config().gamma),
       alpha_(learner.config().entropy ? static_cast<double>(learner.alpha()) : 0.0),
-      critics_(learner.critics()) {
+      log_std_min_(static_cast<float>(learner.config().log_std_min)),
+      log_std_max_(static_cast<float>(learner.config().log_std_max)) {
   const LearnerConfig& c = learner.config();
+  if (const SaleModel<float>* sale = learner.sale_model()) {
+    sale_.emplace(*sale);
+    sale_gaussian_ = c.actor_kind == ActorKind::kGaussian;
+    sale_work_ = sale_->make_work();
+    return;
+  }
+  critics_.emplace(learner.critics());
   if (c.actor_kind == ActorKind::kGaussian) {
-    gaussian_.emplace(c.obs_dim, c.act_dim, c.hidden, static_cast<float>(c.log_std_min),
-                      static_cast<float>(c.log_std_max));
+    gaussian_.emplace(c.obs_dim, c.act_dim, c.hidden, log_std_min_, log_std_max_);
     gaussian_->network().set_parameters(learner.actor_network().parameters());
   } else {
     deterministic_.emplace(c.obs_dim, c.act_dim, c.hidden);
     deterministic_->network().set_parameters(learner.actor_network().parameters());
   }
-  workspace_ = critics_.make_workspace();
+  workspace_ = critics_->make_workspace();
 }
 
 void ValueProbe::act(const std::vector<double>& obs, Random& rng, std::vector<double>& action, double& log_prob) {
@@ -119,25 +126,42 @@ void ValueProbe::act(const std::vector<double>& obs, Random& rng, std::vector<do
                                 " values, expected " + std::to_string(obs_dim_));
   }
   action.resize(act_dim_);
-  if (gaussian_) {
-    ensure_shape(sample_.tape.input(), obs_dim_, 1);
-    for (int i = 0; i < obs_dim_; ++i) sample_.tape.input()(i, 0) = static_cast<float>(obs[i]);
+  const bool gaussian = gaussian_.has_value() || (sale_ && sale_gaussian_);
+  if (gaussian) {
     ensure_shape(sample_.noise, act_dim_, 1);
     for (int k = 0; k < act_dim_; ++k) sample_.noise(k, 0) = static_cast<float>(rng.normal());
+  }
+  if (sale_) {
+    ensure_shape(obs_, obs_dim_, 1);
+    for (int i = 0; i < obs_dim_; ++i) obs_(i, 0) = static_cast<float>(obs[i]);
+    const MatrixT<float>& out = sale_->actor_output(sale_work_, obs_);
+    sale_work_.zs_current = false;  // the next call's s is another
+    if (gaussian) {
+      squashed_gaussian_sample(out, act_dim_, log_std_min_, log_std_max_, sample_);
+    } else {
+      out_ = out.array().tanh().matrix();
+    }
+  } else if (gaussian) {
+    ensure_shape(sample_.tape.input(), obs_dim_, 1);
+    for (int i = 0; i < obs_dim_; ++i) sample_.tape.input()(i, 0) = static_cast<float>(obs[i]);
     gaussian_->sample(sample_);
-    for (int k = 0; k < act_dim_; ++k) action[k] = sample_.action(k, 0);
-    log_prob = sample_.log_prob(0);
   } else {
     ensure_shape(tape_.input(), obs_dim_, 1);
     for (int i = 0; i < obs_dim_; ++i) tape_.input()(i, 0) = static_cast<float>(obs[i]);
     deterministic_->forward(tape_, out_);
-    for (int k = 0; k < act_dim_; ++k) action[k] = out_(k, 0);
-    log_prob = 0;
   }
+  for (int k = 0; k < act_dim_; ++k) action[k] = gaussian ? sample_.action(k, 0) : out_(k, 0);
+  log_prob = gaussian ? sample_.log_prob(0) : 0;
 }
 
 void ValueProbe::critic_values(const MatrixT<float>& obs, const MatrixT<float>& act, MatrixT<float>& q) {
-  critics_.evaluate_for_policy(workspace_, critics_.size(), obs, act, q);
+  if (sale_) {
+    sale_->fixed_zs(sale_work_, obs);
+    sale_->evaluate_for_policy(sale_work_, sale_->num_critics(), obs, act, q);
+    sale_work_.zs_current = false;
+    return;
+  }
+  critics_->evaluate_for_policy(workspace_, critics_->size(), obs, act, q);
 }
 
 ValueEpisode ValueProbe::rollout(Environment& env, uint64_t seed, Random& rng) {
@@ -167,7 +191,7 @@ ValueRow ValueProbe::measure(int64_t step, Environment& env, const std::vector<u
   return value_row(
       step, episodes,
       [this](const MatrixT<float>& obs, const MatrixT<float>& act, MatrixT<float>& q) { critic_values(obs, act, q); },
-      rule_, gamma_, alpha_, horizon, gaussian_.has_value());
+      rule_, gamma_, alpha_, horizon, gaussian_.has_value() || (sale_ && sale_gaussian_));
 }
 
 }  // namespace opac

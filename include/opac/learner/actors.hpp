@@ -29,6 +29,19 @@ struct GaussianSample {
   MatrixT<T> d_output;    // scratch for the backward pass
 };
 
+// The squashed Gaussian of a network's output `out` (2 act_dim x batch:
+// the means, then the log-std pre-activations), for any network that
+// outputs one (GaussianActor's, SALE's Gaussian actor): from s.noise it
+// fills s.mean, log_std, std, action and log_prob. s.tape is not read.
+template <typename T>
+void squashed_gaussian_sample(const MatrixT<T>& out, int act_dim, T log_std_min, T log_std_max, GaussianSample<T>& s);
+
+// s.d_output = dL/d out for that sample, given dL/d action and dL/d log_prob.
+template <typename T>
+void squashed_gaussian_output_gradient(const MatrixT<T>& out, int act_dim, T log_std_min, T log_std_max,
+                                       GaussianSample<T>& s, const MatrixT<T>& d_action,
+                                       const RowVectorT<T>& d_log_prob);
+
 template <typename T>
 class GaussianActor {
  public:

@@ -45,6 +45,13 @@ struct CriticLoss {
   double threshold = 1.0;
 };
 
+// One critic's loss of its TD errors d = Q_k(s_b, a_b) - y_b (1 x batch),
+// by `how`: returns scale * sum_b loss(d_b) and turns d into dL/dQ_k.
+// td_max, if given (1 x batch), becomes max(td_max, |d|) first. Every
+// critic of either kind (CriticEnsemble's, SALE's) takes its loss here.
+template <typename T>
+T critic_td_loss(const CriticLoss& how, T scale, MatrixT<T>& d, RowVectorT<T>* td_max);
+
 template <typename T>
 class CriticEnsemble {
  public:

@@ -49,6 +49,7 @@
 #include "opac/learner/learner_state.hpp"
 #include "opac/learner/policy.hpp"
 #include "opac/learner/replay_buffer.hpp"
+#include "opac/learner/sale_model.hpp"
 #include "opac/util/fork_join.hpp"
 #include "opac/util/random.hpp"
 
@@ -76,6 +77,7 @@ class DivergenceError : public std::runtime_error {
 template <typename T>
 struct UpdateStats {
   T critic_loss = 0;
+  T encoder_loss = 0;     // SALE's encoder loss (0 without SALE)
   T actor_loss = 0;       // last actor loss (updated every policy_delay steps)
   T alpha = 0;            // temperature used in this step
   T mean_target = 0;      // mean of y over the batch
@@ -102,6 +104,7 @@ struct LearnerSlice {
   MatrixT<T> target_action, policy_action, target_q, policy_q, d_action, d_output;
   RowVectorT<T> y, combined, target_log_prob, log_prob, d_q, d_log_prob, td_max;
   VectorT<T> actor_gradients;
+  SaleWork<T> sale;  // under representation sale: its passes and gradients
   T critic_loss = 0;
   T actor_loss = 0;
 };
@@ -149,17 +152,24 @@ class BasicLearner {
   const RowVectorT<T>& last_td_errors() const { return td_errors_; }
   const TargetClipRange& target_clip_range() const { return clip_; }
 
-  CriticEnsemble<T>& critics() { return critics_; }
-  const CriticEnsemble<T>& critics() const { return critics_; }
-  // The actor's network (Gaussian or deterministic) and its target, if any.
+  // Without SALE: the critics, and the actor's network (Gaussian or
+  // deterministic) and its target, if any. Under SALE they throw
+  // std::logic_error: its networks are sale_model()'s.
+  CriticEnsemble<T>& critics();
+  const CriticEnsemble<T>& critics() const;
   Mlp<T>& actor_network();
   const Mlp<T>& actor_network() const;
   Mlp<T>* actor_target_network();
   const Mlp<T>* actor_target_network() const;
+  // Under representation sale its networks, null otherwise.
+  SaleModel<T>* sale_model() { return sale_.get(); }
+  const SaleModel<T>* sale_model() const { return sale_.get(); }
   // A copy of the current actor for deterministic evaluation.
   Policy policy_snapshot() const;
   // Every network in a fixed order (network_list()'s): critics, target
-  // critics, actor, actor target.
+  // critics, actor, actor target; under SALE each network's parts ("critic
+  // 1 head", "critic 1 body", ...), then the encoder's, the fixed encoder's
+  // and the fixed target encoder's ("encoder f", "encoder g", ...).
   std::vector<const Mlp<T>*> networks() const;
   // Their names in the same order, as messages give them: "critic 1" ...
   // "critic N", "target critic 1" ..., "actor", "actor target".
@@ -195,13 +205,17 @@ class BasicLearner {
   template <typename>
   friend struct LearnerProbe;
 
-  // One of the learner's networks as network_list() gives it.
+  // One of the learner's networks (or a SALE network's part) as
+  // network_list() gives it.
   template <typename Net, typename Opt>
   struct ListedNetwork {
     std::string name;  // as messages and the state give it
     Net* network;
-    Opt* optimizer;    // its Adam; null for a target network, never stepped, which runs forward passes only
-    bool critic;       // a critic or a critic's target (not the actor or its target)
+    Opt* optimizer;     // its Adam; null for a copy that is never stepped
+    bool critic;        // a critic or a critic's target (not the actor or its target), or a part of one
+    bool forward_only;  // runs forward passes only (a target; a copy no gradient passes through)
+    bool reads_inputs;  // its first layer reads s or a (not a SALE body, which reads [h; embeddings])
+    bool critic_output; // its last layer is a critic's value
   };
   using NetworkList = std::vector<ListedNetwork<Mlp<T>, Adam<T>>>;
   using ConstNetworkList = std::vector<ListedNetwork<const Mlp<T>, const Adam<T>>>;
@@ -215,9 +229,12 @@ class BasicLearner {
   static List list_networks(Self& self);
 
   bool gaussian() const { return config_.actor_kind == ActorKind::kGaussian; }
+  // Throws std::logic_error under SALE, for the accessors of the networks without it.
+  void require_plain_networks(const char* where) const;
   int policy_critic_count() const;
   void fill_normal(MatrixT<T>& m, Eigen::Index rows, Eigen::Index cols);
   // The per-slice passes of one update.
+  void slice_encoder_loss(LearnerSlice<T>& s, T scale) const;
   void slice_target(LearnerSlice<T>& s) const;
   void slice_critic_loss(LearnerSlice<T>& s, T scale) const;
   void slice_actor_loss(LearnerSlice<T>& s, T scale) const;
@@ -229,6 +246,11 @@ class BasicLearner {
   // The same for a non-finite actor loss: a critic's value of the policy's
   // actions, or the actor.
   void check_actor_pass() const;
+  // The same for SALE's encoder loss.
+  void check_encoder_pass() const;
+  // Critic k's Q(s, a) in the critic loss's pass of slice s.
+  const MatrixT<T>& critic_loss_value(const LearnerSlice<T>& s, int k) const;
+  void encoder_step();
   void critic_step();
   void actor_step();
   void temperature_step();
@@ -239,6 +261,10 @@ class BasicLearner {
   // The end of a target_refresh_interval: hard target copies, the clip's range.
   void refresh_targets();
   void set_network_precision();
+  // The actor's raw output turned into the action (and log pi) of its kind:
+  // a squashed Gaussian's sample into `sample`, or tanh into `action`.
+  void action_from_output(const MatrixT<T>& out, GaussianSample<T>& sample, MatrixT<T>& action,
+                          RowVectorT<T>& log_prob) const;
   // read_state from a stream that may go on after the state (as load()).
   LearnerState<T> read_state(ByteReader& in) const;
   // The temperature of a log_alpha: exp(log_alpha), 0 without entropy.
@@ -264,6 +290,11 @@ class BasicLearner {
   TargetClipRange clip_;
   RowVectorT<T> td_errors_;
   std::string load_note_;
+  // Under representation sale: its networks, and the Adam of every part
+  // (the encoder's f and g; critic i's head and body at 2 i and 2 i + 1; the
+  // actor's head and body).
+  std::unique_ptr<SaleModel<T>> sale_;
+  std::vector<Adam<T>> sale_encoder_optimizers_, sale_critic_optimizers_, sale_actor_optimizers_;
 
   // Threads and work space, shaped on the first update and reused after.
   std::unique_ptr<ForkJoin> team_;
@@ -276,6 +307,9 @@ class BasicLearner {
   GaussianSample<T> act_sample_;
   MlpTape<T> act_tape_;
   MatrixT<T> act_out_;
+  MatrixT<T> act_obs_;
+  SaleStatePass<T> act_zs_;
+  SaleActorPass<T> act_sale_;
 };
 
 using Learner = BasicLearner<float>;

@@ -4,7 +4,8 @@
 // learned temperature, 256-256 networks, Adam at 3e-4, batches of 256).
 // Each preset is a list of changes to it (learner_config.cpp's one table:
 // sac changes nothing; td3 and the OPAC presets take TD3's target and the
-// TD3 paper's network and optimizer), and sets target_entropy to -act_dim.
+// TD3 paper's network and optimizer; td7 and opac_sale add TD7's parts at the
+// TD7 paper's sizes), and sets target_entropy to -act_dim.
 #pragma once
 
 #include <cstdint>
@@ -26,7 +27,12 @@ enum class ActorKind {
 enum class PolicyCritics {
   kFirst,  // actor loss uses Q_1 only (OPAC's Equation 6, TD3)
   kMin,    // actor loss uses min_i Q_i (SAC)
+  kMean,   // actor loss uses the mean over the critics (TD7)
 };
+
+// What the critics and the actor read beside (s, a): nothing more, or
+// TD7's SALE embeddings zs = f(s), zsa = g(zs, a) (sale.hpp, sale_model.hpp).
+enum class Representation { kNone, kSale };
 
 
 // How the replay buffer is sampled: uniformly, or by LAP's priorities
@@ -71,6 +77,14 @@ struct LearnerConfig {
   double log_std_max = 2.0;
 
   // TD7's parts, each an option of the one rule (docs/algorithm.md):
+  // SALE: the encoders, trained first in every update; the critics and the
+  // actor become SALE's networks (sale_hidden wide; `hidden` is not read),
+  // and read the fixed encoder's embeddings; the encoders' copies are
+  // refreshed every target_refresh_interval updates.
+  Representation representation = Representation::kNone;
+  int sale_zs_dim = 256;     // zs and zsa
+  int sale_hidden = 256;     // every SALE network's hidden width
+  double encoder_lr = 3e-4;  // Adam learning rate of the encoders
   ReplayKind replay = ReplayKind::kUniform;
   double lap_alpha = 0.4;         // LAP's exponent
   double lap_min_priority = 1.0;  // LAP's floor of |TD error|, and the Huber loss's threshold
@@ -108,7 +122,7 @@ struct LearnerConfig {
   void validate() const;
 
   // The base with a preset's changes (preset_names(): opac_mean,
-  // opac_median, sac, td3); throws std::invalid_argument on another name.
+  // opac_median, sac, td3, td7, opac_sale); throws std::invalid_argument on another name.
   static LearnerConfig preset_config(const std::string& name, int obs_dim, int act_dim);
   static std::vector<std::string> preset_names();
   // A preset's changes to the base, (field, text) in the order applied.

@@ -3,20 +3,23 @@
 // stands read and checked but not yet applied (BasicLearner::read_state,
 // adopt_state).
 //
-// Format 2, little-endian; strings and arrays are a uint64 count and the
+// Format 3, little-endian; strings and arrays are a uint64 count and the
 // elements; "scalar" is the learner's float or double:
-//   "OPACLRN2", uint32 sizeof(scalar), uint8 the precision it was trained in
+//   "OPACLRN3", uint32 sizeof(scalar), uint8 the precision it was trained in
 //   (0 fp32, 1 bf16), string preset, int32 obs_dim, int32 act_dim, int32
 //   array hidden, int32 num_critics, uint8 actor kind, uint8 actor target
-//   (0 or 1), every network (Mlp::save) in networks()' order (critics,
-//   target critics, actor, actor target), the Adam (Adam::save) of every
+//   (0 or 1), uint8 representation (0 none, 1 sale) and under sale int32
+//   sale_zs_dim and int32 sale_hidden, every network (Mlp::save) in
+//   networks()' order (critics, target critics, actor, actor target; under
+//   SALE their parts and the three encoders'), the Adam (Adam::save) of every
 //   network that has one in the same order (the critics', the actor's),
 //   scalar log_alpha, log_alpha's Adam, int64 updates,
 //   scalar last actor loss, scalar last mean log-probability, the generator
 //   (io/random_bytes.hpp); under target_clip (TD7) then four doubles: the
 //   clip's lo and hi and the lowest and highest target seen (+inf and -inf
 //   before the first).
-// Format 1 ("OPACLRN1") is format 2 without the precision byte. The builds
+// Format 2 ("OPACLRN2") is format 3 without the representation (none), and
+// format 1 ("OPACLRN1") is format 2 without the precision byte. The builds
 // before commit 0b159ef wrote it, those of 30 of the 58 runs under
 // results/runs, whose checkpoints scripts/run_experiments.py resumes; it
 // loads as fp32 (test_learner: LearnerStateFormat1, on a state the format-1

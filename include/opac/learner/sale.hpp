@@ -213,21 +213,27 @@ void add_sale_action_gradient(const SaleCritic<T>& critic, SaleCriticPass<T>& cr
                               const SaleEncoder<T>& encoder, SaleStateActionPass<T>& zsa_pass,
                               const RowVectorT<T>& d_q, MatrixT<T>& d_action);
 
+// The actor: deterministic (TD7's: outputs act_dim, a = tanh(body)), or
+// the body's output read as a squashed Gaussian's means and log-std
+// pre-activations (outputs 2 act_dim: squashed_gaussian_sample in
+// actors.hpp), for the learner's Gaussian SALE actor.
 template <typename T>
 class SaleActor : public SaleParts<T> {
  public:
   static constexpr int kHead = 0;  // W0, b0: s -> hidden
   static constexpr int kBody = 1;  // [h; zs] -> pre-tanh action (ReLU)
 
-  explicit SaleActor(const SaleSizes& sizes);
+  // outputs: act_dim (0 means act_dim), or 2 act_dim.
+  explicit SaleActor(const SaleSizes& sizes, int outputs = 0);
 
   Mlp<T>& head() { return this->part(kHead); }
   const Mlp<T>& head() const { return this->part(kHead); }
   Mlp<T>& body() { return this->part(kBody); }
   const Mlp<T>& body() const { return this->part(kBody); }
+  int outputs() const { return body().output_size(); }
 
   // a = tanh(body([AvgL1Norm(head(s)); zs])) (act_dim x batch) into
-  // pass.action, which it returns.
+  // pass.action, which it returns. Only for outputs = act_dim.
   const MatrixT<T>& forward(const MatrixT<T>& obs, const MatrixT<T>& zs, SaleActorPass<T>& pass) const;
 
   // The parameter gradients of a loss L given d_action = dL/da (act_dim x
@@ -236,6 +242,14 @@ class SaleActor : public SaleParts<T> {
   // nothing flows into the encoder.
   void backward(SaleActorPass<T>& pass, const MatrixT<T>& d_action, SaleGradients<T>& gradients,
                 bool accumulate = true) const;
+
+  // body([AvgL1Norm(head(s)); zs]) (outputs x batch), returned: the raw
+  // output, of either kind.
+  const MatrixT<T>& forward_output(const MatrixT<T>& obs, const MatrixT<T>& zs, SaleActorPass<T>& pass) const;
+  // The parameter gradients given d_output = dL/d raw output for
+  // forward_output()'s pass, as backward() adds them.
+  void backward_output(SaleActorPass<T>& pass, const MatrixT<T>& d_output, SaleGradients<T>& gradients,
+                       bool accumulate = true) const;
 };
 
 }  // namespace opac

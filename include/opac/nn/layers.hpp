@@ -4,8 +4,11 @@
 #pragma once
 
 #include <cmath>
+#include <type_traits>
 
+#include "opac/nn/activation_kernels.hpp"
 #include "opac/nn/gemm.hpp"
+#include "opac/nn/update_kernels.hpp"
 #include "opac/nn/tensor.hpp"
 
 namespace opac {
@@ -57,6 +60,9 @@ void elu_forward(Y& y) {
   using T = typename Y::Scalar;
   T* yp = y.data();
   const Eigen::Index n = y.size();
+  if constexpr (std::is_same<T, float>::value) {
+    if (avx512::available()) return avx512::elu_forward(yp, n);
+  }
   for (Eigen::Index i = 0; i < n; ++i) yp[i] = yp[i] > T(0) ? yp[i] : std::expm1(yp[i]);
 }
 
@@ -69,6 +75,9 @@ void elu_backward(const Y& y, G& g) {
   const T* yp = y.data();
   T* gp = g.data();
   const Eigen::Index n = y.size();
+  if constexpr (std::is_same<T, float>::value) {
+    if (avx512::available()) return avx512::elu_backward(yp, gp, n);
+  }
   for (Eigen::Index i = 0; i < n; ++i) gp[i] = yp[i] > T(0) ? gp[i] : gp[i] * (yp[i] + T(1));
 }
 

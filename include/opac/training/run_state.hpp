@@ -87,9 +87,9 @@ std::shared_ptr<ReplayBuffer> make_replay_buffer(int obs_dim, int act_dim, size_
                                                  const LearnerConfig& learner);
 
 // What tells two learners' runs apart beyond their preset: the parts of
-// TD7 each has (replay, target_clip, target_update), as "replay lap,
-// target_clip true, target_update hard"; a checkpoint of another is
-// refused naming both.
+// TD7 each has (representation, replay, target_clip, target_update), as
+// "representation sale, replay lap, target_clip true, target_update hard";
+// a checkpoint of another is refused naming both.
 std::string learner_parts(const LearnerConfig& learner);
 
 }  // namespace opac

@@ -74,7 +74,8 @@ using CriticValues = std::function<void(const MatrixT<float>& obs, const MatrixT
 ValueRow value_row(int64_t step, const std::vector<ValueEpisode>& episodes, const CriticValues& critics,
                    TargetRule rule, double gamma, double alpha, int horizon, bool stochastic);
 
-// A copy of a learner's actor and critics, taken between updates, that rolls
+// A copy of a learner's actor and critics (under SALE with its fixed
+// encoder, whose embeddings both read), taken between updates, that rolls
 // out the policy the critics evaluate without touching the learner (its own
 // generator draws the policy's noise) and evaluates the critics.
 class ValueProbe {
@@ -96,10 +97,17 @@ class ValueProbe {
   TargetRule rule_;
   double gamma_;
   double alpha_;
+  float log_std_min_, log_std_max_;
   std::optional<GaussianActor<float>> gaussian_;
   std::optional<DeterministicActor<float>> deterministic_;
-  CriticEnsemble<float> critics_;
+  std::optional<CriticEnsemble<float>> critics_;
   CriticWorkspace<float> workspace_;
+  // Under SALE the learner's SALE networks instead (sale_gaussian_: its
+  // actor's kind), with the work space of their passes.
+  std::optional<SaleModel<float>> sale_;
+  bool sale_gaussian_ = false;
+  SaleWork<float> sale_work_;
+  MatrixT<float> obs_;
   GaussianSample<float> sample_;
   MlpTape<float> tape_;
   MatrixT<float> out_;
