@@ -78,6 +78,8 @@ set(OPAC_CORE_TESTS
   test_gradients
   test_lap
   test_sale
+  test_sale_learner
+  test_activation_kernels
   test_replay_buffer
   test_priority_tree
   test_learner

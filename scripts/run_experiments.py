@@ -169,6 +169,17 @@ def plan(specs_and_states):
     return [Planned(spec, *decide(state, spec.steps), state=state) for spec, state in specs_and_states]
 
 
+def known_presets(trainer):
+    """The presets `trainer` knows (opac_train --list-presets), or the
+    default four when it cannot be asked (it is not built yet)."""
+    try:
+        listed = subprocess.run([trainer, "--list-presets"], capture_output=True, text=True, timeout=60)
+    except (OSError, subprocess.SubprocessError):
+        return DEFAULT_PRESETS
+    names = listed.stdout.split()
+    return names if listed.returncode == 0 and names else DEFAULT_PRESETS
+
+
 def run_specs(out, tasks, presets, seeds, steps=None):
     """Every run of tasks x presets x seeds, in that order; `steps` None: the
     paper's budget of each task."""
@@ -642,7 +653,7 @@ def parse_args(argv):
         p.error("--threads must be at least 1")
     # Checked here, before any run folder is made: opac_train would refuse
     # them only once started.
-    for name, given, known in (("task", args.tasks, DEFAULT_TASKS), ("preset", args.presets, DEFAULT_PRESETS)):
+    for name, given, known in (("task", args.tasks, DEFAULT_TASKS), ("preset", args.presets, known_presets(args.trainer))):
         unknown = [x for x in given if x not in known]
         if unknown:
             p.error("unknown %s %s (known: %s)" % (name, ", ".join(repr(x) for x in unknown), ", ".join(known)))

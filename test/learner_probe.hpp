@@ -64,6 +64,9 @@ struct LearnerProbe {
   // log pi of the samples of the last actor_loss_and_gradients (zeros for
   // the deterministic actor).
   static const RowVectorT<T>& last_log_prob(const BasicLearner<T>& learner) { return learner.probe_.log_prob; }
+  // Under SALE, the passes and gradients of the last part-function on a
+  // whole batch (critic_loss_and_gradients, actor_loss_and_gradients).
+  static const SaleWork<T>& sale_work(const BasicLearner<T>& learner) { return learner.probe_.sale; }
 };
 
 }  // namespace opac

@@ -246,6 +246,11 @@ LearnerConfig small_config(const std::string& preset, uint64_t seed = 1) {
   c.hidden = {32, 32};
   c.batch_size = kBatch;
   c.seed = seed;
+  // SALE's networks as small, and refreshes often enough that within the
+  // tests' 50 updates every copy of its encoder moves.
+  c.sale_zs_dim = 16;
+  c.sale_hidden = 32;
+  c.target_refresh_interval = 10;
   return c;
 }
 
@@ -285,7 +290,9 @@ int differing_networks(const Learner& a, const Learner& b) {
 }
 
 size_t expected_network_count(const LearnerConfig& c) {
-  return 2 * static_cast<size_t>(c.num_critics) + 1 + (c.actor_target ? 1 : 0);
+  const size_t networks = 2 * static_cast<size_t>(c.num_critics) + 1 + (c.actor_target ? 1 : 0);
+  // Under SALE two parts each (head, body), and the three encoders' f and g.
+  return c.representation == Representation::kSale ? 2 * networks + 6 : networks;
 }
 
 std::string message_of(const std::function<void()>& f) {
@@ -306,7 +313,7 @@ INSTANTIATE_TEST_SUITE_P(Presets, PerPreset, ::testing::ValuesIn(LearnerConfig::
 // ---------------------------------------------------------------------------
 
 TEST(LearnerConfig, PresetNames) {
-  EXPECT_EQ(LearnerConfig::preset_names(), (std::vector<std::string>{"opac_mean", "opac_median", "sac", "td3"}));
+  EXPECT_EQ(LearnerConfig::preset_names(), (std::vector<std::string>{"opac_mean", "opac_median", "sac", "td3", "td7", "opac_sale"}));
 }
 
 TEST(LearnerConfig, UnknownPresetThrowsNamingIt) {
@@ -390,7 +397,8 @@ TEST(LearnerConfig, Td3Preset) {
 TEST_P(PerPreset, SharedDefaults) {
   // sac: the SAC paper's network and optimizer; td3 and both OPAC presets:
   // the TD3 paper's (OPAC's chosen by the settings study).
-  const bool sac = GetParam() == "sac";
+  // td7 and opac_sale: the TD7 paper's, which are the SAC paper's sizes.
+  const bool sac = GetParam() == "sac" || GetParam() == "td7" || GetParam() == "opac_sale";
   for (int act_dim : {1, 6}) {
     const LearnerConfig c = LearnerConfig::preset_config(GetParam(), 17, act_dim);
     EXPECT_EQ(c.hidden, sac ? (std::vector<int>{256, 256}) : (std::vector<int>{400, 300}));
@@ -416,6 +424,7 @@ TEST_P(PerPreset, SharedDefaults) {
     EXPECT_EQ(learner.alpha(), 0.0f);
   }
   EXPECT_EQ(learner.networks().size(), expected_network_count(small));
+  if (learner.sale_model() != nullptr) return;  // SALE's networks: test_sale_learner
   EXPECT_EQ(learner.critics().size(), small.num_critics);
   EXPECT_EQ(learner.actor_target_network() != nullptr, small.actor_target);
   // Critic: concat(s, a) -> hidden -> 1; actor: s -> hidden -> 2 act (mean,
@@ -729,6 +738,7 @@ TEST_P(PerPreset, ReadStateThenAdoptStateIsLoadState) {
 
   LearnerConfig wider = config;
   wider.hidden = {32, 33};
+  wider.sale_hidden = 33;  // SALE's networks do not read hidden
   Learner c(wider);
   EXPECT_THROW(a.adopt_state(c.read_state(c.save_state())), std::invalid_argument);
   EXPECT_EQ(a.save_state(), bytes);
@@ -874,6 +884,30 @@ TEST_P(PerPreset, LoadStateRefusesNonFiniteValuesNamingTheNetwork) {
                      [](Learner& l, float n, float) { l.actor_target_network()->edit_parameters().values()(1) = n; },
                      {"actor target parameters", "NaN"}});
   }
+  if (learner.sale_model() != nullptr) {
+    // SALE's networks, part by part, and its encoders.
+    cases = {
+        {"critic 2 body",
+         [](Learner& l, float n, float) { l.sale_model()->critic(1).body().edit_parameters().values()(7) = n; },
+         {"critic 2 body parameters", "NaN", "index 7"}},
+        {"target critic 1 head",
+         [](Learner& l, float, float i) { l.sale_model()->critic_target(0).head().edit_parameters().values()(0) = -i; },
+         {"target critic 1 head parameters", "-inf"}},
+        {"actor head", [](Learner& l, float, float i) { l.sale_model()->actor().head().edit_parameters().values()(3) = i; },
+         {"actor head parameters", "+inf"}},
+        {"encoder f", [](Learner& l, float n, float) { l.sale_model()->encoder().f().edit_parameters().values()(2) = n; },
+         {"encoder f parameters", "NaN"}},
+        {"fixed target encoder g",
+         [](Learner& l, float n, float) { l.sale_model()->fixed_target_encoder().g().edit_parameters().values()(5) = n; },
+         {"fixed target encoder g parameters", "NaN"}},
+    };
+    if (config.actor_target) {
+      cases.push_back(
+          {"actor target body",
+           [](Learner& l, float n, float) { l.sale_model()->actor_target()->body().edit_parameters().values()(1) = n; },
+           {"actor target body parameters", "NaN"}});
+    }
+  }
   for (const Case& c : cases) {
     Learner source(config);
     train(source, buf, 2);
@@ -944,7 +978,16 @@ TEST(LearnerStateFormat1, LoadsAsFp32WithEveryFieldAsWritten) {
   std::vector<uint8_t> v2 = v1;
   std::memcpy(v2.data(), "OPACLRN2", 8);
   v2.insert(v2.begin() + 12, uint8_t{0});
-  EXPECT_EQ(learner.save_state(), v2);
+  // Format 3 is format 2 with its own magic and the representation byte (0:
+  // none) after the actor target's: magic, scalar size, precision, preset,
+  // obs_dim, act_dim, hidden, num_critics, actor kind, actor target.
+  const LearnerConfig fixture = format1_fixture_config();
+  std::vector<uint8_t> v3 = v2;
+  std::memcpy(v3.data(), "OPACLRN3", 8);
+  const size_t representation_at =
+      8 + 4 + 1 + (8 + fixture.preset.size()) + 4 + 4 + (8 + 4 * fixture.hidden.size()) + 4 + 1 + 1;
+  v3.insert(v3.begin() + static_cast<std::ptrdiff_t>(representation_at), uint8_t{0});
+  EXPECT_EQ(learner.save_state(), v3);
   // And it trains on from there as the same state written in format 2 does.
   Learner again(format1_fixture_config());
   again.load_state(v2);

@@ -669,13 +669,17 @@ TEST(Checkpoint, ResumeUnderTd7sPartsContinuesExactly) {
   learner.target_refresh_interval = 40;
   Rig a(config, learner);
   Rig whole(config, learner);
+  // To the end of the episode in progress at step 260 (a checkpoint holds
+  // no environment state).
   ASSERT_EQ(a->train(260), 260);
+  a->request_stop_at_episode_end();
+  const int64_t first = 260 + a->train(0);
   const std::string path = dir.file("td7_parts.bin");
   a->save_checkpoint(path, true);
   Rig b(config, learner);
   b->load_checkpoint(path);
   EXPECT_EQ(b->learner().save_state(), a->learner().save_state());
-  ASSERT_EQ(b->train(0), 240);
+  ASSERT_EQ(b->train(0), 500 - first);
   ASSERT_EQ(whole->train(0), 500);
   EXPECT_EQ(b->learner().save_state(), whole->learner().save_state());
   const auto eb = b->evaluations(), ew = whole->evaluations();
@@ -690,6 +694,39 @@ TEST(Checkpoint, ResumeUnderTd7sPartsContinuesExactly) {
   double highest = 0;
   for (size_t i = 0; i < s.replay_buffer->size(); ++i) highest = std::max(highest, s.replay_buffer->priority(i));
   EXPECT_GT(highest, 1.0);
+}
+
+// SALE's presets: the encoders, their copies, the priorities and the clip
+// all resume, so that a resumed run is the uninterrupted one bit for bit.
+TEST(Checkpoint, ResumeUnderTd7AndOpacSaleContinuesExactly) {
+  for (const char* preset : {"td7", "opac_sale"}) {
+    SCOPED_TRACE(preset);
+    TempDir dir;
+    TrainerConfig config = small_config(12);
+    config.total_steps = 500;
+    LearnerConfig learner = small_learner("inverted_pendulum", preset);
+    learner.sale_zs_dim = 16;
+    learner.sale_hidden = 32;
+    learner.target_refresh_interval = 40;
+    Rig a(config, learner);
+    Rig whole(config, learner);
+    // To the end of the episode in progress at step 260, where a checkpoint
+    // needs no environment state.
+    ASSERT_EQ(a->train(260), 260);
+    a->request_stop_at_episode_end();
+    const int64_t first = 260 + a->train(0);
+    const std::string path = dir.file("sale.bin");
+    a->save_checkpoint(path, true);
+    Rig b(config, learner);
+    b->load_checkpoint(path);
+    EXPECT_EQ(b->learner().save_state(), a->learner().save_state());
+    ASSERT_EQ(b->train(0), 500 - first);
+    ASSERT_EQ(whole->train(0), 500);
+    EXPECT_EQ(b->learner().save_state(), whole->learner().save_state());
+    const auto eb = b->evaluations(), ew = whole->evaluations();
+    ASSERT_EQ(eb.size(), ew.size());
+    for (size_t i = 0; i < eb.size(); ++i) expect_same_evaluation(eb[i], ew[i]);
+  }
 }
 
 TEST(Checkpoint, WritesAreAtomic) {
@@ -925,6 +962,19 @@ TEST_F(BadLoad, AnotherLearnerOfTd7sParts) {
   }
   expect_refused(path, {"replay lap, target_clip false, target_update polyak",
                         "replay uniform, target_clip false, target_update polyak"});
+}
+
+TEST_F(BadLoad, AnotherRepresentation) {
+  const std::string path = dir_.file("sale.bin");
+  {
+    LearnerConfig sale = small_learner();  // the same preset, with SALE
+    sale.representation = Representation::kSale;
+    sale.sale_zs_dim = 8;
+    sale.sale_hidden = 16;
+    Rig other(small_config(21), sale);
+    other->save_checkpoint(path, false);
+  }
+  expect_refused(path, {"representation sale, replay uniform", "representation none, replay uniform"});
 }
 
 TEST_F(BadLoad, AnotherNetworkSize) {

@@ -94,29 +94,16 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
                              std::to_string(config_.act_dim));
   }
   const uint64_t layers = in.get<uint64_t>();
-  if (layers != config_.hidden.size()) {
-    throw std::runtime_error("learner state has " + std::to_string(layers) + " hidden layers, this learner " +
-                             std::to_string(config_.hidden.size()));
+  if (layers > static_cast<uint64_t>(in.remaining()) / sizeof(int)) {
+    throw std::runtime_error("learner state has " + std::to_string(layers) + " hidden layers, more than it holds");
   }
   std::vector<int> hidden(layers);
   in.get_bytes(hidden.data(), sizeof(int) * layers);
-  if (hidden != config_.hidden) {
-    auto sizes = [](const std::vector<int>& h) {
-      std::string out;
-      for (int x : h) out += (out.empty() ? "" : ",") + std::to_string(x);
-      return out;
-    };
-    throw std::runtime_error("learner state has hidden layers " + sizes(hidden) + ", this learner " +
-                             sizes(config_.hidden) + " (train on with the state's: hidden=" + sizes(hidden) + ")");
-  }
   const auto num_critics = in.get<int32_t>();
   const auto actor_kind = in.get<uint8_t>();
   const auto actor_target = in.get<uint8_t>();
-  if (num_critics != config_.num_critics || actor_kind != static_cast<uint8_t>(config_.actor_kind) ||
-      actor_target != (config_.actor_target ? 1 : 0)) {
-    throw std::runtime_error("learner state has another critic count or actor layout");
-  }
-  // The representation (format 3; none before), and SALE's sizes.
+  // The representation (format 3; none before) first: another one differs
+  // in every network.
   const auto representation = v3 ? in.get<uint8_t>() : static_cast<uint8_t>(Representation::kNone);
   auto representation_name = [](uint8_t r) {
     return r == static_cast<uint8_t>(Representation::kNone)   ? std::string("none")
@@ -135,6 +122,23 @@ LearnerState<T> BasicLearner<T>::read_state(ByteReader& in) const {
                                std::to_string(sale_hidden) + ", this learner " + std::to_string(config_.sale_zs_dim) +
                                " and " + std::to_string(config_.sale_hidden));
     }
+  }
+  if (hidden != config_.hidden) {
+    auto sizes = [](const std::vector<int>& h) {
+      std::string out;
+      for (int x : h) out += (out.empty() ? "" : ",") + std::to_string(x);
+      return out;
+    };
+    if (layers != config_.hidden.size()) {
+      throw std::runtime_error("learner state has " + std::to_string(layers) + " hidden layers, this learner " +
+                               std::to_string(config_.hidden.size()));
+    }
+    throw std::runtime_error("learner state has hidden layers " + sizes(hidden) + ", this learner " +
+                             sizes(config_.hidden) + " (train on with the state's: hidden=" + sizes(hidden) + ")");
+  }
+  if (num_critics != config_.num_critics || actor_kind != static_cast<uint8_t>(config_.actor_kind) ||
+      actor_target != (config_.actor_target ? 1 : 0)) {
+    throw std::runtime_error("learner state has another critic count or actor layout");
   }
 
   // The body, as save() wrote it, into networks of this learner's layer

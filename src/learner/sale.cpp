@@ -19,9 +19,9 @@ std::string shape(Eigen::Index rows, Eigen::Index cols) {
 // Throws std::invalid_argument unless m is rows x cols; `what` names m in
 // the message.
 template <typename M>
-void check_shape(const M& m, Eigen::Index rows, Eigen::Index cols, const std::string& what) {
+void check_shape(const M& m, Eigen::Index rows, Eigen::Index cols, const char* what) {
   if (m.rows() != rows || m.cols() != cols) {
-    throw std::invalid_argument(what + " is " + shape(m.rows(), m.cols()) + ", expected " + shape(rows, cols));
+    throw std::invalid_argument(std::string(what) + " is " + shape(m.rows(), m.cols()) + ", expected " + shape(rows, cols));
   }
 }
 
@@ -87,9 +87,9 @@ void head_body_backward(const Mlp<T>& head, const Mlp<T>& body, SaleHeadBodyPass
 
 // Throws std::invalid_argument unless the pass ran forward on `batch` samples.
 template <typename T>
-void check_pass(const SaleHeadBodyPass<T>& pass, const Mlp<T>& body, Eigen::Index batch, const std::string& where) {
+void check_pass(const SaleHeadBodyPass<T>& pass, const Mlp<T>& body, Eigen::Index batch, const char* where) {
   if (pass.body.input().rows() != body.input_size() || pass.body.batch() != batch) {
-    throw std::invalid_argument(where + ": the gradient is for " + std::to_string(batch) +
+    throw std::invalid_argument(std::string(where) + ": the gradient is for " + std::to_string(batch) +
                                 " samples, the pass is not a forward pass of this network on that many");
   }
 }
@@ -310,6 +310,8 @@ const MatrixT<T>& SaleActor<T>::forward(const MatrixT<T>& obs, const MatrixT<T>&
 template <typename T>
 void SaleActor<T>::backward(SaleActorPass<T>& pass, const MatrixT<T>& d_action, SaleGradients<T>& gradients,
                             bool accumulate) const {
+  this->check_gradients(gradients, "SaleActor::backward");
+  check_pass(pass, body(), d_action.cols(), "SaleActor::backward");
   check_shape(d_action, this->sizes().act_dim, pass.action.cols(), "SaleActor::backward: d_action");
   // tanh' = 1 - a^2.
   pass.d_output = d_action.cwiseProduct((T(1) - pass.action.array().square()).matrix());

@@ -10,7 +10,7 @@ namespace opac {
 template <typename T>
 void copy_parts(SaleParts<T>& to, const SaleParts<T>& from) {
   if (to.num_parts() != from.num_parts()) throw std::invalid_argument("copy_parts: the networks differ in their parts");
-  for (int i = 0; i < to.num_parts(); ++i) to.part(i).set_parameters(from.part(i).parameters());
+  for (int i = 0; i < to.num_parts(); ++i) copy_parameters(to.part(i), from.part(i));
 }
 
 template <typename T>

@@ -89,48 +89,47 @@ class ActorNetwork final : public SteppedNetworks<T> {
   const std::vector<LearnerSlice<T>>& slices_;
 };
 
-// The parts of SALE networks as the gradient steps see them: network i's
-// part p at index i * parts + p, with its Adam at the same index of
-// `optimizers` and its slices' gradients from `gradients`.
+// The parts of one group of SALE's networks (the encoder, the critics or
+// the actor) as the gradient steps see them: network k's part p at index
+// k * parts + p, with its Adam at the same index of `optimizers` (the
+// learner's order) and its slices' gradients in their SaleWork.
+enum class SaleGroup { kEncoder, kCritics, kActor };
+
 template <typename T>
 class SalePartSteps final : public SteppedNetworks<T> {
  public:
-  using Gradients = const SaleGradients<T>& (*)(const LearnerSlice<T>&, int network);
-  SalePartSteps(std::vector<SaleParts<T>*> networks, std::vector<std::string> names, std::vector<Adam<T>>& optimizers,
-                const std::vector<LearnerSlice<T>>& slices, Gradients gradients)
-      : networks_(std::move(networks)),
-        names_(std::move(names)),
-        optimizers_(optimizers),
-        slices_(slices),
-        gradients_(gradients),
-        parts_(networks_.front()->num_parts()) {}
-  int count() const override { return static_cast<int>(networks_.size()) * parts_; }
-  Mlp<T>& network(int i) const override { return networks_[i / parts_]->part(i % parts_); }
-  const VectorT<T>& slice_gradient(int k, int i) const override { return gradients_(slices_[k], i / parts_)[i % parts_]; }
+  SalePartSteps(SaleModel<T>& model, SaleGroup group, std::vector<Adam<T>>& optimizers,
+                const std::vector<LearnerSlice<T>>& slices)
+      : model_(model), group_(group), optimizers_(optimizers), slices_(slices), parts_(net(0).num_parts()) {}
+  int count() const override { return (group_ == SaleGroup::kCritics ? model_.num_critics() : 1) * parts_; }
+  Mlp<T>& network(int i) const override { return net(i / parts_).part(i % parts_); }
+  const VectorT<T>& slice_gradient(int k, int i) const override {
+    const SaleWork<T>& w = slices_[k].sale;
+    const SaleGradients<T>& g = group_ == SaleGroup::kEncoder   ? w.encoder.gradients
+                                : group_ == SaleGroup::kCritics ? w.critic_gradients[i / parts_]
+                                                                : w.actor_gradients;
+    return g[i % parts_];
+  }
   Adam<T>& optimizer(int i) const override { return optimizers_[i]; }
-  std::string name(int i) const override { return names_[i / parts_] + " " + networks_[i / parts_]->part_name(i % parts_); }
+  std::string name(int i) const override {
+    const std::string network = group_ == SaleGroup::kEncoder   ? std::string("encoder")
+                                : group_ == SaleGroup::kCritics ? "critic " + std::to_string(i / parts_ + 1)
+                                                                : std::string("actor");
+    return network + " " + net(i / parts_).part_name(i % parts_);
+  }
 
  private:
-  std::vector<SaleParts<T>*> networks_;
-  std::vector<std::string> names_;
+  SaleParts<T>& net(int k) const {
+    if (group_ == SaleGroup::kEncoder) return model_.encoder();
+    if (group_ == SaleGroup::kCritics) return model_.critic(k);
+    return model_.actor();
+  }
+  SaleModel<T>& model_;
+  SaleGroup group_;
   std::vector<Adam<T>>& optimizers_;
   const std::vector<LearnerSlice<T>>& slices_;
-  Gradients gradients_;
   int parts_;
 };
-
-template <typename T>
-const SaleGradients<T>& encoder_gradients(const LearnerSlice<T>& s, int) {
-  return s.sale.encoder.gradients;
-}
-template <typename T>
-const SaleGradients<T>& sale_critic_gradients(const LearnerSlice<T>& s, int i) {
-  return s.sale.critic_gradients[i];
-}
-template <typename T>
-const SaleGradients<T>& sale_actor_gradients(const LearnerSlice<T>& s, int) {
-  return s.sale.actor_gradients;
-}
 
 }  // namespace
 
@@ -154,23 +153,23 @@ UpdateStats<T> BasicLearner<T>::update(const Batch<T>& batch) {
   scatter(batch);
   const T scale = T(1) / T(n);
 
-  // Line 0 (SALE): the encoder's loss on every slice, one Adam step of f and g.
-  if (sale_) {
-    auto encoder_pass = [this, scale](int i) { slice_encoder_loss(slices_[i], scale); };
-    team_->run(encoder_pass);
-    check_encoder_pass();
-    encoder_step();
-    for (const auto& s : slices_) stats.encoder_loss += s.sale.encoder_loss;
-  }
-
-  // Lines 2-5 on every slice at once: the target y, the critic loss and its
-  // gradients; then one Adam step of every critic.
+  // Line 0 (SALE) and lines 2-5 on every slice at once: the encoder's loss
+  // and its gradients, the target y, the critic loss and its gradients;
+  // then, every value checked, one Adam step of the encoder (first, as TD7
+  // steps it) and of every critic. The critics' passes read the fixed
+  // encoders only, so the encoder's step could not change them.
   auto critic_pass = [this, scale](int i) {
+    if (sale_) slice_encoder_loss(slices_[i], scale);
     slice_target(slices_[i]);
     slice_critic_loss(slices_[i], scale);
   };
   team_->run(critic_pass);
+  if (sale_) check_encoder_pass();
   check_critic_pass();
+  if (sale_) {
+    encoder_step();
+    for (const auto& s : slices_) stats.encoder_loss += s.sale.encoder_loss;
+  }
   critic_step();
   for (const auto& s : slices_) {
     stats.critic_loss += s.critic_loss;
@@ -217,8 +216,7 @@ void BasicLearner<T>::slice_encoder_loss(LearnerSlice<T>& s, T scale) const {
 // Line 0: one Adam step of the encoder's f and g.
 template <typename T>
 void BasicLearner<T>::encoder_step() {
-  gradient_steps_->step(SalePartSteps<T>({&sale_->encoder()}, {"encoder"}, sale_encoder_optimizers_, slices_,
-                                         &encoder_gradients<T>));
+  gradient_steps_->step(SalePartSteps<T>(*sale_, SaleGroup::kEncoder, sale_encoder_optimizers_, slices_));
 }
 
 // An actor's raw output as its kind's action: the squashed Gaussian's
@@ -318,14 +316,7 @@ void BasicLearner<T>::slice_critic_loss(LearnerSlice<T>& s, T scale) const {
 template <typename T>
 void BasicLearner<T>::critic_step() {
   if (sale_) {
-    std::vector<SaleParts<T>*> critics;
-    std::vector<std::string> names;
-    for (int i = 0; i < config_.num_critics; ++i) {
-      critics.push_back(&sale_->critic(i));
-      names.push_back("critic " + std::to_string(i + 1));
-    }
-    gradient_steps_->step(SalePartSteps<T>(std::move(critics), std::move(names), sale_critic_optimizers_, slices_,
-                                           &sale_critic_gradients<T>));
+    gradient_steps_->step(SalePartSteps<T>(*sale_, SaleGroup::kCritics, sale_critic_optimizers_, slices_));
     return;
   }
   gradient_steps_->step(CriticNetworks<T>(critics_, critic_optimizers_, slices_));
@@ -425,8 +416,7 @@ void BasicLearner<T>::actor_step() {
   }
   last_mean_log_prob_ = log_prob_.mean();
   if (sale_) {
-    gradient_steps_->step(
-        SalePartSteps<T>({&sale_->actor()}, {"actor"}, sale_actor_optimizers_, slices_, &sale_actor_gradients<T>));
+    gradient_steps_->step(SalePartSteps<T>(*sale_, SaleGroup::kActor, sale_actor_optimizers_, slices_));
     return;
   }
   gradient_steps_->step(ActorNetwork<T>(actor_network(), actor_optimizer_, slices_));
@@ -499,7 +489,7 @@ void BasicLearner<T>::update_target_networks() {
 template <typename T>
 void BasicLearner<T>::refresh_targets() {
   if (config_.target_update == TargetUpdate::kHard) {
-    for_each_target([](Mlp<T>& target, const Mlp<T>& network) { target.set_parameters(network.parameters()); });
+    for_each_target([](Mlp<T>& target, const Mlp<T>& network) { copy_parameters(target, network); });
   }
   // SALE: the fixed target encoder <- the fixed encoder <- the encoder,
   // under either target update (TD7's).

@@ -382,20 +382,38 @@ void Mlp<T>::load(ByteReader& in, const std::string& name) {
   set_parameters(std::move(params));
 }
 
+namespace {
+
+template <typename T>
+void check_same_layout(const Mlp<T>& target, const Mlp<T>& source, const char* where) {
+  if (target.sizes() != source.sizes()) throw std::invalid_argument(std::string(where) + ": networks differ in shape");
+  if (target.activation() != source.activation()) {
+    throw std::invalid_argument(std::string(where) + ": networks differ in activation (" +
+                                to_string(target.activation()) + " and " + to_string(source.activation()) + ")");
+  }
+}
+
+}  // namespace
+
 template <typename T>
 void polyak_average(Mlp<T>& target, const Mlp<T>& source, T tau) {
-  if (target.sizes() != source.sizes()) throw std::invalid_argument("polyak_average: networks differ in shape");
-  if (target.activation() != source.activation()) {
-    throw std::invalid_argument("polyak_average: networks differ in activation (" + to_string(target.activation()) +
-                                " and " + to_string(source.activation()) + ")");
-  }
+  check_same_layout(target, source, "polyak_average");
   typename Mlp<T>::ParameterEdit edit = target.edit_parameters();
   edit.values() = tau * source.parameters() + (T(1) - tau) * edit.values();
+}
+
+template <typename T>
+void copy_parameters(Mlp<T>& target, const Mlp<T>& source) {
+  check_same_layout(target, source, "copy_parameters");
+  typename Mlp<T>::ParameterEdit edit = target.edit_parameters();
+  edit.values() = source.parameters();
 }
 
 template class Mlp<float>;
 template class Mlp<double>;
 template void polyak_average<float>(Mlp<float>&, const Mlp<float>&, float);
 template void polyak_average<double>(Mlp<double>&, const Mlp<double>&, double);
+template void copy_parameters<float>(Mlp<float>&, const Mlp<float>&);
+template void copy_parameters<double>(Mlp<double>&, const Mlp<double>&);
 
 }  // namespace opac

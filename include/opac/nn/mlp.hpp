@@ -218,4 +218,10 @@ class Mlp<T>::ParameterEdit {
 template <typename T>
 void polyak_average(Mlp<T>& target, const Mlp<T>& source, T tau);
 
+// theta_target <- theta_source (an edit of target's parameters, which does
+// not allocate, unlike set_parameters' copy); the networks' shapes and
+// activations must agree.
+template <typename T>
+void copy_parameters(Mlp<T>& target, const Mlp<T>& source);
+
 }  // namespace opac
