@@ -20,6 +20,7 @@
 // On a CPU without bf16 instructions the bf16 lines are replaced by one
 // saying why.
 #include <chrono>
+#include <memory>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -45,7 +46,30 @@ double mlp_forward_flops(const std::vector<int>& sizes, int batch) {
 // Matrix-product FLOPs of one update, averaged over policy_delay steps:
 // forward 1x, backward 2x (weights and inputs; no input gradient in layer 0
 // for parameter-only passes).
+// Under SALE (sale.hpp's networks): the encoder's step (f on s' without
+// gradient; f and g forward and backward on (s, a)), the target (the fixed
+// target f, the actor, g, the target critics), the critics' loss (the fixed
+// f and g forward; the critics forward and backward), and the actor's step
+// (the actor forward and backward, g forward and into a, the critics
+// forward and into a). A one-layer head gets no input gradient.
+double sale_update_flops(const opac::LearnerConfig& c) {
+  const int b = c.batch_size, h = c.sale_hidden, z = c.sale_zs_dim;
+  const int out = c.actor_kind == opac::ActorKind::kGaussian ? 2 * c.act_dim : c.act_dim;
+  const double f = mlp_forward_flops({c.obs_dim, h, h, z}, b), f_first = dense_flops(c.obs_dim, h, b);
+  const double g = mlp_forward_flops({z + c.act_dim, h, h, z}, b);
+  const double critic_head = dense_flops(c.obs_dim + c.act_dim, h, b);
+  const double critic_body = mlp_forward_flops({h + 2 * z, h, h, 1}, b);
+  const double actor_head = dense_flops(c.obs_dim, h, b), actor_body = mlp_forward_flops({h + z, h, h, out}, b);
+  double per_step = f + (3 * f - f_first) + 3 * g;                                   // encoder
+  per_step += f + actor_head + actor_body + g + c.num_critics * (critic_head + critic_body);  // target
+  per_step += f + g + c.num_critics * (2 * critic_head + 3 * critic_body);         // critics
+  const int used = c.policy_critics == opac::PolicyCritics::kFirst ? 1 : c.num_critics;
+  const double policy = 2 * actor_head + 3 * actor_body + 2 * g + used * 2 * (critic_head + critic_body);
+  return per_step + policy / c.policy_delay;
+}
+
 double update_flops(const opac::LearnerConfig& c) {
+  if (c.representation == opac::Representation::kSale) return sale_update_flops(c);
   const int b = c.batch_size;
   std::vector<int> critic{c.obs_dim + c.act_dim};
   critic.insert(critic.end(), c.hidden.begin(), c.hidden.end());
@@ -74,8 +98,22 @@ double update_flops(const opac::LearnerConfig& c) {
 struct Contender {
   opac::Precision precision;
   opac::Learner learner;
+  // The preset's buffer: uniform, or under LAP sampled by the priorities
+  // each update gives back (as the trainer does).
+  std::unique_ptr<opac::ReplayBuffer> buffer;
   int updates = 0;
   double seconds = 0;
+  std::vector<float> td;
+
+  void update(opac::Batch<float>& b) {
+    buffer->sample(learner.config().batch_size, b);
+    const opac::UpdateStats<float> stats = learner.update(b);
+    if (!buffer->prioritized()) return;
+    const opac::RowVectorT<float>& errors = learner.last_td_errors();
+    td.assign(errors.data(), errors.data() + errors.size());
+    buffer->update_priorities(b.slots, td);
+    if (stats.refreshed) buffer->reset_max_priority();
+  }
 };
 
 int main(int argc, char** argv) {
@@ -130,8 +168,6 @@ int main(int argc, char** argv) {
   // The learner's own threads split the batch; each runs single-threaded products.
   opac::set_blas_threads(1);
   const int obs = 17, act = 6;
-  opac::ReplayBuffer buffer(obs, act, 10000, 1);
-  opac_bench::fill_with_random_transitions(buffer, obs, act, 10000);
   opac::Batch<float> b;
   using clock = std::chrono::steady_clock;
   for (const auto& name : presets) {
@@ -152,11 +188,11 @@ int main(int argc, char** argv) {
     std::vector<Contender> contenders;
     for (opac::Precision p : precisions) {
       config.precision = p;
-      contenders.push_back(Contender{p, opac::Learner(config)});
-      for (int i = 0; i < 20; ++i) {  // warm-up: shapes the work space
-        buffer.sample(batch, b);
-        contenders.back().learner.update(b);
-      }
+      auto buffer = std::make_unique<opac::ReplayBuffer>(obs, act, 10000, 1);
+      if (config.replay == opac::ReplayKind::kLap) buffer->use_priorities(config.lap_alpha, config.lap_min_priority);
+      opac_bench::fill_with_random_transitions(*buffer, obs, act, 10000);
+      contenders.push_back(Contender{p, opac::Learner(config), std::move(buffer)});
+      for (int i = 0; i < 20; ++i) contenders.back().update(b);  // warm-up: shapes the work space
     }
     bool more = true;
     while (more) {
@@ -165,10 +201,7 @@ int main(int argc, char** argv) {
         const auto start = clock::now();
         double elapsed = 0;
         do {
-          for (int k = 0; k < 10; ++k, ++c.updates) {
-            buffer.sample(batch, b);
-            c.learner.update(b);
-          }
+          for (int k = 0; k < 10; ++k, ++c.updates) c.update(b);
           elapsed = std::chrono::duration<double>(clock::now() - start).count();
         } while (elapsed < round);
         c.seconds += elapsed;

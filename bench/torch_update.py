@@ -211,13 +211,18 @@ READS = dict(
     policy_critics=str, gamma=float, tau=float, critic_lr=float, actor_lr=float, alpha_lr=float, adam_beta1=float,
     adam_beta2=float, adam_epsilon=float, batch_size=int, initial_log_alpha=float, target_entropy=float,
     log_std_min=float, log_std_max=float,
+    # TD7's parts (SaleReference; the plain Reference refuses them but for
+    # their neutral values).
+    representation=str, sale_zs_dim=int, sale_hidden=int, encoder_lr=float, replay=str, lap_alpha=float,
+    lap_min_priority=float, target_clip=bool, target_update=str, target_refresh_interval=int,
 )
 # Two more it reads when present, as the defaults of --seed (torch.manual_seed)
 # and --threads (the torch and OpenBLAS thread count).
 ARGUMENT_DEFAULTS = dict(seed=int, threads=int)
 # The named choices it implements (another value: refused).
 CHOICES = dict(target_rule=("min", "mean_of_smaller_two", "median"), actor_kind=("gaussian", "deterministic"),
-               policy_critics=("first", "min"))
+               policy_critics=("first", "min", "mean"), representation=("none", "sale"), replay=("uniform", "lap"),
+               target_update=("polyak", "hard"))
 # Settings it does not implement, each at the value that changes nothing;
 # another value is refused.
 NEUTRAL = dict(precision="fp32")
@@ -327,6 +332,9 @@ def learner_config(printed, source):
         raise ConfigError(f"{source}: target_rule {c['target_rule']} needs num_critics = 3")
     if c["entropy"] and c["actor_kind"] != "gaussian":
         raise ConfigError(f"{source}: entropy needs the gaussian actor")
+    if c["representation"] == "none" and (c["replay"] != "uniform" or c["target_clip"] or c["target_update"] != "polyak"):
+        raise ConfigError(f"{source}: TD7's parts (replay lap, target_clip, target_update hard) are implemented by "
+                          "the reference with representation sale only")
     ignored = sorted(set(learner) - set(READS) - set(ARGUMENT_DEFAULTS) - set(NEUTRAL) - set(INERT) - _noted)
     if ignored:
         _noted.update(ignored)
@@ -521,6 +529,8 @@ class Reference:
         x = torch.cat([obs, action], 1)
         if self.c["policy_critics"] == "first":
             q = self.critics[0](x).squeeze(1)
+        elif self.c["policy_critics"] == "mean":
+            q = torch.stack([qi(x).squeeze(1) for qi in self.critics], 0).mean(0)
         else:
             q = torch.stack([qi(x).squeeze(1) for qi in self.critics], 0).min(0).values
         if alpha is not None:
@@ -585,21 +595,261 @@ class Reference:
         return policy_step
 
 
-class SyntheticBuffer:
-    """bench_learner.cpp's replay buffer: 10000 random transitions."""
+# ---------------------------------------------------------------------------
+# SALE (representation: sale; the td7 and opac_sale presets), as TD7's
+# authors write it in PyTorch: modules with autograd, one Adam per module.
+#
+#   encoder   zs = AvgL1Norm(f(s)), zsa = g([zs; a]); f, g: Linear ELU Linear ELU Linear
+#   critic    Q = body([AvgL1Norm(head([s; a])); zsa; zs]); head one Linear, body ELU
+#   actor     out = body([AvgL1Norm(head(s)); zs]); body ReLU; tanh(out), or a
+#             squashed Gaussian of out as the plain Gaussian actor
+#   one update (ours: update_rule.cpp with sale_model.cpp):
+#     0. encoder loss mse(g(f(s), a), f(s') without gradient), Adam step;
+#     1-3. a' of the actor target (or the actor) at (s', zs' of the fixed
+#        target encoder), smoothing, the target critics at (s', a', zsa', zs'),
+#        combined by target_rule, minus alpha log pi', clipped to the range
+#        of the targets seen until the last refresh under target_clip, y;
+#     4. the critics at (s, a, zsa, zs) of the fixed encoder, no gradient into
+#        it; the loss sum_k mean_b (Q_k - y)^2, or LAP's Huber loss
+#        (0.5 d^2 below lap_min_priority, k |d| beyond); the priorities
+#        max(max_k |Q_k - y|, min)^alpha back into the buffer; Adam step;
+#     5. every policy_delay-th: the actor's loss through a's two paths (the
+#        critics' head and zsa = g~(zs, a)), on Q_1, min or mean; temperature;
+#        Polyak averaging under target_update polyak;
+#     every target_refresh_interval updates: hard copies of every target under
+#     target_update hard, fixed target encoder <- fixed encoder <- encoder,
+#     the buffer's highest priority reset, the clip's new range.
 
-    def __init__(self, obs, act, size=10000, dtype=torch.float32):
+def avg_l1_norm(x, eps=1e-8):
+    return x / x.abs().mean(-1, keepdim=True).clamp(min=eps)
+
+
+def elu_mlp(sizes):
+    """mlp() with ELU between the layers (Mlp with Activation::kElu)."""
+    net = mlp(sizes)
+    return nn.Sequential(*[nn.ELU() if isinstance(m, nn.ReLU) else m for m in net])
+
+
+class SaleEncoderModule(nn.Module):
+    def __init__(self, obs, act, zs_dim, hidden):
+        super().__init__()
+        self.f = elu_mlp([obs, hidden, hidden, zs_dim])
+        self.g = elu_mlp([zs_dim + act, hidden, hidden, zs_dim])
+
+    def zs(self, s):
+        return avg_l1_norm(self.f(s))
+
+    def zsa(self, zs, a):
+        return self.g(torch.cat([zs, a], 1))
+
+
+class SaleCriticModule(nn.Module):
+    def __init__(self, obs, act, zs_dim, hidden):
+        super().__init__()
+        self.head = mlp([obs + act, hidden])
+        self.body = elu_mlp([hidden + 2 * zs_dim, hidden, hidden, 1])
+
+    def forward(self, s, a, zsa, zs):
+        h = avg_l1_norm(self.head(torch.cat([s, a], 1)))
+        return self.body(torch.cat([h, zsa, zs], 1)).squeeze(1)
+
+
+class SaleActorModule(nn.Module):
+    def __init__(self, obs, zs_dim, hidden, outputs):
+        super().__init__()
+        self.head = mlp([obs, hidden])
+        self.body = mlp([hidden + zs_dim, hidden, hidden, outputs])
+
+    def forward(self, s, zs):
+        return self.body(torch.cat([avg_l1_norm(self.head(s)), zs], 1))
+
+
+class SaleReference(Reference):
+    """The learner under representation sale: SALE's networks and TD7's parts."""
+
+    def __init__(self, c, dtype=torch.float32, foreach=True):
+        self.c = c
+        self.dtype = dtype
+        obs, act, zs_dim, hidden = c["obs_dim"], c["act_dim"], c["sale_zs_dim"], c["sale_hidden"]
+        self.act_dim = act
+        self.gaussian = c["actor_kind"] == "gaussian"
+        self.encoder = SaleEncoderModule(obs, act, zs_dim, hidden).to(dtype)
+        self.fixed = copy.deepcopy(self.encoder)
+        self.fixed_target = copy.deepcopy(self.encoder)
+        self.critics = [SaleCriticModule(obs, act, zs_dim, hidden).to(dtype) for _ in range(c["num_critics"])]
+        self.critic_targets = [copy.deepcopy(q) for q in self.critics]
+        self.actor = SaleActorModule(obs, zs_dim, hidden, 2 * act if self.gaussian else act).to(dtype)
+        self.actor_target = copy.deepcopy(self.actor) if c["actor_target"] else None
+        self.log_alpha = torch.full((1,), c["initial_log_alpha"], dtype=dtype, requires_grad=True)
+        self.critic_params = [p for q in self.critics for p in q.parameters()]
+        self.actor_params = list(self.actor.parameters())
+        self.target_params = [p for q in self.critic_targets for p in q.parameters()]
+        self.online_params = list(self.critic_params)
+        if self.actor_target is not None:
+            self.target_params += list(self.actor_target.parameters())
+            self.online_params += self.actor_params
+        for net in [self.fixed, self.fixed_target] + self.critic_targets + ([self.actor_target] if self.actor_target else []):
+            for p in net.parameters():
+                p.requires_grad_(False)
+
+        def adam(params, lr):
+            return torch.optim.Adam(params, lr=lr, betas=(c["adam_beta1"], c["adam_beta2"]),
+                                    eps=c["adam_epsilon"], foreach=foreach)
+
+        self.encoder_opt = adam(self.encoder.parameters(), c["encoder_lr"])
+        self.critic_opt = adam(self.critic_params, c["critic_lr"])
+        self.actor_opt = adam(self.actor_params, c["actor_lr"])
+        self.alpha_opt = adam([self.log_alpha], c["alpha_lr"])
+        self.updates = 0
+        self.half_range = 0.5 * (c["log_std_max"] - c["log_std_min"])
+        self.last_y = None
+        self.clip = (0.0, 0.0)                       # [0, 0] before the first refresh, as TD7
+        self.seen = (math.inf, -math.inf)
+        self.priorities = None                       # the last update's, for the buffer under LAP
+        self.refreshed = False
+
+    def policy_action(self, net, s, zs, eps):
+        out = net(s, zs)
+        if not self.gaussian:
+            return torch.tanh(out), None
+        mu, pre = out[:, :self.act_dim], out[:, self.act_dim:]
+        log_std = self.c["log_std_min"] + self.half_range * (torch.tanh(pre) + 1.0)
+        u = mu + torch.exp(log_std) * eps
+        log_prob = (-0.5 * eps * eps - log_std - LOG_SQRT_2PI - 2.0 * (LOG2 - u - F.softplus(-2.0 * u))).sum(1)
+        return torch.tanh(u), log_prob
+
+    def update(self, batch, noise=None):
+        c = self.c
+        n = batch.obs.shape[0]
+        policy_step = self.updates % c["policy_delay"] == 0
+        alpha = self.alpha()
+        policy_noise, smoothing_noise, actor_noise = noise if noise is not None else self.draw_noise(n)
+
+        # 0. The encoder.
+        with torch.no_grad():
+            next_zs = self.encoder.zs(batch.next_obs)
+        encoder_loss = F.mse_loss(self.encoder.zsa(self.encoder.zs(batch.obs), batch.action), next_zs)
+        require_finite(encoder_loss, "encoder", "its loss is not finite")
+        self.encoder_opt.zero_grad(set_to_none=True)
+        encoder_loss.backward()
+        self.encoder_opt.step()
+
+        # 1-3. The target.
+        with torch.no_grad():
+            zs_next = self.fixed_target.zs(batch.next_obs)
+            policy = self.actor_target if self.actor_target is not None else self.actor
+            next_action, log_prob = self.policy_action(policy, batch.next_obs, zs_next, policy_noise)
+            if c["target_noise"] > 0:
+                clip = c["target_noise_clip"]
+                next_action = (next_action + (c["target_noise"] * smoothing_noise).clamp(-clip, clip)).clamp(-1.0, 1.0)
+            zsa_next = self.fixed_target.zsa(zs_next, next_action)
+            q = torch.stack([qt(batch.next_obs, next_action, zsa_next, zs_next) for qt in self.critic_targets], 0)
+            rule = c["target_rule"]
+            if rule == "min":
+                combined = q.min(0).values
+            else:
+                ordered = q.sort(0).values
+                combined = ordered[1] if rule == "median" else 0.5 * (ordered[0] + ordered[1])
+            if alpha is not None:
+                combined = combined - alpha * log_prob
+            if c["target_clip"]:
+                combined = combined.clamp(self.clip[0], self.clip[1])
+            y = batch.reward + c["gamma"] * (1.0 - batch.done) * combined
+            if c["target_clip"]:
+                self.seen = (min(self.seen[0], float(y.min())), max(self.seen[1], float(y.max())))
+            zs = self.fixed.zs(batch.obs)
+            zsa = self.fixed.zsa(zs, batch.action)
+        self.last_y = y
+
+        # 4. The critics.
+        td = torch.stack([qk(batch.obs, batch.action, zsa, zs) for qk in self.critics], 0) - y
+        k = c["lap_min_priority"]
+        if c["replay"] == "lap":
+            size = td.abs()
+            loss = torch.where(size < k, 0.5 * td.square(), k * size).mean(1).sum()
+            with torch.no_grad():
+                self.priorities = size.max(0).values.clamp(min=k).pow(c["lap_alpha"])
+        else:
+            loss = td.square().mean(1).sum()
+        if not bool(torch.isfinite(loss)):
+            raise DivergenceError("critics: their loss is not finite")
+        self.critic_opt.zero_grad(set_to_none=True)
+        loss.backward()
+        require_finite(gradient_norms([p.grad for p in self.critic_params]), "critics", "a gradient is not finite")
+        self.critic_opt.step()
+
+        # 5. The actor, the temperature, Polyak.
+        if policy_step:
+            action, log_prob = self.policy_action(self.actor, batch.obs, zs, actor_noise)
+            zsa_pi = self.fixed.zsa(zs, action)
+            used = self.critics[:1] if c["policy_critics"] == "first" else self.critics
+            qs = torch.stack([qk(batch.obs, action, zsa_pi, zs) for qk in used], 0)
+            q = qs.mean(0) if c["policy_critics"] == "mean" else qs.min(0).values
+            actor_loss = (alpha * log_prob - q).mean() if alpha is not None else (-q).mean()
+            require_finite(actor_loss, "actor", "its loss is not finite")
+            self.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward(inputs=self.actor_params)
+            self.actor_opt.step()
+            if c["entropy"]:
+                self.alpha_opt.zero_grad(set_to_none=True)
+                self.temperature_loss(log_prob).backward()
+                self.alpha_opt.step()
+            if c["target_update"] == "polyak":
+                with torch.no_grad():
+                    torch._foreach_mul_(self.target_params, 1.0 - c["tau"])
+                    torch._foreach_add_(self.target_params, self.online_params, alpha=c["tau"])
+        self.updates += 1
+        self.refreshed = self.updates % c["target_refresh_interval"] == 0
+        if self.refreshed:
+            with torch.no_grad():
+                if c["target_update"] == "hard":
+                    for t, o in zip(self.target_params, self.online_params):
+                        t.copy_(o)
+                self.fixed_target.load_state_dict(self.fixed.state_dict())
+                self.fixed.load_state_dict(self.encoder.state_dict())
+            if c["target_clip"]:
+                self.clip = self.seen
+        return policy_step
+
+
+def make_reference(c, dtype=torch.float32, foreach=True):
+    return SaleReference(c, dtype, foreach) if c["representation"] == "sale" else Reference(c, dtype, foreach)
+
+
+class SyntheticBuffer:
+    """bench_learner.cpp's replay buffer: 10000 random transitions, sampled
+    uniformly, or under LAP (`prioritized`) in proportion to priorities kept
+    as TD7's authors keep them (a tensor, its cumulative sum searched), new
+    and updated from each update's, the highest reset at each refresh."""
+
+    def __init__(self, obs, act, size=10000, dtype=torch.float32, prioritized=False):
         self.size = size
         self.obs = torch.randn(size, obs, dtype=dtype)
         self.action = torch.rand(size, act, dtype=dtype) * 2.0 - 1.0
         self.reward = torch.randn(size, dtype=dtype)
         self.next_obs = torch.randn(size, obs, dtype=dtype)
         self.done = (torch.rand(size) < 0.01).to(dtype)
+        self.priority = torch.ones(size, dtype=dtype) if prioritized else None
+        self.max_priority = 1.0
+        self.last = None
 
     def sample(self, n):
-        i = torch.randint(self.size, (n,))
+        if self.priority is None:
+            i = torch.randint(self.size, (n,))
+        else:
+            csum = torch.cumsum(self.priority, 0)
+            i = torch.searchsorted(csum, torch.rand(n, dtype=csum.dtype) * csum[-1]).clamp(max=self.size - 1)
+        self.last = i
         return Batch(self.obs.index_select(0, i), self.action.index_select(0, i), self.reward.index_select(0, i),
                      self.next_obs.index_select(0, i), self.done.index_select(0, i))
+
+    def after_update(self, learner):
+        if self.priority is None or getattr(learner, "priorities", None) is None:
+            return
+        self.priority[self.last] = learner.priorities
+        self.max_priority = max(self.max_priority, float(learner.priorities.max()))
+        if learner.refreshed:
+            self.max_priority = float(self.priority.max())
 
 
 def set_threads(threads):
@@ -630,26 +880,33 @@ def bench(args):
     set_threads(threads)
     torch.manual_seed(seed)
     args.batch = c["batch_size"]
-    learner = Reference(c, foreach=args.foreach)
-    buffer = SyntheticBuffer(c["obs_dim"], c["act_dim"])
-    for _ in range(20):  # warm-up, as ours
+    learner = make_reference(c, foreach=args.foreach)
+    buffer = SyntheticBuffer(c["obs_dim"], c["act_dim"], prioritized=c["replay"] == "lap")
+
+    def step():
         learner.update(buffer.sample(args.batch))
+        buffer.after_update(learner)
+
+    for _ in range(20):  # warm-up, as ours
+        step()
     updates = 0
     start = time.perf_counter()
     if args.steps is not None:
         for _ in range(args.steps):
-            learner.update(buffer.sample(args.batch))
+            step()
         updates = args.steps
     else:
         while True:
             for _ in range(10):
-                learner.update(buffer.sample(args.batch))
+                step()
             updates += 10
             if time.perf_counter() - start >= args.seconds:
                 break
     elapsed = time.perf_counter() - start
     hidden = ",".join(str(h) for h in c["hidden"])
-    print(f"{algo} torch preset={c['preset']} hidden={hidden} batch={c['batch_size']} threads={threads} "
+    sale = (f" representation=sale zs_dim={c['sale_zs_dim']} sale_hidden={c['sale_hidden']}"
+            if c["representation"] == "sale" else "")
+    print(f"{algo} torch preset={c['preset']} hidden={hidden}{sale} batch={c['batch_size']} threads={threads} "
           f"updates_per_s={updates / elapsed:.1f}", flush=True)
 
 
@@ -818,6 +1075,12 @@ def self_check(args):
 
     for c in configs:
         name = c["preset"]
+        if c["representation"] == "sale":
+            # The numpy definition below is of the plain networks; the SALE
+            # reference (SaleReference) has no self-check of its own yet.
+            print(f"{name}: not self-checked (representation sale: the numpy definition covers the plain "
+                  "networks only)", flush=True)
+            continue
         c = dict(c, obs_dim=obs_dim, act_dim=act_dim)
         torch.manual_seed(1234)
         R = Reference(c, dtype=dtype)

@@ -192,9 +192,9 @@ const std::vector<Preset>& presets() {
   // TD3's target (Fujimoto et al. 2018): a target actor, clipped smoothing
   // noise, the actor and targets every second critic step, the actor's loss
   // on the first critic.
-  static const FieldChanges td3_target = {{"actor_target", "true"}, {"target_noise", "0.2"},
-                                          {"target_noise_clip", "0.5"}, {"policy_delay", "2"},
-                                          {"policy_critics", "first"}};
+  static const FieldChanges td3_smoothing = {{"actor_target", "true"}, {"target_noise", "0.2"},
+                                             {"target_noise_clip", "0.5"}, {"policy_delay", "2"}};
+  static const FieldChanges td3_target = joined(td3_smoothing, {{"policy_critics", "first"}});
   // The TD3 paper's network and optimizer: 400-300 networks, Adam at 1e-3
   // for actor and critics, batches of 100. td3's own, and OPAC's by the
   // settings study (results/study.md): against the SAC paper's 256-256,
@@ -221,7 +221,7 @@ const std::vector<Preset>& presets() {
       {"sac", {}},
       {"td3", joined(joined({{"actor_kind", "deterministic"}, {"entropy", "false"}}, td3_target), td3_paper_network)},
       // TD7: TD3's target with its actor loss on the mean of the two critics.
-      {"td7", joined(joined(joined({{"actor_kind", "deterministic"}, {"entropy", "false"}}, td3_target),
+      {"td7", joined(joined(joined({{"actor_kind", "deterministic"}, {"entropy", "false"}}, td3_smoothing),
                             {{"policy_critics", "mean"}}),
                      td7_parts)},
       // OPAC's target (three critics, the mean of the smaller two, the
