@@ -72,11 +72,11 @@ import os
 import sys
 
 import run_statistics as rs
-from reports import ablations, curves, default_setting, precision, results_index, study, summary
+from reports import ablations, curves, default_setting, precision, results_index, sale_study, study, summary
 from reports.markdown import wrote
 from reports.published import REPO_ROOT, TD3_CURVES_DIR, load_td3_curves
 from reports.run_folders import ablation_names, ablation_trees, find_runs
-from reports.tasks_presets import PRESET_ORDER, TASK_ORDER, ordered
+from reports.tasks_presets import PRESET_ORDER, TASK_ORDER, ordered, task_title
 
 
 def parse_args(argv):
@@ -167,6 +167,9 @@ def main(argv=None):
     if args.compare_ablations:
         rc = ablations.write_ablation_comparison(args, runs, tasks, presets, trees) or rc
     study_runs, aggregate = study.write_study(args, td3, task_thresholds) if args.study else ({}, {})
+    if args.study:
+        # TD7's parts, from the trees beside --runs (sale_study.CELLS).
+        sale_study.write_sale_study(args.out, os.path.dirname(os.path.abspath(args.runs)), task_thresholds, task_title)
     timing_sets = default_setting.timing_sets(args.launch_timings)
 
     def default_lines(where, short=False):

@@ -550,7 +550,7 @@ def launch_sets_line(sets):
 def precision_of_settings(settings):
     """A run's precision variant and threads from its learner settings
     (run_folders.read_learner_settings): "bf16_fp32_edges, 2 threads"."""
-    precision = settings.get("precision", "?")
+    precision = settings.get("precision", "fp32")  # the runs from before the setting were all fp32
     if precision == "bf16":
         first = settings.get("bf16_fp32_first_layer") == "true"
         output = settings.get("bf16_fp32_critic_output") == "true"

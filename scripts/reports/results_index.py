@@ -37,6 +37,8 @@ def write_results_index(args, headline, tasks, default=()):
     reports = [("summary.md", "the paper's Table 1 statistic, final returns, the published numbers, the value "
                 "bias, and the statistics that carry (IQM, intervals, time to threshold) with the thresholds"),
                ("study.md", "the settings study: opac_mean's network and optimizer, and the default it decides"),
+               ("sale_study.md", "TD7's parts (SALE, LAP) in the one rule: td7 and opac_sale against the presets, "
+                "the td7 check and the default's rule for opac_sale"),
                ("ablations.md", "the ablations: one change to a preset at a time"),
                ("precision.md", "bf16 against fp32, and the bf16 rule"),
                ("bf16_rounding.txt", "which of bf16's roundings bends the update most, measured on checkpoints by "

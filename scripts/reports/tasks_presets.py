@@ -12,7 +12,7 @@ PAPER_NAMES = {
     "walker2d": "Walker2d",
 }
 TASK_ORDER = list(PAPER_NAMES)
-PRESET_ORDER = ["opac_mean", "opac_median", "sac", "td3"]
+PRESET_ORDER = ["opac_mean", "opac_median", "sac", "td3", "td7", "opac_sale"]
 PRESET_LABELS = {
     "opac_mean": "OPAC mean of smaller 2",
     "opac_median": "OPAC median of 3",
