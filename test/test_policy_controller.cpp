@@ -231,6 +231,35 @@ TEST(PolicyController, TasksARobotCannotObserveAreRefusedNamingTheTerms) {
   }
 }
 
+// A td7 run's checkpoint deploys with its encoder: the controller's policy
+// reads SALE's embedding and acts as the trained learner does.
+TEST(PolicyController, ASaleCheckpointActsAsItsLearner) {
+  opac_test::TempDir dir;
+  opac::TrainerConfig config = opac_test::small_config();
+  config.total_steps = 300;
+  opac::LearnerConfig learner = opac_test::small_learner("inverted_pendulum", "td7");
+  learner.sale_zs_dim = 16;
+  learner.sale_hidden = 32;
+  opac_test::Rig rig(config, learner);
+  rig->train(0);
+  const std::string path = dir.path() + "/td7.ckpt";
+  rig->save_checkpoint(path, false);
+  CheckpointPolicy cp = read_checkpoint_policy(path);
+  ASSERT_TRUE(cp.policy->sale());
+  Policy trained = rig->learner().policy_snapshot();
+  PolicyController controller(make_task(task_directory() + "/inverted_pendulum.yaml"), std::move(cp.policy));
+  auto sim = make_task("inverted_pendulum");
+  sim->reset(5);
+  for (int k = 0; k < 3; ++k) sim->step({0.05});
+  const std::vector<double> command = controller.command(joint_state_of(*sim));
+  std::vector<double> action;
+  trained.act(sim->observation(), action);
+  ASSERT_EQ(command.size(), 1u);
+  // The command is the action mapped onto the control range.
+  const double low = controller.info().ctrl_low[0], high = controller.info().ctrl_high[0];
+  EXPECT_NEAR(command[0], low + (action[0] + 1.0) * 0.5 * (high - low), 1e-9);
+}
+
 TEST(PolicyController, ACheckpointWithoutItsSpecTakesItsTasksShippedSpec) {
   opac_test::TempDir dir;
   const std::string path = trained_checkpoint(dir);
