@@ -448,7 +448,14 @@ class Reference:
         self.critic_targets = [copy.deepcopy(q) for q in self.critics]
         self.actor = mlp([obs] + hidden + [2 * act if self.gaussian else act]).to(dtype)
         self.actor_target = copy.deepcopy(self.actor) if c["actor_target"] else None
-        self.log_alpha = torch.full((1,), c["initial_log_alpha"], dtype=dtype, requires_grad=True)
+        self.finish_init(foreach)
+
+    def finish_init(self, foreach):
+        """What every learner of the reference has beside its networks (set
+        before): log_alpha, the parameter lists, the Polyak pairs, the
+        optimisers, the counters."""
+        c = self.c
+        self.log_alpha = torch.full((1,), c["initial_log_alpha"], dtype=self.dtype, requires_grad=True)
         self.critic_params = [p for q in self.critics for p in q.parameters()]
         self.actor_params = list(self.actor.parameters())
         # Polyak pairs: every critic, then the actor target if there is one.
@@ -459,22 +466,25 @@ class Reference:
             self.online_params += self.actor_params
         for p in self.target_params:
             p.requires_grad_(False)
-
-        def adam(params, lr):
-            return torch.optim.Adam(params, lr=lr, betas=(c["adam_beta1"], c["adam_beta2"]),
-                                    eps=c["adam_epsilon"], foreach=foreach)
-
-        self.critic_opt = adam(self.critic_params, c["critic_lr"])
-        self.actor_opt = adam(self.actor_params, c["actor_lr"])
-        self.alpha_opt = adam([self.log_alpha], c["alpha_lr"])
+        self.critic_opt = self.adam(self.critic_params, c["critic_lr"], foreach)
+        self.actor_opt = self.adam(self.actor_params, c["actor_lr"], foreach)
+        self.alpha_opt = self.adam([self.log_alpha], c["alpha_lr"], foreach)
         self.updates = 0
         self.half_range = 0.5 * (c["log_std_max"] - c["log_std_min"])
         self.last_y = None
 
+    def adam(self, params, lr, foreach):
+        c = self.c
+        return torch.optim.Adam(params, lr=lr, betas=(c["adam_beta1"], c["adam_beta2"]), eps=c["adam_epsilon"],
+                                foreach=foreach)
+
     # -- the parts ---------------------------------------------------------
 
     def gaussian_sample(self, net, obs, eps):
-        out = net(obs)
+        return self.squashed_gaussian(net(obs), eps)
+
+    def squashed_gaussian(self, out, eps):
+        """(tanh(u), log pi) of the squashed Gaussian of an actor's output."""
         mu, pre = out[:, :self.act_dim], out[:, self.act_dim:]
         log_std = self.c["log_std_min"] + self.half_range * (torch.tanh(pre) + 1.0)
         u = mu + torch.exp(log_std) * eps
@@ -680,29 +690,11 @@ class SaleReference(Reference):
         self.critic_targets = [copy.deepcopy(q) for q in self.critics]
         self.actor = SaleActorModule(obs, zs_dim, hidden, 2 * act if self.gaussian else act).to(dtype)
         self.actor_target = copy.deepcopy(self.actor) if c["actor_target"] else None
-        self.log_alpha = torch.full((1,), c["initial_log_alpha"], dtype=dtype, requires_grad=True)
-        self.critic_params = [p for q in self.critics for p in q.parameters()]
-        self.actor_params = list(self.actor.parameters())
-        self.target_params = [p for q in self.critic_targets for p in q.parameters()]
-        self.online_params = list(self.critic_params)
-        if self.actor_target is not None:
-            self.target_params += list(self.actor_target.parameters())
-            self.online_params += self.actor_params
-        for net in [self.fixed, self.fixed_target] + self.critic_targets + ([self.actor_target] if self.actor_target else []):
+        self.finish_init(foreach)
+        for net in (self.fixed, self.fixed_target):
             for p in net.parameters():
                 p.requires_grad_(False)
-
-        def adam(params, lr):
-            return torch.optim.Adam(params, lr=lr, betas=(c["adam_beta1"], c["adam_beta2"]),
-                                    eps=c["adam_epsilon"], foreach=foreach)
-
-        self.encoder_opt = adam(self.encoder.parameters(), c["encoder_lr"])
-        self.critic_opt = adam(self.critic_params, c["critic_lr"])
-        self.actor_opt = adam(self.actor_params, c["actor_lr"])
-        self.alpha_opt = adam([self.log_alpha], c["alpha_lr"])
-        self.updates = 0
-        self.half_range = 0.5 * (c["log_std_max"] - c["log_std_min"])
-        self.last_y = None
+        self.encoder_opt = self.adam(self.encoder.parameters(), c["encoder_lr"], foreach)
         self.clip = (0.0, 0.0)                       # [0, 0] before the first refresh, as TD7
         self.seen = (math.inf, -math.inf)
         self.priorities = None                       # the last update's, for the buffer under LAP
@@ -710,13 +702,7 @@ class SaleReference(Reference):
 
     def policy_action(self, net, s, zs, eps):
         out = net(s, zs)
-        if not self.gaussian:
-            return torch.tanh(out), None
-        mu, pre = out[:, :self.act_dim], out[:, self.act_dim:]
-        log_std = self.c["log_std_min"] + self.half_range * (torch.tanh(pre) + 1.0)
-        u = mu + torch.exp(log_std) * eps
-        log_prob = (-0.5 * eps * eps - log_std - LOG_SQRT_2PI - 2.0 * (LOG2 - u - F.softplus(-2.0 * u))).sum(1)
-        return torch.tanh(u), log_prob
+        return self.squashed_gaussian(out, eps) if self.gaussian else (torch.tanh(out), None)
 
     def update(self, batch, noise=None):
         c = self.c

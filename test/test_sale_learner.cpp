@@ -51,6 +51,25 @@ Batch<double> random_batch(Random& rng) {
   return b;
 }
 
+Batch<float> as_float(const Batch<double>& d) {
+  Batch<float> b;
+  b.obs = d.obs.cast<float>();
+  b.action = d.action.cast<float>();
+  b.reward = d.reward.cast<float>();
+  b.next_obs = d.next_obs.cast<float>();
+  b.done = d.done.cast<float>();
+  return b;
+}
+
+// A float learner of `preset` at small SALE sizes.
+LearnerConfig small_float_sale(const std::string& preset) {
+  LearnerConfig c = LearnerConfig::preset_config(preset, kObs, kAct);
+  c.sale_zs_dim = 4;
+  c.sale_hidden = 8;
+  c.batch_size = kBatch;
+  return c;
+}
+
 // Central differences of loss() in the parameters of `net`, set through
 // set_parameters as an optimiser step would.
 Vec parameter_differences(Mlp<double>& net, const std::function<double()>& loss) {
@@ -209,22 +228,9 @@ TEST(SaleLearner, AStateOfAnotherRepresentationIsRefusedNamingBothAndChangesNoth
 TEST(SaleLearner, ThePolicySnapshotActsAsTheLearnerDoesDeterministically) {
   for (const char* preset : {"td7", "opac_sale"}) {
     SCOPED_TRACE(preset);
-    LearnerConfig c = LearnerConfig::preset_config(preset, kObs, kAct);
-    c.sale_zs_dim = 4;
-    c.sale_hidden = 8;
-    c.batch_size = kBatch;
-    Learner learner(c);
+    Learner learner(small_float_sale(preset));
     Random rng(25);
-    Batch<float> batch;
-    for (int k = 0; k < 3; ++k) {
-      const Batch<double> b = random_batch(rng);
-      batch.obs = b.obs.cast<float>();
-      batch.action = b.action.cast<float>();
-      batch.reward = b.reward.cast<float>();
-      batch.next_obs = b.next_obs.cast<float>();
-      batch.done = b.done.cast<float>();
-      learner.update(batch);
-    }
+    for (int k = 0; k < 3; ++k) learner.update(as_float(random_batch(rng)));
     Policy policy = learner.policy_snapshot();
     EXPECT_TRUE(policy.sale());
     for (int k = 0; k < 4; ++k) {
@@ -242,22 +248,10 @@ TEST(SaleLearner, ThePolicySnapshotActsAsTheLearnerDoesDeterministically) {
 TEST(SaleLearner, ALoadedLearnerExploresAsTheOneItWasSavedFrom) {
   for (const char* preset : {"td7", "opac_sale"}) {
     SCOPED_TRACE(preset);
-    LearnerConfig c = LearnerConfig::preset_config(preset, kObs, kAct);
-    c.sale_zs_dim = 4;
-    c.sale_hidden = 8;
-    c.batch_size = kBatch;
+    const LearnerConfig c = small_float_sale(preset);
     Learner a(c);
     Random rng(27);
-    for (int k = 0; k < 3; ++k) {
-      const Batch<double> d = random_batch(rng);
-      Batch<float> batch;
-      batch.obs = d.obs.cast<float>();
-      batch.action = d.action.cast<float>();
-      batch.reward = d.reward.cast<float>();
-      batch.next_obs = d.next_obs.cast<float>();
-      batch.done = d.done.cast<float>();
-      a.update(batch);
-    }
+    for (int k = 0; k < 3; ++k) a.update(as_float(random_batch(rng)));
     Learner b(c);
     b.load_state(a.save_state());
     for (int k = 0; k < 5; ++k) {

@@ -655,9 +655,33 @@ TEST(Checkpoint, RoundTripWithReplayBufferContinuesExactly) {
   for (size_t i = 0; i < ea.size(); ++i) expect_same_evaluation(ea[i], eb[i]);
 }
 
+// A run of 500 steps interrupted at the end of the episode in progress at
+// step 260 (a checkpoint holds no environment state) and resumed from its
+// checkpoint with the buffer: the resumed run is the uninterrupted one bit
+// for bit, learner state and evaluations. Returns the uninterrupted run.
+std::unique_ptr<Rig> expect_exact_resume(const TrainerConfig& config, const LearnerConfig& learner,
+                                         const TempDir& dir) {
+  Rig a(config, learner);
+  auto whole = std::make_unique<Rig>(config, learner);
+  EXPECT_EQ(a->train(260), 260);
+  a->request_stop_at_episode_end();
+  const int64_t first = 260 + a->train(0);
+  const std::string path = dir.file("resume.bin");
+  a->save_checkpoint(path, true);
+  Rig b(config, learner);
+  b->load_checkpoint(path);
+  EXPECT_EQ(b->learner().save_state(), a->learner().save_state());
+  EXPECT_EQ(b->train(0), config.total_steps - first);
+  EXPECT_EQ((*whole)->train(0), config.total_steps);
+  EXPECT_EQ(b->learner().save_state(), (*whole)->learner().save_state());
+  const auto eb = b->evaluations(), ew = (*whole)->evaluations();
+  EXPECT_EQ(eb.size(), ew.size());
+  for (size_t i = 0; i < std::min(eb.size(), ew.size()); ++i) expect_same_evaluation(eb[i], ew[i]);
+  return whole;
+}
+
 // TD7's parts without SALE (LAP's priorities, the target clip, hard targets
-// every 40 updates): a run resumed from a checkpoint with the buffer and its
-// priorities equals the uninterrupted one, and the priorities moved off 1.
+// every 40 updates): the resume is exact, and the priorities moved off 1.
 TEST(Checkpoint, ResumeUnderTd7sPartsContinuesExactly) {
   TempDir dir;
   TrainerConfig config = small_config(12);
@@ -667,28 +691,11 @@ TEST(Checkpoint, ResumeUnderTd7sPartsContinuesExactly) {
   learner.target_clip = true;
   learner.target_update = TargetUpdate::kHard;
   learner.target_refresh_interval = 40;
-  Rig a(config, learner);
-  Rig whole(config, learner);
-  // To the end of the episode in progress at step 260 (a checkpoint holds
-  // no environment state).
-  ASSERT_EQ(a->train(260), 260);
-  a->request_stop_at_episode_end();
-  const int64_t first = 260 + a->train(0);
-  const std::string path = dir.file("td7_parts.bin");
-  a->save_checkpoint(path, true);
-  Rig b(config, learner);
-  b->load_checkpoint(path);
-  EXPECT_EQ(b->learner().save_state(), a->learner().save_state());
-  ASSERT_EQ(b->train(0), 500 - first);
-  ASSERT_EQ(whole->train(0), 500);
-  EXPECT_EQ(b->learner().save_state(), whole->learner().save_state());
-  const auto eb = b->evaluations(), ew = whole->evaluations();
-  ASSERT_EQ(eb.size(), ew.size());
-  for (size_t i = 0; i < eb.size(); ++i) expect_same_evaluation(eb[i], ew[i]);
-  EXPECT_GT(whole->learner().target_clip_range().hi, whole->learner().target_clip_range().lo);
+  const std::unique_ptr<Rig> whole = expect_exact_resume(config, learner, dir);
+  EXPECT_GT((*whole)->learner().target_clip_range().hi, (*whole)->learner().target_clip_range().lo);
   // The run's own checkpoint holds its priorities: not all the entry one.
   const std::string last = dir.file("whole.bin");
-  whole->save_checkpoint(last, true);
+  (*whole)->save_checkpoint(last, true);
   const RunState s = decode_run_state(read_checkpoint_file(last), 4, 1, config.replay_capacity);
   ASSERT_TRUE(s.replay_buffer && s.replay_buffer->prioritized());
   double highest = 0;
@@ -697,7 +704,7 @@ TEST(Checkpoint, ResumeUnderTd7sPartsContinuesExactly) {
 }
 
 // SALE's presets: the encoders, their copies, the priorities and the clip
-// all resume, so that a resumed run is the uninterrupted one bit for bit.
+// all resume.
 TEST(Checkpoint, ResumeUnderTd7AndOpacSaleContinuesExactly) {
   for (const char* preset : {"td7", "opac_sale"}) {
     SCOPED_TRACE(preset);
@@ -708,24 +715,7 @@ TEST(Checkpoint, ResumeUnderTd7AndOpacSaleContinuesExactly) {
     learner.sale_zs_dim = 16;
     learner.sale_hidden = 32;
     learner.target_refresh_interval = 40;
-    Rig a(config, learner);
-    Rig whole(config, learner);
-    // To the end of the episode in progress at step 260, where a checkpoint
-    // needs no environment state.
-    ASSERT_EQ(a->train(260), 260);
-    a->request_stop_at_episode_end();
-    const int64_t first = 260 + a->train(0);
-    const std::string path = dir.file("sale.bin");
-    a->save_checkpoint(path, true);
-    Rig b(config, learner);
-    b->load_checkpoint(path);
-    EXPECT_EQ(b->learner().save_state(), a->learner().save_state());
-    ASSERT_EQ(b->train(0), 500 - first);
-    ASSERT_EQ(whole->train(0), 500);
-    EXPECT_EQ(b->learner().save_state(), whole->learner().save_state());
-    const auto eb = b->evaluations(), ew = whole->evaluations();
-    ASSERT_EQ(eb.size(), ew.size());
-    for (size_t i = 0; i < eb.size(); ++i) expect_same_evaluation(eb[i], ew[i]);
+    expect_exact_resume(config, learner, dir);
   }
 }
 
