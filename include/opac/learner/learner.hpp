@@ -11,6 +11,11 @@
 //   6. every policy_delay-th step: the actor step, the temperature step and
 //      Polyak averaging of every target network.
 //
+// Under representation sale (TD7's SALE: sale_model.hpp) a line 0 comes
+// first, the encoder's loss and step, and lines 2-6 run SALE's critics and
+// actor, which read the embeddings of the encoder's two fixed copies; the
+// copies move on every target_refresh_interval updates.
+//
 // Open point of the paper, settled here: the entropy term of the target is
 // the log-probability of the target policy's own sample u ~ pi'(.|s'), taken
 // before the smoothing noise is added to tanh(u).
