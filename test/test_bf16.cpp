@@ -228,16 +228,19 @@ TEST_P(Bf16Update, GradientsAgreeWithFp32) {
   EXPECT_NEAR(sb.critic_loss, sf.critic_loss, tol * std::abs(sf.critic_loss));
   EXPECT_NEAR(sb.mean_target, sf.mean_target, tol * (std::abs(sf.mean_target) + 1e-3));
   EXPECT_NEAR(sb.actor_loss, sf.actor_loss, tol * std::abs(sf.actor_loss));
-  for (int i = 0; i < f.critics().size(); ++i) {
-    const double r = norm_ratio(b.critics().critic(i).gradients(), f.critics().critic(i).gradients());
-    std::printf("[%s] critic %d gradient: norm ratio %.4f (tolerance %.4f)\n", GetParam().c_str(), i, r, tol);
-    EXPECT_LT(r, tol) << "critic " << i;
+  // Every network the update stepped (the critics, the actor; under SALE
+  // each of their parts and the encoder's): its gradient, summed by the
+  // gradient steps into gradients().
+  const std::vector<std::string> names = f.network_names();
+  const std::vector<const Mlp<float>*> fn = f.networks(), bn = b.networks();
+  for (size_t k = 0; k < names.size(); ++k) {
+    if (names[k].find("target") != std::string::npos || names[k].rfind("fixed", 0) == 0) continue;
+    const double r = norm_ratio(bn[k]->gradients(), fn[k]->gradients());
+    std::printf("[%s] %s gradient: norm ratio %.4f (tolerance %.4f)\n", GetParam().c_str(), names[k].c_str(), r, tol);
+    EXPECT_LT(r, tol) << names[k];
   }
-  const double r = norm_ratio(b.actor_network().gradients(), f.actor_network().gradients());
-  std::printf("[%s] actor gradient: norm ratio %.4f (tolerance %.4f)\n", GetParam().c_str(), r, tol);
-  EXPECT_LT(r, tol);
   // And bf16 is not secretly fp32: the gradients differ.
-  EXPECT_GT(norm_ratio(b.critics().critic(0).gradients(), f.critics().critic(0).gradients()), 0.0);
+  EXPECT_GT(norm_ratio(bn[0]->gradients(), fn[0]->gradients()), 0.0);
 }
 
 // ---------------------------------------------------------------------------
@@ -504,6 +507,8 @@ TEST(Bf16KeepFp32, LearnerFieldsKeepTheCriticsProductsInFp32) {
 LearnerConfig small_config(const std::string& preset, int threads, uint64_t seed = 7) {
   LearnerConfig c = LearnerConfig::preset_config(preset, 5, 3);
   c.hidden = {32, 32};
+  c.sale_hidden = 32;  // SALE's networks (td7, opac_sale) as small
+  c.sale_zs_dim = 16;
   c.batch_size = 33;  // odd, and not a multiple of the thread count
   c.threads = threads;
   c.seed = seed;
@@ -534,7 +539,7 @@ TEST_P(Bf16Update, SameSeedAndThreadsGiveBitIdenticalRuns) {
     Learner c(fp32);
     ReplayBuffer bc = make_buffer(5, 3, 500, 9);
     train(c, bc, 30);
-    EXPECT_NE(c.critics().critic(0).parameters(), a.critics().critic(0).parameters());
+    EXPECT_NE(c.networks()[0]->parameters(), a.networks()[0]->parameters());  // critic 1 (or its head)
   }
 }
 
@@ -607,7 +612,7 @@ TEST_P(Bf16Update, OtherPrecisionLoadsAndSaysSo) {
   ReplayBuffer b1 = make_buffer(5, 3, 500, 6), b2 = make_buffer(5, 3, 500, 6);
   train(fp_from_bf, b1, 5);
   train(reference, b2, 5);
-  EXPECT_EQ(fp_from_bf.critics().critic(0).parameters(), reference.critics().critic(0).parameters());
+  EXPECT_EQ(fp_from_bf.networks()[0]->parameters(), reference.networks()[0]->parameters());
   // A state of the same precision says nothing.
   Learner again(bf);
   again.load_state(trained_bf.save_state());

@@ -69,6 +69,8 @@ TEST_P(BanditLearning, DeterministicActionReachesTheOptimum) {
   LearnerConfig config = LearnerConfig::preset_config(preset, kObs, kAct);
   config.precision = precision;
   config.hidden = {64, 64};
+  config.sale_hidden = 64;  // SALE's networks (td7, opac_sale) as small
+  config.sale_zs_dim = 64;
   config.batch_size = 64;
   config.seed = 2024;
   Learner learner(config);

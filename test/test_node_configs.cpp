@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core_test_support.hpp"
+#include "opac/learner/learner_config.hpp"
 #include "opac/ros/agent_node_config.hpp"
 #include "opac/ros/config_params.hpp"
 #include "opac/ros/policy_node_config.hpp"
@@ -117,6 +118,10 @@ TEST(AgentNodeConfig, SetReadsEveryParameterAndRoundTrips) {
 }
 
 TEST(AgentNodeConfig, BadValuesAreRefusedAndChangeNothing) {
+  // The presets as the message lists them: "a, b, ... or z".
+  std::string presets;
+  const std::vector<std::string> names = LearnerConfig::preset_names();
+  for (size_t i = 0; i < names.size(); ++i) presets += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
   expect_refused(AgentNodeConfig::settings(), AgentNodeConfig{},
                  {
                      {"seed", "-1", "an integer >= 0"},
@@ -128,7 +133,7 @@ TEST(AgentNodeConfig, BadValuesAreRefusedAndChangeNothing) {
                      {"sim_timeout", "soon", "a number"},
                      {"status_rate", "0", "a finite number > 0"},
                      {"status_rate", "nan", "a finite number > 0"},
-                     {"preset", "ppo", "opac_mean, opac_median, sac or td3"},
+                     {"preset", "ppo", presets},
                      {"autostart", "maybe", "true or false"},
                  });
 }

@@ -123,12 +123,12 @@ class OptionsTest(unittest.TestCase):
         rc, out, err = run("--list-presets")
         self.assertEqual(rc, 0, err)
         presets = out.split()
-        self.assertEqual(presets, ["opac_mean", "opac_median", "sac", "td3"])
+        self.assertEqual(presets, ["opac_mean", "opac_median", "sac", "td3", "td7", "opac_sale"])
         for p in presets:
             self.assertEqual(printed("--preset", p)["learner"]["preset"], p)
         rc, _, err = run(*TASK, "--preset", "nope", "--print-config")
         self.assertNotEqual(rc, 0)
-        self.assertIn("opac_mean, opac_median, sac, td3", err)
+        self.assertIn("opac_mean, opac_median, sac, td3, td7, opac_sale", err)
 
     def test_help_lists_every_setting(self):
         rc, _, err = run("--help")
