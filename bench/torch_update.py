@@ -507,21 +507,29 @@ class Reference:
                 next_action, log_prob = self.gaussian_sample(policy, next_obs, policy_noise)
             else:
                 next_action = torch.tanh(policy(next_obs))
-            if c["target_noise"] > 0:
-                clip = c["target_noise_clip"]
-                noise = (c["target_noise"] * smoothing_noise).clamp(-clip, clip)
-                next_action = (next_action + noise).clamp(-1.0, 1.0)
+            next_action = self.smoothed(next_action, smoothing_noise)
             x = torch.cat([next_obs, next_action], 1)
             q = torch.stack([qt(x).squeeze(1) for qt in self.critic_targets], 0)  # critics x batch
-            rule = c["target_rule"]
-            if rule == "min":
-                combined = q.min(0).values
-            else:
-                ordered = q.sort(0).values
-                combined = ordered[1] if rule == "median" else 0.5 * (ordered[0] + ordered[1])
-            if alpha is not None:
-                combined = combined - alpha * log_prob
+            combined = self.combined(q, alpha, log_prob)
             return batch.reward + c["gamma"] * (1.0 - batch.done) * combined
+
+    def smoothed(self, next_action, smoothing_noise):
+        """Target policy smoothing: clip(a' + clip(sigma eps, -c, c), -1, 1), or a' without it."""
+        c = self.c
+        if c["target_noise"] <= 0:
+            return next_action
+        clip = c["target_noise_clip"]
+        return (next_action + (c["target_noise"] * smoothing_noise).clamp(-clip, clip)).clamp(-1.0, 1.0)
+
+    def combined(self, q, alpha, log_prob):
+        """The target rule over q (critics x batch), minus alpha log pi' with entropy."""
+        rule = self.c["target_rule"]
+        if rule == "min":
+            combined = q.min(0).values
+        else:
+            ordered = q.sort(0).values
+            combined = ordered[1] if rule == "median" else 0.5 * (ordered[0] + ordered[1])
+        return combined if alpha is None else combined - alpha * log_prob
 
     def critic_loss(self, batch, y):
         x = torch.cat([batch.obs, batch.action], 1)
@@ -725,19 +733,10 @@ class SaleReference(Reference):
             zs_next = self.fixed_target.zs(batch.next_obs)
             policy = self.actor_target if self.actor_target is not None else self.actor
             next_action, log_prob = self.policy_action(policy, batch.next_obs, zs_next, policy_noise)
-            if c["target_noise"] > 0:
-                clip = c["target_noise_clip"]
-                next_action = (next_action + (c["target_noise"] * smoothing_noise).clamp(-clip, clip)).clamp(-1.0, 1.0)
+            next_action = self.smoothed(next_action, smoothing_noise)
             zsa_next = self.fixed_target.zsa(zs_next, next_action)
             q = torch.stack([qt(batch.next_obs, next_action, zsa_next, zs_next) for qt in self.critic_targets], 0)
-            rule = c["target_rule"]
-            if rule == "min":
-                combined = q.min(0).values
-            else:
-                ordered = q.sort(0).values
-                combined = ordered[1] if rule == "median" else 0.5 * (ordered[0] + ordered[1])
-            if alpha is not None:
-                combined = combined - alpha * log_prob
+            combined = self.combined(q, alpha, log_prob)
             if c["target_clip"]:
                 combined = combined.clamp(self.clip[0], self.clip[1])
             y = batch.reward + c["gamma"] * (1.0 - batch.done) * combined

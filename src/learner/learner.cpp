@@ -90,18 +90,16 @@ BasicLearner<T>::BasicLearner(const LearnerConfig& config)
     for (int i = 0; i < config_.num_critics; ++i) {
       critic_optimizers_.emplace_back(critics_.critic(i).parameters().size(), adam_config(config_, config_.critic_lr));
     }
-  }
-  if (sale_) {
-    // The actor is SALE's.
-  } else if (gaussian()) {
-    gaussian_.emplace(config_.obs_dim, config_.act_dim, config_.hidden, static_cast<T>(config_.log_std_min),
-                      static_cast<T>(config_.log_std_max));
-    gaussian_->network().initialize(rng_);
-    if (config_.actor_target) gaussian_target_ = gaussian_;
-  } else {
-    deterministic_.emplace(config_.obs_dim, config_.act_dim, config_.hidden);
-    deterministic_->network().initialize(rng_);
-    if (config_.actor_target) deterministic_target_ = deterministic_;
+    if (gaussian()) {
+      gaussian_.emplace(config_.obs_dim, config_.act_dim, config_.hidden, static_cast<T>(config_.log_std_min),
+                        static_cast<T>(config_.log_std_max));
+      gaussian_->network().initialize(rng_);
+      if (config_.actor_target) gaussian_target_ = gaussian_;
+    } else {
+      deterministic_.emplace(config_.obs_dim, config_.act_dim, config_.hidden);
+      deterministic_->network().initialize(rng_);
+      if (config_.actor_target) deterministic_target_ = deterministic_;
+    }
   }
   set_network_precision();
   // The learner runs its own threads (config.threads), each with
@@ -322,12 +320,6 @@ void BasicLearner<T>::act(const T* obs, T* action, bool deterministic) {
                                act_sample_);
       act_out_ = act_sample_.action;
     }
-    if (!gaussian() && !deterministic) {
-      const T sigma = static_cast<T>(config_.exploration_noise);
-      for (int k = 0; k < n_act; ++k) {
-        act_out_(k, 0) = std::min(T(1), std::max(T(-1), act_out_(k, 0) + sigma * static_cast<T>(rng_.normal())));
-      }
-    }
   } else if (gaussian()) {
     ensure_shape(act_sample_.tape.input(), n_obs, 1);
     std::memcpy(act_sample_.tape.input().data(), obs, sizeof(T) * n_obs);
@@ -342,11 +334,12 @@ void BasicLearner<T>::act(const T* obs, T* action, bool deterministic) {
     ensure_shape(act_tape_.input(), n_obs, 1);
     std::memcpy(act_tape_.input().data(), obs, sizeof(T) * n_obs);
     deterministic_->forward(act_tape_, act_out_);
-    if (!deterministic) {
-      const T sigma = static_cast<T>(config_.exploration_noise);
-      for (int k = 0; k < n_act; ++k) {
-        act_out_(k, 0) = std::min(T(1), std::max(T(-1), act_out_(k, 0) + sigma * static_cast<T>(rng_.normal())));
-      }
+  }
+  // A deterministic actor (plain or SALE's) explores with mu + N(0, sigma^2), clipped.
+  if (!gaussian() && !deterministic) {
+    const T sigma = static_cast<T>(config_.exploration_noise);
+    for (int k = 0; k < n_act; ++k) {
+      act_out_(k, 0) = std::min(T(1), std::max(T(-1), act_out_(k, 0) + sigma * static_cast<T>(rng_.normal())));
     }
   }
   std::memcpy(action, act_out_.data(), sizeof(T) * n_act);

@@ -1,13 +1,12 @@
 #include "opac/nn/avg_l1_norm.hpp"
 
+#include <algorithm>
+#include <stdexcept>
+#include <string>
 #include <type_traits>
 
 #include "opac/nn/activation_kernels.hpp"
 #include "opac/nn/update_kernels.hpp"
-
-#include <algorithm>
-#include <stdexcept>
-#include <string>
 
 namespace opac {
 namespace {
