@@ -35,6 +35,7 @@ set(OPAC_CORE_SOURCES
   src/learner/policy.cpp
   src/training/trainer_config.cpp
   src/training/evaluation.cpp
+  src/training/policy_checkpoints.cpp
   src/training/run_state.cpp
   src/training/run_defaults.cpp
   src/training/checkpoint_description.cpp
@@ -87,6 +88,7 @@ set(OPAC_CORE_TESTS
   test_learner_threads
   test_bf16
   test_trainer
+  test_policy_checkpoints
   test_trainer_interruptions
   test_training_state
   test_checkpoint_sandbox

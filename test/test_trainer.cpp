@@ -967,6 +967,18 @@ TEST_F(BadLoad, AnotherRepresentation) {
   expect_refused(path, {"representation sale, replay uniform", "representation none, replay uniform"});
 }
 
+TEST_F(BadLoad, AnotherLearnerOfPolicyCheckpoints) {
+  const std::string path = dir_.file("policy_checkpoints.bin");
+  {
+    LearnerConfig kept = small_learner();  // the same preset, with TD7's policy checkpoints
+    kept.policy_checkpoints = true;
+    Rig other(small_config(21), kept);
+    ASSERT_EQ(other->train(150), 150);
+    other->save_checkpoint(path, false);
+  }
+  expect_refused(path, {"policy_checkpoints true", "policy_checkpoints false"});
+}
+
 TEST_F(BadLoad, AnotherNetworkSize) {
   const std::string path = dir_.file("wide.bin");
   {

@@ -38,6 +38,10 @@ CheckpointPolicy read_checkpoint_policy(const std::string& path) {
     Learner learner(config);
     learner.load_state(s.learner);
     out.policy = std::make_unique<Policy>(learner.policy_snapshot());
+    // Under policy checkpoints, the policy its evaluations ran: the kept one.
+    if (s.policy_checkpoints && !s.policy_checkpoints->kept.empty()) {
+      out.policy->set_parameters(s.policy_checkpoints->kept);
+    }
     return out;
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot read the policy of checkpoint '" + path + "': " + e.what());

@@ -144,6 +144,16 @@ const SettingTable<LearnerConfig>& LearnerConfig::settings() {
           integer_setting("target_refresh_interval", &C::target_refresh_interval, 1, LLONG_MAX,
                           "updates between hard target copies, LAP's reset of its highest priority and the target "
                           "clip's new range"),
+          bool_setting("policy_checkpoints", &C::policy_checkpoints,
+                       "TD7's policy checkpoints: the updates in batches at the ends of episodes (one per step "
+                       "taken), and evaluations and best.bin of the policy kept by the checkpoint rule (the one of "
+                       "the best lowest return over its judged episodes)"),
+          integer_setting("policy_checkpoint_episodes", &C::policy_checkpoint_episodes, 1, 1000000,
+                          "policy checkpoints: the training episodes a policy is judged on once late (one before)"),
+          integer_setting("policy_checkpoint_late_updates", &C::policy_checkpoint_late_updates, 0, LLONG_MAX,
+                          "policy checkpoints: the update from which they are late"),
+          number_setting("policy_checkpoint_decay", &C::policy_checkpoint_decay, NumberRange::open_closed(0, 1),
+                         "policy checkpoints: the factor on the kept policy's score when late begins"),
           precision_setting(),
           bool_setting("bf16_fp32_actor_gradient", &C::bf16_fp32_actor_gradient,
                        "under bf16: the critics' backward pass into the actor's loss in fp32"),

@@ -32,6 +32,41 @@ Policy::Policy(const Mlp<float>& encoder_f, const Mlp<float>& actor_head, const 
   }
 }
 
+std::vector<float> Policy::parameters() const {
+  std::vector<float> out;
+  auto append = [&out](const Mlp<float>& net) {
+    out.insert(out.end(), net.parameters().data(), net.parameters().data() + net.parameters().size());
+  };
+  append(net_);
+  if (sale_) {
+    append(sale_->head);
+    append(sale_->body);
+  }
+  return out;
+}
+
+void Policy::set_parameters(const std::vector<float>& values) {
+  const size_t expected = parameters().size();
+  if (values.size() != expected) {
+    throw std::invalid_argument("Policy: " + std::to_string(values.size()) + " parameters given, the policy has " +
+                                std::to_string(expected));
+  }
+  for (float v : values) {
+    if (!std::isfinite(v)) throw std::invalid_argument("Policy: a parameter given is not finite");
+  }
+  size_t at = 0;
+  auto take = [&values, &at](Mlp<float>& net) {
+    const auto n = static_cast<size_t>(net.parameters().size());
+    net.set_parameters(Eigen::Map<const VectorT<float>>(values.data() + at, static_cast<Eigen::Index>(n)));
+    at += n;
+  };
+  take(net_);
+  if (sale_) {
+    take(sale_->head);
+    take(sale_->body);
+  }
+}
+
 void Policy::act(const std::vector<double>& obs, std::vector<double>& action) {
   if (obs.size() != static_cast<size_t>(obs_dim())) {
     throw std::invalid_argument("Policy::act: observation has " + std::to_string(obs.size()) + " values, expected " +

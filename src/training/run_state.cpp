@@ -18,6 +18,45 @@ namespace {
 constexpr char kSectionName[] = "opac-trainer";
 // In place of the replay flag: the task spec's section comes first.
 constexpr uint8_t kSpecFollows = 2;
+// Then, for a run under policy checkpoints, their section.
+constexpr uint8_t kPolicyCheckpointsFollow = 3;
+
+void put_policy_checkpoints(ByteWriter& out, const PolicyCheckpointRecord& r) {
+  out.put(r.rule.episodes_judged);
+  out.put(r.rule.steps_owed);
+  out.put(r.rule.lowest_return);
+  out.put<uint8_t>(r.rule.has_kept ? 1 : 0);
+  out.put(r.rule.kept_score);
+  out.put(r.rule.episodes_to_judge);
+  out.put(r.updates_owed);
+  out.put_array(r.kept.data(), r.kept.size());
+}
+
+PolicyCheckpointRecord get_policy_checkpoints(ByteReader& in) {
+  PolicyCheckpointRecord r;
+  r.rule.episodes_judged = in.get<int64_t>();
+  r.rule.steps_owed = in.get<int64_t>();
+  r.rule.lowest_return = in.get<double>();
+  const auto kept_flag = in.get<uint8_t>();
+  r.rule.kept_score = in.get<double>();
+  r.rule.episodes_to_judge = in.get<int64_t>();
+  r.updates_owed = in.get<int64_t>();
+  const auto n = in.get<uint64_t>();
+  if (n > in.remaining() / sizeof(float)) throw std::runtime_error("its kept policy is truncated");
+  r.kept.resize(n);
+  in.get_bytes(r.kept.data(), n * sizeof(float));
+  if (kept_flag > 1) throw std::runtime_error("its policy checkpoints' kept flag is neither 0 nor 1");
+  r.rule.has_kept = kept_flag == 1;
+  if (r.rule.has_kept == r.kept.empty()) {
+    throw std::runtime_error(r.rule.has_kept ? "it has kept a policy and holds none"
+                                             : "it holds a kept policy but has kept none");
+  }
+  if (r.updates_owed < 0) throw std::runtime_error("its policy checkpoints owe a negative number of updates");
+  require_finite(r.kept.data(), r.kept.size(), "its kept policy");
+  const double scores[] = {r.rule.lowest_return, r.rule.kept_score};
+  require_finite(scores, 2, "its policy checkpoints' scores");
+  return r;
+}
 
 void put_evaluation(ByteWriter& out, const EvaluationResult& e) {
   out.put(e.step);
@@ -82,6 +121,10 @@ std::vector<uint8_t> encode_run_state(const RunState& s) {
     out.put_string(s.spec_file);
     out.put_string(s.spec_text);
   }
+  if (s.policy_checkpoints) {
+    out.put<uint8_t>(kPolicyCheckpointsFollow);
+    put_policy_checkpoints(out, *s.policy_checkpoints);
+  }
   out.put<uint8_t>(s.replay_buffer ? 1 : 0);
   if (s.replay_buffer) s.replay_buffer->save(out);
   return out.take();
@@ -112,13 +155,18 @@ void decode_until_replay(ByteReader& in, RunState& s) {
   for (uint64_t i = 0; i < n_evals; ++i) s.evaluations.push_back(get_evaluation(in));
 }
 
-// The task spec's section, where the payload has one, and the replay flag.
+// The task spec's section and the policy checkpoints', where the payload
+// has them, and the replay flag.
 uint8_t decode_spec_and_replay_flag(ByteReader& in, RunState& s) {
   uint8_t flag = in.get<uint8_t>();
   if (flag == kSpecFollows) {
     s.spec_hash = in.get_string(64);
     s.spec_file = in.get_string(4096);
     s.spec_text = in.get_string(1 << 20);
+    flag = in.get<uint8_t>();
+  }
+  if (flag == kPolicyCheckpointsFollow) {
+    s.policy_checkpoints = get_policy_checkpoints(in);
     flag = in.get<uint8_t>();
   }
   if (flag > 1) throw std::runtime_error("its replay buffer flag is neither 0 nor 1");
@@ -218,7 +266,7 @@ std::shared_ptr<ReplayBuffer> make_replay_buffer(int obs_dim, int act_dim, size_
 std::string learner_parts(const LearnerConfig& learner) {
   const auto& table = LearnerConfig::settings();
   std::string out;
-  for (const char* key : {"representation", "replay", "target_clip", "target_update"}) {
+  for (const char* key : {"representation", "replay", "target_clip", "target_update", "policy_checkpoints"}) {
     out += (out.empty() ? "" : ", ") + std::string(key) + " " + table.text(learner, key);
   }
   return out;

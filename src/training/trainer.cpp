@@ -80,6 +80,7 @@ Trainer::Trainer(const TrainerConfig& config, const LearnerConfig& learner_confi
   spec_file_ = a.spec_file;
   spec_text_ = a.spec_text;
   learning_starts_ = config_.random_steps;
+  if (learner_.config().policy_checkpoints) checkpoint_rule_.emplace(learner_.config());
   obs_f_.resize(a.obs_dim);
   next_obs_f_.resize(a.obs_dim);
   action_f_.resize(a.act_dim);
@@ -162,6 +163,7 @@ int64_t Trainer::train(int64_t steps) {
 
   for (;;) {
     int64_t now;
+    bool stepped = false;
     {
       std::lock_guard<std::mutex> lock(state_mutex_);
       if (diverged_) break;  // in the evaluation a resumed run made first
@@ -174,12 +176,21 @@ int64_t Trainer::train(int64_t steps) {
         break;
       }
       try {
-        training_step();
+        if (updates_owed_ > 0) {
+          owed_update();
+        } else {
+          training_step();
+          stepped = true;
+        }
       } catch (const DivergenceError& e) {
         mark_diverged(e.what());
         break;
       }
       now = step_;
+    }
+    if (!stepped) {
+      report_progress(false);
+      continue;
     }
     if (evaluation_due(now)) periodic_evaluation(now);
     if (diverged()) break;  // in the evaluation: no checkpoint of that state
@@ -206,6 +217,7 @@ bool Trainer::diverged() const {
 void Trainer::start_episode() {
   obs_ = train_env_.reset(train_episode_seed(episodes_));
   episode_open_ = true;
+  episode_start_step_ = step_;
   episode_return_ = 0;
   episode_length_ = 0;
 }
@@ -215,7 +227,9 @@ void Trainer::training_step() {
   const int obs_dim = static_cast<int>(obs_f_.size());
   const int act_dim = static_cast<int>(action_f_.size());
   for (int i = 0; i < obs_dim; ++i) obs_f_[i] = static_cast<float>(obs_[i]);
-  if (step_ < config_.random_steps) {
+  // Under policy checkpoints an episode is acted by one policy throughout.
+  const bool random = checkpoint_rule_ ? episode_start_step_ < config_.random_steps : step_ < config_.random_steps;
+  if (random) {
     for (int k = 0; k < act_dim; ++k) action_f_[k] = static_cast<float>(rng_.uniform(-1.0, 1.0));
   } else {
     learner_.act(obs_f_.data(), action_f_.data(), false);
@@ -234,6 +248,8 @@ void Trainer::training_step() {
     // starts a new one.
     episode_open_ = false;
     ++interruptions_;
+    // Its steps are stored: the next batch makes their updates.
+    if (checkpoint_rule_ && episode_start_step_ >= learning_starts_) checkpoint_rule_->add_steps(episode_length_);
     return;
   }
   const std::vector<double>& next = train_env_.observation();
@@ -246,15 +262,23 @@ void Trainer::training_step() {
   ++step_;
 
   const int batch = learner_.config().batch_size;
-  if (step_ >= learning_starts_ && buffer_->size() >= static_cast<size_t>(batch)) {
-    for (int k = 0; k < config_.updates_per_step; ++k) {
-      buffer_->sample(batch, batch_);
-      last_update_ = learner_.update(batch_);
-      ++updates_;
-      if (buffer_->prioritized()) update_priorities();
-    }
+  if (!checkpoint_rule_ && step_ >= learning_starts_ && buffer_->size() >= static_cast<size_t>(batch)) {
+    for (int k = 0; k < config_.updates_per_step; ++k) update_once();
   }
   if (result.done()) finish_episode(result);
+}
+
+void Trainer::update_once() {
+  buffer_->sample(learner_.config().batch_size, batch_);
+  last_update_ = learner_.update(batch_);
+  ++updates_;
+  if (buffer_->prioritized()) update_priorities();
+}
+
+void Trainer::owed_update() {
+  checkpoint_rule_->before_update(updates_);
+  update_once();
+  --updates_owed_;
 }
 
 void Trainer::update_priorities() {
@@ -273,6 +297,14 @@ void Trainer::finish_episode(const StepResult& result) {
   ++episodes_;
   episode_open_ = false;
   run_log_.episode(step_, episodes_, episode_return_, episode_length_, result.terminal, wall_seconds());
+  // Under policy checkpoints: the episode judges its policy, and its end may
+  // make the batch.
+  if (checkpoint_rule_ && episode_start_step_ >= learning_starts_ &&
+      buffer_->size() >= static_cast<size_t>(learner_.config().batch_size)) {
+    const PolicyCheckpointRule::Outcome outcome = checkpoint_rule_->episode_end(episode_length_, episode_return_);
+    if (outcome.keep) kept_policy_ = learner_.policy_snapshot();
+    updates_owed_ += outcome.updates * config_.updates_per_step;
+  }
 }
 
 void Trainer::open_logs() {

@@ -106,6 +106,10 @@ RunState Trainer::run_state_locked(bool include_replay_buffer) const {
   s.wall_s = wall_seconds();
   s.rng = rng_;
   s.evaluations = evaluations_;
+  if (checkpoint_rule_) {
+    s.policy_checkpoints = PolicyCheckpointRecord{checkpoint_rule_->state(), updates_owed_,
+                                                  kept_policy_ ? kept_policy_->parameters() : std::vector<float>()};
+  }
   if (include_replay_buffer) s.replay_buffer = buffer_;
   return s;
 }
@@ -157,6 +161,8 @@ std::string Trainer::load_checkpoint(const std::string& path) {
   if (training_.load()) throw std::logic_error("cannot load a checkpoint while training; stop training first");
   RunState s;
   LearnerState<float> learner_state;
+  std::optional<PolicyCheckpointRule> rule;
+  std::optional<Policy> kept;
   try {
     s = decode_run_state(read_checkpoint_file(path), buffer_->obs_dim(), buffer_->act_dim(), config_.replay_capacity);
     if (s.task != config_.task) {
@@ -177,6 +183,17 @@ std::string Trainer::load_checkpoint(const std::string& path) {
     }
     // Read and check the learner's state before touching anything.
     learner_state = learner_.read_state(s.learner);
+    if (checkpoint_rule_) {
+      if (!s.policy_checkpoints) throw std::runtime_error("it holds no state of the policy checkpoints");
+      rule = *checkpoint_rule_;
+      rule->set_state(s.policy_checkpoints->rule);
+      if (!s.policy_checkpoints->kept.empty()) {
+        kept = learner_.policy_snapshot();  // the shape; the parameters are the kept policy's
+        kept->set_parameters(s.policy_checkpoints->kept);
+      }
+    } else if (s.policy_checkpoints) {
+      throw std::runtime_error("it holds the state of policy checkpoints, which this trainer's learner does not use");
+    }
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot load checkpoint '" + path + "': " + e.what());
   }
@@ -201,6 +218,16 @@ std::string Trainer::load_checkpoint(const std::string& path) {
   evaluations_ = std::move(s.evaluations);
   value_rows_.clear();
   episode_open_ = false;
+  if (rule) {
+    // Without the buffer, the updates owed cannot be made: the run refills
+    // it first, and begins a new judgement.
+    PolicyCheckpointRule::State state = rule->state();
+    if (!has_buffer) state.episodes_judged = state.steps_owed = 0;
+    rule->set_state(state);
+    checkpoint_rule_ = std::move(rule);
+    updates_owed_ = has_buffer ? s.policy_checkpoints->updates_owed : 0;
+    kept_policy_ = std::move(kept);
+  }
   diverged_ = false;
   divergence_.clear();
   return learner_.load_note().empty() ? std::string() : "checkpoint '" + path + "': " + learner_.load_note();

@@ -15,6 +15,10 @@ namespace opac {
 
 using namespace trainer_detail;
 
+Policy Trainer::evaluated_policy() const {
+  return kept_policy_ ? *kept_policy_ : learner_.policy_snapshot();
+}
+
 bool Trainer::evaluation_due(int64_t step) const {
   if (config_.eval_interval <= 0 || step <= 0 || step % config_.eval_interval != 0) return false;
   std::lock_guard<std::mutex> lock(state_mutex_);
@@ -26,7 +30,7 @@ void Trainer::periodic_evaluation(int64_t now) {
   std::unique_ptr<ValueProbe> probe;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
-    policy = std::make_unique<Policy>(learner_.policy_snapshot());
+    policy = std::make_unique<Policy>(evaluated_policy());
     if (config_.value_episodes > 0) probe = std::make_unique<ValueProbe>(learner_);
   }
   // A stop request abandons the evaluation (the next session runs it).
@@ -50,7 +54,7 @@ EvaluationResult Trainer::evaluate(int episodes) {
   int64_t at;
   {
     std::lock_guard<std::mutex> lock(state_mutex_);
-    policy = std::make_unique<Policy>(learner_.policy_snapshot());
+    policy = std::make_unique<Policy>(evaluated_policy());
     at = step_;
   }
   EvaluationResult result = *run_evaluation(*policy, episodes, at, nullptr);

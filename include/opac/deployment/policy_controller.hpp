@@ -42,8 +42,9 @@ struct CheckpointPolicy {
   std::vector<EvaluationResult> evaluations;  // its run's periodic evaluations up to then
 };
 
-// Reads a checkpoint's policy and spec (for a checkpoint written before
-// checkpoints carried their spec, the shipped spec of its task's name).
+// Reads a checkpoint's policy (under policy checkpoints, the one kept) and
+// spec (for a checkpoint written before checkpoints carried their spec, the
+// shipped spec of its task's name).
 // Throws std::runtime_error for a file that is not a checkpoint, or an old
 // one of a task with no spec of that name.
 CheckpointPolicy read_checkpoint_policy(const std::string& path);

@@ -95,6 +95,13 @@ struct LearnerConfig {
   // Updates between the hard target copies, LAP's reset of the highest
   // priority and the target clip's new range.
   int target_refresh_interval = 250;
+  // TD7's policy checkpoints, which the trainer runs (training/
+  // policy_checkpoints.hpp): updates in batches at the ends of episodes, and
+  // the policy evaluated and deployed the one the checkpoint rule keeps.
+  bool policy_checkpoints = false;
+  int policy_checkpoint_episodes = 20;              // episodes a policy is judged on, late
+  int64_t policy_checkpoint_late_updates = 750000;  // from this update on: late
+  double policy_checkpoint_decay = 0.9;             // the kept policy's score, once, when late begins
 
   // Products of every forward and backward pass: fp32, or bf16 inputs with
   // float accumulation (weights, gradients, Adam, biases, losses and the

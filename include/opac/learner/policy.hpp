@@ -31,6 +31,14 @@ class Policy {
   // Deterministic action in [-1, 1]^act_dim for one observation.
   void act(const std::vector<double>& obs, std::vector<double>& action);
 
+  // Every network's parameters, one after the other (the actor; under SALE
+  // the encoder's f, the actor's head, its body): what a policy checkpoint
+  // keeps of a policy of this shape.
+  std::vector<float> parameters() const;
+  // Throws std::invalid_argument, changing nothing, for another count than
+  // parameters() gives, or a non-finite value.
+  void set_parameters(const std::vector<float>& values);
+
  private:
   // SALE's parts beside net_ (then f): the actor's head and body.
   struct SaleParts {

@@ -11,21 +11,36 @@
 //   1 the replay buffer (ReplayBuffer::save). Checkpoints written since task
 //   specs put before the replay flag a byte 2, then the spec's hash, file
 //   and YAML as strings (one without them loads on the task's name alone).
+//   A run under policy checkpoints puts after that a byte 3 and its
+//   section: int64 episodes judged, int64 steps owed, double lowest return,
+//   uint8 kept flag, double kept score, int64 episodes to judge, int64
+//   updates owed, float array the kept policy's parameters (Policy::
+//   parameters; empty when none is kept).
 // Strings and arrays are a uint64 count and the elements.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "opac/training/evaluation.hpp"
 #include "opac/learner/learner_config.hpp"
 #include "opac/learner/replay_buffer.hpp"
+#include "opac/training/policy_checkpoints.hpp"
 #include "opac/util/random.hpp"
 
 namespace opac {
+
+// A run's policy checkpoints (policy_checkpoints.hpp): the rule's counters,
+// the updates of the batch not made yet, and the kept policy.
+struct PolicyCheckpointRecord {
+  PolicyCheckpointRule::State rule;
+  int64_t updates_owed = 0;
+  std::vector<float> kept;  // Policy::parameters() of the kept policy; empty when none is
+};
 
 struct RunState {
   std::string task;
@@ -45,6 +60,7 @@ struct RunState {
   std::string spec_hash;  // the task spec's (""  in older checkpoints)
   std::string spec_file;
   std::string spec_text;
+  std::optional<PolicyCheckpointRecord> policy_checkpoints;  // a run under them has one
 };
 
 std::vector<uint8_t> encode_run_state(const RunState& state);
@@ -52,7 +68,7 @@ std::vector<uint8_t> encode_run_state(const RunState& state);
 // Parses a payload. Throws std::runtime_error, saying what is wrong, for a
 // payload that is truncated, has trailing bytes, holds a non-finite or
 // impossible value (a negative counter, a flag other than 0 or 1, more
-// finished episodes than steps), or a replay buffer of another shape than
+// finished episodes than steps, a kept policy without a kept score), or a replay buffer of another shape than
 // obs_dim x act_dim x replay_capacity. The learner bytes are not parsed
 // here (BasicLearner::load_state checks them).
 RunState decode_run_state(const std::vector<uint8_t>& payload, int obs_dim, int act_dim, size_t replay_capacity);
@@ -87,8 +103,9 @@ std::shared_ptr<ReplayBuffer> make_replay_buffer(int obs_dim, int act_dim, size_
                                                  const LearnerConfig& learner);
 
 // What tells two learners' runs apart beyond their preset: the parts of
-// TD7 each has (representation, replay, target_clip, target_update), as
-// "representation sale, replay lap, target_clip true, target_update hard";
+// TD7 each has (representation, replay, target_clip, target_update,
+// policy_checkpoints), as "representation sale, replay lap, target_clip
+// true, target_update hard, policy_checkpoints false";
 // a checkpoint of another is refused naming both.
 std::string learner_parts(const LearnerConfig& learner);
 

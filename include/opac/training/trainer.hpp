@@ -10,6 +10,16 @@
 // the paper's protocol: eval_episodes deterministic episodes of a snapshot of
 // the policy on the evaluation environment, with the same seeds every time.
 //
+// Under TD7's policy checkpoints (the learner's policy_checkpoints; see
+// policy_checkpoints.hpp) the updates are made in batches instead: an
+// episode's end owes updates_per_step updates for every step since the last
+// batch, which the following loop turns make one at a time (each between
+// two checks for a stop) before the next step. Random actions last until the
+// end of the episode in progress at random_steps, and the episodes judged
+// are those begun from learning_starts on. Evaluations (periodic ones,
+// evaluate(), best.bin) take the policy the rule kept, and the current one
+// until it keeps one.
+//
 // Thread safety: train() runs in one thread; evaluate(), save_checkpoint(),
 // load_checkpoint(), progress() and request_stop() may be called from others.
 // They take the state lock between training steps, so they see (and write)
@@ -32,6 +42,7 @@
 #include "opac/learner/replay_buffer.hpp"
 #include "opac/sim/environment.hpp"
 #include "opac/training/evaluation.hpp"
+#include "opac/training/policy_checkpoints.hpp"
 #include "opac/training/run_log.hpp"
 #include "opac/training/run_state.hpp"
 #include "opac/training/trainer_config.hpp"
@@ -219,6 +230,13 @@ class Trainer {
 
  private:
   void training_step();
+  // Under policy checkpoints: one of the updates the last batch owes.
+  void owed_update();
+  // The update after `updates_` updates on a batch of the buffer.
+  void update_once();
+  // The policy an evaluation runs (the kept one under policy checkpoints,
+  // once there is one), for a caller that holds state_mutex_.
+  Policy evaluated_policy() const;
   void finish_episode(const StepResult& result);
   // After an update under replay: lap, the batch's new priorities.
   void update_priorities();
@@ -273,6 +291,7 @@ class Trainer {
   int64_t interruptions_ = 0;
   int64_t target_step_ = 0;
   bool episode_open_ = false;
+  int64_t episode_start_step_ = 0;  // the step the episode in progress began at
   std::vector<double> obs_;
   std::vector<double> action_;
   std::vector<float> obs_f_, action_f_, next_obs_f_;
@@ -283,6 +302,11 @@ class Trainer {
   UpdateStats<float> last_update_;
   Batch<float> batch_;
   std::vector<float> td_errors_;  // the last update's, for the buffer's priorities
+  // Under policy checkpoints: the rule, the updates its last batch still
+  // owes, and the policy it kept.
+  std::optional<PolicyCheckpointRule> checkpoint_rule_;
+  int64_t updates_owed_ = 0;
+  std::optional<Policy> kept_policy_;
   std::vector<EvaluationResult> evaluations_;
   std::vector<ValueRow> value_rows_;
   double wall_offset_s_ = 0;  // wall time of earlier sessions (from checkpoints)
