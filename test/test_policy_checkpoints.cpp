@@ -7,7 +7,8 @@
 //   Rule         keeping and not keeping, the late judgement, its decay,
 //                steps of an episode not judged, refused states
 //   Schedule     the trainer's updates follow the judged episodes' steps
-//   KeptPolicy   evaluations, checkpoint.bin and best.bin hold the kept one
+//   KeptPolicy   evaluations, checkpoint.bin and best.bin hold the kept one,
+//                and --describe says what the section holds
 //   Resume       bit-identical across a stop with updates owed, late too
 //   BadState     damaged sections refused, naming what is wrong
 #include <gtest/gtest.h>
@@ -20,6 +21,7 @@
 
 #include "opac/deployment/policy_controller.hpp"
 #include "opac/io/checkpoint_file.hpp"
+#include "opac/training/checkpoint_description.hpp"
 #include "opac/training/policy_checkpoints.hpp"
 #include "opac/training/run_state.hpp"
 #include "opac/training/trainer.hpp"
@@ -202,6 +204,15 @@ TEST(KeptPolicy, EvaluationsAndBothCheckpointsHoldTheKeptPolicy) {
   const CheckpointPolicy best = read_checkpoint_policy(rig->best_checkpoint_path());
   ASSERT_FALSE(best.evaluations.empty());
   EXPECT_EQ(evaluate(*best.policy), best.evaluations.back().returns);
+
+  const std::string json = describe_checkpoint_json(path);
+  EXPECT_TRUE(opac_test::contains(json, "\"policy_checkpoints\": {\"episodes_judged\": ")) << json;
+  EXPECT_TRUE(opac_test::contains(json, "\"kept\": true, \"kept_score\": ")) << json;
+  EXPECT_TRUE(opac_test::contains(json, "\"kept_parameters\": " + std::to_string(kept.policy->parameters().size())))
+      << json;
+  Rig plain(config, small_learner());
+  plain->save_checkpoint(path, false);
+  EXPECT_TRUE(opac_test::contains(describe_checkpoint_json(path), "\"policy_checkpoints\": null,")) << json;
 }
 
 // A stop at an episode's end leaves that episode's batch owed: the

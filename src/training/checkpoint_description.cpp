@@ -58,6 +58,17 @@ std::string describe_checkpoint_json(const std::string& path) {
       << ", \"episodes\": " << e.returns.size() << "}";
   }
   o << "],\n";
+  o << " \"policy_checkpoints\": ";
+  if (s.policy_checkpoints) {
+    const PolicyCheckpointRecord& r = *s.policy_checkpoints;
+    o << "{\"episodes_judged\": " << r.rule.episodes_judged << ", \"steps_owed\": " << r.rule.steps_owed
+      << ", \"episodes_to_judge\": " << r.rule.episodes_to_judge << ", \"updates_owed\": " << r.updates_owed
+      << ", \"kept\": " << (r.rule.has_kept ? "true" : "false");
+    if (r.rule.has_kept) o << ", \"kept_score\": " << json_number(r.rule.kept_score);
+    o << ", \"kept_parameters\": " << r.kept.size() << "},\n";
+  } else {
+    o << "null,\n";
+  }
   o << " \"replay_buffer\": ";
   if (summary.has_replay_buffer) {
     o << "{\"obs_dim\": " << summary.replay_obs_dim << ", \"act_dim\": " << summary.replay_act_dim

@@ -1,5 +1,5 @@
 # opac run configuration
-code_version: 588370d-dirty
+code_version: 08c446f
 trainer:
   task: walker2d
   total_steps: 300000
