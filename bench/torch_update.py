@@ -163,13 +163,15 @@ Not mirrored exactly (none changes the work of an update measurably):
     W x; torch keeps it row-major and multiplies x W^T: the same products.
 
 Self-check (--self-check): for every preset opac_train lists, its printed
-configuration as a tiny float64 learner (obs 3, act 2, hidden 5-4, batch 7:
-the last two through opac_train's --set; target_entropy stays the printed
+configuration as a tiny float64 learner (obs 3, act 2, hidden 5-4, batch 7,
+under SALE zs_dim 4, sale_hidden 5 and a target refresh every 2 updates: all
+but the shapes through opac_train's --set; target_entropy stays the printed
 one) whose target networks are perturbed away from
 the online ones (so that using the wrong network shows), on a fixed batch
 with fixed draws (scaled to reach the smoothing and action clips), runs
-three updates. Around each, from the networks before it, numpy code written
-from the definition above (not sharing this file's torch code) computes
+three updates (four under SALE, below). Around each, from the networks
+before it, numpy code written from the definition above (not sharing this
+file's torch code) computes
 y per transition (sorting the three values, clipping elementwise), and
 central finite differences of the critic loss and, with the critics after
 their step, of the actor loss; the check compares those with y and the
@@ -177,8 +179,31 @@ gradients the reference used, the temperature gradient with
 -(mean log pi + target_entropy), every parameter after the update with a
 hand-written Adam step from the parameters before, the targets with the
 Polyak formula, and, on steps that are not policy steps, that the actor,
-log_alpha and targets did not move. Deterministic (seeded, one thread), a
-few seconds of CPU.
+log_alpha and targets did not move.
+Under SALE (td7, opac_sale) the numpy code also writes SALE's networks
+(the encoder's ELU layers and AvgL1Norm, the critics' and the actor's heads
+and bodies), and the fixed and fixed target encoders are perturbed too,
+away from the encoder and from each other. There are four updates, with a
+refresh after the second and after the fourth. The third is the first whose
+target clip has a range (before the first refresh every combined value is
+clamped into [0, 0], so y = r); the fourth is the first where the target
+networks, copied at the refresh, differ from the online ones, which have
+stepped since. Besides the above, the check compares: the encoder's
+gradient with finite differences of its loss (zs(s') held fixed), and its
+Adam step; y with the numpy target, which reads the fixed target encoder
+and clamps to a clip range the numpy code keeps itself (the online critics'
+output layer is scaled up so that some combined values are clamped and some
+not; the check fails unless both happen); the critics' gradient with finite
+differences of the replay's loss (LAP's, or the squared one) on the fixed
+encoder's zs and zsa (under LAP it fails unless some TDs fall on each side
+of lap_min_priority); the priorities; the actor's gradient, which reaches
+the critics through the action's two paths (their head and zsa). At a
+refresh, it checks that the target networks became copies of the online
+ones, the fixed target encoder a copy of the fixed encoder before the
+refresh, the fixed encoder a copy of the encoder after its step, and the
+clip range that of every y so far; between refreshes, that none of them
+moved.
+Deterministic (seeded, one thread), a few seconds of CPU.
 """
 import argparse
 import copy
@@ -353,12 +378,15 @@ def parse_hidden(text):
     return hidden
 
 
-def load_config(args, preset, hidden=None, batch=None):
-    """The configuration of `preset` (None: the JSON's own), with hidden and batch_size overridden where given.
+def load_config(args, preset, overrides=None):
+    """The configuration of `preset` (None: the JSON's own), with the learner
+    settings of `overrides` (a dict such as hidden=(5, 4), batch_size=7; a
+    value None: not overridden) set.
 
-    From --config-json when given (hidden and batch_size then set here), else
-    from --opac-train (through its --set, with args.set, so that opac_train
+    From --config-json when given (the overrides then set here), else from
+    --opac-train (through its --set, with args.set, so that opac_train
     validates them)."""
+    overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
     if args.config_json is not None:
         if args.set:
             raise ConfigError("--set goes to opac_train; with --config-json, edit the JSON instead")
@@ -366,26 +394,24 @@ def load_config(args, preset, hidden=None, batch=None):
         c = learner_config(read_config_json(args.config_json), source)
         if preset is not None and c["preset"] != preset:
             raise ConfigError(f"{source} holds preset {c['preset']}, not {preset}")
-        if hidden is not None:
-            c["hidden"] = hidden
-        if batch is not None:
-            c["batch_size"] = batch
+        c.update(overrides)
         return c
     binary = args.opac_train or DEFAULT_OPAC_TRAIN
     preset = preset or ALIASES["opac"]
+
+    def setting(v):
+        return ",".join(str(h) for h in v) if isinstance(v, tuple) else str(v)
+
     # The reference is the fp32 update (as are the presets; a run's default
     # precision is bf16 where the CPU runs it).
-    sets = ["precision=fp32"] + list(args.set)
-    if hidden is not None:
-        sets.append("hidden=" + ",".join(str(h) for h in hidden))
-    if batch is not None:
-        sets.append(f"batch_size={batch}")
+    sets = ["precision=fp32"] + list(args.set) + [f"{k}={setting(v)}" for k, v in overrides.items()]
     c = learner_config(printed_config(binary, preset, sets), f"{binary} --preset {preset}")
     if c["preset"] != preset:
         raise ConfigError(f"{binary} --preset {preset} printed preset {c['preset']}")
-    if (hidden is not None and c["hidden"] != hidden) or (batch is not None and c["batch_size"] != batch):
-        raise ConfigError(f"{binary} printed hidden={list(c['hidden'])} batch_size={c['batch_size']} for "
-                          f"--set hidden/batch_size {hidden} {batch}")
+    wrong = [k for k, v in overrides.items() if c[k] != v]
+    if wrong:
+        raise ConfigError(f"{binary} printed " + ", ".join(f"{k}={setting(c[k])}" for k in wrong) + " for --set "
+                          + ", ".join(f"{k}={setting(overrides[k])}" for k in wrong))
     return c
 
 
@@ -850,7 +876,7 @@ def set_threads(threads):
 def bench(args):
     preset = None if args.algo is None else ALIASES.get(args.algo, args.algo)
     hidden = parse_hidden(args.hidden) if args.hidden is not None else None
-    c = load_config(args, preset, hidden, args.batch)
+    c = load_config(args, preset, dict(hidden=hidden, batch_size=args.batch))
     algo = args.algo or c["preset"]
     # Explicit arguments over the configuration: the task's shapes (the
     # configuration's target_entropy stays), threads and seed.
@@ -902,47 +928,84 @@ def self_check(args):
     import numpy as np
 
     dtype = torch.float64
-    obs_dim, act_dim, hidden, n = 3, 2, (5, 4), 7
+    obs_dim, act_dim, n = 3, 2, 7
+    # The small sizes, set through opac_train's --set: the plain networks'
+    # widths and the batch; SALE's widths and a target refresh every second
+    # update (the plain reference reads none of the last three).
+    sizes = dict(hidden=(5, 4), batch_size=n, sale_zs_dim=4, sale_hidden=5, target_refresh_interval=2)
     # Every preset opac_train lists (or --algo's, or the one of --config-json),
-    # as it prints it, with the small sizes above: hidden and batch_size
-    # through opac_train's --set, the task's shapes here (target_entropy stays
-    # the printed one).
+    # as it prints it, with those sizes, and the task's shapes here
+    # (target_entropy stays the printed one).
     if args.config_json is not None:
-        configs = [load_config(args, None, hidden, n)]
+        configs = [load_config(args, None, sizes)]
     else:
         names = list_presets(args.opac_train or DEFAULT_OPAC_TRAIN)
         if args.algo is not None:
             names = [ALIASES.get(args.algo, args.algo)]
-        configs = [load_config(args, name, hidden, n) for name in names]
+        configs = [load_config(args, name, sizes) for name in names]
     torch.set_num_threads(1)
     fd_step, grad_tol, exact_tol = 1e-6, 1e-6, 1e-10
     failures = []
 
-    def layers_of(net):
-        lin = [m for m in net if isinstance(m, nn.Linear)]
-        return [[m.weight.detach().numpy().copy(), m.bias.detach().numpy().copy()] for m in lin]
+    # -- the reference's parameters as numpy arrays --------------------------
 
-    def grads_of(net):
-        lin = [m for m in net if isinstance(m, nn.Linear)]
-        return [[m.weight.grad.numpy().copy(), m.bias.grad.numpy().copy()] for m in lin]
+    def arrays_of(net, grad=False):
+        """Copies of a network's weights and biases (or of their gradients):
+        [[W, b], ...] per Linear layer of an nn.Sequential; for a module of
+        parts (SALE's encoder f, g; critic and actor head, body) a dict of its
+        parts' by name; None for None."""
+        if net is None:
+            return None
+        if isinstance(net, nn.Sequential):
+            return [[(p.grad if grad else p).detach().numpy().copy() for p in (m.weight, m.bias)]
+                    for m in net if isinstance(m, nn.Linear)]
+        return {name: arrays_of(part, grad) for name, part in net.named_children()}
 
     def snapshot(R):
-        return dict(critics=[layers_of(q) for q in R.critics], targets=[layers_of(q) for q in R.critic_targets],
-                    actor=layers_of(R.actor), actor_target=layers_of(R.actor_target) if R.actor_target else None,
-                    log_alpha=R.log_alpha.detach().numpy().copy())
+        sale = isinstance(R, SaleReference)
+        return dict(critics=[arrays_of(q) for q in R.critics], targets=[arrays_of(q) for q in R.critic_targets],
+                    actor=arrays_of(R.actor), actor_target=arrays_of(R.actor_target),
+                    log_alpha=R.log_alpha.detach().numpy().copy(), clip=np.array(R.clip) if sale else None,
+                    **{k: arrays_of(getattr(R, k)) if sale else None for k in ("encoder", "fixed", "fixed_target")})
 
-    def forward(layers, x):
+    # -- the definition in numpy ------------------------------------------
+    # The networks take an encoder `enc` (SALE's, as a snapshot's encoder,
+    # fixed or fixed_target), or None for the plain networks.
+
+    def relu(x):
+        return np.maximum(x, 0.0)
+
+    def elu(x):
+        return np.where(x > 0, x, np.expm1(np.minimum(x, 0.0)))
+
+    def forward(layers, x, activation=relu):
+        """Linear layers with `activation` between them, none after the last."""
         for k, (w, b) in enumerate(layers):
             x = x @ w.T + b
             if k + 1 < len(layers):
-                x = np.maximum(x, 0.0)
+                x = activation(x)
         return x
 
-    def q_value(layers, s, a):
-        return forward(layers, np.concatenate([s, a], 1))[:, 0]
+    def cat(*xs):
+        return np.concatenate(xs, 1)
 
-    def gaussian(c, layers, s, eps):
-        out = forward(layers, s)
+    def avg_l1(x):
+        return x / np.maximum(np.mean(np.abs(x), 1, keepdims=True), 1e-8)
+
+    def zs_of(enc, s):
+        return avg_l1(forward(enc["f"], s, elu))
+
+    def zsa_of(enc, zs, a):
+        return forward(enc["g"], cat(zs, a), elu)
+
+    def q_value(q, s, a, enc=None):
+        """Q(s, a): plain, of [s; a]; SALE, body([AvgL1Norm(head([s; a])); zsa; zs]) with enc's zs, zsa."""
+        if enc is None:
+            return forward(q, cat(s, a))[:, 0]
+        zs = zs_of(enc, s)
+        return forward(q["body"], cat(avg_l1(forward(q["head"], cat(s, a))), zsa_of(enc, zs, a), zs), elu)[:, 0]
+
+    def gaussian(c, out, eps):
         mu, pre = out[:, :act_dim], out[:, act_dim:]
         log_std = c["log_std_min"] + 0.5 * (c["log_std_max"] - c["log_std_min"]) * (np.tanh(pre) + 1.0)
         std = np.exp(log_std)
@@ -955,6 +1018,17 @@ def self_check(args):
         log_prob = (-0.5 * ((u - mu) / std) ** 2 - log_std - 0.5 * np.log(2 * np.pi) + 2.0 * log_cosh).sum(1)
         return a, log_prob
 
+    def policy(c, actor, s, eps, enc=None):
+        """(a, log pi(a|s)) of the actor (log pi 0 for the deterministic one):
+        plain, of s; SALE, of body([AvgL1Norm(head(s)); zs]) with enc's zs."""
+        if enc is None:
+            out = forward(actor, s)
+        else:
+            out = forward(actor["body"], cat(avg_l1(forward(actor["head"], s)), zs_of(enc, s)))
+        if c["actor_kind"] == "gaussian":
+            return gaussian(c, out, eps)
+        return np.tanh(out), np.zeros(len(s))
+
     def combine(rule, values):
         v = sorted(values)
         if rule == "min":
@@ -963,14 +1037,15 @@ def self_check(args):
             return v[1]
         return 0.5 * (v[0] + v[1])
 
-    def hand_target(c, snap, batch, noise, clips):
+    def hand_target(c, snap, batch, noise, clips, clip):
+        """y per transition (SALE's networks read the fixed target encoder),
+        the combined value clamped to `clip` unless it is None; the clips
+        counted in `clips`."""
         policy_noise, smoothing_noise, _ = noise
         alpha = math.exp(snap["log_alpha"][0]) if c["entropy"] else 0.0
-        policy = snap["actor_target"] if c["actor_target"] else snap["actor"]
-        if c["actor_kind"] == "gaussian":
-            a2, log_prob = gaussian(c, policy, batch["next_obs"], policy_noise)
-        else:
-            a2, log_prob = np.tanh(forward(policy, batch["next_obs"])), np.zeros(n)
+        enc = snap["fixed_target"]
+        actor = snap["actor_target"] if c["actor_target"] else snap["actor"]
+        a2, log_prob = policy(c, actor, batch["next_obs"], policy_noise, enc)
         a2 = a2.copy()
         if c["target_noise"] > 0:
             lim = c["target_noise_clip"]
@@ -985,54 +1060,78 @@ def self_check(args):
                         clips["action"] += 1
                         v = 1.0 if v > 0 else -1.0
                     a2[b, k] = v
-        q = [q_value(t, batch["next_obs"], a2) for t in snap["targets"]]
+        q = [q_value(t, batch["next_obs"], a2, enc) for t in snap["targets"]]
         y = np.empty(n)
         for b in range(n):
-            comb = combine(c["target_rule"], [qi[b] for qi in q])
-            y[b] = batch["reward"][b] + c["gamma"] * (1.0 - batch["done"][b]) * (comb - alpha * log_prob[b])
+            comb = combine(c["target_rule"], [qi[b] for qi in q]) - alpha * log_prob[b]
+            if clip is not None:
+                lo, hi = clip
+                if lo < hi:  # (not the empty range before the first refresh, where every value is clamped)
+                    clips["in_range"] += 1
+                    if not lo <= comb <= hi:
+                        clips["clamped"] += 1
+                comb = min(max(comb, lo), hi)
+            y[b] = batch["reward"][b] + c["gamma"] * (1.0 - batch["done"][b]) * comb
         return y
 
-    def hand_critic_loss(critics, batch, y):
-        return sum(np.mean((q_value(q, batch["obs"], batch["action"]) - y) ** 2) for q in critics)
+    def hand_td(critics, batch, y, enc):
+        return np.stack([q_value(q, batch["obs"], batch["action"], enc) for q in critics]) - y
 
-    def hand_actor_loss(c, actor, critics, alpha, s, eps):
-        if c["actor_kind"] == "gaussian":
-            a, log_prob = gaussian(c, actor, s, eps)
-        else:
-            a, log_prob = np.tanh(forward(actor, s)), np.zeros(n)
+    def hand_critic_loss(c, critics, batch, y, enc):
+        td = hand_td(critics, batch, y, enc)
+        if c["replay"] == "lap":  # Huber-like: 0.5 td^2 below k, k |td| beyond
+            k = c["lap_min_priority"]
+            return np.sum(np.mean(np.where(np.abs(td) < k, 0.5 * td ** 2, k * np.abs(td)), 1))
+        return np.sum(np.mean(td ** 2, 1))
+
+    def hand_priorities(c, critics, batch, y, enc):
+        td = hand_td(critics, batch, y, enc)
+        return np.maximum(np.max(np.abs(td), 0), c["lap_min_priority"]) ** c["lap_alpha"]
+
+    def hand_actor_loss(c, actor, critics, alpha, s, eps, enc):
+        a, log_prob = policy(c, actor, s, eps, enc)
         used = critics[:1] if c["policy_critics"] == "first" else critics
-        q = np.min(np.stack([q_value(qi, s, a) for qi in used]), 0)
+        qs = np.stack([q_value(qi, s, a, enc) for qi in used])
+        q = qs.mean(0) if c["policy_critics"] == "mean" else qs.min(0)
         return np.mean(alpha * log_prob - q), log_prob
 
-    def finite_difference(f, nets):
-        """Central differences of f() over every array of `nets` (changed in place, restored)."""
+    def hand_encoder_loss(enc, batch, next_zs):
+        """SALE's line 0: mean (g([zs(s); a]) - zs(s'))^2, zs(s') given (held fixed)."""
+        zs = zs_of(enc, batch["obs"])
+        return np.mean((zsa_of(enc, zs, batch["action"]) - next_zs) ** 2)
+
+    # -- finite differences, errors, Adam by hand ----------------------------
+
+    def finite_difference(f, nested):
+        """Central differences of f() with respect to every array of `nested`
+        (changed in place, restored), in the order of leaves()."""
         out = []
-        for layers in nets:
-            g_layers = []
-            for arr in [x for wb in layers for x in wb]:
-                g = np.zeros_like(arr)
-                for idx in np.ndindex(arr.shape):
-                    keep = arr[idx]
-                    arr[idx] = keep + fd_step
-                    up = f()
-                    arr[idx] = keep - fd_step
-                    down = f()
-                    arr[idx] = keep
-                    g[idx] = (up - down) / (2 * fd_step)
-                g_layers.append(g)
-            out.append(g_layers)
+        for arr in list(leaves(nested)):
+            g = np.zeros_like(arr)
+            for idx in np.ndindex(arr.shape):
+                keep = arr[idx]
+                arr[idx] = keep + fd_step
+                up = f()
+                arr[idx] = keep - fd_step
+                down = f()
+                arr[idx] = keep
+                g[idx] = (up - down) / (2 * fd_step)
+            out.append(g)
         return out
 
-    def flat(nested):
-        parts = []
+    def leaves(nested):
+        """The arrays of nested lists and dicts, in order (the arrays themselves)."""
+        if isinstance(nested, np.ndarray):
+            yield nested
+        elif isinstance(nested, dict):
+            for e in nested.values():
+                yield from leaves(e)
+        elif nested is not None:
+            for e in nested:
+                yield from leaves(e)
 
-        def walk(x):
-            if isinstance(x, np.ndarray):
-                parts.append(x.ravel())
-            else:
-                for e in x:
-                    walk(e)
-        walk(nested)
+    def flat(nested):
+        parts = [x.ravel() for x in leaves(nested)]
         return np.concatenate(parts) if parts else np.zeros(0)
 
     def rel_err(got, want):
@@ -1058,49 +1157,88 @@ def self_check(args):
             step = self.lr / (1 - self.b1 ** self.t)
             return p - step * self.m / (np.sqrt(self.v) / math.sqrt(1 - self.b2 ** self.t) + self.eps)
 
+    # -- three updates per preset -------------------------------------------
+
     for c in configs:
         name = c["preset"]
-        if c["representation"] == "sale":
-            # The numpy definition below is of the plain networks; the SALE
-            # reference (SaleReference) has no self-check of its own yet.
-            print(f"{name}: not self-checked (representation sale: the numpy definition covers the plain "
-                  "networks only)", flush=True)
-            continue
+        sale = c["representation"] == "sale"
         c = dict(c, obs_dim=obs_dim, act_dim=act_dim)
+        # Three updates; under SALE four, with refreshes after the 2nd and the
+        # 4th: the 3rd is the first whose clip has a range (before it, under
+        # target_clip, every combined value is clamped into [0, 0]), the 4th
+        # the first where, under target_update hard, the targets it reads
+        # differ from their networks (which have stepped since the copy).
+        updates = 4 if sale else 3
         torch.manual_seed(1234)
-        R = Reference(c, dtype=dtype)
+        R = make_reference(c, dtype=dtype)
         with torch.no_grad():
-            # Targets unlike the online networks, and a temperature other than 1.
-            for p in R.target_params:
+            # Targets unlike the online networks (under SALE, the fixed and
+            # fixed target encoders unlike the encoder and each other too), and
+            # a temperature other than 1.
+            copies = list(R.target_params)
+            if sale:
+                copies += list(R.fixed.parameters()) + list(R.fixed_target.parameters())
+            for p in copies:
                 p.add_(0.5 * torch.randn_like(p))
             R.log_alpha.fill_(-0.7)
+            if sale and c["target_clip"]:
+                # Until the first refresh every combined value is clamped into
+                # [0, 0], so y = r and the clip's range becomes the rewards';
+                # the critics' output layer scaled up so that their values
+                # spread beyond it: after the refresh some combined values are
+                # clamped and some not.
+                for q in R.critics:
+                    for p in q.body[-1].parameters():
+                        p.mul_(4.0)
         rng = np.random.default_rng(99)
         batch = dict(obs=rng.normal(size=(n, obs_dim)), action=rng.uniform(-1, 1, size=(n, act_dim)),
                      reward=rng.normal(size=n), next_obs=rng.normal(size=(n, obs_dim)),
                      done=np.array([0, 0, 1, 0, 0, 1, 0], dtype=np.float64))
         tbatch = Batch(*(torch.tensor(batch[k]) for k in ("obs", "action", "reward", "next_obs", "done")))
         adam = dict(critics=HandAdam(c, c["critic_lr"]), actor=HandAdam(c, c["actor_lr"]),
-                    log_alpha=HandAdam(c, c["alpha_lr"]))
-        clips = dict(noise=0, action=0)
-        worst = dict(target=0.0, critic_grad=0.0, actor_grad=0.0, alpha_grad=0.0, adam=0.0, polyak=0.0, frozen=0.0)
-        policy_steps = 0
-        for step in range(3):
+                    log_alpha=HandAdam(c, c["alpha_lr"]), encoder=HandAdam(c, c["encoder_lr"]))
+        clips = dict(noise=0, action=0, in_range=0, clamped=0, td=0, linear=0)
+        worst = dict(target=0.0, critic_grad=0.0, actor_grad=0.0, alpha_grad=0.0, adam=0.0, polyak=0.0, frozen=0.0,
+                     encoder_grad=0.0, priority=0.0, refresh=0.0)
+        clip = (0.0, 0.0) if sale and c["target_clip"] else None  # as TD7, until the first refresh
+        seen = (math.inf, -math.inf)
+        policy_steps = refreshes = 0
+        for step in range(updates):
             draws = [3.0 * rng.normal(size=(n, act_dim)) for _ in range(3)]  # scaled to reach the clips
             policy_step = step % c["policy_delay"] == 0
+            refreshed = sale and (step + 1) % c["target_refresh_interval"] == 0
             noise = (draws[0] if c["actor_kind"] == "gaussian" else None,
                      draws[1] if c["target_noise"] > 0 else None,
                      draws[2] if policy_step and c["actor_kind"] == "gaussian" else None)
             before = snapshot(R)
             R.update(tbatch, noise=tuple(None if x is None else torch.tensor(x) for x in noise))
             after = snapshot(R)
+            fixed = before["fixed"]  # the critics' and the actor's encoder (None: plain networks)
 
-            y = hand_target(c, before, batch, noise, clips)
+            if sale:
+                # Line 0: the encoder's gradient, zs(s') of the encoder before the step held fixed.
+                enc = copy.deepcopy(before["encoder"])
+                next_zs = zs_of(before["encoder"], batch["next_obs"])
+                fd = finite_difference(lambda: hand_encoder_loss(enc, batch, next_zs), enc)
+                grads = arrays_of(R.encoder, grad=True)
+                worst["encoder_grad"] = max(worst["encoder_grad"], rel_err(grads, fd))
+                want = adam["encoder"].step(before["encoder"], grads)
+                worst["adam"] = max(worst["adam"], abs_err(after["encoder"], want))
+
+            y = hand_target(c, before, batch, noise, clips, clip)
             worst["target"] = max(worst["target"], rel_err(R.last_y.numpy(), y))
             crit = copy.deepcopy(before["critics"])
-            fd = finite_difference(lambda: hand_critic_loss(crit, batch, y), crit)
-            worst["critic_grad"] = max(worst["critic_grad"], rel_err([grads_of(q) for q in R.critics], fd))
-            want = adam["critics"].step(before["critics"], [grads_of(q) for q in R.critics])
+            fd = finite_difference(lambda: hand_critic_loss(c, crit, batch, y, fixed), crit)
+            grads = [arrays_of(q, grad=True) for q in R.critics]
+            worst["critic_grad"] = max(worst["critic_grad"], rel_err(grads, fd))
+            want = adam["critics"].step(before["critics"], grads)
             worst["adam"] = max(worst["adam"], abs_err(after["critics"], want))
+            if c["replay"] == "lap":
+                td = hand_td(before["critics"], batch, y, fixed)
+                clips["td"] += td.size
+                clips["linear"] += int(np.sum(np.abs(td) >= c["lap_min_priority"]))
+                want = hand_priorities(c, before["critics"], batch, y, fixed)
+                worst["priority"] = max(worst["priority"], abs_err(R.priorities.numpy(), want))
 
             if policy_step:
                 policy_steps += 1
@@ -1108,42 +1246,81 @@ def self_check(args):
                 act = copy.deepcopy(before["actor"])
                 # With the critics after their step, as in our update.
                 fd = finite_difference(
-                    lambda: hand_actor_loss(c, act, after["critics"], alpha, batch["obs"], noise[2])[0], [act])
-                worst["actor_grad"] = max(worst["actor_grad"], rel_err(grads_of(R.actor), fd[0]))
-                want = adam["actor"].step(before["actor"], grads_of(R.actor))
+                    lambda: hand_actor_loss(c, act, after["critics"], alpha, batch["obs"], noise[2], fixed)[0], act)
+                worst["actor_grad"] = max(worst["actor_grad"], rel_err(arrays_of(R.actor, grad=True), fd))
+                want = adam["actor"].step(before["actor"], arrays_of(R.actor, grad=True))
                 worst["adam"] = max(worst["adam"], abs_err(after["actor"], want))
                 if c["entropy"]:
-                    _, log_prob = hand_actor_loss(c, before["actor"], after["critics"], alpha, batch["obs"], noise[2])
+                    _, log_prob = hand_actor_loss(c, before["actor"], after["critics"], alpha, batch["obs"],
+                                                  noise[2], fixed)
                     want_grad = -(np.mean(log_prob) + c["target_entropy"])
                     worst["alpha_grad"] = max(worst["alpha_grad"],
                                               abs(float(R.log_alpha.grad[0]) - want_grad) / abs(want_grad))
                     want = adam["log_alpha"].step(before["log_alpha"], [np.array([want_grad])])
                     worst["adam"] = max(worst["adam"], abs_err(after["log_alpha"], want))
+            # What must stay: the actor off policy steps, log_alpha without entropy.
+            stays = [] if policy_step else ["actor"]
+            if not (policy_step and c["entropy"]):
+                stays.append("log_alpha")
+            for key in stays:
+                worst["frozen"] = max(worst["frozen"], abs_err(after[key], before[key]))
+
+            # The targets: Polyak on policy steps under target_update polyak;
+            # copies of their networks at a refresh under hard; else unchanged.
+            hard = c["target_update"] == "hard"
+            for key, online in (("targets", "critics"), ("actor_target", "actor")):
+                if before[key] is None:
+                    continue
+                if hard and refreshed:
+                    worst["refresh"] = max(worst["refresh"], abs_err(after[key], after[online]))
+                elif not hard and policy_step:
+                    want = c["tau"] * flat(after[online]) + (1 - c["tau"]) * flat(before[key])
+                    worst["polyak"] = max(worst["polyak"], abs_err(after[key], want))
                 else:
-                    worst["frozen"] = max(worst["frozen"], abs_err(after["log_alpha"], before["log_alpha"]))
-                tau = c["tau"]
-                for i in range(c["num_critics"]):
-                    want = tau * flat(after["critics"][i]) + (1 - tau) * flat(before["targets"][i])
-                    worst["polyak"] = max(worst["polyak"], abs_err(after["targets"][i], want))
-                if c["actor_target"]:
-                    want = tau * flat(after["actor"]) + (1 - tau) * flat(before["actor_target"])
-                    worst["polyak"] = max(worst["polyak"], abs_err(after["actor_target"], want))
-            else:
-                # Not a policy step: actor, temperature and targets stay.
-                for key in ("actor", "actor_target", "targets", "log_alpha"):
-                    if after[key] is not None:
-                        worst["frozen"] = max(worst["frozen"], abs_err(after[key], before[key]))
+                    worst["frozen"] = max(worst["frozen"], abs_err(after[key], before[key]))
+            if sale:
+                # At a refresh: fixed target <- fixed <- encoder, in that order
+                # (fixed is the encoder after line 0's step); else unchanged.
+                if refreshed:
+                    refreshes += 1
+                    worst["refresh"] = max(worst["refresh"], abs_err(after["fixed_target"], before["fixed"]),
+                                           abs_err(after["fixed"], after["encoder"]))
+                else:
+                    worst["frozen"] = max(worst["frozen"], abs_err(after["fixed_target"], before["fixed_target"]),
+                                          abs_err(after["fixed"], before["fixed"]))
+            if clip is not None:
+                # The clip's range: at a refresh, that of every y so far.
+                seen = (min(seen[0], float(y.min())), max(seen[1], float(y.max())))
+                if refreshed:
+                    clip = seen
+                worst["refresh"] = max(worst["refresh"], abs_err(after["clip"], np.array(clip)))
 
         ok = (worst["target"] < exact_tol and worst["critic_grad"] < grad_tol and worst["actor_grad"] < grad_tol
               and worst["alpha_grad"] < exact_tol and worst["adam"] < exact_tol and worst["polyak"] < exact_tol
-              and worst["frozen"] == 0.0 and policy_steps == len(range(0, 3, c["policy_delay"])))
+              and worst["frozen"] == 0.0 and policy_steps == len(range(0, updates, c["policy_delay"])))
         if c["target_noise"] > 0 and (clips["noise"] == 0 or clips["action"] == 0):
             ok = False  # the clips were not exercised
-        print(f"self-check preset={name} policy_steps={policy_steps}/3 target_rel_err={worst['target']:.1e} "
-              f"critic_grad_rel_err={worst['critic_grad']:.1e} actor_grad_rel_err={worst['actor_grad']:.1e} "
-              f"alpha_grad_rel_err={worst['alpha_grad']:.1e} adam_err={worst['adam']:.1e} "
-              f"polyak_err={worst['polyak']:.1e} frozen_err={worst['frozen']:.1e} "
-              f"clips={clips['noise']}+{clips['action']} {'ok' if ok else 'FAILED'}", flush=True)
+        fields = [f"policy_steps={policy_steps}/{updates}", f"target_rel_err={worst['target']:.1e}"]
+        if sale:
+            ok = (ok and worst["encoder_grad"] < grad_tol and worst["priority"] < exact_tol
+                  and worst["refresh"] < exact_tol and 0 < refreshes < updates)
+            # Exercised: some combined values clamped and some not after a
+            # refresh; some TDs on each side of LAP's k.
+            if c["target_clip"] and not 0 < clips["clamped"] < clips["in_range"]:
+                ok = False
+            if c["replay"] == "lap" and not 0 < clips["linear"] < clips["td"]:
+                ok = False
+            fields.append(f"encoder_grad_rel_err={worst['encoder_grad']:.1e}")
+        fields += [f"critic_grad_rel_err={worst['critic_grad']:.1e}", f"actor_grad_rel_err={worst['actor_grad']:.1e}",
+                   f"alpha_grad_rel_err={worst['alpha_grad']:.1e}", f"adam_err={worst['adam']:.1e}"]
+        if sale:
+            fields += [f"priority_err={worst['priority']:.1e}", f"refresh_err={worst['refresh']:.1e}"]
+        fields += [f"polyak_err={worst['polyak']:.1e}", f"frozen_err={worst['frozen']:.1e}",
+                   f"clips={clips['noise']}+{clips['action']}"]
+        if sale:
+            fields += [f"refreshes={refreshes}/{updates}", f"target_clamps={clips['clamped']}/{clips['in_range']}",
+                       f"lap_linear={clips['linear']}/{clips['td']}"]
+        print(f"self-check preset={name} {' '.join(fields)} {'ok' if ok else 'FAILED'}", flush=True)
         if not ok:
             failures.append(name)
     if failures:
