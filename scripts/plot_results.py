@@ -50,6 +50,11 @@ the Table 1 statistic, the final return, the mean bias over the last 10
 evaluations and that bias as a share of the return, and the wall time; and
 <out>/<task>_<preset>_ablations.png, each variant's return curve and its bias curve.
 
+With --study TREE ..., it also writes <out>/study.md and <task>_study.png
+(the settings study, reports/study.py), and <out>/sale_study.md with
+<task>_sale_study.png (TD7's parts, reports/sale_study.py: the trees beside
+--runs, each cell's finished runs against steps and wall time).
+
 Statistics follow the paper's definition (its Table 1; docs/trainer.md): for every
 evaluation point the mean over the seeds, then the maximum over the run; the
 std is the population std (numpy's default, ddof=0) across the seeds at that
@@ -169,7 +174,8 @@ def main(argv=None):
     study_runs, aggregate = study.write_study(args, td3, task_thresholds) if args.study else ({}, {})
     if args.study:
         # TD7's parts, from the trees beside --runs (sale_study.CELLS).
-        sale_study.write_sale_study(args.out, os.path.dirname(os.path.abspath(args.runs)), task_thresholds, task_title)
+        sale_study.write_sale_study(args.out, os.path.dirname(os.path.abspath(args.runs)), task_thresholds, task_title,
+                                    plots=not args.no_plots)
     timing_sets = default_setting.timing_sets(args.launch_timings)
 
     def default_lines(where, short=False):

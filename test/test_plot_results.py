@@ -20,7 +20,8 @@ import numpy as np  # noqa: E402
 import plot_results as pr  # noqa: E402
 import run_statistics as rs  # noqa: E402
 from reports import (ablations, cell_summary, markdown, precision, published, results_index,  # noqa: E402
-                     run_folders, summary)
+                     run_folders, sale_study, summary)
+from reports.tasks_presets import task_title  # noqa: E402
 
 REPO = os.path.dirname(SCRIPTS)
 REFERENCE_CURVES = os.path.join(REPO, "data", "td3_paper_curves")
@@ -1138,6 +1139,84 @@ class CommittedResultsTest(unittest.TestCase):
         finally:
             os.chdir(cwd)
             shutil.rmtree(tmp, ignore_errors=True)
+
+def write_bf16_config(run_dir, preset):
+    """A config.yaml of a run at the run default's precision, one thread."""
+    with open(os.path.join(run_dir, "config.yaml"), "w") as f:
+        f.write("learner:\n  preset: %s\n  precision: bf16\n  bf16_fp32_first_layer: true\n"
+                "  bf16_fp32_critic_output: true\n  threads: 1\n" % preset)
+
+
+class SaleStudyTest(TempDirTest):
+    """sale_study.md and its figure on synthetic runs, each flat at a level
+    (so each run's score is its level): the cells, the runs still going,
+    the td7 check and the default's rule."""
+
+    SEEDS = (0, 200, 872, 2359, 6574)
+
+    def setUp(self):
+        super().setUp()
+        self.results = os.path.join(self.tmp, "results")
+        # opac_mean at the run default's precision: five seeds at 2000-2040.
+        self.write_cell("ablations/bf16_fp32_edges", "opac_mean", [2000, 2010, 2020, 2030, 2040])
+
+    def write_cell(self, tree, preset, levels, task="walker2d", going=None):
+        """Finished runs at `levels` (the paper's seeds in order); `going`,
+        (seed, last step, level) of a run still going."""
+        root = os.path.join(self.results, tree)
+        for seed, level in zip(self.SEEDS, levels):
+            d = write_eval(root, task, preset, seed, [(s, level) for s in range(5000, 300001, 5000)], load=1.0)
+            write_bf16_config(d, preset)
+        if going is not None:
+            seed, last, level = going
+            d = write_eval(root, task, preset, seed, [(s, level) for s in range(5000, last + 1, 5000)], done=False)
+            write_bf16_config(d, preset)
+
+    def study(self, plots=False):
+        out = os.path.join(self.tmp, "out")
+        os.makedirs(out, exist_ok=True)
+        sale_study.write_sale_study(out, self.results, {"walker2d": 3000, "hopper": 2000}, task_title, plots=plots)
+        with open(os.path.join(out, "sale_study.md")) as f:
+            return out, f.read()
+
+    def test_cells_runs_going_the_td7_check_and_an_undecided_default(self):
+        self.write_cell("runs_bf16", "td7", [5000, 5200])
+        self.write_cell("runs_bf16", "opac_sale", [4000], going=(200, 125000, 900))
+        out, text = self.study(plots=True)
+        self.assertIn("| Walker2d | td7 | `results/runs_bf16` | bf16_fp32_edges, 1 thread | 0, 200 | 5100 [", text)
+        self.assertIn("| 2 of 2 (3000) | 5k |", text)
+        self.assertIn("| Walker2d | opac_sale | `results/runs_bf16` | bf16_fp32_edges, 1 thread | 0 | 4000 [4000, 4000] |",
+                      text)
+        self.assertIn("| seed 200 at 125k (900) |", text)
+        self.assertIn("td7 on Walker2d at 300,000 steps: seed 0 5000, seed 200 5200, against 4000 (TD7's paper: 5379). "
+                      "Passed.", text)
+        self.assertIn("Not decided: opac_sale has 1 of 5 finished Walker2d runs", text)
+        # The figure of the task with finished runs, named under the table; none of Hopper.
+        png = os.path.join(out, "walker2d_sale_study.png")
+        with open(png, "rb") as f:
+            self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        self.assertIn("Figure: `walker2d_sale_study.png`.", text)
+        self.assertFalse(os.path.exists(os.path.join(out, "hopper_sale_study.png")))
+
+    def test_td7_below_the_check_is_to_be_explained(self):
+        self.write_cell("runs_bf16", "td7", [3500])
+        _, text = self.study()
+        self.assertIn("seed 0 3500, against 4000", text)
+        self.assertIn("Below it: explained in the dated note before the study counts.", text)
+        self.assertNotIn("Figure:", text)  # no plots asked for
+
+    def test_opac_sale_above_with_intervals_apart_leaves_the_launch_to_decide(self):
+        self.write_cell("runs_bf16", "opac_sale", [4000, 4010, 4020, 4030, 4040])
+        _, text = self.study()
+        self.assertIn("opac_sale 4020 [", text)
+        self.assertIn("against opac_mean 2020 [", text)
+        self.assertIn("above with intervals apart; the timed default launch decides the rest.", text)
+
+    def test_opac_sale_within_opac_means_interval_leaves_the_default(self):
+        self.write_cell("runs_bf16", "opac_sale", [1500, 2000, 2600, 2100, 1900])
+        _, text = self.study()
+        self.assertIn("not above with intervals apart, so the default stays opac_mean.", text)
+
 
 if __name__ == "__main__":
     unittest.main()
