@@ -382,24 +382,10 @@ def plot_study(task, study, path, title_of):
     cells = sorted(k for k in study if k[0] == task)
     for i, key in enumerate(cells):
         runs = study[key]
-        n = min(len(r.means) for r in runs)
-        mean = np.mean([r.means[:n] for r in runs], axis=0)
-        walls = np.array([r.walls[:n] for r in runs], dtype=float)
         label = "%s, %s (%d)" % (key[1], key[2], len(runs))
-        style = "-" if key[1] == STUDY_PRESET else "--"
-        left.plot(runs[0].steps[:n], mean, style, label=label, color="C%d" % i)
-        if np.isfinite(walls).all():  # only runs with a wall time that means something (run_folders.WALL_RULE)
-            right.plot(walls.mean(axis=0) / 60.0, mean, style, label=label, color="C%d" % i)
-    if not right.lines:
-        right.text(0.5, 0.5, "no wall times: these runs' machine\nwas not recorded quiet", ha="center", va="center",
-                   transform=right.transAxes)
-    left.set_xlabel("time steps")
-    right.set_xlabel("wall time (minutes, one learner thread, two runs at a time)")
-    left.set_ylabel("average return (mean over seeds)")
-    for ax in (left, right):
-        ax.grid(True, alpha=0.3)
-    left.legend(loc="best", fontsize="x-small")
-    fig.suptitle("%s: the settings study" % title_of(task))
+        figures.plot_steps_and_wall(left, right, runs, label, "-" if key[1] == STUDY_PRESET else "--", "C%d" % i)
+    figures.finish_steps_and_wall(fig, left, right, "wall time (minutes, one learner thread, two runs at a time)",
+                                  "average return (mean over seeds)", "%s: the settings study" % title_of(task))
     figures.save_figure(plt, fig, path)
 
 

@@ -1,7 +1,10 @@
 """What the reports' figures share: matplotlib's pyplot on the Agg backend
 (imported only when a figure is drawn, so that the rest of the reports
 needs no matplotlib), the presets' colours, a summarize() curve with its
-band of one std, the legend and axes, and saving a PNG. Reads nothing."""
+band of one std, a cell's runs against steps and wall time, the legend and
+axes, and saving a PNG. Reads nothing."""
+import numpy as np
+
 from reports.tasks_presets import PRESET_LABELS
 
 PRESET_COLORS = {"opac_mean": "tab:red", "opac_median": "tab:purple", "sac": "tab:blue", "td3": "tab:green"}
@@ -53,3 +56,30 @@ def finish_axes(ax, ylabel, last):
     ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 4))
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize="small")
+
+
+def plot_steps_and_wall(left, right, runs, label, style, color):
+    """A cell's runs (RunStats) as their mean return over seeds against steps
+    on `left` and against their mean wall time in minutes on `right`, the
+    latter only where every run's wall time means something
+    (run_folders.WALL_RULE); over the evaluations all of them have."""
+    n = min(len(r.means) for r in runs)
+    mean = np.mean([r.means[:n] for r in runs], axis=0)
+    walls = np.array([r.walls[:n] for r in runs], dtype=float)
+    left.plot(runs[0].steps[:n], mean, style, label=label, color=color)
+    if np.isfinite(walls).all():
+        right.plot(walls.mean(axis=0) / 60.0, mean, style, label=label, color=color)
+
+
+def finish_steps_and_wall(fig, left, right, wall_label, ylabel, title):
+    """The axes of plot_steps_and_wall's two panels, and the figure's title."""
+    if not right.lines:
+        right.text(0.5, 0.5, "no wall times: these runs' machine\nwas not recorded quiet", ha="center", va="center",
+                   transform=right.transAxes)
+    left.set_xlabel("time steps")
+    right.set_xlabel(wall_label)
+    left.set_ylabel(ylabel)
+    for ax in (left, right):
+        ax.grid(True, alpha=0.3)
+    left.legend(loc="best", fontsize="x-small")
+    fig.suptitle(title)

@@ -24,8 +24,6 @@ Two rules fixed before the runs:
 import csv
 import os
 
-import numpy as np
-
 import run_statistics as rs
 from reports import figures, run_folders
 from reports.markdown import write_text
@@ -75,28 +73,16 @@ def plot_sale_study(task, cell_runs, td7_paper, path, title_of):
     plt = figures.pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 4.4), sharey=True)
     for i, ((preset, tree), runs) in enumerate(cell_runs.items()):
-        n = min(len(r.means) for r in runs)
-        mean = np.mean([r.means[:n] for r in runs], axis=0)
-        walls = np.array([r.walls[:n] for r in runs], dtype=float)
         label = "%s, results/%s (%d seed%s)" % (preset, tree, len(runs), "" if len(runs) == 1 else "s")
         style = "-" if preset in ("td7", "opac_sale") else "--"
-        left.plot(runs[0].steps[:n], mean, style, label=label, color="C%d" % i)
-        if np.isfinite(walls).all():  # only wall times that mean something (run_folders.WALL_RULE)
-            right.plot(walls.mean(axis=0) / 60.0, mean, style, label=label, color="C%d" % i)
+        figures.plot_steps_and_wall(left, right, runs, label, style, "C%d" % i)
     if task in td7_paper:
         value, sd = td7_paper[task]
         left.errorbar([300000], [value], yerr=[sd] if sd else None, fmt="k*", markersize=9, capsize=3,
                       label="TD7 paper at 300k (Gym -v4, 10 seeds)")
-    if not right.lines:
-        right.text(0.5, 0.5, "no wall times: these runs' machine\nwas not recorded quiet", ha="center", va="center",
-                   transform=right.transAxes)
-    left.set_xlabel("time steps")
-    right.set_xlabel("wall time (minutes, one learner thread)")
-    left.set_ylabel("average return (mean over finished seeds)")
-    for ax in (left, right):
-        ax.grid(True, alpha=0.3)
-    left.legend(loc="best", fontsize="x-small")
-    fig.suptitle("%s: TD7's parts in the one rule" % title_of(task))
+    figures.finish_steps_and_wall(fig, left, right, "wall time (minutes, one learner thread)",
+                                  "average return (mean over finished seeds)",
+                                  "%s: TD7's parts in the one rule" % title_of(task))
     figures.save_figure(plt, fig, path)
 
 
