@@ -1210,7 +1210,8 @@ class SaleStudyTest(TempDirTest):
         _, text = self.study()
         self.assertIn("opac_sale 4020 [", text)
         self.assertIn("against opac_mean 2020 [", text)
-        self.assertIn("above with intervals apart; the timed default launch decides the rest.", text)
+        self.assertIn("above with intervals apart; the timed default launch decides the rest, and until it is timed "
+                      "the default stays opac_mean.", text)
 
     def test_opac_sale_within_opac_means_interval_leaves_the_default(self):
         self.write_cell("runs_bf16", "opac_sale", [1500, 2000, 2600, 2100, 1900])

@@ -145,7 +145,8 @@ def sale_study_lines(results, task_thresholds, title_of):
         above = sale["iqm"] > mean["iqm"] and sale["interval"][0] > mean["interval"][1]
         lines.append("opac_sale %s against opac_mean %s on Walker2d: %s" % (
             rs.fmt_interval(sale["iqm"], sale["interval"]), rs.fmt_interval(mean["iqm"], mean["interval"]),
-            "above with intervals apart; the timed default launch decides the rest."
+            "above with intervals apart; the timed default launch decides the rest, and until it is timed the "
+            "default stays opac_mean."
             if above else "not above with intervals apart, so the default stays opac_mean."))
     return lines, finished_runs
 
