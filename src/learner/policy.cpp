@@ -4,6 +4,7 @@
 #include <stdexcept>
 
 #include "opac/nn/avg_l1_norm.hpp"
+#include "opac/util/finite.hpp"
 
 namespace opac {
 namespace {
@@ -32,39 +33,39 @@ Policy::Policy(const Mlp<float>& encoder_f, const Mlp<float>& actor_head, const 
   }
 }
 
+template <typename Self, typename F>
+void Policy::for_each_network(Self& self, F&& f) {
+  f(self.net_);
+  if (self.sale_) {
+    f(self.sale_->head);
+    f(self.sale_->body);
+  }
+}
+
 std::vector<float> Policy::parameters() const {
   std::vector<float> out;
-  auto append = [&out](const Mlp<float>& net) {
+  for_each_network(*this, [&out](const Mlp<float>& net) {
     out.insert(out.end(), net.parameters().data(), net.parameters().data() + net.parameters().size());
-  };
-  append(net_);
-  if (sale_) {
-    append(sale_->head);
-    append(sale_->body);
-  }
+  });
   return out;
 }
 
 void Policy::set_parameters(const std::vector<float>& values) {
-  const size_t expected = parameters().size();
+  size_t expected = 0;
+  for_each_network(*this, [&expected](const Mlp<float>& net) { expected += static_cast<size_t>(net.parameters().size()); });
   if (values.size() != expected) {
     throw std::invalid_argument("Policy: " + std::to_string(values.size()) + " parameters given, the policy has " +
                                 std::to_string(expected));
   }
-  for (float v : values) {
-    if (!std::isfinite(v)) throw std::invalid_argument("Policy: a parameter given is not finite");
+  if (first_non_finite(values.data(), values.size()) < values.size()) {
+    throw std::invalid_argument("Policy: a parameter given is not finite");
   }
   size_t at = 0;
-  auto take = [&values, &at](Mlp<float>& net) {
+  for_each_network(*this, [&values, &at](Mlp<float>& net) {
     const auto n = static_cast<size_t>(net.parameters().size());
     net.set_parameters(Eigen::Map<const VectorT<float>>(values.data() + at, static_cast<Eigen::Index>(n)));
     at += n;
-  };
-  take(net_);
-  if (sale_) {
-    take(sale_->head);
-    take(sale_->body);
-  }
+  });
 }
 
 void Policy::act(const std::vector<double>& obs, std::vector<double>& action) {

@@ -47,6 +47,11 @@ class Policy {
     RowVectorT<float> mean_abs;
     MatrixT<float> zs;
   };
+  // f(net) for each network, in parameters()'s order; Net is Mlp<float>
+  // or const Mlp<float>, Self Policy or const Policy.
+  template <typename Self, typename F>
+  static void for_each_network(Self& self, F&& f);
+
   Mlp<float> net_;  // the actor, or under SALE the encoder's f
   ActorKind kind_;
   int act_dim_;
