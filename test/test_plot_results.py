@@ -1033,6 +1033,16 @@ class ResultsIndexTest(TempDirTest):
         self.assertIn("| `../runs/hopper/sac` | 0, 200 | 1 | 5,000, 10,000 | "
                       "`--threads 1 --checkpoint-buffer --set batch_size=100` |", text)
 
+    def test_the_trees_of_td7_s_parts_beside_the_runs_are_listed(self):
+        write_eval(self.runs, "hopper", "sac", 0, [(5000, 1.0)])
+        d = write_eval(os.path.join(self.tmp, "td7_policy_checkpoints"), "hopper", "td7", 0, [(5000, 2.0)])
+        write_log(d, "/x/opac_train --task hopper --preset td7 --seed 0 --steps 300000 --output %s "
+                     "--set policy_checkpoints=true" % d)
+        text = self.index_text()
+        self.assertIn("| `../td7_policy_checkpoints/hopper/td7` | 0 | 1 | 5,000 | `--set policy_checkpoints=true` |",
+                      text)
+        self.assertEqual(text.count("| `../runs/hopper/sac` |"), 1)  # --runs once, though the study reads it too
+
     def test_the_headline_names_each_cell_s_setting(self):
         rows = [(s, 100.0) for s in range(5000, 300001, 5000)]
         for seed in (0, 200):
@@ -1252,6 +1262,30 @@ class SaleStudyTest(TempDirTest):
         self.write_cell("runs_bf16", "opac_sale", [1500, 2000, 2600, 2100, 1900])
         _, text = self.study()
         self.assertIn("not above with intervals apart, so the default stays opac_mean.", text)
+
+    def test_td7_with_policy_checkpoints_is_its_own_cell_and_paired_seed_by_seed(self):
+        self.write_cell("runs_bf16", "td7", [1500, 2500, 3000], task="hopper")
+        # With checkpoints: seeds 0 and 200 finished (paired with the study's), 872 going (not paired).
+        self.write_cell("td7_policy_checkpoints", "td7", [3400, 2400], task="hopper", going=(872, 60000, 1500))
+        _, text = self.study()
+        self.assertIn("| Hopper | td7 + policy checkpoints | `results/td7_policy_checkpoints` | bf16_fp32_edges, 1 thread "
+                      "| 0, 200 | 2900 [", text)
+        self.assertIn("| seed 872 at 60k (1500) |", text)
+        self.assertIn("| Hopper | td7 | `results/runs_bf16` |", text)
+        self.assertIn("## TD7's policy checkpoints", text)
+        self.assertIn("| Hopper | 0 | 1500 | 3400 | 1500 | 3400 |", text)
+        self.assertIn("| Hopper | 200 | 2500 | 2400 | 2500 | 2400 |", text)
+        self.assertNotIn("| Hopper | 872 |", text)  # still going
+        self.assertIn("- Hopper, 2 seeds: the IQM is 2900 [2400, 3400] with checkpoints against 2000 [1500, 2500] "
+                      "without; higher with them on 1 of 2.", text)
+        self.assertNotIn("| Walker2d | 0 |", text)  # no checkpoints runs there
+
+    def test_no_checkpoints_section_without_a_pair(self):
+        self.write_cell("runs_bf16", "td7", [5000])
+        self.write_cell("td7_policy_checkpoints", "td7", [3400], task="hopper")
+        _, text = self.study()
+        self.assertNotIn("## TD7's policy checkpoints", text)
+        self.assertIn("| Hopper | td7 + policy checkpoints |", text)
 
     def test_front_readme_lines_between_their_markers(self):
         self.write_cell("runs_bf16", "td7", [5000, 5200], task="hopper", going=(872, 60000, 1500))

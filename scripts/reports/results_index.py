@@ -12,6 +12,7 @@ import os
 import sys
 
 import run_statistics as rs
+from reports import sale_study
 from reports.markdown import write_text
 from reports.run_folders import WALL_RULE, ablation_names, find_runs, read_eval_csv, run_command
 from reports.tasks_presets import PRESET_ORDER, TASK_ORDER, ordered, task_title
@@ -124,15 +125,22 @@ def runs_index_lines(args):
 
 
 def run_trees(args):
-    """The results trees ./opac plot read: --runs, the bf16 tree, each ablation."""
+    """The results trees ./opac plot read: --runs, the bf16 tree, each
+    ablation, the settings study's, and with a study the trees of TD7's
+    parts beside --runs (sale_study.CELLS) that exist."""
     trees = [args.runs]
     if args.compare_precision:
         trees.append(args.compare_precision)
     trees += [os.path.join(args.compare_ablations, n) for n in ablation_names(args.compare_ablations)]
-    for t in args.study or []:
-        if t not in trees:
-            trees.append(t)
-    return trees
+    trees += list(args.study or [])
+    if args.study:
+        beside = os.path.dirname(os.path.abspath(args.runs))
+        trees += [p for p in (os.path.join(beside, t) for _, _, t in sale_study.CELLS) if os.path.isdir(p)]
+    unique = []
+    for t in trees:
+        if all(os.path.abspath(t) != os.path.abspath(u) for u in unique):
+            unique.append(t)
+    return unique
 
 
 # opac_train options a run folder's log names that say nothing of its

@@ -34,13 +34,17 @@ from reports.published import DATA_DIR
 TASKS = ("walker2d", "hopper")
 SEEDS = (0, 200, 872, 2359, 6574)
 TD7_CHECK = 4000  # Walker2d at 300k: td7 below it is to be explained first
-# (preset, tree under results/) of every cell: the new presets and opac_mean
-# at the run default's precision (bf16_fp32_edges), and the fp32 runs of the
-# settings study.
-CELLS = (("td7", "runs_bf16"), ("opac_sale", "runs_bf16"), ("opac_mean", "ablations/bf16_fp32_edges"),
-         ("opac_mean", "runs"), ("sac", "runs"), ("td3", "runs"))
+# (label, preset, tree under results/) of every cell: the new presets and
+# opac_mean at the run default's precision (bf16_fp32_edges), td7 with TD7's
+# policy checkpoints (`--set policy_checkpoints=true`, after the study), and
+# the fp32 runs of the settings study.
+CHECKPOINTS_TREE = "td7_policy_checkpoints"
+CELLS = (("td7", "td7", "runs_bf16"), ("opac_sale", "opac_sale", "runs_bf16"),
+         ("opac_mean", "opac_mean", "ablations/bf16_fp32_edges"),
+         ("td7 + policy checkpoints", "td7", CHECKPOINTS_TREE),
+         ("opac_mean", "opac_mean", "runs"), ("sac", "sac", "runs"), ("td3", "td3", "runs"))
 # The cells of the front README's short table: the study's precision alone.
-FRONT_TREES = ("runs_bf16", "ablations/bf16_fp32_edges")
+FRONT_TREES = ("runs_bf16", "ablations/bf16_fp32_edges", CHECKPOINTS_TREE)
 
 
 def load_td7_table(path=os.path.join(DATA_DIR, "td7_paper_table1.csv")):
@@ -71,14 +75,14 @@ def value_at(run, step):
 
 
 def plot_sale_study(task, cell_runs, td7_paper, path, title_of):
-    """One task's figure: {(preset, tree): [finished RunStats]} as mean
+    """One task's figure: {(label, tree): [finished RunStats]} as mean
     curves over seeds against steps (left) and wall time (right), TD7's
     published return at 300k on the left. Writes a PNG to `path`."""
     plt = figures.pyplot()
     fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 4.4), sharey=True)
-    for i, ((preset, tree), runs) in enumerate(cell_runs.items()):
-        label = "%s, results/%s (%d seed%s)" % (preset, tree, len(runs), "" if len(runs) == 1 else "s")
-        style = "-" if preset in ("td7", "opac_sale") else "--"
+    for i, ((name, tree), runs) in enumerate(cell_runs.items()):
+        label = "%s, results/%s (%d seed%s)" % (name, tree, len(runs), "" if len(runs) == 1 else "s")
+        style = "-" if name.startswith(("td7", "opac_sale")) else "--"
         figures.plot_steps_and_wall(left, right, runs, label, style, "C%d" % i)
     if task in td7_paper:
         value, sd = td7_paper[task]
@@ -119,7 +123,7 @@ def launch_clause(results, launch_root):
 
 
 def sale_study_lines(results, task_thresholds, title_of, launch_root=None):
-    """The Markdown lines of sale_study.md, {task: {(preset, tree):
+    """The Markdown lines of sale_study.md, {task: {(label, tree):
     [finished RunStats]}} for the figures, and the front README's short
     lines (front_lines). launch_root: the timed default launches (None:
     <results>/default_launch; "": none)."""
@@ -136,22 +140,22 @@ def sale_study_lines(results, task_thresholds, title_of, launch_root=None):
              "|---|---|---|---|---|---|---|---|---|---|"]
     for task in TASKS:
         threshold = task_thresholds.get(task)
-        for preset, tree in CELLS:
+        for label, preset, tree in CELLS:
             finished, going, precision = read_cell(results, tree, task, preset, threshold)
             if not finished and not going:
                 continue
             c = rs.cell_statistics(finished) if finished else None
             cells[(task, preset, tree)] = c
             if finished:
-                finished_runs.setdefault(task, {})[(preset, tree)] = finished
+                finished_runs.setdefault(task, {})[(label, tree)] = finished
             going_text = ", ".join("seed %d at %dk (%.0f)" % (r.seed, r.steps[-1] // 1000, r.means[-1]) for r in going)
             if tree in FRONT_TREES:
                 front_rows.append("| %s | %s | %d | %s | %s | %s | %s |" % (
-                    title_of(task), preset, len(finished), rs.fmt_interval(c["iqm"], c["interval"]) if c else "—",
+                    title_of(task), label, len(finished), rs.fmt_interval(c["iqm"], c["interval"]) if c else "—",
                     "%d of %d (%d)" % (c["reached"], c["n"], threshold) if c and threshold is not None else "—",
                     rs.fmt_step(c["median_step"]) if c else "—", going_text or "—"))
             lines.append("| %s | %s | `results/%s` | %s | %s | %s | %s | %s | %s | %s |" % (
-                title_of(task), preset, tree, precision,
+                title_of(task), label, tree, precision,
                 ", ".join(str(r.seed) for r in finished) or "none",
                 rs.fmt_interval(c["iqm"], c["interval"]) if c else "—",
                 "%d of %d (%d)" % (c["reached"], c["n"], threshold) if c and threshold is not None else "—",
@@ -177,6 +181,8 @@ def sale_study_lines(results, task_thresholds, title_of, launch_root=None):
              ", ".join("seed %d" % seed for seed in below)) if below else "Passed.")
     lines.append(check)
 
+    lines += checkpoint_lines(results, task_thresholds, title_of)
+
     # The default.
     lines += ["", "## The launch default", ""]
     sale = cells.get(("walker2d", "opac_sale", "runs_bf16"))
@@ -194,6 +200,41 @@ def sale_study_lines(results, task_thresholds, title_of, launch_root=None):
             if above else "not above with intervals apart, so the default stays opac_mean.")
     lines.append(default)
     return lines, finished_runs, front_lines(front_rows, published, check, default)
+
+
+def checkpoint_lines(results, task_thresholds, title_of):
+    """sale_study.md's section on TD7's policy checkpoints: td7 with them
+    (CHECKPOINTS_TREE) beside the study's td7 (runs_bf16, checkpoints off),
+    seed by seed on each task with a finished run of both, and the IQMs over
+    those seeds. [] when no such pair exists."""
+    rows, summary = [], []
+    for task in TASKS:
+        threshold = task_thresholds.get(task)
+        on, _, _ = read_cell(results, CHECKPOINTS_TREE, task, "td7", threshold)
+        off = {r.seed: r for r in read_cell(results, "runs_bf16", task, "td7", threshold)[0]}
+        pairs = [(off[r.seed], r) for r in on if r.seed in off]
+        if not pairs:
+            continue
+        for a, b in pairs:
+            def at(run):
+                v = value_at(run, 300000)
+                return "—" if v is None else "%.0f" % v
+            rows.append("| %s | %d | %.0f | %.0f | %s | %s |" % (title_of(task), a.seed, a.score, b.score, at(a), at(b)))
+        c_off = rs.cell_statistics([a for a, _ in pairs])
+        c_on = rs.cell_statistics([b for _, b in pairs])
+        higher = sum(1 for a, b in pairs if b.score > a.score)
+        summary.append("%s, %d seed%s: the IQM is %s with checkpoints against %s without; higher with them on %d of "
+                       "%d." % (title_of(task), len(pairs), "" if len(pairs) == 1 else "s",
+                                rs.fmt_interval(c_on["iqm"], c_on["interval"]),
+                                rs.fmt_interval(c_off["iqm"], c_off["interval"]), higher, len(pairs)))
+    if not rows:
+        return []
+    return ["", "## TD7's policy checkpoints", "",
+            "td7 with TD7's policy checkpoints (`--set policy_checkpoints=true`, `results/%s`) beside the study's "
+            "td7 (checkpoints off, `results/runs_bf16`), seed by seed: a run's score (its mean return over its last "
+            "50,000 steps) and its evaluation at 300,000. Runs at the same settings otherwise." % CHECKPOINTS_TREE, "",
+            "| task | seed | score, off | score, on | at 300k, off | at 300k, on |", "|---|---|---|---|---|---|"] + \
+        rows + [""] + ["- " + line for line in summary]
 
 
 def front_lines(rows, published, check, default):
