@@ -125,12 +125,14 @@ add_executable(opac_bench_env bench/bench_env.cpp)
 target_link_libraries(opac_bench_env opac_core)
 add_executable(opac_bench_randomization bench/bench_randomization.cpp)
 target_link_libraries(opac_bench_randomization opac_core)
+add_executable(opac_bench_gemm bench/bench_gemm_bf16.cpp)
+target_link_libraries(opac_bench_gemm opac_core)
 add_executable(opac_bench_ros bench/bench_ros.cpp)
 target_include_directories(opac_bench_ros PRIVATE ${nodelet_INCLUDE_DIRS})
 target_link_libraries(opac_bench_ros opac_ros ${nodelet_LIBRARIES})
 add_dependencies(opac_bench_ros opac_nodelets)  # the plugin it loads
 
-install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_policy opac_train opac_robustness opac_bench_learner opac_bench_env opac_bench_randomization opac_bench_ros opac_bf16_rounding opac_compare_models opac_settings_docs
+install(TARGETS opac_core opac_ros opac_nodelets mujoco_sim opac_agent opac_policy opac_train opac_robustness opac_bench_learner opac_bench_env opac_bench_randomization opac_bench_gemm opac_bench_ros opac_bf16_rounding opac_compare_models opac_settings_docs
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
