@@ -1277,8 +1277,14 @@ class SaleStudyTest(TempDirTest):
         self.assertIn("| Hopper | 200 | 2500 | 2400 | 2500 | 2400 |", text)
         self.assertNotIn("| Hopper | 872 |", text)  # still going
         self.assertIn("- Hopper, 2 seeds: the IQM is 2900 [2400, 3400] with checkpoints against 2000 [1500, 2500] "
-                      "without; higher with them on 1 of 2.", text)
+                      "without, intervals overlapping; higher with them on 1 of 2.", text)
         self.assertNotIn("| Walker2d | 0 |", text)  # no checkpoints runs there
+
+    def test_checkpoints_intervals_apart_are_said(self):
+        self.write_cell("runs_bf16", "td7", [1500, 1510], task="hopper")
+        self.write_cell("td7_policy_checkpoints", "td7", [3400, 3410], task="hopper")
+        _, text = self.study()
+        self.assertIn("without, intervals apart; higher with them on 2 of 2.", text)
 
     def test_no_checkpoints_section_without_a_pair(self):
         self.write_cell("runs_bf16", "td7", [5000])

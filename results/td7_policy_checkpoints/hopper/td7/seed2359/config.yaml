@@ -1,0 +1,64 @@
+# opac run configuration
+code_version: 713a416
+trainer:
+  task: hopper
+  total_steps: 300000
+  random_steps: 25000
+  updates_per_step: 1
+  eval_interval: 5000
+  eval_episodes: 20
+  value_episodes: 5
+  value_horizon: 300
+  checkpoint_interval: 25000
+  checkpoint_replay_buffer: true
+  checkpoint_keep: 3
+  replay_capacity: 1000000
+  seed: 2359
+  output_dir: "results/td7_policy_checkpoints/hopper/td7/seed2359"
+  progress_interval_s: 5
+learner:
+  preset: td7
+  obs_dim: 11
+  act_dim: 3
+  hidden: [256, 256]
+  num_critics: 2
+  target_rule: min
+  actor_kind: deterministic
+  actor_target: true
+  target_noise: 0.20000000000000001
+  target_noise_clip: 0.5
+  policy_delay: 2
+  entropy: false
+  policy_critics: mean
+  exploration_noise: 0.10000000000000001
+  gamma: 0.98999999999999999
+  tau: 0.0050000000000000001
+  critic_lr: 0.00029999999999999997
+  actor_lr: 0.00029999999999999997
+  alpha_lr: 0.00029999999999999997
+  adam_beta1: 0.90000000000000002
+  adam_beta2: 0.999
+  adam_epsilon: 1e-08
+  batch_size: 256
+  initial_log_alpha: 0
+  target_entropy: -3
+  log_std_min: -5
+  log_std_max: 2
+  representation: sale
+  sale_zs_dim: 256
+  sale_hidden: 256
+  encoder_lr: 0.00029999999999999997
+  replay: lap
+  lap_alpha: 0.40000000000000002
+  lap_min_priority: 1
+  target_clip: true
+  target_update: hard
+  target_refresh_interval: 250
+  policy_checkpoints: true
+  policy_checkpoint_episodes: 20
+  policy_checkpoint_late_updates: 750000
+  policy_checkpoint_decay: 0.90000000000000002
+  precision: bf16_fp32_edges
+  bf16_fp32_actor_gradient: false
+  seed: 2359
+  threads: 1
