@@ -373,6 +373,47 @@ TEST(LearnerConfig, SacPreset) {
   EXPECT_NO_THROW(c.validate());
 }
 
+// TD7's parts at the TD7 paper's settings: SALE, LAP, the clip, hard
+// targets; td7 with TD3's target and its actor loss on the critics' mean,
+// opac_sale with OPAC's target and the same parts. Neither turns TD7's
+// policy checkpoints on: by the rule of
+// docs/notes/2026-12-24-policy-checkpoints.md, Hopper's five seeds with them
+// did not set td7 apart with intervals that do not overlap.
+TEST(LearnerConfig, Td7AndOpacSalePresets) {
+  for (const char* name : {"td7", "opac_sale"}) {
+    SCOPED_TRACE(name);
+    const LearnerConfig c = LearnerConfig::preset_config(name, 17, 6);
+    EXPECT_EQ(c.preset, name);
+    EXPECT_EQ(c.representation, Representation::kSale);
+    EXPECT_EQ(c.sale_zs_dim, 256);
+    EXPECT_EQ(c.sale_hidden, 256);
+    EXPECT_EQ(c.replay, ReplayKind::kLap);
+    EXPECT_TRUE(c.target_clip);
+    EXPECT_EQ(c.target_update, TargetUpdate::kHard);
+    EXPECT_EQ(c.target_refresh_interval, 250);
+    EXPECT_TRUE(c.actor_target);
+    EXPECT_EQ(c.policy_delay, 2);
+    EXPECT_EQ(c.batch_size, 256);
+    EXPECT_NO_THROW(c.validate());
+  }
+  const LearnerConfig td7 = LearnerConfig::preset_config("td7", 17, 6);
+  EXPECT_EQ(td7.num_critics, 2);
+  EXPECT_EQ(td7.target_rule, TargetRule::kMin);
+  EXPECT_EQ(td7.actor_kind, ActorKind::kDeterministic);
+  EXPECT_FALSE(td7.entropy);
+  EXPECT_EQ(td7.policy_critics, PolicyCritics::kMean);
+  const LearnerConfig sale = LearnerConfig::preset_config("opac_sale", 17, 6);
+  EXPECT_EQ(sale.num_critics, 3);
+  EXPECT_EQ(sale.target_rule, TargetRule::kMeanOfSmallerTwo);
+  EXPECT_EQ(sale.actor_kind, ActorKind::kGaussian);
+  EXPECT_TRUE(sale.entropy);
+  EXPECT_EQ(sale.policy_critics, PolicyCritics::kFirst);
+  // No preset turns policy checkpoints on.
+  for (const std::string& name : LearnerConfig::preset_names()) {
+    EXPECT_FALSE(LearnerConfig::preset_config(name, 17, 6).policy_checkpoints) << name;
+  }
+}
+
 TEST(LearnerConfig, Td3Preset) {
   const LearnerConfig c = LearnerConfig::preset_config("td3", 17, 6);
   EXPECT_EQ(c.preset, "td3");
