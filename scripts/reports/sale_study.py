@@ -205,6 +205,12 @@ def sale_study_lines(results, task_thresholds, title_of, launch_root=None):
     return lines, finished_runs, front_lines(front_rows, published, check, default)
 
 
+def at_300k(run):
+    """The run's evaluation at 300,000 steps as text, or a dash."""
+    v = value_at(run, 300000)
+    return "—" if v is None else "%.0f" % v
+
+
 def checkpoint_lines(results, task_thresholds, title_of):
     """sale_study.md's section on TD7's policy checkpoints: td7 with them
     (CHECKPOINTS_TREE) beside the study's td7 (runs_bf16, checkpoints off),
@@ -219,10 +225,8 @@ def checkpoint_lines(results, task_thresholds, title_of):
         if not pairs:
             continue
         for a, b in pairs:
-            def at(run):
-                v = value_at(run, 300000)
-                return "—" if v is None else "%.0f" % v
-            rows.append("| %s | %d | %.0f | %.0f | %s | %s |" % (title_of(task), a.seed, a.score, b.score, at(a), at(b)))
+            rows.append("| %s | %d | %.0f | %.0f | %s | %s |" % (title_of(task), a.seed, a.score, b.score,
+                                                                  at_300k(a), at_300k(b)))
         c_off = rs.cell_statistics([a for a, _ in pairs])
         c_on = rs.cell_statistics([b for _, b in pairs])
         higher = sum(1 for a, b in pairs if b.score > a.score)
