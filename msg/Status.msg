@@ -28,7 +28,7 @@ float64 last_value_bias       # estimate - return
 float64 last_value_critic_std # mean spread across the critics
 uint64 updates                # gradient updates done
 uint64 rejected_observations  # observations refused by the checks (wrong publisher, size, NaN, sequence), both sims
-uint64 train_sim_interruptions  # training steps lost to a sim that went away (each drops its episode)
+uint64 train_sim_interruptions  # outages of the training sim (each drops the step in progress and its episode)
 uint64 eval_sim_interruptions   # evaluation episodes rerun because the evaluation sim went away
 float64 alpha                 # entropy temperature (0 for td3)
 float64 critic_loss

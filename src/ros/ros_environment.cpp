@@ -191,7 +191,7 @@ void RosEnvironment::lost(const std::string& why) {
   started_ = false;
   over_ = true;
   clear_inbox();
-  interruptions_.fetch_add(1);
+  count_interruption();
   const std::string message = "the sim in '" + nh_.getNamespace() + "' went away during step " +
                               std::to_string(steps_ + 1) + " of its episode " + std::to_string(episode_) + " (" +
                               why + "); the step is dropped and the next episode waits up to " +
@@ -200,15 +200,23 @@ void RosEnvironment::lost(const std::string& why) {
   throw EnvironmentInterrupted(message);
 }
 
+void RosEnvironment::count_interruption() {
+  if (outage_counted_) return;
+  outage_counted_ = true;
+  interruptions_.fetch_add(1);
+}
+
 const std::vector<double>& RosEnvironment::reset(uint64_t seed) {
   if (interrupted_ || sim_gone_ || !connected()) {
     // Gone between episodes (not noticed by a step): counted here.
-    if (!interrupted_ && sim_gone_) interruptions_.fetch_add(1);
-    sim_gone_ = false;
+    if (!interrupted_ && sim_gone_) count_interruption();
     ROS_WARN("opac_agent: waiting up to %.0f s for the sim in '%s'", timeout_s_, nh_.getNamespace().c_str());
     read_task_info(timeout_s_);
     reset_client_ = nh_.serviceClient<opac::Reset>("reset", true);
     wait_for_connections(timeout_s_);
+    // Connected again: a notice of the old sim's leaving that came while
+    // waiting is old news.
+    sim_gone_ = false;
     if (interrupted_) ROS_INFO("opac_agent: the sim in '%s' is back; starting a new episode", nh_.getNamespace().c_str());
     interrupted_ = false;
   }
@@ -277,6 +285,7 @@ StepResult RosEnvironment::step(const std::vector<double>& action) {
       obs_ = msg->observation;
       rejected_ = msg->rejected_commands;
       ++steps_;
+      outage_counted_ = false;  // the sim answers: any outage is over
       const StepResult result = step_result(*msg);
       over_ = result.done();
       return result;

@@ -93,6 +93,12 @@ class RosEnvironment : public Environment {
   bool connected() const;
   // The sim went away: forget the episode and say so.
   [[noreturn]] void lost(const std::string& why);
+  // Counts an interruption, once per outage: from the sim's loss until it
+  // answers a step again. A sim that goes away between episodes can still
+  // answer the reset before its node is gone, and then fail the first step;
+  // a late notice of the old sim's leaving can come after the new one is
+  // connected. Each is the one outage already counted.
+  void count_interruption();
 
   std::string namespace_;
   double timeout_s_;
@@ -117,6 +123,7 @@ class RosEnvironment : public Environment {
   bool interrupted_ = false;  // lost mid-episode; the next reset waits for the sim
   std::atomic<bool> sim_gone_{false};  // set from the queue's thread
   std::atomic<uint64_t> interruptions_{0};
+  bool outage_counted_ = false;  // counted, and no step answered since
   std::atomic<uint64_t> wrong_publisher_{0}, bad_size_{0}, non_finite_{0}, out_of_sequence_{0};
 };
 
