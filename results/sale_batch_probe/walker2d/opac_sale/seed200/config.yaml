@@ -1,0 +1,64 @@
+# opac run configuration
+code_version: 23f2c08-dirty
+trainer:
+  task: walker2d
+  total_steps: 3000000
+  random_steps: 10000
+  updates_per_step: 1
+  eval_interval: 5000
+  eval_episodes: 20
+  value_episodes: 5
+  value_horizon: 300
+  checkpoint_interval: 50000
+  checkpoint_replay_buffer: false
+  checkpoint_keep: 3
+  replay_capacity: 1000000
+  seed: 200
+  output_dir: "results/sale_batch_probe/walker2d/opac_sale/seed200"
+  progress_interval_s: 5
+learner:
+  preset: opac_sale
+  obs_dim: 17
+  act_dim: 6
+  hidden: [256, 256]
+  num_critics: 3
+  target_rule: mean_of_smaller_two
+  actor_kind: gaussian
+  actor_target: true
+  target_noise: 0.20000000000000001
+  target_noise_clip: 0.5
+  policy_delay: 2
+  entropy: true
+  policy_critics: first
+  exploration_noise: 0.10000000000000001
+  gamma: 0.98999999999999999
+  tau: 0.0050000000000000001
+  critic_lr: 0.00029999999999999997
+  actor_lr: 0.00029999999999999997
+  alpha_lr: 0.00029999999999999997
+  adam_beta1: 0.90000000000000002
+  adam_beta2: 0.999
+  adam_epsilon: 1e-08
+  batch_size: 128
+  initial_log_alpha: 0
+  target_entropy: -6
+  log_std_min: -5
+  log_std_max: 2
+  representation: sale
+  sale_zs_dim: 256
+  sale_hidden: 256
+  encoder_lr: 0.00029999999999999997
+  replay: lap
+  lap_alpha: 0.40000000000000002
+  lap_min_priority: 1
+  target_clip: true
+  target_update: hard
+  target_refresh_interval: 250
+  policy_checkpoints: false
+  policy_checkpoint_episodes: 20
+  policy_checkpoint_late_updates: 750000
+  policy_checkpoint_decay: 0.90000000000000002
+  precision: bf16_fp32_edges
+  bf16_fp32_actor_gradient: false
+  seed: 200
+  threads: 2
