@@ -29,7 +29,7 @@ float64 last_value_critic_std # mean spread across the critics
 uint64 updates                # gradient updates done
 uint64 rejected_observations  # observations refused by the checks (wrong publisher, size, NaN, sequence), both sims
 uint64 train_sim_interruptions  # outages of the training sim (each drops the step in progress and its episode)
-uint64 eval_sim_interruptions   # evaluation episodes rerun because the evaluation sim went away
+uint64 eval_sim_interruptions   # outages of the evaluation sim (each reruns the evaluation episode in progress)
 float64 alpha                 # entropy temperature (0 for td3)
 float64 critic_loss
 float64 actor_loss
