@@ -241,12 +241,16 @@ def update_cost(settings):
     return batch * (critics * macs(obs + act, 1) + macs(obs, heads)) / 1e6
 
 
+def intervals_overlap(a, b):
+    """Whether two cells' intervals (dicts with interval = (low, high)) overlap."""
+    return a["interval"][0] <= b["interval"][1] and b["interval"][0] <= a["interval"][1]
+
+
 def decide(a, b):
     """The rule fixed before the runs, for two settings' aggregate results
     a and b (dicts with iqm, interval, cost, name): the higher IQM wins;
     where the intervals overlap, the cheaper (fewer multiply-adds an update)."""
-    overlap = a["interval"][0] <= b["interval"][1] and b["interval"][0] <= a["interval"][1]
-    if overlap:
+    if intervals_overlap(a, b):
         winner = a if a["cost"] <= b["cost"] else b
         return winner, "the intervals overlap, so the cheaper setting wins (%.1fM against %.1fM multiply-adds " \
             "an update)" % (winner["cost"], (b if winner is a else a)["cost"])
@@ -408,7 +412,7 @@ def precision_rule(fp32_runs, bf16_runs):
     complete set)."""
     a, b = cell_statistics(fp32_runs), cell_statistics(bf16_runs)
     share = b["iqm"] / a["iqm"] if a["iqm"] > 0 else float("nan")
-    overlap = a["interval"][0] <= b["interval"][1] and b["interval"][0] <= a["interval"][1]
+    overlap = intervals_overlap(a, b)
     complete = all(set(STUDY_SEEDS) <= set(c["seeds"]) for c in (a, b))
     return {"fp32": a, "bf16": b, "share": share, "overlap": overlap, "complete": complete,
             "passes": complete and overlap and share >= BF16_SHARE}
